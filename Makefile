@@ -1,0 +1,36 @@
+# Two entry points (see README.md):  `make reproduce`  and  `make test`.
+# Both set up everything they need on a fresh Debian machine: a virtual environment from the
+# pinned requirements.txt and the Debian packages (LIGGGHTS + OpenMPI; SLURM + munge for the
+# cluster test).  Nothing has to be installed by hand.
+SHELL    := /bin/bash
+VENV     ?= .venv
+PY       := $(VENV)/bin/python
+CORES    ?= 2
+PRESET   ?= paper
+APT_PKGS := liggghts openmpi-bin
+APT_TEST := slurm-wlm munge
+
+.PHONY: setup system-deps test-deps reproduce test clean-venv
+
+$(VENV)/.installed: requirements.txt
+	python3 -m venv $(VENV)
+	$(VENV)/bin/pip install -q --upgrade pip
+	$(VENV)/bin/pip install -q -r requirements.txt
+	touch $@
+
+system-deps:
+	@bash .ci/apt-install.sh $(APT_PKGS)
+
+test-deps:
+	@bash .ci/apt-install.sh $(APT_TEST)
+
+setup: system-deps $(VENV)/.installed
+
+reproduce: setup
+	$(VENV)/bin/snakemake --cores $(CORES) --config preset=$(PRESET) --rerun-incomplete --keep-going
+
+test: setup test-deps
+	$(PY) -m pytest -q -ra tests
+
+clean-venv:
+	rm -rf $(VENV)
