@@ -137,7 +137,7 @@ def run_deck(engine: str, scene: str, out: Path, variables: dict[str, str], ntas
     t0 = time.time()
     with open(tmp / "stdout.engine", "w") as sink:
         proc = subprocess.Popen(cmd, cwd=tmp, env=engine_env(engine), stdout=subprocess.PIPE,
-                                stderr=subprocess.STDOUT, text=True, bufsize=1)
+                                stderr=subprocess.STDOUT, text=True, errors="replace", bufsize=1)
         assert proc.stdout is not None
         for line in proc.stdout:
             sink.write(line)

@@ -1,0 +1,212 @@
+"""Benchmark of postproc on large inputs made by tiling the peer's compression snapshot.
+
+    .venv/bin/python benchmarks/postproc_bench.py [--n 50] [--chain-n 100] [--snapshot 2000]
+
+* Tiler: the 415-sphere quasi-2D snapshot (periodic x, y) is copied into an N x N periodic
+  supercell; a contact that crossed the original boundary is re-connected to the neighbouring
+  copy (image shift from the minimum image in the original box), so the supercell has no
+  artificial surface.  Written in the LIGGGHTS pair layout (keywords pos id force delta, 6
+  significant digits like the engine) + the FCF particle layout + meta.json.
+* End to end (one core: OMP/BLAS threads 1, taskset to CPU 0 when available): text dumps ->
+  particles.parquet, contacts.parquet, cdfs.csv, summary.json at alpha_max = 90 deg, in a
+  child process whose peak RSS is reported.  Split into parsing vs non-parsing work.
+* Chain detection alone (forward-backward test + connected components) on the N_c x N_c
+  supercell's contact arrays.
+Results go to benchmarks/out/postproc/ (git-ignored) and are printed side by side with the
+goals of issue 4 and the reference numbers measured for the authors' C++ tool.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+from postproc import readers  # noqa: E402
+from postproc.chains import find_chains, qualifying_contacts  # noqa: E402
+from postproc.dumpwrite import ATOM_COLUMNS, atoms_array, format_snapshot  # noqa: E402
+from postproc.geometry import Box  # noqa: E402
+
+PEER = Path("/work/shared/peer/force-chain-finder/compression_2d/post")
+KW = ["pos", "id", "force", "delta"]
+
+
+def load_peer(T: int):
+    cols = readers.pair_columns("fcf")
+    ps = next(readers.iter_snapshots(PEER / f"pair{T}.txt", trust_count=False, n_columns=len(cols)))
+    at = next(readers.iter_snapshots(PEER / f"compress{T}.liggghts", trust_count=False))
+    return ps, at, cols
+
+
+def tile(T: int, N: int):
+    """Supercell arrays: (atoms (n,18), pairs (m,13), box)."""
+    ps, at, cols = load_peer(T)
+    ids = at.col("id").astype(np.int64)
+    pos = np.c_[at.col("x"), at.col("y"), at.col("z")]
+    rad = at.col("radius")
+    box = at.box
+    L = box.lengths
+    lut = np.full(ids.max() + 1, -1)
+    lut[ids] = np.arange(len(ids))
+    c = {n: ps.data[:, k] for k, n in enumerate(cols)}
+    i = lut[c["id_i"].astype(int)]
+    j = lut[c["id_j"].astype(int)]
+    d = pos[j] - pos[i]
+    shift = np.round(d[:, :2] / L[:2]).astype(int)            # image of j used by the contact
+    n0, m0 = len(ids), len(i)
+    a, b = np.meshgrid(np.arange(N), np.arange(N), indexing="ij")
+    a, b = a.ravel(), b.ravel()                                 # copy index (a, b)
+    copy = a * N + b
+    offs = np.c_[a * L[0], b * L[1], np.zeros(len(a))]
+    P = (pos[None, :, :] + offs[:, None, :]).reshape(-1, 3)
+    I = np.tile(ids, len(a)) + np.repeat(copy, n0) * (ids.max() + 1)
+    R = np.tile(rad, len(a))
+    atoms = atoms_array(I, P, R)
+    # contacts: copy (a,b) of i with copy (a - s_x, b - s_y) mod N of j
+    aj = (a[:, None] - shift[None, :, 0]) % N
+    bj = (b[:, None] - shift[None, :, 1]) % N
+    ci = np.repeat(copy, m0)
+    cj = (aj * N + bj).ravel()
+    ii = np.tile(i, len(a))
+    jj = np.tile(j, len(a))
+    idi = ids[ii] + ci * (ids.max() + 1)
+    idj = ids[jj] + cj * (ids.max() + 1)
+    xi = P[ci * n0 + ii]
+    xj = P[cj * n0 + jj]
+    f = np.tile(np.c_[c["fx"], c["fy"], c["fz"]], (len(a), 1))
+    ov = np.tile(c["delta"], len(a))
+    pairs = np.c_[xi, xj, idi, idj, np.zeros(len(idi)), f, ov]
+    sbox = Box(box.lo.copy(), box.lo + np.array([N * L[0], N * L[1], L[2]]), periodic=box.periodic)
+    return atoms, pairs, sbox, cols
+
+
+def write_supercell(T: int, N: int, d: Path):
+    atoms, pairs, box, cols = tile(T, N)
+    d.mkdir(parents=True, exist_ok=True)
+    (d / "atoms.dump").write_text(format_snapshot(T, box, ATOM_COLUMNS, atoms, float_format="%.6g"))
+    (d / "pairs.dump").write_text(format_snapshot(T, box, cols, pairs, kind="entries", float_format="%.6g",
+                                                  header_names=[f"c_3[{k + 1}]" for k in range(len(cols))]))
+    (d / "meta.json").write_text(json.dumps({"pair_keywords": KW, "dimension": 2}))
+    return len(atoms), len(pairs)
+
+
+CHILD = r"""
+import json, resource, sys, time
+sys.path.insert(0, sys.argv[1])
+from postproc.pipeline import Options, analyse
+d = sys.argv[2]
+t = time.perf_counter()
+s = analyse([d + '/pairs.dump'], [d + '/atoms.dump'], d + '/analysis',
+            Options(layout='liggghts', dim=2, alpha_max=90.0, case='supercell', n_boot=200))
+wall = time.perf_counter() - t
+from postproc import readers
+t = time.perf_counter()
+cols = readers.pair_columns('liggghts', ['pos','id','force','delta'])
+for _ in readers.iter_snapshots(d + '/pairs.dump', n_columns=len(cols)): pass
+for _ in readers.iter_snapshots(d + '/atoms.dump'): pass
+parse_only = time.perf_counter() - t
+print(json.dumps({'wall': wall, 'parse_only': parse_only, 'seconds': s['seconds'], 'counts': s['counts'],
+                  'maxrss_mb': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+"""
+
+
+def one_core_env():
+    env = dict(os.environ)
+    for v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "ARROW_NUM_THREADS"):
+        env[v] = "1"
+    return env
+
+
+def end_to_end(d: Path) -> dict:
+    cmd = [sys.executable, "-c", CHILD, str(ROOT), str(d)]
+    if shutil.which("taskset"):
+        cmd = ["taskset", "-c", "0"] + cmd
+    r = subprocess.run(cmd, capture_output=True, text=True, env=one_core_env())
+    if r.returncode:
+        raise RuntimeError(f"end-to-end child failed (rc {r.returncode}):\n{r.stderr[-3000:]}")
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+def chain_only(T: int, N: int, repeats: int = 3) -> dict:
+    """Chain detection alone on supercell contact arrays (alpha_max 90 and 45 deg)."""
+    atoms, pairs, box, cols = tile(T, N)
+    n = len(atoms)
+    rng = np.random.default_rng(0)
+    ids = atoms[:, 0].astype(np.int64)
+    lut = {}
+    order = np.argsort(ids)
+    i = order[np.searchsorted(ids[order], pairs[:, 6].astype(np.int64))]
+    j = order[np.searchsorted(ids[order], pairs[:, 7].astype(np.int64))]
+    alpha = rng.uniform(0, 90, len(i))
+    stressed = np.ones(n, bool)
+    out = {"contacts": int(len(i)), "particles": int(n)}
+    for amax in (90.0, 45.0):
+        best = np.inf
+        for _ in range(repeats):
+            t = time.perf_counter()
+            q = qualifying_contacts(i, j, alpha, stressed, amax)
+            ch = find_chains(n, i, j, q, ids)
+            best = min(best, time.perf_counter() - t)
+        out[f"alpha{int(amax)}"] = {"seconds": best, "contacts_per_s": len(i) / best, "chains": ch.count}
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--n", type=int, default=50, help="supercell N for the end-to-end run (50 -> 1.04 M particles)")
+    ap.add_argument("--chain-n", type=int, default=100, help="supercell N for chain detection alone")
+    ap.add_argument("--snapshot", type=int, default=2000)
+    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "out" / "postproc"))
+    a = ap.parse_args()
+    out = Path(a.out)
+    d = out / f"supercell_{a.n}"
+    t = time.perf_counter()
+    n_atoms, n_pairs = write_supercell(a.snapshot, a.n, d)
+    t_write = time.perf_counter() - t
+    print(f"tiled peer snapshot T={a.snapshot} into {a.n}x{a.n}: {n_atoms} particles, {n_pairs} contacts "
+          f"({t_write:.1f} s to write text)")
+    e = end_to_end(d)
+    s = e["seconds"]
+    nonparse = s["compute"] + s["write"] + max(0.0, s["total"] - s["parse"] - s["compute"] - s["write"])
+    c = chain_only(a.snapshot, a.chain_n)
+    rows = [
+        ("end-to-end contacts/s (1 core)", n_pairs / e["wall"], 2e6, 80e3),
+        ("end-to-end rows/s (contacts+particles)", (n_pairs + n_atoms) / e["wall"], None, None),
+        ("parse-only contacts/s", n_pairs / e["parse_only"], None, None),
+        ("non-parsing / parsing time", nonparse / s["parse"], 1.0, None),
+        ("chain detection contacts/s (alpha 90)", c["alpha90"]["contacts_per_s"], 3e6, 2.25e6),
+        ("chain detection contacts/s (alpha 45)", c["alpha45"]["contacts_per_s"], 3e6, 2.25e6),
+    ]
+    print(f"\n{'metric':42s} {'measured':>12s} {'goal':>10s} {'meas/goal':>9s} {'tool':>10s} {'meas/tool':>9s}")
+    for name, v, g, tool in rows:
+        gs = f"{g:10.3g}" if g else f"{'-':>10s}"
+        rg = (f"{g / v:9.2f}" if name.startswith("non-parsing") else f"{v / g:9.2f}") if g else f"{'-':>9s}"
+        ts = f"{tool:10.3g}" if tool else f"{'-':>10s}"
+        rt = f"{v / tool:9.1f}" if tool else f"{'-':>9s}"
+        print(f"{name:42s} {v:12.4g} {gs} {rg} {ts} {rt}")
+    print("(for 'non-parsing / parsing' the meas/goal column is goal/measured: >= 1 meets the goal;"
+          " tool = authors' C++ tool as measured in issue 4: 73-87 k contacts/s whole file, "
+          "1.7-2.8 M contacts/s chain search, stack overflow at 259 k particles with alpha = pi/2)")
+    print(f"\n1 M-particle case: {n_atoms} particles at alpha_max = 90 deg ran without a crash; "
+          f"wall {e['wall']:.1f} s (parse {s['parse']:.1f} s, compute {s['compute']:.1f} s, "
+          f"write {s['write']:.1f} s), chains {e['counts']['chains']}, "
+          f"fraction in chains {e['counts']['fraction_in_chains']:.3f}; peak RSS {e['maxrss_mb']:.0f} MB")
+    print(f"chain detection alone on {c['contacts']} contacts / {c['particles']} particles: "
+          f"{c['alpha90']['seconds']:.3f} s (alpha 90), {c['alpha45']['seconds']:.3f} s (alpha 45)")
+    res = {"n": a.n, "particles": n_atoms, "contacts": n_pairs, "end_to_end": e, "chain_only": c}
+    (out / "results.json").write_text(json.dumps(res, indent=2))
+    print(f"peak RSS of this driver (tiler + chain test): "
+          f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,93 @@
+# ============================================================================
+#  config.yaml -- every parameter of the reproduction, as data.
+#
+#  Pick a preset with   snakemake --config preset=quick      (default: paper)
+#  Every key, its unit, default and allowed range is in rules/schemas/config.schema.yaml;
+#  the workflow refuses an invalid value before any job runs, naming the key.
+#
+#  Presets: `paper` is written out in full.  `quick` and `tiny` list only what they change;
+#  they are deep-merged on top of `paper` (a mapping merges key by key, a list or a value
+#  replaces the paper's).  Deck parameters (physics, scenes.*, cases.*.vars) reach the decks
+#  unchanged as `-var NAME VALUE`: a key here IS the deck's variable name.
+#  Units: d_p = 1 (diameter), m = 1 (mass of a d_p sphere), g = 1; times in sqrt(d_p/g)
+#  unless a key says "steps" or "t_c".
+# ============================================================================
+preset: paper
+
+presets:
+  paper:
+    results_dir: results
+    engines: [liggghts, lammps]
+    seeds: [1]
+    ifc:
+      step: 1.0            # grid step of theta2, theta3 [deg]
+      sampling: nodes      # nodes | centred
+    physics:               # -> inputs/common/physics.in
+      kn_hat: 1.0e+6        # k_n [m g / d_p]
+      gn_hat: 317.0        # gamma_n [m sqrt(g/d_p)]
+      mu: 0.5              # Coulomb friction [-]
+      dt_frac: 0.01        # dt / t_c [-]
+      allow_large_timestep: false
+    scenes:                # defaults of each deck; a case may override any of them
+      hopper:
+        n_particles: 5000
+        psi: 60.0          # wall inclination [deg]
+        wall_length: 90.0  # [d_p]
+        opening: 30.0      # [d_p]
+        steps_transient: 400000
+        steps_sample: 400000
+        dump_every: 20000
+      shaken:
+        n_particles: 5000
+        psi: 60.0
+        wall_length: 90.0
+        opening: 30.0
+        amplitude: 8.0     # [d_p]
+        period_tc: 640.0   # [t_c]
+        steps_transient: 400000
+        steps_sample: 400000
+        dump_every: 20000
+      shear:
+        n_particles: 5000
+        phi: 0.82          # area fraction [-]
+        gdot_hat: 8.23e-6  # gdot / (k_n/(rho d_p^3))^(1/2) [-]
+        steps_compress: 50000
+        steps_transient: 2000000
+        steps_sample: 2000000
+        dump_every: 100000
+    cases:                 # the run matrix: case x engine x seed
+      hopper30: {scene: hopper, vars: {psi: 30.0}}
+      hopper45: {scene: hopper, vars: {psi: 45.0}}
+      hopper60: {scene: hopper, vars: {psi: 60.0}}
+      shaken:   {scene: shaken}
+      shear:    {scene: shear}
+    analysis:
+      alpha_max: 90.0      # force-chain threshold [deg]; 90 keeps every contact (paper Fig. 4)
+      dim: 2
+      n_boot: 200          # bootstrap replicas for the 95 % bands
+    resources:
+      liggghts: {tasks: 2, mpi: auto, runtime: 1440, mem_mb: 2000}
+      lammps:   {tasks: 2, mpi: auto, runtime: 1440, mem_mb: 2000}
+
+  quick:                   # first guess; the speed-accuracy study (issue 6) refines it
+    results_dir: results/quick
+    ifc: {step: 2.0}
+    scenes:
+      hopper: {n_particles: 1000, steps_transient: 100000, steps_sample: 100000, dump_every: 10000}
+      shaken: {n_particles: 1000, steps_transient: 100000, steps_sample: 100000, dump_every: 10000}
+      shear:  {n_particles: 1000, gdot_hat: 8.23e-5, steps_transient: 200000, steps_sample: 200000, dump_every: 20000}
+    resources:
+      liggghts: {runtime: 120}
+      lammps: {runtime: 120}
+
+  tiny:                    # for the tests: a few hundred particles, a few thousand steps, seconds per job
+    results_dir: results/tiny
+    ifc: {step: 5.0}
+    analysis: {n_boot: 50}
+    scenes:
+      hopper: {n_particles: 300, wall_length: 30.0, opening: 10.0, steps_transient: 10000, steps_sample: 2000, dump_every: 1000}
+      shaken: {n_particles: 300, wall_length: 30.0, opening: 10.0, amplitude: 2.0, steps_transient: 10000, steps_sample: 2000, dump_every: 1000}
+      shear:  {n_particles: 300, gdot_hat: 8.23e-4, steps_compress: 20000, steps_transient: 2000, steps_sample: 2000, dump_every: 1000}
+    resources:
+      liggghts: {tasks: 1, runtime: 10}
+      lammps: {tasks: 1, runtime: 10}

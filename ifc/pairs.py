@@ -1,0 +1,273 @@
+"""Pair statistics P1-P2: misalignment delta and screening angle alpha.
+
+P2 feels -f1 and two forces at theta2', theta3' measured *clockwise* from its outward normal
+towards P1, so its inclination beta2 is given by the same single-disk function of
+(theta2', theta3'), measured clockwise from the reversed normal.  P1's sigma_2 axis is at beta1
+(counter-clockwise) and P2's at -beta2 in the same frame, hence
+
+    delta = |beta1 + beta2|  folded to [0, 90]  (180 - |.| when |.| > 90),
+    alpha = max(|beta1|, |beta2|).
+
+P1 and P2 share the contact force f1 and therefore the sign of c: both swap their axes together
+when c < 0 (delta is unchanged, alpha -> 90 - min(|beta1|, |beta2|)).  Each (P1, P2) pair of
+admissible configurations of the same sign has equal weight.
+
+Region rules (angle constraint on): for P1 at (theta2, theta3) the admissible P2 configurations
+are the single-disk set intersected with {theta2' >= 180 - theta2} and
+{theta3' <= 540 - theta3} (see :func:`ifc.constraints.pair_bounds`).
+
+Two methods give the same histograms:
+
+* :func:`pair_histograms_bruteforce` -- a plain loop over P1 configurations, each against all
+  P2 configurations (the 4D grid); the reference for tests.
+* :func:`pair_histograms_exact` -- every P1 configuration's allowed P2 set is a lower bound on
+  the theta2' index and an upper bound on the theta3' index, so P1 configurations fall into
+  classes (lower, upper) and the beta2 histogram of every class is a 2D suffix/prefix sum over
+  (theta2', theta3') buckets.  alpha then follows exactly from cumulative sums over |beta| bins
+  (identical integer counts to the brute force).  delta (``delta_method="exact"``, default):
+  delta < e iff beta1 + beta2 is within e of a multiple of 180, so for each class row the
+  allowed P2 are taken in beta order with prefix sums over theta3' buckets, and each P1 needs
+  2 x (#delta bins) binary searches: cost ~ (#P1) x (#bins) x log(#P2).  The result equals the
+  brute force exactly (beta is snapped to 2**-24 deg so all sums are exact in float64).
+  ``delta_method="fft"`` is a faster approximation: beta is spread cloud-in-cell onto a fine
+  axis grid of width ``delta_resolution`` and the class-wise circular convolutions are summed
+  with FFTs; its total-variation error against the exact histogram is measured in the README.
+
+Inputs are :class:`PairSamples` (one sign of c at a time).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.fft
+
+from .constraints import TOL_DEG, pair_bounds
+
+DEFAULT_DELTA_RESOLUTION = 0.05
+
+
+@dataclass(frozen=True)
+class PairSamples:
+    """Admissible single-disk configurations of one sign of c, with defined beta.
+
+    theta2, theta3 : degrees, shape (N,)
+    beta           : signed inclination in (-90, 90] after the c-sign rule, shape (N,)
+    grid           : the 1D angle grid the configurations live on, shape (n,)
+    region_rules   : apply the RI-RIV bounds (angle constraint on)
+    """
+
+    theta2: np.ndarray
+    theta3: np.ndarray
+    beta: np.ndarray
+    grid: np.ndarray
+    region_rules: bool
+
+    def __post_init__(self):
+        if np.isnan(self.beta).any():
+            raise ValueError("PairSamples.beta contains NaN: degenerate points must be excluded first")
+
+
+def angle_bin_index(x: np.ndarray, bin_width: float, n_bins: int) -> np.ndarray:
+    """Bin index floor(x / bin_width) clipped to [0, n_bins-1] (x = 90 goes to the last bin)."""
+    return np.clip(np.floor(np.asarray(x) / bin_width).astype(np.int64), 0, n_bins - 1)
+
+
+def misalignment(beta1, beta2):
+    """delta = |beta1 + beta2| folded to [0, 90] (degrees, elementwise)."""
+    s = np.abs(np.asarray(beta1) + np.asarray(beta2))
+    return np.where(s > 90.0, 180.0 - s, s)
+
+
+def screening_angle(beta1, beta2):
+    """alpha = max(|beta1|, |beta2|) (degrees, elementwise)."""
+    return np.maximum(np.abs(beta1), np.abs(beta2))
+
+
+def _n_bins(bin_width: float) -> int:
+    n = 90.0 / bin_width
+    if abs(n - round(n)) > 1e-9:
+        raise ValueError(f"angle bin width must divide 90, got {bin_width}")
+    return int(round(n))
+
+
+def pair_histograms_bruteforce(samples: PairSamples, bin_width: float = 1.0):
+    """Reference 4D loop: for every P1 configuration, all admissible P2 configurations.
+
+    Returns (delta_counts, alpha_counts), int64 arrays of shape (90/bin_width,).
+    """
+    nb = _n_bins(bin_width)
+    d_counts = np.zeros(nb, np.int64)
+    a_counts = np.zeros(nb, np.int64)
+    t2, t3, b = samples.theta2, samples.theta3, samples.beta
+    lo, hi = pair_bounds(t2, t3)
+    for p in range(t2.size):
+        if samples.region_rules:
+            allowed = (t2 >= lo[p] - TOL_DEG) & (t3 <= hi[p] + TOL_DEG)
+            b2 = b[allowed]
+        else:
+            b2 = b
+        d_counts += np.bincount(angle_bin_index(misalignment(b[p], b2), bin_width, nb), minlength=nb)
+        a_counts += np.bincount(angle_bin_index(screening_angle(b[p], b2), bin_width, nb), minlength=nb)
+    return d_counts, a_counts
+
+
+def _classes(samples: PairSamples):
+    """Class buckets: P1 class (ci, cj) and P2 bucket (bi, bj) with P2 allowed for P1 iff
+    bi >= ci and bj <= cj.  Returns (ci, cj, bi, bj, nI, nJ), int arrays of shape (N,)."""
+    N = samples.theta2.size
+    if not samples.region_rules or N == 0:
+        z = np.zeros(N, np.int64)
+        return z, z, z, z, 1, 1
+    g = samples.grid
+    i2 = np.searchsorted(g, samples.theta2 - TOL_DEG / 2)   # grid indices of P2 (exact grid values)
+    i3 = np.searchsorted(g, samples.theta3 - TOL_DEG / 2)
+    lo, hi = pair_bounds(samples.theta2, samples.theta3)
+    iL = np.searchsorted(g, lo - TOL_DEG, side="left")           # first index with g >= lo - tol
+    jU = np.searchsorted(g, hi + TOL_DEG, side="right") - 1      # last index with g <= hi + tol
+    ia, jb = i2.min(), i3.max()
+    iL = np.maximum(iL, ia)          # bounds below the set's own range do not bind
+    jU = np.minimum(jU, jb)
+    ib, ja = iL.max(), jU.min()
+    nI, nJ = int(ib - ia + 1), int(jb - ja + 1)
+    ci, cj = iL - ia, jU - ja
+    # i2 >= iL  <=>  min(i2, ib) >= iL  (iL <= ib);   i3 <= jU  <=>  max(i3, ja) <= jU  (ja <= jU)
+    bi = np.minimum(i2, ib) - ia
+    bj = np.maximum(i3, ja) - ja
+    return ci, cj, bi, bj, nI, nJ
+
+
+def pair_histograms_exact(samples: PairSamples, bin_width: float = 1.0,
+                          delta_resolution: float = DEFAULT_DELTA_RESOLUTION,
+                          return_fine: bool = False, delta_method: str = "exact"):
+    """Fast pair histograms via class prefix sums (see module docstring).
+
+    Returns (delta_counts, alpha_counts) as arrays of shape (90/bin_width,) -- alpha int64 exact,
+    delta float64 counts (integers up to FFT round-off, then rounded).  With ``return_fine``
+    also returns the fine delta weights of shape (M/2,) at delta = (k + 1/2) * delta_resolution.
+    """
+    nb = _n_bins(bin_width)
+    M = 180.0 / delta_resolution
+    r = bin_width / delta_resolution
+    if abs(M - round(M)) > 1e-9 or abs(r - round(r)) > 1e-9 or round(M) % 2:
+        raise ValueError("delta_resolution must divide the angle bin width and 90 degrees")
+    M, r = int(round(M)), int(round(r))
+    N = samples.theta2.size
+    d_counts = np.zeros(nb)
+    a_counts = np.zeros(nb, np.int64)
+    if N == 0:
+        return (d_counts, a_counts, np.zeros(M // 2)) if return_fine else (d_counts, a_counts)
+    ci, cj, bi, bj, nI, nJ = _classes(samples)
+    beta = samples.beta
+    # cloud-in-cell weights on fine axis nodes q_k = (k + 1/4) w (mod 180): a beta value splits
+    # linearly between its two neighbouring nodes, so sums of two node positions are
+    # (K + 1/2) w and never fall on a delta bin edge
+    u = beta / delta_resolution - 0.25
+    k0 = np.floor(u).astype(np.int64)
+    frac = u - k0
+    k_lo, k_hi = np.mod(k0, M), np.mod(k0 + 1, M)
+    m = angle_bin_index(np.abs(beta), bin_width, nb)                       # |beta| bin
+
+    # ---- alpha: exact integer counts --------------------------------------------------------
+    # P2 |beta| histograms per bucket, turned into per-class histograms by suffix/prefix sums
+    Sa = np.bincount((bi * nJ + bj) * nb + m, minlength=nI * nJ * nb).reshape(nI, nJ, nb)
+    Sa = np.flip(np.cumsum(np.flip(Sa, 0), 0), 0).cumsum(1)               # class (ci, cj) sums
+    Ga = np.bincount((ci * nJ + cj) * nb + m, minlength=nI * nJ * nb).reshape(nI, nJ, nb)
+    CSa = Sa.cumsum(2)                          # P2 with |beta| bin <= m
+    CGa_lt = Ga.cumsum(2) - Ga                  # P1 with |beta| bin < m
+    a_counts = (Ga * CSa + Sa * CGa_lt).sum((0, 1)).astype(np.int64)
+
+    if delta_method == "exact":
+        d_counts = _delta_counts_sorted(beta, ci, cj, bi, bj, nI, nJ, np.linspace(0, 90, nb + 1))
+        return (d_counts, a_counts, None) if return_fine else (d_counts, a_counts)
+    if delta_method != "fft":
+        raise ValueError(f"delta_method must be 'exact' or 'fft', got {delta_method!r}")
+    # ---- delta: circular convolution on the fine axis grid, one FFT per class row ----------
+    order2 = np.lexsort((bj, bi))
+    acc = np.zeros(M // 2 + 1, dtype=complex)
+    running = np.zeros((nJ, M))                 # suffix sum over bi >= current row
+    p2_rows = np.split(order2, np.searchsorted(bi[order2], np.arange(1, nI)))
+    order1 = np.argsort(ci, kind="stable")
+    p1_rows = np.split(order1, np.searchsorted(ci[order1], np.arange(1, nI)))
+    for row in range(nI - 1, -1, -1):
+        sel2 = p2_rows[row]
+        if sel2.size:
+            running += _cic(bj[sel2], k_lo[sel2], k_hi[sel2], frac[sel2], nJ, M)
+        sel1 = p1_rows[row]
+        if sel1.size == 0:
+            continue
+        S_row = np.cumsum(running, axis=0)               # prefix over bj <= cj
+        G_row = _cic(cj[sel1], k_lo[sel1], k_hi[sel1], frac[sel1], nJ, M)
+        used = np.unique(cj[sel1])
+        acc += (scipy.fft.rfft(G_row[used], axis=1) * scipy.fft.rfft(S_row[used], axis=1)).sum(0)
+    fine_sum = scipy.fft.irfft(acc, n=M)     # weight at beta1 + beta2 = (K + 1/2) w, K = 0..M-1
+    # fold: s = (K + 1/2) w in (0, 180) -> delta = min(s, 180 - s); node K and M-1-K coincide
+    K = np.arange(M)
+    d_fine_idx = np.minimum(K, M - 1 - K)                # delta = (d + 1/2) w in (0, 90)
+    fine = np.bincount(d_fine_idx, weights=fine_sum, minlength=M // 2)
+    d_counts = np.bincount(np.arange(M // 2) // r, weights=fine, minlength=nb)
+    if return_fine:
+        return d_counts, a_counts, fine
+    return d_counts, a_counts
+
+
+def _delta_counts_sorted(beta, ci, cj, bi, bj, nI, nJ, edges):
+    """Exact delta bin counts by sorted counting (pair_histograms_exact, delta_method="exact").
+
+    delta < e  <=>  beta1 + beta2 lies within e of a multiple of 180, i.e. beta2 + 180 k is in
+    the open interval (-e - beta1, e - beta1) for some k in {-1, 0, 1}.  For every class row ci
+    the P2 configurations with bucket bi >= ci are taken in beta order and a table
+    C[pos, c] = #(first pos of them with bj <= c) is built (shape (n+1, nJ), the prefix sums over
+    theta3' buckets); the number of allowed P2 with beta2 + 180 k below a threshold is then one
+    searchsorted plus one lookup.  Shapes: per-sample int arrays (N,); edges (nb+1,).
+    Returns float counts (nb,).
+    """
+    nb = edges.size - 1
+    order = np.argsort(beta, kind="stable")
+    e = edges[1:-1]
+    out = np.zeros(nb)
+    p1_order = np.lexsort((-beta, ci))     # descending beta1: ascending thresholds (fast search)
+    rows = np.split(p1_order, np.searchsorted(ci[p1_order], np.arange(1, nI)))
+    for row, p1 in enumerate(rows):
+        if p1.size == 0:
+            continue
+        sel = order[bi[order] >= row]
+        vals = beta[sel]
+        table = np.zeros((sel.size + 1, nJ), np.int64)
+        table[np.arange(1, sel.size + 1), bj[sel]] = 1
+        np.cumsum(table, axis=0, out=table)
+        np.cumsum(table, axis=1, out=table)
+        col = cj[p1]
+        n_tot = table[-1, col]                                     # allowed P2 per P1, (n1,)
+        b1 = beta[p1]
+        # thresholds x = +-e - beta1 in (-180, 180); x = x' + 180 k with x' in (-90, 90]
+        upper = e[:, None] - b1[None, :]                           # (nb-1, n1), strict <
+        lower = -e[:, None] - b1[None, :]                          # strict >, i.e. count <=
+        counts = []
+        for x, side in ((upper, "left"), (lower, "right")):
+            k = np.ceil((x - 90.0) / 180.0)
+            xp = x - 180.0 * k
+            pos = np.searchsorted(vals, xp.ravel(), side=side).reshape(x.shape)
+            counts.append((k + 1) * n_tot[None, :] + table[pos, col[None, :]])
+        below = counts[0] - counts[1]                              # #(delta < e), (nb-1, n1)
+        cum = np.concatenate([np.zeros((1, p1.size)), below, n_tot[None, :]], axis=0)
+        out += np.diff(cum, axis=0).sum(1)
+    return out
+
+
+def _cic(row, k_lo, k_hi, frac, n_rows, M):
+    """Cloud-in-cell histogram, shape (n_rows, M): weight 1-frac at k_lo, frac at k_hi."""
+    w = np.bincount(row * M + k_lo, weights=1.0 - frac, minlength=n_rows * M)
+    w += np.bincount(row * M + k_hi, weights=frac, minlength=n_rows * M)
+    return w.reshape(n_rows, M)
+
+
+def uniform_beta_samples(n: int = 3600) -> PairSamples:
+    """P1/P2 samples whose beta is uniform on (-90, 90] (n cell-centred values), no region rules.
+
+    Fed through the same pair code this gives the paper's baselines P(delta) = delta/90 and
+    P(alpha) = (alpha/90)^2 (Fig. 4(e,f) dotted/dash-dotted curves).
+    """
+    beta = -90.0 + (np.arange(n) + 0.5) * 180.0 / n
+    z = np.zeros(n)
+    return PairSamples(z, z, beta, np.zeros(1), region_rules=False)

@@ -1,0 +1,80 @@
+"""CLI: ``python -m postproc analyse ...`` and ``python -m postproc compare ...``."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+
+def _analyse(a) -> int:
+    from .pipeline import Options, analyse
+    from .readers import read_meta
+    meta = read_meta(a.pairs[0]) if a.pairs else {}
+    dim = a.dim if a.dim is not None else int(meta.get("dimension", 2))
+    layout = a.layout or meta.get("layout") or ("lammps" if meta.get("pair_columns") else "liggghts")
+    opts = Options(layout=layout, dim=dim, alpha_max=a.alpha_max, case=a.case or a.out,
+                   volume=a.volume, lever=a.lever, above_mean=a.above_mean, mu=a.mu,
+                   pair_keywords=json.loads(a.pair_keywords) if a.pair_keywords else None,
+                   pair_columns=json.loads(a.pair_columns) if a.pair_columns else None,
+                   history_size=a.history_size, ifc_csv=a.ifc,
+                   use_ifc_model=a.ifc_model, n_boot=a.n_boot, seed=a.seed)
+    s = analyse(a.pairs, a.atoms, a.out, opts)
+    q = s["quantities"]
+    print(f"[postproc] {s['case']}: {s['counts']['snapshots']} snapshots, {s['counts']['contacts']} contacts, "
+          f"{s['counts']['particles']} particles, {s['counts']['rattlers']} rattlers, "
+          f"{s['counts']['chains']} chains; alpha50 = {q['alpha']['alpha50_deg']} deg; "
+          f"{s['seconds']['total']:.2f} s -> {a.out}")
+    return 0
+
+
+def _compare(a) -> int:
+    from .compare import compare
+    compare(a.analyses, a.labels, a.out, ifc_csv=a.ifc, table=a.table)
+    return 0
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m postproc")
+    sub = p.add_subparsers(dest="cmd", required=True)
+    an = sub.add_parser("analyse", help="dumps -> particles/contacts parquet, cdfs.csv, summary.json")
+    an.add_argument("--pairs", nargs="+", required=True, help="pair (dump local) files, in time order")
+    an.add_argument("--atoms", nargs="+", required=True, help="particle (dump custom) files, in time order")
+    an.add_argument("--out", required=True, help="output directory")
+    an.add_argument("--layout", choices=["liggghts", "lammps", "fcf"], default=None,
+                    help="pair layout (default: from meta.json next to the pair dump, else liggghts)")
+    an.add_argument("--dim", type=int, choices=[2, 3], default=None,
+                    help="2: xy-block tensors, disk area; 3: full tensors, sphere volume "
+                         "(default: meta.json 'dimension', else 2)")
+    an.add_argument("--alpha-max", type=float, default=90.0, help="chain threshold alpha_max in DEGREES")
+    an.add_argument("--case", default=None, help="case name used in cdfs.csv/summary.json")
+    an.add_argument("--volume", choices=["auto", "disk", "sphere"], default="auto")
+    an.add_argument("--lever", choices=["auto", "radius", "split", "overlap", "contact"], default="auto")
+    an.add_argument("--above-mean", action="store_true", help="chains only through particles with |sigma2| above the mean")
+    an.add_argument("--mu", type=float, default=0.5, help="friction coefficient for atan(mu) (meta.json 'mu' wins)")
+    an.add_argument("--pair-keywords", default=None, help='LIGGGHTS keywords as JSON list, e.g. \'["pos","id","force"]\'')
+    an.add_argument("--pair-columns", default=None, help="LAMMPS pair columns as JSON list")
+    an.add_argument("--history-size", type=int, default=3, help="LIGGGHTS history values per contact")
+    an.add_argument("--ifc", default=None, help="IFC distributions.csv (default: import ifc)")
+    an.add_argument("--ifc-model", action="store_true",
+                    help="without --ifc: import the ifc package and run its model (slow)")
+    an.add_argument("--n-boot", type=int, default=200)
+    an.add_argument("--seed", type=int, default=0)
+    an.set_defaults(func=_analyse)
+    cp = sub.add_parser("compare", help="Fig. 4(b)-(f) from several analysis dirs + IFC + uniform-beta")
+    cp.add_argument("--analyses", nargs="+", required=True, help="analysis dirs (one per case)")
+    cp.add_argument("--labels", nargs="+", default=None, help="legend labels (default: case names)")
+    cp.add_argument("--ifc", default=None, help="IFC distributions.csv (default: import ifc)")
+    cp.add_argument("--out", required=True, help="figure path (png/pdf)")
+    cp.add_argument("--table", default=None, help="KS/alpha50 table CSV (default: <out stem>_table.csv)")
+    cp.set_defaults(func=_compare)
+    a = p.parse_args(argv)
+    from .readers import DumpFormatError
+    try:
+        return a.func(a)
+    except (DumpFormatError, FileNotFoundError, ValueError) as e:
+        print(f"postproc: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

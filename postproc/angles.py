@@ -1,0 +1,52 @@
+"""Per-contact alignment angles between principal stress axes and branch vectors.
+
+All angles are in **degrees**.
+
+2D (paper, Fig. 1(a)): for a contact (i, j) with unit normal n pointing from i to j,
+* beta_i = signed acute angle from the outward normal of i at the contact (n) to the
+  minor axis of i, counter-clockwise positive, in [-90, 90);
+* beta_j = the same for j, measured *clockwise* from j's outward normal (-n), as the
+  paper measures P2's angles clockwise;
+* delta = |beta_i + beta_j|, or 180 - |beta_i + beta_j| when that exceeds 90
+  (the acute angle between the two minor axes), in [0, 90];
+* alpha = max(|beta_i|, |beta_j|), in [0, 90] (the Peters et al. forward-backward angle).
+
+3D: axes and normals are unsigned lines, so beta_i = arccos|m_i . n| in [0, 90],
+delta = arccos|m_i . m_j|, alpha = max(beta_i, beta_j).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def wrap_acute(angle_deg: np.ndarray) -> np.ndarray:
+    """Map an angle between two *lines* to the signed acute range [-90, 90)."""
+    return np.mod(np.asarray(angle_deg) + 90.0, 180.0) - 90.0
+
+
+def contact_angles_2d(normal: np.ndarray, axis_i: np.ndarray, axis_j: np.ndarray):
+    """``normal``: (m, 2+) unit vector i->j; ``axis_i/axis_j``: (m, 2+) minor axes.
+    Returns (beta_i, beta_j, delta, alpha), each (m,), degrees (NaN where undefined)."""
+    psi = np.degrees(np.arctan2(normal[:, 1], normal[:, 0]))
+    phi_i = np.degrees(np.arctan2(axis_i[:, 1], axis_i[:, 0]))
+    phi_j = np.degrees(np.arctan2(axis_j[:, 1], axis_j[:, 0]))
+    beta_i = wrap_acute(phi_i - psi)
+    beta_j = -wrap_acute(phi_j - psi)
+    s = np.abs(beta_i + beta_j)
+    delta = np.where(s > 90.0, 180.0 - s, s)
+    alpha = np.maximum(np.abs(beta_i), np.abs(beta_j))
+    return beta_i, beta_j, delta, alpha
+
+
+def _acute_line_angle(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    c = np.abs(np.einsum("ij,ij->i", u, v))
+    return np.degrees(np.arccos(np.clip(c, 0.0, 1.0)))
+
+
+def contact_angles_3d(normal: np.ndarray, axis_i: np.ndarray, axis_j: np.ndarray):
+    """Unsigned 3D version; arrays (m, 3) unit vectors.  Returns (beta_i, beta_j, delta,
+    alpha) in degrees."""
+    beta_i = _acute_line_angle(axis_i, normal)
+    beta_j = _acute_line_angle(axis_j, normal)
+    delta = _acute_line_angle(axis_i, axis_j)
+    return beta_i, beta_j, delta, np.maximum(beta_i, beta_j)

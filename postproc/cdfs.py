@@ -1,0 +1,171 @@
+"""Pooled distributions of A, delta, alpha (and |beta|) over snapshots, with block
+bootstrap bands, uniform-beta baselines, IFC model curves and KS distances.
+
+Memory is bounded: each snapshot contributes a histogram on a fine fixed grid
+(:data:`FINE_EDGES`), and everything (CDFs, bootstrap, KS, alpha50, peak of p(alpha)) is
+computed from those counts.  The ECDF is exact at every fine-grid edge; KS distances are
+evaluated on the fine grid (0.05 deg for angles, 0.005 for A).
+
+Angles in degrees.  Uniform-beta baselines (beta_1, beta_2 ~ U[-90, 90]):
+P(delta) = delta / 90, P(alpha) = (alpha / 90)^2, P(|beta|) = |beta| / 90.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+QUANTITIES = ("A", "delta", "alpha", "beta")
+FINE_EDGES = {
+    "A": np.round(np.linspace(-5.0, 3.0, 1601), 10),
+    "delta": np.round(np.linspace(0.0, 90.0, 1801), 10),
+    "alpha": np.round(np.linspace(0.0, 90.0, 1801), 10),
+    "beta": np.round(np.linspace(0.0, 90.0, 1801), 10),
+}
+OUTPUT_STRIDE = {"A": 10, "delta": 10, "alpha": 10, "beta": 10}   # 0.05 in A, 0.5 deg
+
+
+def uniform_beta_cdf(quantity: str, x: np.ndarray) -> np.ndarray | None:
+    """CDF of ``quantity`` if beta_1, beta_2 were uniform on [-90, 90]; None for A."""
+    x = np.clip(np.asarray(x, float) / 90.0, 0.0, 1.0)
+    if quantity == "delta" or quantity == "beta":
+        return x
+    if quantity == "alpha":
+        return x**2
+    return None
+
+
+def fine_counts(values: np.ndarray, quantity: str) -> np.ndarray:
+    """Histogram of finite ``values`` on FINE_EDGES[quantity]: counts[k] = #{e_{k-1} < v <=
+    e_k} (k = 0 underflow, k = len(edges) overflow).  Returns (len(edges)+1,) int64."""
+    e = FINE_EDGES[quantity]
+    v = np.asarray(values, float)
+    v = v[np.isfinite(v)]
+    idx = np.searchsorted(e, v, side="left")
+    return np.bincount(idx, minlength=len(e) + 1).astype(np.int64)
+
+
+class PooledCDF:
+    """Accumulates per-snapshot histograms for one quantity."""
+
+    def __init__(self, quantity: str):
+        self.quantity = quantity
+        self.blocks: list[np.ndarray] = []
+
+    def add(self, values: np.ndarray) -> None:
+        self.blocks.append(fine_counts(values, self.quantity))
+
+    @property
+    def counts(self) -> np.ndarray:
+        e = FINE_EDGES[self.quantity]
+        return np.sum(self.blocks, axis=0) if self.blocks else np.zeros(len(e) + 1, np.int64)
+
+    @property
+    def n(self) -> int:
+        return int(self.counts.sum())
+
+    def cdf_at_edges(self, counts: np.ndarray | None = None) -> np.ndarray:
+        """ECDF at each fine edge, (len(edges),) (NaN when empty)."""
+        c = self.counts if counts is None else counts
+        tot = c.sum(axis=-1, keepdims=True)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return (np.cumsum(c, axis=-1)[..., :-1] / tot)
+
+    def bootstrap(self, n_boot: int = 200, seed: int = 0) -> np.ndarray:
+        """(n_boot, len(edges)) ECDFs from resampling snapshots (blocks) with replacement."""
+        B = np.asarray(self.blocks)
+        s = len(B)
+        if s == 0:
+            return np.full((n_boot, len(FINE_EDGES[self.quantity])), np.nan)
+        rng = np.random.default_rng(seed)
+        w = rng.multinomial(s, np.full(s, 1.0 / s), size=n_boot).astype(float)
+        return self.cdf_at_edges(w @ B)
+
+    def table(self, case: str, n_boot: int = 200, seed: int = 0) -> pd.DataFrame:
+        """Rows ``case,quantity,x,cdf,lo,hi`` on the output grid (95 % block-bootstrap)."""
+        e = FINE_EDGES[self.quantity]
+        k = np.arange(0, len(e), OUTPUT_STRIDE[self.quantity])
+        f = self.cdf_at_edges()[k]
+        if self.n:
+            bs = self.bootstrap(n_boot, seed)[:, k]
+            bs = bs[np.isfinite(bs).all(axis=1)]
+            lo, hi = np.percentile(bs, [2.5, 97.5], axis=0)
+        else:
+            lo = hi = f
+        return pd.DataFrame({"case": case, "quantity": self.quantity, "x": e[k], "cdf": f,
+                             "lo": lo, "hi": hi})
+
+    def quantile(self, p: float, cdf: np.ndarray | None = None) -> float:
+        """x where the (linearly interpolated) ECDF reaches p."""
+        f = self.cdf_at_edges() if cdf is None else cdf
+        if not np.isfinite(f).all():
+            return float("nan")
+        e = FINE_EDGES[self.quantity]
+        k = int(np.searchsorted(f, p, side="left"))
+        if k == 0:
+            return float(e[0])
+        if k >= len(e):
+            return float(e[-1])
+        f0, f1 = f[k - 1], f[k]
+        return float(e[k - 1] + (p - f0) / (f1 - f0) * (e[k] - e[k - 1])) if f1 > f0 else float(e[k])
+
+    def peak(self, width: float = 1.0) -> float:
+        """Centre of the most populated bin of ``width`` (same units as x) -- peak of the pdf."""
+        e = FINE_EDGES[self.quantity]
+        step = e[1] - e[0]
+        m = int(round(width / step))
+        c = self.counts[1:len(e)]
+        nb = len(c) // m
+        agg = c[: nb * m].reshape(nb, m).sum(axis=1)
+        if agg.sum() == 0:
+            return float("nan")
+        b = int(np.argmax(agg))
+        return float(e[0] + (b + 0.5) * width)
+
+    def ks(self, model_cdf) -> float:
+        """sup |ECDF - F_model| over the fine grid.  ``model_cdf``: callable x -> F."""
+        if self.n == 0 or model_cdf is None:
+            return float("nan")
+        e = FINE_EDGES[self.quantity]
+        return float(np.max(np.abs(self.cdf_at_edges() - model_cdf(e))))
+
+
+# ---------------------------------------------------------------- IFC model curves ----
+IFC_COLUMNS = ["constraint", "quantity", "bin_lo", "bin_hi", "pdf", "cdf"]
+
+
+def load_ifc(ifc_csv: str | None = None, **kwargs) -> pd.DataFrame | None:
+    """IFC distributions: from ``ifc_csv`` (``python -m ifc --out DIR`` ->
+    DIR/distributions.csv) or, when None, from ``ifc.distributions(**kwargs)`` imported
+    lazily.  Returns None when neither is available.  Raises on a malformed table."""
+    if ifc_csv:
+        df = pd.read_csv(ifc_csv)
+        src = ifc_csv
+    else:
+        try:
+            import ifc  # noqa: PLC0415  (lazy: the model package is optional here)
+        except ImportError:
+            return None
+        fn = getattr(ifc, "distributions", None)
+        if fn is None:
+            try:
+                from ifc.model import distributions as fn  # noqa: PLC0415
+            except ImportError:
+                return None
+        df = fn(**kwargs)
+        src = "ifc.distributions()"
+    missing = [c for c in IFC_COLUMNS if c not in df.columns]
+    if missing:
+        raise ValueError(f"{src}: IFC table lacks columns {missing}")
+    return df
+
+
+def ifc_cdf(df: pd.DataFrame | None, quantity: str, constraint: str = "both"):
+    """Callable x -> IFC CDF (piecewise linear through bin edges), or None."""
+    if df is None:
+        return None
+    d = df[(df["constraint"] == constraint) & (df["quantity"] == quantity)].sort_values("bin_lo")
+    if d.empty:
+        return None
+    x = np.concatenate([[d["bin_lo"].iloc[0]], d["bin_hi"].to_numpy(float)])
+    F = np.concatenate([[0.0], d["cdf"].to_numpy(float)])
+    return lambda v: np.interp(v, x, F, left=0.0, right=1.0)

@@ -1,0 +1,501 @@
+"""``analyse``: pair + atom dumps -> particles.parquet, contacts.parquet, cdfs.csv,
+summary.json (see README.md for every convention).
+
+Per snapshot: ids are mapped to the particle file, branch vectors built by minimum image,
+forces and lever arms summed into per-particle stress, principal axes found, beta/delta/
+alpha computed per contact and force chains detected.  Only one snapshot is in memory;
+CDFs are accumulated as fixed-grid histograms.  Outputs are written to temporary names and
+moved into place only when the whole run succeeded.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from . import angles, cdfs, chains, geometry, readers, stress
+from .readers import DumpFormatError, Snapshot
+
+PARTICLE_COLUMNS = ["snapshot", "id", "x", "y", "z", "radius", "n_contacts", "sigma1", "sigma2",
+                    "A", "minor_x", "minor_y", "minor_z", "minor_stress", "chain_id",
+                    "rattler", "asym"]
+CONTACT_COLUMNS = ["snapshot", "i", "j", "fn", "ft", "beta_i", "beta_j", "delta", "alpha",
+                   "in_chain"]
+
+
+@dataclass
+class Options:
+    """Analysis options.  ``alpha_max``: degrees.  ``volume``: auto|disk|sphere;
+    ``lever``: auto|radius|split|overlap|contact (see README)."""
+
+    layout: str = "liggghts"
+    dim: int = 2
+    alpha_max: float = 90.0
+    case: str = "case"
+    volume: str = "auto"
+    lever: str = "auto"
+    above_mean: bool = False
+    mu: float = 0.5
+    pair_keywords: list | None = None
+    pair_columns: list | None = None
+    history_size: int = 3
+    ifc_csv: str | None = None
+    use_ifc_model: bool = False     # import ifc and run its model (slow, ~40 s) when no CSV
+    n_boot: int = 200
+    seed: int = 0
+    write_parquet: bool = True
+
+    def resolved(self) -> "Options":
+        o = Options(**asdict(self))
+        if o.layout not in readers.LAYOUTS:
+            raise ValueError(f"unknown layout {o.layout!r}; choose one of {readers.LAYOUTS}")
+        if o.layout == "fcf":
+            o.dim = 3
+        if o.dim not in (2, 3):
+            raise ValueError(f"--dim must be 2 or 3, got {o.dim}")
+        if o.volume == "auto":
+            o.volume = "sphere" if (o.layout == "fcf" or o.dim == 3) else "disk"
+        if not (0.0 < o.alpha_max <= 180.0):
+            raise ValueError(f"--alpha-max must be in (0, 180] degrees, got {o.alpha_max}")
+        return o
+
+
+# ------------------------------------------------------------------------ atoms ----
+@dataclass
+class Atoms:
+    """Particles of one snapshot: ``ids`` (n,) int64, ``pos`` (n, 3), ``radius`` (n,)."""
+
+    ids: np.ndarray
+    pos: np.ndarray
+    radius: np.ndarray
+    snap: Snapshot
+    _lookup: np.ndarray | None = None
+    _order: np.ndarray | None = None
+
+    def index_of(self, ids: np.ndarray) -> np.ndarray:
+        """Indices of ``ids`` (m,), -1 where an id is absent."""
+        ids = np.asarray(ids, np.int64)
+        if self._lookup is not None:
+            out = np.full(len(ids), -1, np.int64)
+            ok = (ids >= 0) & (ids < len(self._lookup))
+            out[ok] = self._lookup[ids[ok]]
+            return out
+        k = np.searchsorted(self.ids[self._order], ids)
+        k = np.clip(k, 0, len(self.ids) - 1)
+        idx = self._order[k]
+        return np.where(self.ids[idx] == ids, idx, -1)
+
+
+def atoms_from_snapshot(snap: Snapshot) -> Atoms:
+    cols = snap.columns
+    if snap.data.shape[1] != len(cols):
+        raise DumpFormatError(f"{snap.where()}: {snap.data.shape[1]} columns but header names {len(cols)}")
+    if "id" not in cols:
+        raise DumpFormatError(f"{snap.where()}: particle dump has no 'id' column")
+    ids_f = snap.col("id")
+    ids = ids_f.astype(np.int64)
+    bad = np.nonzero(ids != ids_f)[0]
+    if len(bad):
+        raise DumpFormatError(f"{snap.where(bad[0])}: non-integer particle id {ids_f[bad[0]]}")
+    pos = np.zeros((len(ids), 3))
+    L, lo = snap.box.lengths, snap.box.lo
+    for k, ax in enumerate("xyz"):
+        if ax in cols:
+            pos[:, k] = snap.col(ax)
+        elif ax + "u" in cols:
+            pos[:, k] = snap.col(ax + "u")
+        elif ax + "s" in cols:
+            pos[:, k] = lo[k] + snap.col(ax + "s") * L[k]
+        elif ax != "z":
+            raise DumpFormatError(f"{snap.where()}: particle dump has no '{ax}' column")
+    if "radius" in cols:
+        rad = snap.col("radius").copy()
+    elif "diameter" in cols:
+        rad = 0.5 * snap.col("diameter")
+    else:
+        raise DumpFormatError(f"{snap.where()}: particle dump has no 'radius' column")
+    bad = np.nonzero(~(rad > 0))[0]
+    if len(bad):
+        raise DumpFormatError(f"{snap.where(bad[0])}: particle id {ids[bad[0]]} has radius {rad[bad[0]]}")
+    uniq, first, cnt = np.unique(ids, return_index=True, return_counts=True)
+    if (cnt > 1).any():
+        dup = uniq[cnt > 1][0]
+        raise DumpFormatError(f"{snap.where(np.nonzero(ids == dup)[0][1])}: duplicate particle id {dup}")
+    a = Atoms(ids, pos, rad, snap)
+    if len(ids) and ids.min() >= 0 and ids.max() <= 10 * len(ids) + 1000:
+        lut = np.full(ids.max() + 1, -1, np.int64)
+        lut[ids] = np.arange(len(ids))
+        a._lookup = lut
+    else:
+        a._order = np.argsort(ids)
+    return a
+
+
+# ---------------------------------------------------------------------- contacts ----
+@dataclass
+class Contacts:
+    """Contacts of one snapshot, normalised.  Arrays (m,) / (m, 3)."""
+
+    i: np.ndarray           # particle index of i
+    j: np.ndarray
+    force: np.ndarray       # total force on i
+    branch: np.ndarray      # x_j - x_i (minimum image), i -> j
+    lever_i: np.ndarray     # contact point - x_i
+    lever_j: np.ndarray     # contact point - x_j
+
+
+def contacts_from_snapshot(snap: Snapshot, atoms: Atoms, opts: Options, columns: list[str]) -> Contacts:
+    d = snap.data
+    if d.shape[1] != len(columns):
+        raise DumpFormatError(f"{snap.where()}: pair dump has {d.shape[1]} columns but the declared "
+                              f"layout ({opts.layout}) gives {len(columns)}: {columns}")
+    c = {name: d[:, k] for k, name in enumerate(columns)}
+    for need in ("id_i", "id_j"):
+        if need not in c:
+            raise DumpFormatError(f"{snap.where()}: pair layout has no {need!r} column "
+                                  f"(LIGGGHTS needs the 'id' keyword)")
+    ii = atoms.index_of(c["id_i"].astype(np.int64))
+    jj = atoms.index_of(c["id_j"].astype(np.int64))
+    miss = np.nonzero((ii < 0) | (jj < 0))[0]
+    if len(miss):
+        r = miss[0]
+        pid = int(c["id_i"][r]) if ii[r] < 0 else int(c["id_j"][r])
+        raise DumpFormatError(f"{snap.where(r)}: particle id {pid} is missing from the particle "
+                              f"file {atoms.snap.where()}")
+    self_pair = np.nonzero(ii == jj)[0]
+    if len(self_pair):
+        raise DumpFormatError(f"{snap.where(self_pair[0])}: contact of particle {int(c['id_i'][self_pair[0]])} with itself")
+
+    def vec(prefix_x, prefix_y, prefix_z):
+        return np.stack([c[prefix_x], c[prefix_y], c.get(prefix_z, np.zeros(len(d)))], axis=1)
+
+    if "fx" in c:
+        force = vec("fx", "fy", "fz")
+    elif "fnx" in c:
+        force = vec("fnx", "fny", "fnz")
+        if "ftx" in c:
+            force = force + vec("ftx", "fty", "ftz")
+    else:
+        raise DumpFormatError(f"{snap.where()}: pair layout carries no force columns")
+
+    box = snap.box if snap.box is not None else atoms.snap.box
+    Ri, Rj = atoms.radius[ii], atoms.radius[jj]
+    if "xi" in c:
+        xi, xj = vec("xi", "yi", "zi"), vec("xj", "yj", "zj")
+    else:
+        xi, xj = atoms.pos[ii], atoms.pos[jj]
+    if "dx" in c:
+        branch = -vec("dx", "dy", "dz")                 # LAMMPS: (dx,dy,dz) = x_i - x_j
+    elif opts.layout == "fcf":
+        branch = geometry.fcf_periodic_adjust(xi, xj, Ri, Rj, box) - xi
+    else:
+        branch = geometry.minimum_image(xj - xi, box)
+    if opts.dim == 2:
+        force = force.copy(); force[:, 2] = 0.0
+        branch = branch.copy(); branch[:, 2] = 0.0
+    dist = np.linalg.norm(branch, axis=1)
+    bad = np.nonzero(~(dist > 0))[0]
+    if len(bad):
+        raise DumpFormatError(f"{snap.where(bad[0])}: coincident centres for contact "
+                              f"{int(c['id_i'][bad[0]])}-{int(c['id_j'][bad[0]])}")
+    n = branch / dist[:, None]
+    lever = opts.lever
+    if lever == "auto":
+        lever = "overlap" if opts.layout == "fcf" else ("contact" if "cpx" in c else "radius")
+    if lever == "radius":
+        li, lj = Ri[:, None] * n, -Rj[:, None] * n
+    elif lever == "split":
+        w = (Ri / (Ri + Rj))[:, None]
+        li, lj = w * branch, -(1 - w) * branch
+    elif lever == "overlap":
+        delta = c["delta"] if "delta" in c else (Ri + Rj - dist)
+        li = (Ri - delta / 2)[:, None] * n
+        lj = -(Rj - delta / 2)[:, None] * n
+    elif lever == "contact":
+        if "cpx" not in c:
+            raise DumpFormatError(f"{snap.where()}: --lever contact needs the contactPoint keyword")
+        cp = vec("cpx", "cpy", "cpz")
+        li = geometry.minimum_image(cp - xi, box)
+        lj = geometry.minimum_image(cp - xj, box)
+        if opts.dim == 2:
+            li[:, 2] = 0.0; lj[:, 2] = 0.0
+    else:
+        raise ValueError(f"unknown lever convention {lever!r}")
+    return Contacts(ii, jj, force, branch, li, lj)
+
+
+# --------------------------------------------------------------------- snapshot ----
+@dataclass
+class SnapshotResult:
+    particles: pd.DataFrame
+    contacts: pd.DataFrame
+    A: np.ndarray
+    delta: np.ndarray
+    alpha: np.ndarray
+    beta: np.ndarray
+    n_rattlers: int
+    chains: chains.Chains
+    asym: np.ndarray
+    axis_shift: np.ndarray
+
+
+def analyse_snapshot(atoms: Atoms, con: Contacts, opts: Options, timestep: int) -> SnapshotResult:
+    npart = len(atoms.ids)
+    dim = opts.dim
+    vol = stress.volume(atoms.radius, opts.volume)
+    sig = stress.accumulate_stress(npart, con.i, con.j, con.force[:, :dim], con.lever_i[:, :dim],
+                                   con.lever_j[:, :dim], vol, dim)
+    loaded = np.linalg.norm(con.force, axis=1) > 0
+    n_contacts = (np.bincount(con.i[loaded], minlength=npart)
+                  + np.bincount(con.j[loaded], minlength=npart))
+    zero_stress = ~np.any(sig != 0, axis=(1, 2))
+    rattler = (n_contacts < 2) | zero_stress
+    if opts.layout == "fcf":
+        pr = stress.principal_general(sig)
+        eligible = pr.has_minor                       # the tool's only requirement
+        with_axes = pr.has_minor
+    else:
+        pr = stress.principal_symmetric(sig)
+        eligible = pr.has_minor & ~rattler
+        with_axes = ~rattler
+    A = pr.anisotropy
+    A_valid = np.where(~rattler, A, np.nan)
+    axis = pr.minor_axis
+    nrm = np.linalg.norm(con.branch, axis=1)
+    normal = con.branch / nrm[:, None]
+    if dim == 2:
+        b_i, b_j, dlt, alp = angles.contact_angles_2d(normal, axis[con.i], axis[con.j])
+    else:
+        b_i, b_j, dlt, alp = angles.contact_angles_3d(normal, axis[con.i], axis[con.j])
+    both = with_axes[con.i] & with_axes[con.j]
+    b_i[~with_axes[con.i]] = np.nan          # beta of a particle needs only its own axis
+    b_j[~with_axes[con.j]] = np.nan
+    for arr in (dlt, alp):
+        arr[~both] = np.nan
+    q = chains.qualifying_contacts(con.i, con.j, alp, eligible, opts.alpha_max, pr.sigma2,
+                                   opts.above_mean)
+    ch = chains.find_chains(npart, con.i, con.j, q, atoms.ids)
+    fn = -np.einsum("ij,ij->i", con.force, normal)
+    ft = np.linalg.norm(con.force + fn[:, None] * normal, axis=1)
+    part = pd.DataFrame({
+        "snapshot": np.full(npart, timestep, np.int64), "id": atoms.ids,
+        "x": atoms.pos[:, 0], "y": atoms.pos[:, 1], "z": atoms.pos[:, 2], "radius": atoms.radius,
+        "n_contacts": n_contacts.astype(np.int32), "sigma1": pr.sigma1, "sigma2": pr.sigma2,
+        "A": A, "minor_x": axis[:, 0], "minor_y": axis[:, 1], "minor_z": axis[:, 2],
+        "minor_stress": pr.sigma2, "chain_id": ch.chain_id, "rattler": rattler, "asym": pr.asym})
+    cont = pd.DataFrame({
+        "snapshot": np.full(len(con.i), timestep, np.int64), "i": atoms.ids[con.i],
+        "j": atoms.ids[con.j], "fn": fn, "ft": ft, "beta_i": b_i, "beta_j": b_j,
+        "delta": dlt, "alpha": alp, "in_chain": q & (ch.chain_id[con.i] >= 0)})
+    ok = both & ~rattler[con.i] & ~rattler[con.j]
+    beta_abs = np.abs(np.concatenate([b_i[~rattler[con.i]], b_j[~rattler[con.j]]]))
+    shift = np.full(npart, np.nan)
+    if opts.layout != "fcf":
+        sel = ~rattler
+        if sel.any():
+            shift[sel] = stress.axis_shift_from_symmetrising(sig[sel])
+    else:
+        sel = pr.has_minor
+        if sel.any():
+            sym = stress.principal_symmetric(sig[sel])
+            shift[sel] = 1.0 - np.abs(np.einsum("ij,ij->i", pr.minor_axis[sel], sym.minor_axis))
+    return SnapshotResult(part, cont, A_valid[~rattler], dlt[ok], alp[ok], beta_abs,
+                          int(rattler.sum()), ch, pr.asym[~rattler], shift[np.isfinite(shift)])
+
+
+# ----------------------------------------------------------------------- driver ----
+def _layout_from_meta(pairs: Sequence[str], opts: Options) -> Options:
+    meta = readers.read_meta(pairs[0]) if pairs else {}
+    o = Options(**asdict(opts))
+    if o.pair_keywords is None and meta.get("pair_keywords"):
+        o.pair_keywords = list(meta["pair_keywords"])
+    if o.pair_columns is None and meta.get("pair_columns"):
+        o.pair_columns = list(meta["pair_columns"])
+    return o
+
+
+def _pair_snapshots(pairs, atoms_paths, opts, columns):
+    trust = opts.layout != "fcf"
+    pit = readers.open_dumps(pairs, trust_count=trust, n_columns=len(columns))
+    ait = readers.open_dumps(atoms_paths, trust_count=trust)
+    while True:
+        ps = next(pit, None)
+        as_ = next(ait, None)
+        if ps is None and as_ is None:
+            return
+        if ps is None or as_ is None:
+            have = as_ if ps is None else ps
+            raise DumpFormatError(f"{have.where()}: no matching {'pair' if ps is None else 'particle'} "
+                                  f"snapshot (the pair and particle files hold different numbers of snapshots)")
+        if opts.layout != "fcf" and ps.timestep != as_.timestep:
+            raise DumpFormatError(f"{ps.where()}: timestep {ps.timestep} does not match particle "
+                                  f"snapshot {as_.where()} (timestep {as_.timestep})")
+        yield ps, as_
+
+
+def analyse(pairs: Sequence[str], atoms_paths: Sequence[str], out_dir: str | os.PathLike,
+            opts: Options) -> dict:
+    """Run the analysis; returns the summary dict (also written to out_dir/summary.json)."""
+    t0 = time.perf_counter()
+    opts = _layout_from_meta(pairs, opts).resolved()
+    meta = readers.read_meta(pairs[0]) if pairs else {}
+    columns = readers.pair_columns(opts.layout, opts.pair_keywords, opts.pair_columns, opts.history_size)
+    for p in list(pairs) + list(atoms_paths):
+        if not Path(p).is_file():
+            raise FileNotFoundError(f"{p}: no such file")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    tmp = {k: out / f".{k}.tmp" for k in ("particles.parquet", "contacts.parquet", "cdfs.csv", "summary.json")}
+    pooled = {q: cdfs.PooledCDF(q) for q in cdfs.QUANTITIES}
+    writers: dict[str, pq.ParquetWriter] = {}
+    tot = dict(snapshots=0, contacts=0, contacts_with_angles=0, particles=0, rattlers=0, chains=0,
+               chain_members=0)
+    sizes_all, asym_all, shift_all, per_snap = [], [], [], []
+    t_parse = t_compute = t_write = 0.0
+    try:
+        it = _pair_snapshots(pairs, atoms_paths, opts, columns)
+        while True:
+            ta = time.perf_counter()
+            nxt = next(it, None)
+            if nxt is None:
+                break
+            ps, as_ = nxt
+            tb = time.perf_counter()
+            atoms = atoms_from_snapshot(as_)
+            con = contacts_from_snapshot(ps, atoms, opts, columns)
+            res = analyse_snapshot(atoms, con, opts, ps.timestep)
+            tc = time.perf_counter()
+            for q, vals in (("A", res.A), ("delta", res.delta), ("alpha", res.alpha), ("beta", res.beta)):
+                pooled[q].add(vals)
+            if opts.write_parquet:
+                for name, df in (("particles.parquet", res.particles), ("contacts.parquet", res.contacts)):
+                    tbl = pa.Table.from_pandas(df, preserve_index=False)
+                    if name not in writers:
+                        writers[name] = pq.ParquetWriter(tmp[name], tbl.schema, compression="lz4",
+                                                         use_dictionary=False)
+                    writers[name].write_table(tbl)
+            td = time.perf_counter()
+            t_parse += tb - ta
+            t_compute += tc - tb
+            t_write += td - tc
+            tot["snapshots"] += 1
+            tot["contacts"] += len(res.contacts)
+            tot["contacts_with_angles"] += len(res.alpha)
+            tot["particles"] += len(res.particles)
+            tot["rattlers"] += res.n_rattlers
+            tot["chains"] += res.chains.count
+            tot["chain_members"] += res.chains.n_members
+            sizes_all.append(res.chains.sizes)
+            asym_all.append(res.asym[np.isfinite(res.asym)])
+            shift_all.append(res.axis_shift)
+            per_snap.append({"snapshot": ps.timestep, "pairs_file": ps.path, "atoms_file": as_.path,
+                             "contacts": len(res.contacts), "particles": len(res.particles),
+                             "rattlers": res.n_rattlers, "chains": res.chains.count,
+                             "chain_members": res.chains.n_members})
+        if tot["snapshots"] == 0:
+            raise DumpFormatError(f"{pairs[0] if pairs else '?'}: no snapshots found")
+        for w in writers.values():
+            w.close()
+        writers.clear()
+        summary = _summarise(pooled, tot, sizes_all, asym_all, shift_all, per_snap, opts, meta)
+        tables = [pooled[q].table(opts.case, opts.n_boot, opts.seed) for q in cdfs.QUANTITIES]
+        for q in ("delta", "alpha", "beta"):
+            e = cdfs.FINE_EDGES[q][:: cdfs.OUTPUT_STRIDE[q]]
+            f = cdfs.uniform_beta_cdf(q, e)
+            tables.append(pd.DataFrame({"case": "uniform_beta", "quantity": q, "x": e, "cdf": f,
+                                        "lo": f, "hi": f}))
+        pd.concat(tables, ignore_index=True).to_csv(tmp["cdfs.csv"], index=False)
+        summary["seconds"] = {"parse": t_parse, "compute": t_compute, "write": t_write,
+                              "total": time.perf_counter() - t0}
+        tmp["summary.json"].write_text(json.dumps(summary, indent=2, default=_json_default))
+        if not opts.write_parquet:
+            for name in ("particles.parquet", "contacts.parquet"):
+                tmp.pop(name)
+        for name, p in tmp.items():
+            os.replace(p, out / name)
+        return summary
+    finally:
+        for w in writers.values():
+            w.close()
+        for p in tmp.values():
+            if p.exists():
+                p.unlink()
+
+
+def _json_default(o):
+    if isinstance(o, (np.integer,)):
+        return int(o)
+    if isinstance(o, (np.floating,)):
+        return None if not np.isfinite(o) else float(o)
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(type(o))
+
+
+def _nan_to_none(x):
+    return None if x is None or (isinstance(x, float) and not math.isfinite(x)) else x
+
+
+def _summarise(pooled, tot, sizes_all, asym_all, shift_all, per_snap, opts, meta) -> dict:
+    ifc_df = None
+    ifc_note = None
+    if opts.ifc_csv or opts.use_ifc_model:
+        try:
+            ifc_df = cdfs.load_ifc(opts.ifc_csv)
+        except Exception as e:  # a broken optional model table must not hide the analysis
+            ifc_note = f"IFC curves unavailable: {e}"
+    if ifc_df is None and ifc_note is None:
+        ifc_note = ("IFC curves unavailable (give --ifc CSV, or --ifc-model to run the ifc package)")
+    sizes = np.concatenate(sizes_all) if sizes_all else np.zeros(0, int)
+    asym = np.concatenate(asym_all) if asym_all else np.zeros(0)
+    shift = np.concatenate(shift_all) if shift_all else np.zeros(0)
+    mu = float(meta.get("mu", opts.mu))
+    q_out = {}
+    for q, pc in pooled.items():
+        d = {"n": pc.n,
+             "ks_ifc_both": _nan_to_none(pc.ks(cdfs.ifc_cdf(ifc_df, q, "both"))),
+             "ks_uniform_beta": _nan_to_none(pc.ks(None if q == "A" else
+                                                   (lambda x, q=q: cdfs.uniform_beta_cdf(q, x))))}
+        if q == "alpha":
+            bs = pc.bootstrap(opts.n_boot, opts.seed)
+            a50 = [pc.quantile(0.5, f) for f in bs]
+            d.update({"alpha50_deg": _nan_to_none(pc.quantile(0.5)),
+                      "alpha50_ci95_deg": [_nan_to_none(float(np.nanpercentile(a50, 2.5))),
+                                           _nan_to_none(float(np.nanpercentile(a50, 97.5)))]
+                      if pc.n else [None, None],
+                      "alpha_peak_deg": _nan_to_none(pc.peak(1.0)),
+                      "atan_mu_deg": math.degrees(math.atan(mu)), "mu": mu})
+        if q == "delta":
+            d["delta50_deg"] = _nan_to_none(pc.quantile(0.5))
+        q_out[q] = d
+    n_part = max(tot["particles"], 1)
+    u, c = np.unique(sizes, return_counts=True)
+    return {
+        "case": opts.case, "layout": opts.layout, "dim": opts.dim, "alpha_max_deg": opts.alpha_max,
+        "conventions": {"volume": opts.volume, "lever": opts.lever,
+                        "principal": "general eigen-solution of unsymmetrised 3x3 (FCF)"
+                        if opts.layout == "fcf" else "symmetric part",
+                        "angles": "degrees", "stress_sign": "tension positive",
+                        "above_mean_filter": opts.above_mean},
+        "counts": {**tot, "fraction_in_chains": tot["chain_members"] / n_part},
+        "chain_length_distribution": {str(int(k)): int(v) for k, v in zip(u, c)},
+        "asymmetry": {"antisym_ratio_median": _nan_to_none(float(np.median(asym))) if len(asym) else None,
+                      "antisym_ratio_p90": _nan_to_none(float(np.percentile(asym, 90))) if len(asym) else None,
+                      "antisym_ratio_max": _nan_to_none(float(asym.max())) if len(asym) else None,
+                      "minor_axis_shift_from_symmetrising_median": float(np.median(shift)) if len(shift) else None,
+                      "minor_axis_shift_from_symmetrising_max": float(shift.max()) if len(shift) else None,
+                      "note": "shift = 1-|cos| between minor axes of the unsymmetrised tensor "
+                              "(general eigen-solution) and of its symmetric part"},
+        "quantities": q_out,
+        "ifc": ifc_note or ("from " + (opts.ifc_csv or "ifc.distributions()")),
+        "per_snapshot": per_snap,
+    }

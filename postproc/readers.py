@@ -1,0 +1,299 @@
+"""Streamed readers for LAMMPS / LIGGGHTS text dumps (``dump custom`` and ``dump local``).
+
+One snapshot at a time is held in memory: the file is memory-mapped, the end of each
+snapshot is found with a C-level search for the next ``ITEM: TIMESTEP`` and the block is
+parsed by pandas' C parser.  Every malformed input raises :class:`DumpFormatError`
+naming the file, the snapshot (index and timestep) and the 1-based line number.
+
+Pair layouts (per-contact rows), normalised to the column names used in ``pairs.py``:
+
+* ``lammps``  -- the project contract: ``id_i id_j dx dy dz fnx fny fnz ftx fty ftz``,
+  ``(dx,dy,dz) = x_i - x_j`` (LAMMPS ``compute pair/local dx dy dz``), ``fn``/``ft`` the
+  normal / tangential force on atom i.
+* ``liggghts`` -- ``compute pair/gran/local <keywords>``; columns follow the engine's fixed
+  internal order (:data:`LIGGGHTS_KEYWORD_ORDER`), not the order the keywords were typed.
+* ``fcf`` -- the Force Chain Finder input: LIGGGHTS keywords ``pos id force delta``
+  (13 columns ``p1x p1y p1z p2x p2y p2z id1 id2 periodic f12x f12y f12z overlap``).
+"""
+from __future__ import annotations
+
+import io
+import json
+import mmap
+import os
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterator, Sequence
+
+import numpy as np
+import pandas as pd
+
+from .geometry import Box, box_from_header
+
+
+class DumpFormatError(ValueError):
+    """Malformed dump; the message names file, snapshot and line."""
+
+
+def _where(path, snap_index=None, timestep=None, line=None) -> str:
+    s = f"{path}"
+    if snap_index is not None:
+        s += f", snapshot {snap_index}"
+        if timestep is not None:
+            s += f" (timestep {timestep})"
+    if line is not None:
+        s += f", line {line}"
+    return s
+
+
+# --------------------------------------------------------------------------------------
+# LIGGGHTS compute pair/gran/local: fixed internal column order (LIGGGHTS 3.x source,
+# ComputePairGranLocal::post_force_pp): pos vel id force force_normal force_tangential
+# torque torque_normal torque_tangential history contactArea delta heatFlux contactPoint ms_id
+LIGGGHTS_KEYWORD_ORDER: list[tuple[str, list[str] | int]] = [
+    ("pos", ["xi", "yi", "zi", "xj", "yj", "zj"]),
+    ("vel", ["vxi", "vyi", "vzi", "vxj", "vyj", "vzj"]),
+    ("id", ["id_i", "id_j", "periodic"]),
+    ("force", ["fx", "fy", "fz"]),
+    ("force_normal", ["fnx", "fny", "fnz"]),
+    ("force_tangential", ["ftx", "fty", "ftz"]),
+    ("torque", ["tqx", "tqy", "tqz"]),
+    ("torque_normal", ["tqnx", "tqny", "tqnz"]),
+    ("torque_tangential", ["tqtx", "tqty", "tqtz"]),
+    ("history", -1),  # size depends on the pair style (3 for hooke + tangential history)
+    ("contactArea", ["area"]),
+    ("delta", ["delta"]),
+    ("heatFlux", ["heatflux"]),
+    ("contactPoint", ["cpx", "cpy", "cpz"]),
+    ("ms_id", ["msid_i", "msid_j"]),
+]
+LIGGGHTS_DEFAULT_KEYWORDS = ["pos", "vel", "id", "force", "torque", "history", "contactArea"]
+LAMMPS_PAIR_COLUMNS = ["id_i", "id_j", "dx", "dy", "dz", "fnx", "fny", "fnz", "ftx", "fty", "ftz"]
+FCF_KEYWORDS = ["pos", "id", "force", "delta"]
+LAYOUTS = ("liggghts", "lammps", "fcf")
+
+
+def liggghts_pair_columns(keywords: Sequence[str] | None, history_size: int = 3) -> list[str]:
+    """Column names of a ``compute pair/gran/local`` dump for the declared keywords.
+
+    ``keywords`` empty/None means the engine default set.  Raises ``ValueError`` for an
+    unknown keyword.  ``history_size``: number of contact-history values of the pair style.
+    """
+    kws = list(keywords) if keywords else list(LIGGGHTS_DEFAULT_KEYWORDS)
+    known = {k for k, _ in LIGGGHTS_KEYWORD_ORDER}
+    bad = [k for k in kws if k not in known]
+    if bad:
+        raise ValueError(f"unknown compute pair/gran/local keyword(s) {bad}; known: {sorted(known)}")
+    cols: list[str] = []
+    for k, names in LIGGGHTS_KEYWORD_ORDER:
+        if k in kws:
+            if names == -1:
+                cols += [f"hist{m}" for m in range(history_size)]
+            else:
+                cols += list(names)
+    return cols
+
+
+def pair_columns(layout: str, keywords=None, columns=None, history_size: int = 3) -> list[str]:
+    """Normalised pair-dump column names for a layout (see module docstring)."""
+    if layout == "lammps":
+        cols = list(columns) if columns else list(LAMMPS_PAIR_COLUMNS)
+        missing = [c for c in ("id_i", "id_j") if c not in cols]
+        if missing:
+            raise ValueError(f"lammps pair_columns lacks {missing}")
+        return cols
+    if layout == "liggghts":
+        return liggghts_pair_columns(keywords, history_size)
+    if layout == "fcf":
+        return liggghts_pair_columns(FCF_KEYWORDS)
+    raise ValueError(f"unknown layout {layout!r}; choose one of {LAYOUTS}")
+
+
+def read_meta(dump_path: str | os.PathLike) -> dict:
+    """``meta.json`` next to a dump (``{}`` when absent).  Keys used here:
+    ``pair_keywords`` (LIGGGHTS), ``pair_columns`` (LAMMPS), ``dimension``, ``mu``."""
+    p = Path(dump_path).resolve().parent / "meta.json"
+    if not p.exists():
+        return {}
+    try:
+        meta = json.loads(p.read_text())
+    except json.JSONDecodeError as e:
+        raise DumpFormatError(f"{p}: invalid JSON ({e})") from e
+    for key in ("pair_keywords", "pair_columns"):
+        if isinstance(meta.get(key), str):  # DECK_META may deliver the JSON list as a string
+            try:
+                meta[key] = json.loads(meta[key])
+            except json.JSONDecodeError as e:
+                raise DumpFormatError(f"{p}: key {key!r} is not a JSON list ({e})") from e
+    return meta
+
+
+# --------------------------------------------------------------------------------------
+@dataclass
+class Snapshot:
+    """One dump snapshot.  ``data``: (n_rows, n_cols) float64; ``columns``: names from the
+    ``ITEM: ATOMS``/``ITEM: ENTRIES`` header; ``first_line``: 1-based line of row 0."""
+
+    path: str
+    index: int
+    timestep: int
+    box: Box
+    columns: list[str]
+    data: np.ndarray
+    first_line: int
+
+    def where(self, row: int | None = None) -> str:
+        return _where(self.path, self.index, self.timestep,
+                      None if row is None else self.first_line + int(row))
+
+    def col(self, name: str) -> np.ndarray:
+        return self.data[:, self.columns.index(name)]
+
+
+def _first_token(line: bytes) -> bytes:
+    t = line.split()
+    return t[0] if t else b""
+
+
+def iter_snapshots(path: str | os.PathLike, trust_count: bool = True,
+                   n_columns: int | None = None) -> Iterator[Snapshot]:
+    """Yield the snapshots of a LAMMPS-style text dump, one at a time.
+
+    ``trust_count``: the ``NUMBER OF ATOMS/ENTRIES`` value must equal the number of data
+    lines (truncation check).  With ``False`` (Force Chain Finder convention) the count is
+    ignored and the block runs to the next ``ITEM: TIMESTEP``.
+    ``n_columns``: expected number of data columns (e.g. from declared pair keywords);
+    default: the number of names in the ``ITEM: ATOMS/ENTRIES`` header.
+    """
+    path = str(path)
+    size = os.path.getsize(path)
+    if size == 0:
+        raise DumpFormatError(f"{path}: empty file")
+    with open(path, "rb") as fh, mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm:
+        pos, line_no, index = 0, 1, 0
+        n = len(mm)
+
+        def readline():
+            nonlocal pos, line_no
+            if pos >= n:
+                return None
+            e = mm.find(b"\n", pos)
+            e = n if e < 0 else e
+            s = mm[pos:e]
+            pos = e + 1
+            line_no += 1
+            return s
+
+        while True:
+            # skip blank lines between snapshots / at the end
+            while pos < n:
+                e = mm.find(b"\n", pos)
+                e = n if e < 0 else e
+                if mm[pos:e].strip():
+                    break
+                pos = e + 1
+                line_no += 1
+            if pos >= n:
+                break
+            hdr_line = line_no
+            l1 = readline()
+            if not l1.startswith(b"ITEM: TIMESTEP"):
+                raise DumpFormatError(f"{_where(path, index, None, hdr_line)}: expected "
+                                      f"'ITEM: TIMESTEP', found {l1[:60]!r}")
+            try:
+                timestep = int(float(_first_token(readline() or b"")))
+            except ValueError:
+                raise DumpFormatError(f"{_where(path, index, None, line_no - 1)}: bad timestep") from None
+            l3 = readline() or b""
+            if not l3.startswith(b"ITEM: NUMBER OF"):
+                raise DumpFormatError(f"{_where(path, index, timestep, line_no - 1)}: expected "
+                                      f"'ITEM: NUMBER OF ...', found {l3[:60]!r}")
+            try:
+                count = int(float(_first_token(readline() or b"")))
+            except ValueError:
+                raise DumpFormatError(f"{_where(path, index, timestep, line_no - 1)}: bad count") from None
+            l5 = readline() or b""
+            if not l5.startswith(b"ITEM: BOX BOUNDS"):
+                raise DumpFormatError(f"{_where(path, index, timestep, line_no - 1)}: expected "
+                                      f"'ITEM: BOX BOUNDS', found {l5[:60]!r}")
+            flags = l5.decode().split()[3:]
+            tri = bool(flags) and flags[0] == "xy"
+            rows = []
+            for _ in range(3):
+                ln = line_no
+                toks = (readline() or b"").split()
+                try:
+                    rows.append([float(t) for t in toks[: 3 if tri else 2]])
+                    if len(rows[-1]) < (3 if tri else 2):
+                        raise ValueError
+                except ValueError:
+                    raise DumpFormatError(f"{_where(path, index, timestep, ln)}: bad box bounds "
+                                          f"line {b' '.join(toks)[:60]!r}") from None
+            box = box_from_header(flags, rows)
+            l9 = readline() or b""
+            if not (l9.startswith(b"ITEM: ATOMS") or l9.startswith(b"ITEM: ENTRIES")):
+                raise DumpFormatError(f"{_where(path, index, timestep, line_no - 1)}: expected "
+                                      f"'ITEM: ATOMS' or 'ITEM: ENTRIES', found {l9[:60]!r}")
+            columns = l9.decode().split()[2:]
+            first_line = line_no
+            nxt = mm.find(b"\nITEM: TIMESTEP", pos - 1)
+            end = n if nxt < 0 else nxt + 1
+            block = mm[pos:end] if end > pos else b""
+            body = block.rstrip()
+            n_lines = body.count(b"\n") + 1 if body else 0
+            if trust_count and n_lines != count:
+                last = first_line + n_lines
+                what = "truncated snapshot" if n_lines < count else "more data lines than declared"
+                raise DumpFormatError(f"{_where(path, index, timestep, last)}: {what}: header declares "
+                                      f"{count} rows, found {n_lines}")
+            ncol = n_columns if n_columns is not None else len(columns)
+            data = _parse_block(body, n_lines, ncol, path, index, timestep, first_line)
+            yield Snapshot(path, index, timestep, box, columns, data, first_line)
+            pos = end
+            line_no = first_line + block.count(b"\n")
+            index += 1
+
+
+def _scan_bad_line(body: bytes, ncol: int) -> tuple[int, str]:
+    """Slow path, only after a parse failure: (0-based row, reason) of the first bad line."""
+    for k, raw in enumerate(body.split(b"\n")):
+        toks = raw.split()
+        if len(toks) != ncol:
+            return k, f"expected {ncol} columns, found {len(toks)}"
+        for t in toks:
+            try:
+                v = float(t)
+            except ValueError:
+                return k, f"non-numeric value {t.decode(errors='replace')!r}"
+            if not np.isfinite(v):
+                return k, f"non-finite value {t.decode(errors='replace')!r}"
+    return -1, "unparseable block"
+
+
+def _parse_block(body: bytes, n_lines: int, ncol: int, path, index, timestep, first_line) -> np.ndarray:
+    if n_lines == 0:
+        return np.empty((0, ncol))
+    try:
+        with warnings.catch_warnings():
+            # more fields than names is a ParserWarning (data dropped): treat as an error
+            warnings.simplefilter("error", pd.errors.ParserWarning)
+            df = pd.read_csv(io.BytesIO(body), sep=r"\s+", header=None, engine="c",
+                             dtype=np.float64, names=range(ncol), index_col=False,
+                             na_filter=True)
+        data = df.to_numpy(dtype=np.float64, copy=False)
+        ok = data.shape == (n_lines, ncol) and np.isfinite(data).all()
+    except (ValueError, pd.errors.ParserError, pd.errors.ParserWarning):
+        ok = False
+    if not ok:
+        row, why = _scan_bad_line(body, ncol)
+        line = first_line + row if row >= 0 else None
+        raise DumpFormatError(f"{_where(path, index, timestep, line)}: {why}")
+    return data
+
+
+def open_dumps(paths: Sequence[str], trust_count: bool = True,
+               n_columns: int | None = None) -> Iterator[Snapshot]:
+    """Chain :func:`iter_snapshots` over several files (snapshot index runs per file)."""
+    for p in paths:
+        yield from iter_snapshots(p, trust_count=trust_count, n_columns=n_columns)

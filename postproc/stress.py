@@ -1,0 +1,148 @@
+"""Per-particle stress from contact forces, and its principal values / axes.
+
+sigma_p = (1 / v_p) * sum_c f_c (x) r_c          (component [a, b] = f_a r_b)
+
+* ``f_c``: total contact force on particle p (normal + tangential), force units;
+* ``r_c``: lever arm, contact point relative to the centre of p (length units);
+* ``v_p``: volume convention -- ``disk`` area pi R^2 (2D), ``sphere`` volume 4/3 pi R^3.
+  beta, delta, alpha and A do not depend on it (it only scales sigma).
+* Sign: tension positive, so compression gives negative eigenvalues; the *minor*
+  principal stress sigma2 is the lower (most compressive) eigenvalue, sigma1 the higher,
+  and A = (sigma1 - sigma2) / (sigma1 + sigma2).
+* Principal axes come from the symmetric part (sigma + sigma^T)/2 (default); the
+  antisymmetric norm |sigma - sigma^T| / (2 |sigma|) is reported per particle.  The
+  Force-Chain-Finder convention (``general=True``) instead uses the general eigen-solution
+  of the unsymmetrised 3x3 tensor and takes the most negative *real* eigenvalue as minor.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+FCF_IMAG_EPS = 1e-15      # the tool's threshold for a real eigenvalue
+FCF_MINOR_MAX = -1e-14    # the tool keeps a minor stress only below this
+
+
+def volume(radius: np.ndarray, convention: str) -> np.ndarray:
+    """Particle volume (n,) for ``convention`` in {'disk', 'sphere'}."""
+    r = np.asarray(radius, float)
+    if convention == "disk":
+        return np.pi * r**2
+    if convention == "sphere":
+        return 4.0 / 3.0 * np.pi * r**3
+    raise ValueError(f"unknown volume convention {convention!r}")
+
+
+def accumulate_stress(n_particles: int, idx_i: np.ndarray, idx_j: np.ndarray,
+                      force_i: np.ndarray, lever_i: np.ndarray, lever_j: np.ndarray,
+                      vol: np.ndarray, dim: int) -> np.ndarray:
+    """Sum f (x) r over contacts into per-particle tensors.
+
+    ``idx_i, idx_j``: (m,) particle indices; ``force_i``: (m, 3) force on i (on j it is
+    ``-force_i``); ``lever_i``/``lever_j``: (m, 3) contact point minus centre of i / j;
+    ``vol``: (n,) volumes.  Returns (n, dim, dim) stress (force / length^(dim-1)).
+    """
+    sig = np.empty((n_particles, dim, dim))
+    for a in range(dim):
+        for b in range(dim):
+            w_i = force_i[:, a] * lever_i[:, b]
+            w_j = -force_i[:, a] * lever_j[:, b]
+            sig[:, a, b] = (np.bincount(idx_i, w_i, n_particles)
+                            + np.bincount(idx_j, w_j, n_particles))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        sig /= vol[:, None, None]
+    return sig
+
+
+@dataclass
+class Principal:
+    """Principal stresses per particle.  ``sigma1``/``sigma2``: (n,) major/minor;
+    ``minor_axis``: (n, 3) unit vector (NaN when undefined); ``asym``: (n,)
+    antisymmetric-norm ratio; ``has_minor``: (n,) bool (compressive minor stress)."""
+
+    sigma1: np.ndarray
+    sigma2: np.ndarray
+    minor_axis: np.ndarray
+    asym: np.ndarray
+    has_minor: np.ndarray
+
+    @property
+    def anisotropy(self) -> np.ndarray:
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return (self.sigma1 - self.sigma2) / (self.sigma1 + self.sigma2)
+
+
+def antisymmetric_ratio(sig: np.ndarray) -> np.ndarray:
+    """|sigma - sigma^T| / (2 |sigma|) (Frobenius norms), (n,); NaN for zero tensors."""
+    num = np.linalg.norm(sig - np.swapaxes(sig, 1, 2), axis=(1, 2)) / 2
+    den = np.linalg.norm(sig, axis=(1, 2))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(den > 0, num / den, np.nan)
+
+
+def principal_symmetric(sig: np.ndarray) -> Principal:
+    """Principal values/axes of the symmetric part.  ``sig``: (n, 2, 2) or (n, 3, 3)."""
+    n, dim, _ = sig.shape
+    s = 0.5 * (sig + np.swapaxes(sig, 1, 2))
+    axis = np.full((n, 3), np.nan)
+    if dim == 2:
+        sxx, syy, sxy = s[:, 0, 0], s[:, 1, 1], s[:, 0, 1]
+        mean = 0.5 * (sxx + syy)
+        rad = np.hypot(0.5 * (sxx - syy), sxy)
+        s1, s2 = mean + rad, mean - rad
+        # major axis at gamma = atan2(2 sxy, sxx - syy)/2; minor axis perpendicular
+        gamma = 0.5 * np.arctan2(2 * sxy, sxx - syy) + 0.5 * np.pi
+        axis[:, 0], axis[:, 1], axis[:, 2] = np.cos(gamma), np.sin(gamma), 0.0
+    else:
+        w, v = np.linalg.eigh(s)
+        s1, s2 = w[:, -1], w[:, 0]
+        axis = v[:, :, 0].copy()
+    zero = ~np.any(sig != 0, axis=(1, 2))
+    axis[zero] = np.nan
+    return Principal(s1, s2, axis, antisymmetric_ratio(sig), (s2 < 0) & ~zero)
+
+
+def principal_general(sig: np.ndarray) -> Principal:
+    """Force Chain Finder convention: general eigen-solution of the unsymmetrised 3x3
+    tensor; minor = most negative real eigenvalue (kept if < -1e-14); sigma1 = the largest
+    real eigenvalue.  ``sig``: (n, 3, 3)."""
+    n = sig.shape[0]
+    w, v = np.linalg.eig(sig)
+    real = np.abs(w.imag) <= FCF_IMAG_EPS
+    wr = np.where(real, w.real, np.inf)
+    kmin = np.argmin(wr, axis=1)              # first index on ties, as the tool
+    s2 = wr[np.arange(n), kmin]
+    s1 = np.where(real, w.real, -np.inf).max(axis=1)
+    has = s2 < FCF_MINOR_MAX
+    axis = v[np.arange(n), :, kmin].real.copy()
+    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+    axis[~has] = np.nan
+    s2 = np.where(np.isfinite(s2), s2, np.nan)
+    s1 = np.where(np.isfinite(s1), s1, np.nan)
+    return Principal(s1, s2, axis, antisymmetric_ratio(sig), has)
+
+
+def axis_shift_from_symmetrising(sig: np.ndarray) -> np.ndarray:
+    """1 - |cos| between the minor axis of the unsymmetrised tensor (general eigen-solution)
+    and of its symmetric part, (n,); NaN where either is undefined.  ``sig``: (n, d, d)."""
+    d = sig.shape[1]
+    s = principal_symmetric(sig)
+    if d == 3:
+        g = principal_general(sig).minor_axis
+    else:  # closed form for 2x2: lower real eigenvalue and its right eigenvector
+        a, b, c, e = sig[:, 0, 0], sig[:, 0, 1], sig[:, 1, 0], sig[:, 1, 1]
+        disc = (0.5 * (a - e)) ** 2 + b * c
+        with np.errstate(invalid="ignore"):
+            lam = 0.5 * (a + e) - np.sqrt(disc)           # NaN when complex
+        v1 = np.stack([b, lam - a], axis=1)
+        v2 = np.stack([lam - e, c], axis=1)
+        n1, n2 = np.linalg.norm(v1, axis=1), np.linalg.norm(v2, axis=1)
+        v = np.where((n1 >= n2)[:, None], v1, v2)
+        nv = np.maximum(n1, n2)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            v = v / nv[:, None]
+        diag = (nv == 0) & np.isfinite(lam)                # already diagonal: axis along lower entry
+        v[diag] = np.where((a[diag] <= e[diag])[:, None], [1.0, 0.0], [0.0, 1.0])
+        g = np.c_[v, np.zeros(len(v))]
+    return 1.0 - np.abs(np.einsum("ij,ij->i", g, s.minor_axis))

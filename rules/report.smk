@@ -1,0 +1,29 @@
+# The report: every figure, and each number the paper states next to the reproduced one.
+
+
+rule report:
+    """results/report.md: figures (IFC Figs. 2-3, Fig. 4) and the table paper-vs-reproduced with 95 % bands."""
+    input:
+        ifc_summary=rules.ifc.output.summary,
+        ifc_distributions=rules.ifc.output.distributions,
+        fig2=rules.ifc.output.fig2,
+        fig3=rules.ifc.output.fig3,
+        fig4=rules.compare.output.fig4,
+        table=rules.compare.output.table,
+        particles=all_analyses("particles.parquet"),
+        contacts=all_analyses("contacts.parquet"),
+        sims=all_sims(),
+    output:
+        report=f"{R}/report.md",
+    params:
+        results=lambda wc, output: os.path.dirname(output.report),
+        preset=PRESET,
+        settings=wl.report_settings(C),
+    log:
+        f"{R}/logs/report.log",
+    benchmark:
+        f"{R}/benchmarks/report.tsv"
+    conda:
+        SOFTWARE
+    script:
+        "scripts/report.py"

@@ -1,0 +1,330 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+title: Configuration of the Gupta-Ness-Haeri reproduction (one resolved preset)
+description: >
+  One preset of config.yaml after merging it onto `paper`.  Units: d_p = 1 (reference diameter),
+  m = 1 (mass of a d_p sphere of density rho = 6/pi), g = 1; times in sqrt(d_p/g); angles in degrees.
+  Every default is the paper's value.  Keys under physics, scenes.* and cases.*.vars are deck
+  variables: they reach the LAMMPS/LIGGGHTS decks unchanged as `-var NAME VALUE`.
+type: object
+additionalProperties: false
+properties:
+  results_dir:
+    type: string
+    description: "Folder (relative to the working directory) that receives every output of this preset [path]."
+    default: results
+    minLength: 1
+    pattern: "^[A-Za-z0-9_./-]+$"
+  engines:
+    type: array
+    description: "DEM engines to run, each case on each engine [-]. Known: liggghts (quasi-2D monolayer), lammps (true 2D)."
+    default: [liggghts, lammps]
+    minItems: 1
+    uniqueItems: true
+    items:
+      type: string
+      enum: [liggghts, lammps]
+  seeds:
+    type: array
+    description: "Random seeds of the particle insertion, one simulation per seed [-]; 1 <= seed <= 900000000 (LAMMPS/LIGGGHTS seeds are positive ints; LIGGGHTS wants primes > 10000, the decks map the seed)."
+    default: [1]
+    minItems: 1
+    uniqueItems: true
+    items: {type: integer, minimum: 1, maximum: 900000000}
+  ifc:
+    type: object
+    description: "The Isolated Frictionless Cluster model (paper Figs. 2-3)."
+    default: {}
+    additionalProperties: false
+    properties:
+      step:
+        type: number
+        description: "Grid step of theta2 and theta3 [deg]; 0.1 <= step <= 10 (the paper does not state it)."
+        default: 1.0
+        minimum: 0.1
+        maximum: 10.0
+      sampling:
+        type: string
+        description: "Grid sampling: nodes (node-inclusive) or centred (cell-centred) [-]."
+        default: nodes
+        enum: [nodes, centred]
+  physics:
+    type: object
+    description: "Contact physics, passed to inputs/common/physics.in (paper, section Simulation)."
+    default: {}
+    additionalProperties: false
+    properties:
+      kn_hat:
+        type: number
+        description: "Normal stiffness k_n [m g / d_p]; 1e3 <= k_n <= 1e9 (paper: 1e6)."
+        default: 1.0e+6
+        minimum: 1.0e+3
+        maximum: 1.0e+9
+      gn_hat:
+        type: number
+        description: "Normal damping gamma_n [m sqrt(g/d_p)]; 0 <= gamma_n < 2 sqrt(2 k_n m) (critical damping; paper: 317). Checked against kn_hat by the workflow."
+        default: 317.0
+        minimum: 0.0
+        maximum: 1.0e+6
+      mu:
+        type: number
+        description: "Coulomb friction coefficient [-]; 0 <= mu <= 2 (paper: 0.5)."
+        default: 0.5
+        minimum: 0.0
+        maximum: 2.0
+      dt_frac:
+        type: number
+        description: >-
+          Timestep as a fraction of the collision time t_c [-]; 0 < dt/t_c <= 0.05 (t_c/20) unless
+          physics.allow_large_timestep is true, then dt/t_c <= 0.64 (2/pi: velocity-Verlet stability
+          limit dt < 2/omega of one undamped contact). Paper: 0.01.
+        default: 0.01
+        exclusiveMinimum: 0.0
+        maximum: 0.64
+      allow_large_timestep:
+        type: boolean
+        description: "Explicit override: allow dt/t_c above 0.05 (for stability studies; the decks then detect and report blow-ups) [-]."
+        default: false
+    if:
+      not:
+        properties: {allow_large_timestep: {const: true}}
+        required: [allow_large_timestep]
+    then:
+      properties:
+        dt_frac:
+          description: "Timestep dt/t_c without physics.allow_large_timestep: 0 < dt/t_c <= 0.05."
+          maximum: 0.05
+  scenes:
+    type: object
+    description: "Default deck parameters of each scene; every key is a deck variable."
+    default: {}
+    additionalProperties: false
+    properties:
+      hopper: {$ref: "#/$defs/hopper", default: {}}
+      shaken: {$ref: "#/$defs/shaken", default: {}}
+      shear: {$ref: "#/$defs/shear", default: {}}
+  cases:
+    type: object
+    description: "The run matrix: each case is one scene with optional overrides of its deck parameters; run for every engine and seed."
+    default:
+      hopper30: {scene: hopper, vars: {psi: 30.0}}
+      hopper45: {scene: hopper, vars: {psi: 45.0}}
+      hopper60: {scene: hopper, vars: {psi: 60.0}}
+      shaken: {scene: shaken}
+      shear: {scene: shear}
+    minProperties: 1
+    propertyNames:
+      pattern: "^[a-z][a-z0-9_]*$"
+      description: "Case names: lower-case letters, digits, underscores (they become folder names)."
+    additionalProperties: {$ref: "#/$defs/case"}
+  analysis:
+    type: object
+    description: "Post-processing (postproc analyse)."
+    default: {}
+    additionalProperties: false
+    properties:
+      alpha_max:
+        type: number
+        description: "Force-chain threshold alpha_max [deg]; 0 < alpha_max <= 90 (paper Fig. 4: 90 keeps every contact)."
+        default: 90.0
+        exclusiveMinimum: 0.0
+        maximum: 90.0
+      dim:
+        type: integer
+        description: "Dimension of the stress analysis [-]: 2 (xy block, the paper) or 3."
+        default: 2
+        enum: [2, 3]
+      n_boot:
+        type: integer
+        description: "Bootstrap replicas (snapshots resampled as blocks) for the 95 % bands of the CDFs [-]; 10 <= n <= 100000."
+        default: 200
+        minimum: 10
+        maximum: 100000
+  resources:
+    type: object
+    description: "MPI ranks, launcher and cluster limits of the simulation jobs, per engine."
+    default: {}
+    additionalProperties: false
+    properties:
+      liggghts: {$ref: "#/$defs/engine_resources", default: {}}
+      lammps: {$ref: "#/$defs/engine_resources", default: {}}
+
+$defs:
+  n_particles:
+    type: integer
+    description: "Number of particles, equimolar mixture of diameters 0.95, 1.0, 1.05 d_p [-]; 20 <= N <= 200000 (paper: ~5000)."
+    default: 5000
+    minimum: 20
+    maximum: 200000
+  psi:
+    type: number
+    description: "Hopper wall inclination psi [deg]; 0 < psi < 90 (paper: 30, 45, 60)."
+    default: 60.0
+    exclusiveMinimum: 0.0
+    exclusiveMaximum: 90.0
+  wall_length:
+    type: number
+    description: "Hopper wall edge length [d_p]; 5 <= L <= 1000 (paper: 90)."
+    default: 90.0
+    minimum: 5.0
+    maximum: 1000.0
+  opening:
+    type: number
+    description: "Hopper opening width [d_p]; 3 <= w <= 500 (paper: 30, wide enough not to clog)."
+    default: 30.0
+    minimum: 3.0
+    maximum: 500.0
+  steps_transient:
+    type: integer
+    description: "Timesteps run before any output (transient) [steps]; 0 <= n <= 1e9."
+    default: 400000
+    minimum: 0
+    maximum: 1000000000
+  steps_sample:
+    type: integer
+    description: "Timesteps of the sampled (dumped) window after the transient [steps]; 1 <= n <= 1e9."
+    default: 400000
+    minimum: 1
+    maximum: 1000000000
+  dump_every:
+    type: integer
+    description: "Interval between dumped snapshots [steps]; 1 <= n <= 1e8 (and <= steps_sample, checked by the workflow)."
+    default: 20000
+    minimum: 1
+    maximum: 100000000
+  hopper:
+    type: object
+    description: "Periodic gravity-driven hopper (paper Fig. 4(a)[i])."
+    additionalProperties: false
+    properties:
+      n_particles: {$ref: "#/$defs/n_particles"}
+      psi: {$ref: "#/$defs/psi"}
+      wall_length: {$ref: "#/$defs/wall_length"}
+      opening: {$ref: "#/$defs/opening"}
+      steps_transient: {$ref: "#/$defs/steps_transient"}
+      steps_sample: {$ref: "#/$defs/steps_sample"}
+      dump_every: {$ref: "#/$defs/dump_every"}
+      engine_vars: {$ref: "#/$defs/engine_vars"}
+  shaken:
+    type: object
+    description: "Hopper under simple harmonic motion (paper: amplitude 8 d_p, period 640 t_c; psi not stated, default 60)."
+    additionalProperties: false
+    properties:
+      n_particles: {$ref: "#/$defs/n_particles"}
+      psi: {$ref: "#/$defs/psi"}
+      wall_length: {$ref: "#/$defs/wall_length"}
+      opening: {$ref: "#/$defs/opening"}
+      amplitude:
+        type: number
+        description: "Shaking amplitude [d_p]; 0 <= A <= 100 (paper: 8)."
+        default: 8.0
+        minimum: 0.0
+        maximum: 100.0
+      period_tc:
+        type: number
+        description: "Shaking period [t_c]; 10 <= T/t_c <= 1e7 (paper: 640)."
+        default: 640.0
+        minimum: 10.0
+        maximum: 1.0e+7
+      steps_transient: {$ref: "#/$defs/steps_transient"}
+      steps_sample: {$ref: "#/$defs/steps_sample"}
+      dump_every: {$ref: "#/$defs/dump_every"}
+      engine_vars: {$ref: "#/$defs/engine_vars"}
+  shear:
+    type: object
+    description: "Simple shear without gravity, Lees-Edwards periodic (paper Fig. 4(a)[ii])."
+    additionalProperties: false
+    properties:
+      n_particles: {$ref: "#/$defs/n_particles"}
+      phi:
+        type: number
+        description: >-
+          Area fraction phi [-]; 0.1 <= phi < 0.84, below the 2D random-close-packing limit of
+          near-monodisperse disks (phi_rcp ~ 0.84; hexagonal order would set in above). Paper: 0.82.
+        default: 0.82
+        minimum: 0.1
+        exclusiveMaximum: 0.84
+      gdot_hat:
+        type: number
+        description: "Shear rate gdot / (k_n/(rho d_p^3))^(1/2) with rho = 6/pi [-]; 1e-8 <= rate <= 1e-2 (paper: 8.23e-6)."
+        default: 8.23e-6
+        minimum: 1.0e-8
+        maximum: 1.0e-2
+      steps_compress:
+        type: integer
+        description: "Timesteps of the compression from the random insertion to phi, before shearing [steps]; 100 <= n <= 1e8 (not in the paper; too fast a compression makes large overlaps, which the decks refuse)."
+        default: 50000
+        minimum: 100
+        maximum: 100000000
+      steps_transient: {$ref: "#/$defs/steps_transient", default: 2000000}
+      steps_sample: {$ref: "#/$defs/steps_sample", default: 2000000}
+      dump_every: {$ref: "#/$defs/dump_every", default: 100000}
+      engine_vars: {$ref: "#/$defs/engine_vars"}
+  engine_vars:
+    type: object
+    description: >-
+      Engine-only deck variables, passed verbatim to that engine's deck as -var NAME VALUE (for knobs one
+      engine has and the other has not, e.g. LIGGGHTS nrelax); names and units are those declared in the
+      deck (inputs/<engine>/in.<scene>), and the workflow refuses a name the deck does not declare.
+    default: {}
+    additionalProperties: false
+    properties:
+      lammps: {$ref: "#/$defs/raw_vars"}
+      liggghts: {$ref: "#/$defs/raw_vars"}
+  raw_vars:
+    type: object
+    description: "Deck variable name -> value (number or word) [deck units]."
+    default: {}
+    propertyNames: {pattern: "^[A-Za-z_][A-Za-z0-9_]*$"}
+    additionalProperties:
+      type: [number, string, boolean]
+  case:
+    type: object
+    description: "One case of the run matrix."
+    additionalProperties: false
+    required: [scene]
+    properties:
+      scene:
+        type: string
+        description: "Deck to run: inputs/<engine>/in.<scene> [-]."
+        enum: [hopper, shaken, shear]
+      vars:
+        type: object
+        description: "Overrides of the scene's deck parameters for this case (same keys, units and bounds as scenes.<scene>)."
+        default: {}
+    allOf:
+      - if: {properties: {scene: {const: hopper}}}
+        then: {properties: {vars: {$ref: "#/$defs/hopper"}}}
+      - if: {properties: {scene: {const: shaken}}}
+        then: {properties: {vars: {$ref: "#/$defs/shaken"}}}
+      - if: {properties: {scene: {const: shear}}}
+        then: {properties: {vars: {$ref: "#/$defs/shear"}}}
+  engine_resources:
+    type: object
+    description: "Resources of one engine's simulation jobs."
+    additionalProperties: false
+    properties:
+      tasks:
+        type: integer
+        description: "MPI ranks per simulation [-]; 1 <= tasks <= 4096 (the SLURM plugin needs >= 2 for an MPI job)."
+        default: 2
+        minimum: 1
+        maximum: 4096
+      mpi:
+        type: string
+        description: >-
+          MPI launcher command, used as `{mpi} -n {tasks}` [-]. `auto` = the engine's own launcher
+          (LAMMPS: the venv's MPICH mpiexec; LIGGGHTS: Debian's OpenMPI mpirun); on a cluster `srun`.
+        default: auto
+        minLength: 1
+      runtime:
+        type: integer
+        description: "Wall-clock limit per simulation on a cluster [min]; 1 <= runtime <= 20160."
+        default: 1440
+        minimum: 1
+        maximum: 20160
+      mem_mb:
+        type: integer
+        description: "Memory per simulation job [MB]; 100 <= mem_mb <= 1000000."
+        default: 2000
+        minimum: 100
+        maximum: 1000000

@@ -1,0 +1,203 @@
+"""Resolve a preset of config.yaml and validate it, with errors that name the key and its range.
+
+    python rules/scripts/configcheck.py [--config config.yaml] [--preset tiny]   # exit 1 + message if invalid
+
+The workflow (rules/common.smk) calls :func:`resolve` before building any job, then
+snakemake's own ``validate`` (which fills the schema's defaults).  Rules:
+
+* ``presets.paper`` is complete; any other preset is deep-merged on top of it
+  (mappings merge key by key; lists and scalars replace);
+* the merged preset must satisfy ``rules/schemas/config.schema.yaml``; the first violations
+  are reported as ``config key presets.<p>.<path> = <value>: <problem>; allowed: <range>``;
+* cross-key checks the schema cannot express (damping below critical, dump interval not
+  longer than the sampled window) are reported the same way.
+"""
+from __future__ import annotations
+
+import argparse
+import copy
+import math
+import sys
+from pathlib import Path
+
+import jsonschema
+import yaml
+
+HERE = Path(__file__).resolve().parent
+SCHEMA_PATH = HERE.parent / "schemas" / "config.schema.yaml"
+BASE_PRESET = "paper"
+
+
+class ConfigError(ValueError):
+    """The configuration is invalid; the message names the key and the allowed range."""
+
+
+def deep_merge(base: dict, override: dict) -> dict:
+    """Return ``base`` updated by ``override``: dicts merge recursively, anything else replaces."""
+    out = copy.deepcopy(base)
+    for key, value in (override or {}).items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = deep_merge(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def load_schema() -> dict:
+    return yaml.safe_load(SCHEMA_PATH.read_text())
+
+
+def _get(tree, path):
+    for p in path:
+        if isinstance(tree, list) and str(p).isdigit() and int(p) < len(tree):
+            tree = tree[int(p)]
+        elif isinstance(tree, dict) and p in tree:
+            tree = tree[p]
+        else:
+            return None, False
+    return tree, True
+
+
+def _allowed(sub: dict) -> str:
+    """Human-readable allowed range of one (sub)schema."""
+    parts = []
+    if "enum" in sub:
+        parts.append("one of " + ", ".join(map(str, sub["enum"])))
+    if "const" in sub:
+        parts.append(f"exactly {sub['const']}")
+    lo = ("> " + str(sub["exclusiveMinimum"])) if "exclusiveMinimum" in sub else \
+        ((">= " + str(sub["minimum"])) if "minimum" in sub else None)
+    hi = ("< " + str(sub["exclusiveMaximum"])) if "exclusiveMaximum" in sub else \
+        ((("<= " + str(sub["maximum"])) if "maximum" in sub else None))
+    if lo or hi:
+        parts.append(" and ".join(x for x in (lo, hi) if x))
+    if "type" in sub and not parts:
+        parts.append(f"a value of type {sub['type']}")
+    if "properties" in sub and sub.get("additionalProperties") is False:
+        parts.append("keys " + ", ".join(sub["properties"]))
+    if "pattern" in sub:
+        parts.append(f"matching {sub['pattern']}")
+    return "; ".join(parts) or "see rules/schemas/config.schema.yaml"
+
+
+def _format(err: jsonschema.ValidationError, preset: str, raw_preset: dict) -> str:
+    path = [str(p) for p in err.absolute_path]
+    if err.validator == "additionalProperties":
+        extra = sorted(set(err.instance) - set(err.schema.get("properties", {})))
+        path = path + [extra[0]] if extra else path
+        _, in_preset = _get(raw_preset, path)
+        owner = preset if in_preset else BASE_PRESET
+        return (f"config key presets.{owner}.{'.'.join(path)} is unknown; allowed keys here: "
+                f"{', '.join(err.schema.get('properties', {}))}")
+    _, in_preset = _get(raw_preset, path)
+    owner = preset if in_preset else BASE_PRESET
+    key = f"presets.{owner}." + ".".join(path) if path else f"presets.{owner}"
+    desc = err.schema.get("description", "")
+    msg = f"config key {key} = {err.instance!r}: {err.message}; allowed: {_allowed(err.schema)}"
+    if desc:
+        msg += f"  [{' '.join(desc.split())}]"
+    if isinstance(err.instance, str) and err.validator == "type":
+        try:
+            float(err.instance)
+            msg += " (YAML reads 1e6 as text: write 1.0e+6)"
+        except ValueError:
+            pass
+    return msg
+
+
+def _cross_checks(cfg: dict) -> list[tuple[str, str]]:
+    """Checks across keys: (key, message) pairs."""
+    problems = []
+    ph = cfg.get("physics", {})
+    kn, gn = ph.get("kn_hat", 1e6), ph.get("gn_hat", 317.0)
+    if isinstance(kn, (int, float)) and isinstance(gn, (int, float)) and gn >= 2 * math.sqrt(2 * kn):
+        problems.append(("physics.gn_hat", f"= {gn}: at or above critical damping 2 sqrt(2 k_n m) = "
+                         f"{2 * math.sqrt(2 * kn):.4g} for kn_hat = {kn} (t_c undefined); allowed: "
+                         f"0 <= gn_hat < {2 * math.sqrt(2 * kn):.4g}"))
+    scenes = cfg.get("scenes", {})
+    for name, case in (cfg.get("cases") or {}).items():
+        if not isinstance(case, dict) or case.get("scene") not in scenes:
+            continue
+        overrides = case.get("vars") or {}
+        merged = {**scenes.get(case["scene"], {}), **overrides}
+        de, ns = merged.get("dump_every"), merged.get("steps_sample")
+        if isinstance(de, int) and isinstance(ns, int) and de > ns:
+            where = (f"cases.{name}.vars" if "dump_every" in overrides or "steps_sample" in overrides
+                     else f"scenes.{case['scene']}")
+            problems.append((f"{where}.dump_every",
+                             f"= {de}: longer than steps_sample = {ns}, no snapshot would be written; "
+                             f"allowed: 1 <= dump_every <= steps_sample"))
+    return problems
+
+
+def _deref(sub: dict, root: dict) -> dict:
+    """A property's schema with a local ``$ref`` expanded (the property's own keys win)."""
+    if "$ref" not in sub:
+        return sub
+    target = root
+    for part in sub["$ref"].lstrip("#/").split("/"):
+        target = target[part]
+    return {**_deref(target, root), **{k: v for k, v in sub.items() if k != "$ref"}}
+
+
+def fill_defaults(instance: dict, node: dict, root: dict) -> dict:
+    """Fill the schema's defaults into ``instance`` (in place), recursing into sub-objects.
+
+    Case overrides (``cases.*.vars``) are not filled: a missing key there means "the scene's value".
+    """
+    for key, sub in node.get("properties", {}).items():
+        sub = _deref(sub, root)
+        if key not in instance and "default" in sub:
+            instance[key] = copy.deepcopy(sub["default"])
+        if isinstance(instance.get(key), dict) and "properties" in sub:
+            fill_defaults(instance[key], sub, root)
+    return instance
+
+
+def resolve(config: dict, preset: str | None = None, defaults: bool = True) -> dict:
+    """The merged, validated preset, with the schema's defaults filled in.  Raises ConfigError."""
+    preset = preset or config.get("preset", BASE_PRESET)
+    presets = config.get("presets")
+    if not isinstance(presets, dict) or BASE_PRESET not in presets:
+        raise ConfigError(f"config key presets must be a mapping with at least the '{BASE_PRESET}' preset")
+    if preset not in presets:
+        raise ConfigError(f"config key preset = {preset!r}: unknown preset; allowed: one of {', '.join(presets)}")
+    raw = presets[preset] or {}
+    cfg = presets[BASE_PRESET] if preset == BASE_PRESET else deep_merge(presets[BASE_PRESET], raw)
+    cfg = copy.deepcopy(cfg)
+    schema = load_schema()
+    validator = jsonschema.Draft202012Validator(schema)
+    errors = sorted(validator.iter_errors(cfg), key=lambda e: list(map(str, e.absolute_path)))
+    messages = []
+    for err in errors:
+        # an error inside if/then/allOf is reported through its deepest cause
+        leaves = [err]
+        while leaves and leaves[0].context:
+            leaves = sorted(leaves[0].context, key=lambda e: len(e.absolute_path), reverse=True)
+        messages.append(_format(leaves[0], preset, raw))
+    if not messages:
+        for key, problem in _cross_checks(cfg):
+            _, in_preset = _get(raw, key.split("."))
+            messages.append(f"config key presets.{preset if in_preset else BASE_PRESET}.{key} {problem}")
+    if messages:
+        raise ConfigError("invalid configuration (preset %r):\n  " % preset + "\n  ".join(dict.fromkeys(messages)))
+    return fill_defaults(cfg, schema, schema) if defaults else cfg
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description="validate one preset of config.yaml")
+    ap.add_argument("--config", type=Path, default=HERE.parents[1] / "config.yaml")
+    ap.add_argument("--preset", default=None)
+    args = ap.parse_args(argv)
+    config = yaml.safe_load(args.config.read_text())
+    try:
+        resolve(config, args.preset)
+    except ConfigError as exc:
+        print(exc, file=sys.stderr)
+        return 1
+    print(f"{args.config}: preset {args.preset or config.get('preset', BASE_PRESET)!r} is valid")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

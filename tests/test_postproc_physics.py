@@ -1,0 +1,163 @@
+"""Exact and seeded-noise physics cases for postproc (stress, beta/delta/alpha, chains)."""
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent / "fixtures" / "postproc"))
+import cases  # noqa: E402
+
+from postproc.angles import contact_angles_2d, wrap_acute  # noqa: E402
+from postproc.geometry import Box, box_from_header, minimum_image  # noqa: E402
+from postproc.pipeline import Options, analyse  # noqa: E402
+
+
+def run(tmp_path, *case, name="c", **kw):
+    layout = kw.pop("layout", "liggghts")
+    alpha = kw.pop("alpha_max", 90.0)
+    p, a = cases.write_case(tmp_path / name, *case, layout=layout, **kw)
+    out = tmp_path / (name + "_out")
+    s = analyse([p], [a], out, Options(layout=layout, dim=2, alpha_max=alpha, case=name, n_boot=20))
+    return (s, pd.read_parquet(out / "particles.parquet"), pd.read_parquet(out / "contacts.parquet"))
+
+
+def test_straight_chain_exact(tmp_path):
+    """Reason: the simplest load path has beta = delta = alpha = 0, A = -1 and one chain."""
+    s, part, con = run(tmp_path, *cases.straight_chain(7))
+    inner = part[~part.rattler]
+    assert s["counts"]["rattlers"] == 2            # the two end loaders have one contact each
+    assert len(inner) == 5
+    np.testing.assert_allclose(inner["A"], -1.0, atol=1e-12)
+    np.testing.assert_allclose(inner["sigma1"], 0.0, atol=1e-9)
+    assert (inner["sigma2"] < 0).all()
+    ok = con.dropna(subset=["alpha"])
+    assert len(ok) == 4
+    np.testing.assert_allclose(ok[["beta_i", "beta_j", "delta", "alpha"]].to_numpy(), 0.0, atol=1e-9)
+    assert s["counts"]["chains"] == 1 and s["counts"]["chain_members"] == 5
+    assert set(part.loc[part.chain_id == 0, "id"]) == {2, 3, 4, 5, 6}
+
+
+def test_straight_chain_rotated_seeded(tmp_path):
+    """Reason: rotating the chain by a random angle must not change any angle (seeded noise)."""
+    rng = np.random.default_rng(7)
+    for k, ang in enumerate(rng.uniform(-180, 180, 3)):
+        s, part, con = run(tmp_path, *cases.straight_chain(6, angle_deg=ang), name=f"r{k}")
+        ok = con.dropna(subset=["alpha"])
+        np.testing.assert_allclose(ok[["beta_i", "beta_j", "delta", "alpha"]].to_numpy(), 0.0, atol=1e-7)
+        assert s["counts"]["chains"] == 1
+
+
+@pytest.mark.parametrize("t2,t3", [(100.0, 230.0), (135.0, 250.0), (70.0, 200.0), (170.0, 300.0)])
+def test_four_disk_cluster_matches_closed_form(tmp_path, t2, t3):
+    """Reason: ties postproc to the IFC model -- P1's beta and A from the dump pipeline equal the
+    paper's tan(2 gamma) formula and, when importable, ifc.equilibrium.solve_disk."""
+    pos, R, pairs, f, (F2, F3) = cases.ifc_cluster(t2, t3)
+    assert F2 > 0 and F3 > 0
+    s, part, con = run(tmp_path, pos, R, pairs, f, name=f"ifc{int(t2)}")
+    r2, r3 = np.radians([t2, t3])
+    num = F2 * np.sin(2 * r2) + F3 * np.sin(2 * r3)
+    den = 1 + F2 * np.cos(2 * r2) + F3 * np.cos(2 * r3)
+    beta_exp = wrap_acute(np.degrees(0.5 * np.arctan2(num, den)))
+    A_exp = -np.hypot(num, den) / (1 + F2 + F3)
+    row = con[(con.i == 1) & (con.j == 2)].iloc[0]     # contact 1 of P1
+    assert abs(wrap_acute(row.beta_i - beta_exp)) < 1e-9
+    p1 = part[part.id == 1].iloc[0]
+    assert p1.A == pytest.approx(A_exp, abs=1e-12)
+    try:
+        from ifc.equilibrium import solve_disk
+    except ImportError:
+        return
+    st = solve_disk(t2, t3)
+    # 1e-7 deg: ifc solves the invariants by a different floating-point route (seen: 6e-9 deg)
+    assert abs(wrap_acute(row.beta_i - float(st.beta))) < 1e-7
+    assert p1.A == pytest.approx(float(st.A), abs=1e-9)
+
+
+def _periodic_pair_case(shift, box):
+    """Two 3-disk chains joined across the boundary; returns the written case."""
+    pos, R, pairs, f = cases.straight_chain(6, angle_deg=0.0)
+    pos = pos + shift
+    return pos, R, pairs, f
+
+
+@pytest.mark.parametrize("xy", [0.0, 1.7])
+def test_contact_across_each_periodic_boundary(tmp_path, xy):
+    """Reason: a chain wrapped through x, y (and a tilted box) must give the same angles,
+    stresses and single chain as the unwrapped one."""
+    L = 4.0
+    box = Box(np.array([0.0, 0.0, -0.5]), np.array([L, L, 0.5]), xy=xy)
+    for k, ang in enumerate((0.0, 90.0, 45.0)):
+        pos, R, pairs, f = cases.straight_chain(6, angle_deg=ang)
+        pos = pos + np.array([2.5, 2.5, 0.0])
+        s0, p0, c0 = run(tmp_path, pos, R, pairs, f, name=f"free{k}{xy}")
+        # wrap the positions into the (possibly tilted) box
+        H = box.h
+        frac = np.linalg.solve(H, (pos - box.lo).T).T
+        frac[:, :2] -= np.floor(frac[:, :2])
+        wrapped = box.lo + frac @ H.T
+        assert np.abs(wrapped - pos).max() > 1.0          # at least one disk really wrapped
+        s1, p1, c1 = run(tmp_path, wrapped, R, pairs, f, box=box, name=f"wrap{k}{xy}")
+        np.testing.assert_allclose(p1["sigma2"], p0["sigma2"], rtol=1e-9)
+        np.testing.assert_allclose(c1["alpha"].fillna(-1), c0["alpha"].fillna(-1), atol=1e-7)
+        assert s1["counts"]["chains"] == 1
+
+
+def test_minimum_image_triclinic_exact():
+    """Reason: in a tilted box a y-wrap must shift x by the tilt (Lees-Edwards)."""
+    box = Box(np.zeros(3), np.array([10.0, 10.0, 1.0]), xy=3.0)
+    d = minimum_image(np.array([[0.5, 9.8, 0.0], [9.9, 0.0, 0.0]]), box)
+    np.testing.assert_allclose(d, [[0.5 - 3.0, -0.2, 0.0], [-0.1, 0.0, 0.0]], atol=1e-12)
+    b = box_from_header(["xy", "xz", "yz", "pp", "pp", "pp"], [[0.0, 13.0, 3.0], [0.0, 10.0, 0.0], [0.0, 1.0, 0.0]])
+    np.testing.assert_allclose([b.lo[0], b.hi[0], b.xy], [0.0, 10.0, 3.0])
+
+
+def test_rattlers_counted(tmp_path):
+    """Reason: particles with < 2 loaded contacts or zero stress are excluded and counted."""
+    pos, R, pairs, f = cases.straight_chain(5)
+    pos = np.vstack([pos, [[20, 20, 0], [30, 30, 0], [31 - 1e-3, 30, 0]]])
+    pairs = np.vstack([pairs, [[6, 7]]])
+    f = np.vstack([f, [[0, 0, 0]]])                   # a touching pair with zero force
+    s, part, con = run(tmp_path, pos, R, pairs, f)
+    # loaders 1 and 5, isolated 6, zero-force pair 7-8
+    assert s["counts"]["rattlers"] == 5
+    assert set(part.loc[part.rattler, "id"]) == {1, 5, 6, 7, 8}
+    assert part.loc[part.id == 7, "n_contacts"].item() == 0
+    assert s["quantities"]["A"]["n"] == 3
+
+
+def test_angle_signs_exact():
+    """Reason: the paper's sign rules -- beta_i CCW from n, beta_j clockwise from -n, so aligned
+    axes give delta = 0 and mirror-symmetric axes give |beta_i + beta_j|."""
+    n = np.array([[1.0, 0.0]])
+    ax = lambda deg: np.array([[np.cos(np.radians(deg)), np.sin(np.radians(deg))]])  # noqa: E731
+    bi, bj, d, a = contact_angles_2d(n, ax(30), ax(30))
+    assert (bi[0], bj[0], d[0], a[0]) == pytest.approx((30, -30, 0, 30))
+    bi, bj, d, a = contact_angles_2d(n, ax(30), ax(-20))
+    assert (bi[0], bj[0], d[0], a[0]) == pytest.approx((30, 20, 50, 30))
+    bi, bj, d, a = contact_angles_2d(n, ax(80), ax(-70))   # |b1 + b2| = 150 -> 30
+    assert (d[0], a[0]) == pytest.approx((30, 80))
+
+
+def test_chains_independent_of_visiting_order(tmp_path):
+    """Reason: shuffling particle order / ids in the files must not change chain membership."""
+    rng = np.random.default_rng(3)
+    n = 60
+    pos = np.c_[rng.uniform(0, 8, n), rng.uniform(0, 8, n), np.zeros(n)]
+    d = pos[:, None, :] - pos[None, :, :]
+    dist = np.linalg.norm(d, axis=2)
+    i, j = np.nonzero(np.triu(dist < 1.4, 1))
+    f = -(pos[j] - pos[i]) * rng.uniform(0.5, 2.0, len(i))[:, None] + rng.normal(0, 0.3, (len(i), 3)) * [1, 1, 0]
+    s0, p0, _ = run(tmp_path, pos, 0.7, np.c_[i, j], f, name="o0", alpha_max=40.0)
+    perm = rng.permutation(n)
+    inv = np.argsort(perm)
+    ids = np.arange(1, n + 1)
+    s1, p1, _ = run(tmp_path, pos[perm], 0.7, np.c_[inv[j], inv[i]], -f, ids=ids[perm], name="o1", alpha_max=40.0)
+    m0 = p0.set_index("id")["chain_id"].sort_index()
+    m1 = p1.set_index("id")["chain_id"].sort_index()
+    assert s0["counts"]["chains"] > 0
+    assert ((m0 >= 0) == (m1 >= 0)).all()
+    g0 = p0[p0.chain_id >= 0].groupby("chain_id")["id"].apply(frozenset)
+    g1 = p1[p1.chain_id >= 0].groupby("chain_id")["id"].apply(frozenset)
+    assert set(g0) == set(g1)
