@@ -26,8 +26,13 @@ test-deps:
 
 setup: system-deps $(VENV)/.installed
 
+# The whole paper: IFC Figs. 2-3, every simulation and analysis, Fig. 4, results/report.md
+# (PRESET=quick -> results/quick/report.md, PRESET=tiny -> results/tiny/report.md).  A killed run
+# resumes with the same command (after `$(VENV)/bin/snakemake --unlock` if it was SIGKILLed).
 reproduce: setup
+	$(PY) rules/scripts/configcheck.py --preset $(PRESET)
 	$(VENV)/bin/snakemake --cores $(CORES) --config preset=$(PRESET) --rerun-incomplete --keep-going
+	@echo "reproduce: done -> $$($(PY) rules/scripts/configcheck.py --preset $(PRESET) --results-dir)/report.md"
 
 test: setup test-deps
 	$(PY) -m pytest -q -ra tests

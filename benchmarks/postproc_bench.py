@@ -42,7 +42,7 @@ KW = ["pos", "id", "force", "delta"]
 
 def load_peer(T: int):
     cols = readers.pair_columns("fcf")
-    ps = next(readers.iter_snapshots(PEER / f"pair{T}.txt", trust_count=False, n_columns=len(cols)))
+    ps = next(readers.iter_snapshots(PEER / f"pair{T}.txt", trust_count=False, names=cols))
     at = next(readers.iter_snapshots(PEER / f"compress{T}.liggghts", trust_count=False))
     return ps, at, cols
 
@@ -104,17 +104,18 @@ import json, resource, sys, time
 sys.path.insert(0, sys.argv[1])
 from postproc.pipeline import Options, analyse
 d = sys.argv[2]
-t = time.perf_counter()
+t = time.perf_counter(); c0 = time.process_time()
 s = analyse([d + '/pairs.dump'], [d + '/atoms.dump'], d + '/analysis',
             Options(layout='liggghts', dim=2, alpha_max=90.0, case='supercell', n_boot=200))
-wall = time.perf_counter() - t
+wall = time.perf_counter() - t; cpu = time.process_time() - c0
 from postproc import readers
-t = time.perf_counter()
+t = time.perf_counter(); c0 = time.process_time()
+from postproc.pipeline import ATOM_USED, PAIR_USED
 cols = readers.pair_columns('liggghts', ['pos','id','force','delta'])
-for _ in readers.iter_snapshots(d + '/pairs.dump', n_columns=len(cols)): pass
-for _ in readers.iter_snapshots(d + '/atoms.dump'): pass
-parse_only = time.perf_counter() - t
-print(json.dumps({'wall': wall, 'parse_only': parse_only, 'seconds': s['seconds'], 'counts': s['counts'],
+for _ in readers.iter_snapshots(d + '/pairs.dump', names=cols, use=PAIR_USED): pass  # as analyse (liggghts)
+for _ in readers.iter_snapshots(d + '/atoms.dump', use=ATOM_USED): pass
+parse_only = time.perf_counter() - t; parse_cpu = time.process_time() - c0
+print(json.dumps({'wall': wall, 'cpu': cpu, 'parse_only': parse_only, 'parse_cpu': parse_cpu, 'seconds': s['seconds'], 'cpu_seconds': s['cpu_seconds'], 'counts': s['counts'],
                   'maxrss_mb': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
 """
 
@@ -152,10 +153,10 @@ def chain_only(T: int, N: int, repeats: int = 3) -> dict:
     for amax in (90.0, 45.0):
         best = np.inf
         for _ in range(repeats):
-            t = time.perf_counter()
+            t = time.process_time()
             q = qualifying_contacts(i, j, alpha, stressed, amax)
             ch = find_chains(n, i, j, q, ids)
-            best = min(best, time.perf_counter() - t)
+            best = min(best, time.process_time() - t)
         out[f"alpha{int(amax)}"] = {"seconds": best, "contacts_per_s": len(i) / best, "chains": ch.count}
     return out
 
@@ -165,26 +166,33 @@ def main():
     ap.add_argument("--n", type=int, default=50, help="supercell N for the end-to-end run (50 -> 1.04 M particles)")
     ap.add_argument("--chain-n", type=int, default=100, help="supercell N for chain detection alone")
     ap.add_argument("--snapshot", type=int, default=2000)
+    ap.add_argument("--reuse", action="store_true", help="reuse an existing supercell text dump")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "out" / "postproc"))
     a = ap.parse_args()
     out = Path(a.out)
     d = out / f"supercell_{a.n}"
     t = time.perf_counter()
-    n_atoms, n_pairs = write_supercell(a.snapshot, a.n, d)
+    if a.reuse and (d / "meta.json").exists():
+        n_atoms = next(readers.iter_snapshots(d / "atoms.dump")).data.shape[0]
+        n_pairs = next(readers.iter_snapshots(d / "pairs.dump", n_columns=13)).data.shape[0]
+    else:
+        n_atoms, n_pairs = write_supercell(a.snapshot, a.n, d)
     t_write = time.perf_counter() - t
     print(f"tiled peer snapshot T={a.snapshot} into {a.n}x{a.n}: {n_atoms} particles, {n_pairs} contacts "
-          f"({t_write:.1f} s to write text)")
+          f"({t_write:.1f} s to write/read the text)")
     e = end_to_end(d)
-    s = e["seconds"]
-    nonparse = s["compute"] + s["write"] + max(0.0, s["total"] - s["parse"] - s["compute"] - s["write"])
+    s = e["cpu_seconds"]          # CPU time: the machine is shared, wall time is not reliable
+    nonparse = s["total"] - s["parse"]                  # everything except reading + parsing
     c = chain_only(a.snapshot, a.chain_n)
     rows = [
-        ("end-to-end contacts/s (1 core)", n_pairs / e["wall"], 2e6, 80e3),
+        ("end-to-end contacts/s (1 core, wall)", n_pairs / e["wall"], 2e6, 80e3),
+        ("end-to-end contacts/s (1 core, CPU time)", n_pairs / e["cpu"], 2e6, 80e3),
         ("end-to-end rows/s (contacts+particles)", (n_pairs + n_atoms) / e["wall"], None, None),
-        ("parse-only contacts/s", n_pairs / e["parse_only"], None, None),
-        ("non-parsing / parsing time", nonparse / s["parse"], 1.0, None),
-        ("chain detection contacts/s (alpha 90)", c["alpha90"]["contacts_per_s"], 3e6, 2.25e6),
-        ("chain detection contacts/s (alpha 45)", c["alpha45"]["contacts_per_s"], 3e6, 2.25e6),
+        ("parse-only contacts/s (CPU time)", n_pairs / e["parse_cpu"], None, None),
+        ("parse-only rows/s (CPU time)", (n_pairs + n_atoms) / e["parse_cpu"], None, None),
+        ("non-parsing / parsing CPU time", nonparse / s["parse"], 1.0, None),
+        ("chain detection contacts/s (alpha 90, CPU)", c["alpha90"]["contacts_per_s"], 3e6, 2.25e6),
+        ("chain detection contacts/s (alpha 45, CPU)", c["alpha45"]["contacts_per_s"], 3e6, 2.25e6),
     ]
     print(f"\n{'metric':42s} {'measured':>12s} {'goal':>10s} {'meas/goal':>9s} {'tool':>10s} {'meas/tool':>9s}")
     for name, v, g, tool in rows:
@@ -197,11 +205,11 @@ def main():
           " tool = authors' C++ tool as measured in issue 4: 73-87 k contacts/s whole file, "
           "1.7-2.8 M contacts/s chain search, stack overflow at 259 k particles with alpha = pi/2)")
     print(f"\n1 M-particle case: {n_atoms} particles at alpha_max = 90 deg ran without a crash; "
-          f"wall {e['wall']:.1f} s (parse {s['parse']:.1f} s, compute {s['compute']:.1f} s, "
-          f"write {s['write']:.1f} s), chains {e['counts']['chains']}, "
+          f"wall {e['wall']:.1f} s, CPU {e['cpu']:.1f} s (CPU: parse {s['parse']:.1f} s, compute {s['compute']:.1f} s, "
+          f"write {s['write']:.1f} s, CDFs+summary {s['total'] - s['parse'] - s['compute'] - s['write']:.1f} s), chains {e['counts']['chains']}, "
           f"fraction in chains {e['counts']['fraction_in_chains']:.3f}; peak RSS {e['maxrss_mb']:.0f} MB")
     print(f"chain detection alone on {c['contacts']} contacts / {c['particles']} particles: "
-          f"{c['alpha90']['seconds']:.3f} s (alpha 90), {c['alpha45']['seconds']:.3f} s (alpha 45)")
+          f"{c['alpha90']['seconds']:.3f} s (alpha 90), {c['alpha45']['seconds']:.3f} s (alpha 45) CPU, best of 3")
     res = {"n": a.n, "particles": n_atoms, "contacts": n_pairs, "end_to_end": e, "chain_only": c}
     (out / "results.json").write_text(json.dumps(res, indent=2))
     print(f"peak RSS of this driver (tiler + chain test): "

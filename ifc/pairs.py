@@ -45,6 +45,8 @@ import scipy.fft
 from .constraints import TOL_DEG, pair_bounds
 
 DEFAULT_DELTA_RESOLUTION = 0.05
+#: P1 configurations per vectorised block in the exact delta counting (memory ~ 89 x 8 B each)
+P1_CHUNK = 16384
 
 
 @dataclass(frozen=True)
@@ -211,47 +213,92 @@ def pair_histograms_exact(samples: PairSamples, bin_width: float = 1.0,
     return d_counts, a_counts
 
 
-def _delta_counts_sorted(beta, ci, cj, bi, bj, nI, nJ, edges):
-    """Exact delta bin counts by sorted counting (pair_histograms_exact, delta_method="exact").
+def _term_counts(vals, b1, e, lookup, n_set):
+    """Delta bin counts, summed over a group of P1 configurations, against one P2 set S.
 
-    delta < e  <=>  beta1 + beta2 lies within e of a multiple of 180, i.e. beta2 + 180 k is in
-    the open interval (-e - beta1, e - beta1) for some k in {-1, 0, 1}.  For every class row ci
-    the P2 configurations with bucket bi >= ci are taken in beta order and a table
-    C[pos, c] = #(first pos of them with bj <= c) is built (shape (n+1, nJ), the prefix sums over
-    theta3' buckets); the number of allowed P2 with beta2 + 180 k below a threshold is then one
-    searchsorted plus one lookup.  Shapes: per-sample int arrays (N,); edges (nb+1,).
-    Returns float counts (nb,).
+    vals   : sorted beta2 of S, shape (n,)
+    b1     : beta1 of the P1 group, shape (n1,)
+    e      : interior delta edges, shape (nb-1,)
+    lookup : function (pos (nb-1, n1) int) -> #(S elements among the first pos in beta order
+             that the P1 counts), or None for "all of S"
+    n_set  : per-P1 size of S, shape (n1,)
+    delta < e  <=>  beta2 + 180 k lies in (-e - beta1, e - beta1) for some k in {-1, 0, 1};
+    a threshold x = x' + 180 k with x' in (-90, 90] counts (k+1) |S| + #(beta2 < x').
+    Returns float (nb,).  P1 are processed in chunks of :data:`P1_CHUNK` to bound memory.
+    """
+    if b1.size > P1_CHUNK:
+        out = np.zeros(e.size + 1)
+        for lo in range(0, b1.size, P1_CHUNK):
+            sl = slice(lo, lo + P1_CHUNK)
+            sub = None if lookup is None else (lambda pos, sl=sl: lookup(pos, sl))
+            out += _term_counts(vals, b1[sl], e, sub, n_set[sl])
+        return out
+    counts = []
+    for x, side in ((e[:, None] - b1[None, :], "left"), (-e[:, None] - b1[None, :], "right")):
+        k = np.ceil((x - 90.0) / 180.0)
+        pos = np.searchsorted(vals, (x - 180.0 * k).ravel(), side=side).reshape(x.shape)
+        counts.append((k + 1) * n_set[None, :] + (pos if lookup is None else lookup(pos)))
+    below = counts[0] - counts[1]                                  # #(delta < e), (nb-1, n1)
+    first = below[0]
+    last = n_set - below[-1]
+    mid = np.diff(below, axis=0).sum(1)
+    return np.concatenate([[first.sum()], mid, [last.sum()]]).astype(float)
+
+
+def _delta_counts_sorted(beta, ci, cj, bi, bj, nI, nJ, edges):
+    """Exact delta bin counts (pair_histograms_exact, delta_method="exact").
+
+    Allowed P2 of a P1 in class (ci, cj): A(ci) & B(cj) with A = {bi >= ci}, B = {bj <= cj}.
+    P1 with no theta3' bound (cj = nJ-1) count against A(ci) alone, P1 with no theta2' bound
+    (ci = 0) against B(cj) alone, and the rest (region RIV) by inclusion-exclusion
+    |A & B| = |A| + |B| - |all| + |D|, D = {bi < ci, bj > cj} (P2 in the RIV-like corner).
+    A, B and 'all' are sorted beta arrays (one binary search per threshold); D needs the
+    prefix-sum table C[pos, c] = #(first pos of D's candidates in beta order with bj > c).
+    Shapes: per-sample int arrays (N,); edges (nb+1,).  Returns float counts (nb,).
     """
     nb = edges.size - 1
-    order = np.argsort(beta, kind="stable")
     e = edges[1:-1]
     out = np.zeros(nb)
-    p1_order = np.lexsort((-beta, ci))     # descending beta1: ascending thresholds (fast search)
-    rows = np.split(p1_order, np.searchsorted(ci[p1_order], np.arange(1, nI)))
-    for row, p1 in enumerate(rows):
-        if p1.size == 0:
-            continue
-        sel = order[bi[order] >= row]
-        vals = beta[sel]
-        table = np.zeros((sel.size + 1, nJ), np.int64)
-        table[np.arange(1, sel.size + 1), bj[sel]] = 1
+    order = np.argsort(beta, kind="stable")
+    b_sorted, bi_s, bj_s = beta[order], bi[order], bj[order]
+    full_i, full_j = ci == 0, cj == nJ - 1
+    # descending beta1 inside each group: ascending thresholds, faster binary search
+    by_beta = np.argsort(-beta, kind="stable")
+
+    def groups(key, mask):
+        idx = by_beta[mask[by_beta]]
+        kk = key[idx]
+        o = np.argsort(kk, kind="stable")
+        idx, kk = idx[o], kk[o]
+        cuts = np.flatnonzero(np.diff(kk)) + 1
+        return [(int(key[g[0]]), g) for g in np.split(idx, cuts) if g.size]
+
+    # 'all': P1 with no bound at all (+1) and RIV (-1)
+    for sgn, mask in ((1.0, full_i & full_j), (-1.0, ~full_i & ~full_j)):
+        p1 = by_beta[mask[by_beta]]
+        if p1.size:
+            out += sgn * _term_counts(b_sorted, beta[p1], e, None, np.full(p1.size, beta.size))
+    # A(ci): P1 with a theta2' bound only, and RIV
+    for c, p1 in groups(ci, ~full_i):
+        vals = b_sorted[bi_s >= c]
+        out += _term_counts(vals, beta[p1], e, None, np.full(p1.size, vals.size))
+    # B(cj): P1 with a theta3' bound only, and RIV
+    for c, p1 in groups(cj, ~full_j):
+        vals = b_sorted[bj_s <= c]
+        out += _term_counts(vals, beta[p1], e, None, np.full(p1.size, vals.size))
+    # D(ci, cj) for RIV: candidates bi < ci (and bj > 0), table over bj thresholds
+    for c, p1 in groups(ci, ~full_i & ~full_j):
+        cand = (bi_s < c) & (bj_s > 0)
+        vals = b_sorted[cand]
+        table = np.zeros((vals.size + 1, nJ), np.int32)
+        table[np.arange(1, vals.size + 1), bj_s[cand]] = 1
         np.cumsum(table, axis=0, out=table)
-        np.cumsum(table, axis=1, out=table)
+        # C[pos, c] = #(bj > c) = total(pos) - #(bj <= c)
+        table = table.sum(1, keepdims=True) - np.cumsum(table, axis=1)
         col = cj[p1]
-        n_tot = table[-1, col]                                     # allowed P2 per P1, (n1,)
-        b1 = beta[p1]
-        # thresholds x = +-e - beta1 in (-180, 180); x = x' + 180 k with x' in (-90, 90]
-        upper = e[:, None] - b1[None, :]                           # (nb-1, n1), strict <
-        lower = -e[:, None] - b1[None, :]                          # strict >, i.e. count <=
-        counts = []
-        for x, side in ((upper, "left"), (lower, "right")):
-            k = np.ceil((x - 90.0) / 180.0)
-            xp = x - 180.0 * k
-            pos = np.searchsorted(vals, xp.ravel(), side=side).reshape(x.shape)
-            counts.append((k + 1) * n_tot[None, :] + table[pos, col[None, :]])
-        below = counts[0] - counts[1]                              # #(delta < e), (nb-1, n1)
-        cum = np.concatenate([np.zeros((1, p1.size)), below, n_tot[None, :]], axis=0)
-        out += np.diff(cum, axis=0).sum(1)
+        n_set = table[-1, col].astype(float)
+        out += _term_counts(vals, beta[p1], e,
+                            lambda pos, sl=slice(None): table[pos, col[None, sl]], n_set)
     return out
 
 

@@ -88,7 +88,7 @@ def equimolar_types(n: int, rng: random.Random) -> list[int]:
     return types
 
 
-def random_packing(types, inside, bbox, rng: random.Random, gap: float = 0.02,
+def random_packing(types, inside, bbox, rng: random.Random, gap: float = 0.005,
                    max_tries: int = 4000, periodic=None):
     """Place disks of diameters MIXTURE[type-1] without overlap (clearance ``gap``).
 
@@ -140,6 +140,35 @@ def random_packing(types, inside, bbox, rng: random.Random, gap: float = 0.02,
             raise RuntimeError(f"could not place particle {len(placed) + 1} of {len(types)} "
                                f"after {max_tries} tries: region too small for this fill fraction")
     return [(types[i], *placed[i]) for i in range(len(types))]
+
+
+def settle_down(particles, floor_y, gap: float):
+    """Drop every disk straight down (lowest first) until it rests, with clearance ``gap``, on a
+    disk already dropped or on the floor ``floor_y(x, r) -> lowest allowed centre height``.
+
+    A crude deposition (no rolling): it turns the loose random packing into a stack in which
+    every disk is (nearly) supported, so the engine starts from contacts instead of a long free
+    fall, and the box need not be taller than the settled pile.  particles: [(type, x, y)].
+    """
+    order = sorted(range(len(particles)), key=lambda i: particles[i][2])
+    width = 2.0 * max(MIXTURE) * 0.5 + gap
+    columns: dict[int, list[tuple[float, float, float]]] = {}
+    out = list(particles)
+    for i in order:
+        t, x, y = particles[i]
+        r = 0.5 * MIXTURE[t - 1]
+        land = floor_y(x, r)
+        key = int(math.floor(x / width))
+        for k in (key - 1, key, key + 1):
+            for (ox, oy, orad) in columns.get(k, ()):
+                reach = r + orad + gap
+                dx = x - ox
+                if abs(dx) < reach and oy < y + 1e-12:
+                    land = max(land, oy + math.sqrt(reach * reach - dx * dx))
+        y_new = min(y, land) if land <= y else y      # never move a disk up
+        columns.setdefault(key, []).append((x, y_new, r))
+        out[i] = (t, x, y_new)
+    return out
 
 
 def write_atomic(path: str, text: str) -> None:
@@ -200,7 +229,7 @@ def make_hopper(a) -> dict[str, float]:
                      stl_rectangle(name, (w[0], w[1]), (w[2], w[3]), 0.9 * half_slab))
     rng = random.Random(a.seed)
     types = equimolar_types(a.natoms, rng)
-    margin = 0.05
+    margin = a.gap
 
     def inside(x, y, r):
         if y < y_out + 2 * r or y > y_fill:
@@ -210,7 +239,24 @@ def make_hopper(a) -> dict[str, float]:
         if y <= y_top:
             return (half - abs(x)) * math.sin(math.radians(a.psi)) > r + margin
         return half_top - abs(x) > r + margin
-    particles = random_packing(types, inside, (-half_top, half_top, y_out, y_fill), rng)
+    particles = random_packing(types, inside, (-half_top, half_top, y_out, y_fill), rng, gap=a.gap)
+    if a.settle:
+        tan_psi, cos_psi = math.tan(math.radians(a.psi)), math.cos(math.radians(a.psi))
+
+        def floor_y(x, r):
+            """Lowest centre height at abscissa x: on a wall, on an outlet edge, or on a virtual
+            floor across the opening (grains there start just above the outlet and then fall)."""
+            reach = r + a.gap
+            d_edge = abs(x) - 0.5 * a.opening
+            y = y_out + reach                                   # virtual floor at the outlet
+            if d_edge > 0:
+                y = max(y, y_out + d_edge * tan_psi + reach / cos_psi)
+            elif d_edge > -reach:
+                y = max(y, y_out + math.sqrt(reach * reach - d_edge * d_edge))
+            return y
+        particles = settle_down(particles, floor_y, a.gap)
+        y_fill = max(p[2] + 0.5 * MIXTURE[p[0] - 1] for p in particles)
+        yhi = max(y_top, y_fill) + a.head_height
     write_atomic(os.path.join(a.out, "particles.in"), particles_block(particles))
     geo = {
         "geo_xlo": xlo, "geo_xhi": xhi, "geo_ylo": ylo, "geo_yhi": yhi,
@@ -234,7 +280,7 @@ def make_shear(a) -> dict[str, float]:
     side = math.sqrt(solid / a.phi)
     half0 = 0.5 * side0
     particles = random_packing(types, lambda x, y, r: True, (-half0, half0, -half0, half0), rng,
-                               periodic=(side0, side0))
+                               gap=a.gap, periodic=(side0, side0))
     # wrap into [-half0, half0)
     particles = [(t, (x + half0) % side0 - half0, (y + half0) % side0 - half0) for t, x, y in particles]
     write_atomic(os.path.join(a.out, "particles.in"), particles_block(particles))
@@ -254,6 +300,8 @@ def main(argv=None) -> int:
     common.add_argument("--seed", type=int, default=1, help="RNG seed of the packing")
     common.add_argument("--slab", type=float, default=1.2, help="slab (box) thickness in z [d_p]")
     common.add_argument("--fill-phi", type=float, default=0.45, help="area fraction of the initial packing")
+    common.add_argument("--gap", type=float, default=0.005,
+                        help="smallest surface gap between particles (and to walls) [d_p]")
     common.add_argument("--out", default=".", help="output directory (the run's working directory)")
     h = sub.add_parser("hopper", parents=[common], help="hopper walls + packing")
     h.add_argument("--psi", type=float, required=True, help="wall angle to the horizontal [deg]")
@@ -262,6 +310,7 @@ def main(argv=None) -> int:
     h.add_argument("--drop-height", type=float, default=20.0, help="free space below the outlet [d_p]")
     h.add_argument("--head-height", type=float, default=12.0, help="free space above the fill [d_p]")
     h.add_argument("--amplitude", type=float, default=0.0, help="shaking amplitude (room kept) [d_p]")
+    h.add_argument("--settle", type=int, default=1, help="1: drop the packing down onto walls/grains")
     s = sub.add_parser("shear", parents=[common], help="periodic packing for simple shear")
     s.add_argument("--phi", type=float, default=0.82, help="target area fraction")
     a = ap.parse_args(argv)

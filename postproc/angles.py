@@ -39,8 +39,10 @@ def contact_angles_2d(normal: np.ndarray, axis_i: np.ndarray, axis_j: np.ndarray
 
 
 def _acute_line_angle(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Acute angle (deg) between lines along u and v, (m, 3); atan2 keeps precision near 0."""
     c = np.abs(np.einsum("ij,ij->i", u, v))
-    return np.degrees(np.arccos(np.clip(c, 0.0, 1.0)))
+    s = np.linalg.norm(np.cross(u, v), axis=1)
+    return np.degrees(np.arctan2(s, c))
 
 
 def contact_angles_3d(normal: np.ndarray, axis_i: np.ndarray, axis_j: np.ndarray):

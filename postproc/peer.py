@@ -18,7 +18,7 @@ def analyse_fcf_files(pair_file: str, atoms_file: str, alpha_max_deg: float):
     """(particles DataFrame, contacts DataFrame) of the first snapshot, FCF conventions."""
     opts = Options(layout="fcf", alpha_max=alpha_max_deg).resolved()
     cols = readers.pair_columns("fcf")
-    ps = next(readers.iter_snapshots(pair_file, trust_count=False, n_columns=len(cols)))
+    ps = next(readers.iter_snapshots(pair_file, trust_count=False, names=cols))
     at = next(readers.iter_snapshots(atoms_file, trust_count=False))
     atoms = atoms_from_snapshot(at)
     con = contacts_from_snapshot(ps, atoms, opts, cols)

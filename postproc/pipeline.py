@@ -28,6 +28,13 @@ from .readers import DumpFormatError, Snapshot
 PARTICLE_COLUMNS = ["snapshot", "id", "x", "y", "z", "radius", "n_contacts", "sigma1", "sigma2",
                     "A", "minor_x", "minor_y", "minor_z", "minor_stress", "chain_id",
                     "rattler", "asym"]
+# columns the analysis reads (others are only counted by the reader)
+ATOM_USED = ["id", "x", "y", "z", "xu", "yu", "zu", "xs", "ys", "zs", "radius", "diameter"]
+# pair-file positions are read only for fcf (the tool uses them); otherwise the particle file's
+# positions (same timestep, checked) give the branch vectors, which halves the pair parsing
+PAIR_USED = ["id_i", "id_j", "fx", "fy", "fz", "fnx", "fny", "fnz", "ftx", "fty", "ftz",
+             "dx", "dy", "dz", "delta", "cpx", "cpy", "cpz"]
+PAIR_POSITIONS = ["xi", "yi", "zi", "xj", "yj", "zj"]
 CONTACT_COLUMNS = ["snapshot", "i", "j", "fn", "ft", "beta_i", "beta_j", "delta", "alpha",
                    "in_chain"]
 
@@ -155,10 +162,10 @@ class Contacts:
 
 def contacts_from_snapshot(snap: Snapshot, atoms: Atoms, opts: Options, columns: list[str]) -> Contacts:
     d = snap.data
-    if d.shape[1] != len(columns):
-        raise DumpFormatError(f"{snap.where()}: pair dump has {d.shape[1]} columns but the declared "
-                              f"layout ({opts.layout}) gives {len(columns)}: {columns}")
-    c = {name: d[:, k] for k, name in enumerate(columns)}
+    if len(snap.columns) != d.shape[1] or not set(snap.columns) <= set(columns):
+        raise DumpFormatError(f"{snap.where()}: pair dump columns {snap.columns} do not follow the "
+                              f"declared layout ({opts.layout}): {columns}")
+    c = {name: d[:, k] for k, name in enumerate(snap.columns)}
     for need in ("id_i", "id_j"):
         if need not in c:
             raise DumpFormatError(f"{snap.where()}: pair layout has no {need!r} column "
@@ -302,7 +309,7 @@ def analyse_snapshot(atoms: Atoms, con: Contacts, opts: Options, timestep: int) 
     if opts.layout != "fcf":
         sel = ~rattler
         if sel.any():
-            shift[sel] = stress.axis_shift_from_symmetrising(sig[sel])
+            shift[sel] = stress.axis_shift_from_symmetrising(sig[sel], pr.minor_axis[sel])
     else:
         sel = pr.has_minor
         if sel.any():
@@ -325,8 +332,9 @@ def _layout_from_meta(pairs: Sequence[str], opts: Options) -> Options:
 
 def _pair_snapshots(pairs, atoms_paths, opts, columns):
     trust = opts.layout != "fcf"
-    pit = readers.open_dumps(pairs, trust_count=trust, n_columns=len(columns))
-    ait = readers.open_dumps(atoms_paths, trust_count=trust)
+    used = PAIR_USED + (PAIR_POSITIONS if opts.layout == "fcf" else [])
+    pit = readers.open_dumps(pairs, trust_count=trust, names=columns, use=used)
+    ait = readers.open_dumps(atoms_paths, trust_count=trust, use=ATOM_USED)
     while True:
         ps = next(pit, None)
         as_ = next(ait, None)
@@ -361,19 +369,21 @@ def analyse(pairs: Sequence[str], atoms_paths: Sequence[str], out_dir: str | os.
                chain_members=0)
     sizes_all, asym_all, shift_all, per_snap = [], [], [], []
     t_parse = t_compute = t_write = 0.0
+    c_parse = c_compute = c_write = 0.0     # CPU time (process_time) of the same stages
+    c0 = time.process_time()
     try:
         it = _pair_snapshots(pairs, atoms_paths, opts, columns)
         while True:
-            ta = time.perf_counter()
+            ta, ca = time.perf_counter(), time.process_time()
             nxt = next(it, None)
             if nxt is None:
                 break
             ps, as_ = nxt
-            tb = time.perf_counter()
+            tb, cb = time.perf_counter(), time.process_time()
             atoms = atoms_from_snapshot(as_)
             con = contacts_from_snapshot(ps, atoms, opts, columns)
             res = analyse_snapshot(atoms, con, opts, ps.timestep)
-            tc = time.perf_counter()
+            tc, cc = time.perf_counter(), time.process_time()
             for q, vals in (("A", res.A), ("delta", res.delta), ("alpha", res.alpha), ("beta", res.beta)):
                 pooled[q].add(vals)
             if opts.write_parquet:
@@ -383,7 +393,10 @@ def analyse(pairs: Sequence[str], atoms_paths: Sequence[str], out_dir: str | os.
                         writers[name] = pq.ParquetWriter(tmp[name], tbl.schema, compression="lz4",
                                                          use_dictionary=False)
                     writers[name].write_table(tbl)
-            td = time.perf_counter()
+            td, cd = time.perf_counter(), time.process_time()
+            c_parse += cb - ca
+            c_compute += cc - cb
+            c_write += cd - cc
             t_parse += tb - ta
             t_compute += tc - tb
             t_write += td - tc
@@ -416,6 +429,8 @@ def analyse(pairs: Sequence[str], atoms_paths: Sequence[str], out_dir: str | os.
         pd.concat(tables, ignore_index=True).to_csv(tmp["cdfs.csv"], index=False)
         summary["seconds"] = {"parse": t_parse, "compute": t_compute, "write": t_write,
                               "total": time.perf_counter() - t0}
+        summary["cpu_seconds"] = {"parse": c_parse, "compute": c_compute, "write": c_write,
+                                  "total": time.process_time() - c0}
         tmp["summary.json"].write_text(json.dumps(summary, indent=2, default=_json_default))
         if not opts.write_parquet:
             for name in ("particles.parquet", "contacts.parquet"):

@@ -157,15 +157,26 @@ def _first_token(line: bytes) -> bytes:
 
 
 def iter_snapshots(path: str | os.PathLike, trust_count: bool = True,
-                   n_columns: int | None = None) -> Iterator[Snapshot]:
+                   n_columns: int | None = None, names: Sequence[str] | None = None,
+                   use: Sequence[str] | None = None) -> Iterator[Snapshot]:
     """Yield the snapshots of a LAMMPS-style text dump, one at a time.
 
     ``trust_count``: the ``NUMBER OF ATOMS/ENTRIES`` value must equal the number of data
     lines (truncation check).  With ``False`` (Force Chain Finder convention) the count is
     ignored and the block runs to the next ``ITEM: TIMESTEP``.
     ``n_columns``: expected number of data columns (e.g. from declared pair keywords);
-    default: the number of names in the ``ITEM: ATOMS/ENTRIES`` header.
+    default: ``len(names)`` or the number of names in the ``ITEM: ATOMS/ENTRIES`` header.
+    ``names``: column names to use instead of the header's (dump local headers only say
+    ``c_X[i]``).  ``use``: names to parse (default all); the others are only counted, so
+    ``Snapshot.columns`` lists the parsed names in file order.  The last column is always
+    parsed, which keeps the per-row field-count check exact.
     """
+    if names is not None:
+        names = list(names)
+        if n_columns is None:
+            n_columns = len(names)
+        elif n_columns != len(names):
+            raise ValueError(f"{path}: {len(names)} names for {n_columns} columns")
     path = str(path)
     size = os.path.getsize(path)
     if size == 0:
@@ -235,23 +246,38 @@ def iter_snapshots(path: str | os.PathLike, trust_count: bool = True,
             if not (l9.startswith(b"ITEM: ATOMS") or l9.startswith(b"ITEM: ENTRIES")):
                 raise DumpFormatError(f"{_where(path, index, timestep, line_no - 1)}: expected "
                                       f"'ITEM: ATOMS' or 'ITEM: ENTRIES', found {l9[:60]!r}")
-            columns = l9.decode().split()[2:]
+            header_cols = l9.decode().split()[2:]
             first_line = line_no
             nxt = mm.find(b"\nITEM: TIMESTEP", pos - 1)
             end = n if nxt < 0 else nxt + 1
             block = mm[pos:end] if end > pos else b""
-            body = block.rstrip()
-            n_lines = body.count(b"\n") + 1 if body else 0
+            u8 = np.frombuffer(block, np.uint8)
+            n_newlines = int(np.count_nonzero(u8 == 10))
+            k_end = len(block)                      # end of the last non-blank character
+            while k_end > 0 and block[k_end - 1] in b" \t\r\n":
+                k_end -= 1
+            tail = block[k_end:]
+            n_lines = (n_newlines - tail.count(b"\n") + 1) if k_end else 0
+            n_spaces = int(np.count_nonzero(u8 == 32)) - tail.count(b" ")
+            del u8
             if trust_count and n_lines != count:
                 last = first_line + n_lines
                 what = "truncated snapshot" if n_lines < count else "more data lines than declared"
                 raise DumpFormatError(f"{_where(path, index, timestep, last)}: {what}: header declares "
                                       f"{count} rows, found {n_lines}")
-            ncol = n_columns if n_columns is not None else len(columns)
-            data = _parse_block(body, n_lines, ncol, path, index, timestep, first_line)
-            yield Snapshot(path, index, timestep, box, columns, data, first_line)
+            ncol = n_columns if n_columns is not None else len(header_cols)
+            cols = names if names is not None else (header_cols if len(header_cols) == ncol
+                                                    else [f"c{k}" for k in range(ncol)])
+            if use is None:
+                keep = list(range(ncol))
+            else:
+                want = set(use)
+                keep = [k for k, c in enumerate(cols) if c in want or k == ncol - 1]
+            data = _parse_block(block, k_end, n_lines, n_spaces, ncol, keep, path, index, timestep,
+                                first_line)
+            yield Snapshot(path, index, timestep, box, [cols[k] for k in keep], data, first_line)
             pos = end
-            line_no = first_line + block.count(b"\n")
+            line_no = first_line + n_newlines
             index += 1
 
 
@@ -271,29 +297,53 @@ def _scan_bad_line(body: bytes, ncol: int) -> tuple[int, str]:
     return -1, "unparseable block"
 
 
-def _parse_block(body: bytes, n_lines: int, ncol: int, path, index, timestep, first_line) -> np.ndarray:
+def _parse_block(block: bytes, k_end: int, n_lines: int, n_spaces: int, ncol: int, keep: list[int],
+                 path, index, timestep, first_line) -> np.ndarray:
+    """Parse the ``n_lines`` rows of ``ncol`` fields in ``block[:k_end]``; return the columns
+    ``keep`` (n_lines, len(keep)).  ``n_spaces``: number of b' ' in ``block[:k_end]``.
+
+    Fast path: single-space separated fields (what LAMMPS/LIGGGHTS write, with or without a
+    trailing space) read by pandas' C parser, converting only the kept columns.  Any doubt
+    (other whitespace, a wrong field count, a NaN) falls back to a whitespace-regex parse of
+    all columns with full validation, which raises :class:`DumpFormatError` on bad data."""
     if n_lines == 0:
-        return np.empty((0, ncol))
-    try:
+        return np.empty((0, len(keep)))
+    nl = block.find(b"\n", 0, k_end)
+    first = block[: nl if nl >= 0 else k_end]
+    trailing = first.endswith(b" ")
+    nfields = ncol + (1 if trailing else 0)
+    # field-count check for single-space data: exactly (ncol - 1) separators per row (+1 with
+    # a trailing space; the last row's trailing space lies beyond k_end).  A short row also
+    # shows up as NaN in the last column, which is always parsed, so no long row can hide.
+    if n_spaces == n_lines * (ncol - 1) + ((n_lines - 1) if trailing else 0):
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("error", pd.errors.ParserWarning)
+                df = pd.read_csv(io.BytesIO(block), sep=" ", header=None, engine="c", dtype=np.float64,
+                                 names=range(nfields), usecols=keep, index_col=False)
+            data = df.to_numpy(dtype=np.float64, copy=False)
+            if data.shape == (n_lines, len(keep)) and np.isfinite(data).all():
+                return data
+        except (ValueError, pd.errors.ParserError, pd.errors.ParserWarning):
+            pass
+    body = block[:k_end]
+    try:  # slow path: any whitespace, all columns
         with warnings.catch_warnings():
-            # more fields than names is a ParserWarning (data dropped): treat as an error
             warnings.simplefilter("error", pd.errors.ParserWarning)
             df = pd.read_csv(io.BytesIO(body), sep=r"\s+", header=None, engine="c",
-                             dtype=np.float64, names=range(ncol), index_col=False,
-                             na_filter=True)
+                             dtype=np.float64, names=range(ncol), index_col=False)
         data = df.to_numpy(dtype=np.float64, copy=False)
-        ok = data.shape == (n_lines, ncol) and np.isfinite(data).all()
+        if data.shape == (n_lines, ncol) and np.isfinite(data).all():
+            return np.ascontiguousarray(data[:, keep])
     except (ValueError, pd.errors.ParserError, pd.errors.ParserWarning):
-        ok = False
-    if not ok:
-        row, why = _scan_bad_line(body, ncol)
-        line = first_line + row if row >= 0 else None
-        raise DumpFormatError(f"{_where(path, index, timestep, line)}: {why}")
-    return data
+        pass
+    row, why = _scan_bad_line(body, ncol)
+    line = first_line + row if row >= 0 else None
+    raise DumpFormatError(f"{_where(path, index, timestep, line)}: {why}")
 
 
-def open_dumps(paths: Sequence[str], trust_count: bool = True,
-               n_columns: int | None = None) -> Iterator[Snapshot]:
+def open_dumps(paths: Sequence[str], trust_count: bool = True, n_columns: int | None = None,
+               names: Sequence[str] | None = None, use: Sequence[str] | None = None) -> Iterator[Snapshot]:
     """Chain :func:`iter_snapshots` over several files (snapshot index runs per file)."""
     for p in paths:
-        yield from iter_snapshots(p, trust_count=trust_count, n_columns=n_columns)
+        yield from iter_snapshots(p, trust_count=trust_count, n_columns=n_columns, names=names, use=use)

@@ -123,11 +123,12 @@ def principal_general(sig: np.ndarray) -> Principal:
     return Principal(s1, s2, axis, antisymmetric_ratio(sig), has)
 
 
-def axis_shift_from_symmetrising(sig: np.ndarray) -> np.ndarray:
+def axis_shift_from_symmetrising(sig: np.ndarray, sym_axis: np.ndarray | None = None) -> np.ndarray:
     """1 - |cos| between the minor axis of the unsymmetrised tensor (general eigen-solution)
-    and of its symmetric part, (n,); NaN where either is undefined.  ``sig``: (n, d, d)."""
+    and of its symmetric part, (n,); NaN where either is undefined.  ``sig``: (n, d, d);
+    ``sym_axis``: (n, 3) minor axes of the symmetric part if already known."""
     d = sig.shape[1]
-    s = principal_symmetric(sig)
+    s_axis = principal_symmetric(sig).minor_axis if sym_axis is None else sym_axis
     if d == 3:
         g = principal_general(sig).minor_axis
     else:  # closed form for 2x2: lower real eigenvalue and its right eigenvector
@@ -145,4 +146,4 @@ def axis_shift_from_symmetrising(sig: np.ndarray) -> np.ndarray:
         diag = (nv == 0) & np.isfinite(lam)                # already diagonal: axis along lower entry
         v[diag] = np.where((a[diag] <= e[diag])[:, None], [1.0, 0.0], [0.0, 1.0])
         g = np.c_[v, np.zeros(len(v))]
-    return 1.0 - np.abs(np.einsum("ij,ij->i", g, s.minor_axis))
+    return 1.0 - np.abs(np.einsum("ij,ij->i", g, s_axis))

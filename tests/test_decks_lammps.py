@@ -34,11 +34,11 @@ RHO = 6.0 / math.pi
 DIAMETERS = {1: 0.95, 2: 1.0, 3: 1.05}
 
 # tiny scenes: same parameter names as config.yaml (preset tiny), longer hopper runs so
-# that grains touch (gravity needs ~0.5 sqrt(d_p/g) = 2e4 steps to close the seeding gaps)
+# that grains touch (dt = 2.2e-5 sqrt(d_p/g): 1e5 steps are 2.2 sqrt(d_p/g) of falling)
 TINY_HOPPER = {"n_particles": 300, "wall_length": 30.0, "opening": 10.0,
-               "steps_transient": 30000, "steps_sample": 10000, "dump_every": 5000}
+               "steps_transient": 80000, "steps_sample": 20000, "dump_every": 5000}
 TINY_SHAKEN = dict(TINY_HOPPER, amplitude=2.0, dump_every=2000)
-TINY_SHEAR = {"n_particles": 300, "gdot_hat": 8.23e-4, "steps_compress": 10000,
+TINY_SHEAR = {"n_particles": 300, "gdot_hat": 8.23e-4, "steps_compress": 10000, "steps_relax": 2000,
               "steps_transient": 4000, "steps_sample": 4000, "dump_every": 2000}
 
 
@@ -187,6 +187,27 @@ def _check_pairs(atoms: pd.DataFrame, pairs: pd.DataFrame, head: dict,
     return pos.loc[pairs["id_i"]].to_numpy() - pos.loc[pairs["id_j"]].to_numpy()
 
 
+def touching_pairs(atoms: pd.DataFrame, head: dict, xy: float | None = None,
+                   slack: float = 0.0) -> set[tuple[int, int]]:
+    """All (id_a < id_b) pairs whose minimum-image distance is below r_a + r_b + slack
+    (brute force, O(N^2) -- tiny scenes only)."""
+    ids = atoms["id"].to_numpy()
+    a, b = np.triu_indices(len(ids), 1)
+    fake = pd.DataFrame({"id_i": ids[a], "id_j": ids[b]})
+    d = branch_from_positions(atoms, fake, head, xy)
+    r = atoms["radius"].to_numpy()
+    hit = np.hypot(d[:, 0], d[:, 1]) < r[a] + r[b] + slack
+    return set(zip(ids[a][hit].tolist(), ids[b][hit].tolist()))
+
+
+def assert_dump_complete(atoms, pairs, head, xy=None, slack=1e-7):
+    """Every pair overlapping by more than `slack` is in the pair dump, exactly once, and
+    every dumped pair overlaps by more than -slack (slack: dump precision, %.10g)."""
+    dumped = [tuple(sorted(p)) for p in pairs[["id_i", "id_j"]].astype(int).itertuples(index=False)]
+    assert len(dumped) == len(set(dumped))
+    assert touching_pairs(atoms, head, xy, -slack) <= set(dumped) <= touching_pairs(atoms, head, xy, slack)
+
+
 # ---------------------------------------------------------------- hopper / shaken
 def _wall_distance(cx, cy, opening, psi_deg):
     """Distance of points from the inner face lines of the two inclined walls."""
@@ -213,6 +234,7 @@ def test_hopper_scenes_run_and_dump(runs, scene):
         head, atoms, pairs = _check_snapshot(out, f, v["n_particles"])
         assert head["flags"] == ["ff", "pp", "pp"]
         _check_pairs(atoms, pairs, head)
+        assert_dump_complete(atoms, pairs, head)
         n_contacts += len(pairs)
         _, walls = read_dump(out / f.name.replace("pairs", "walls"))
         hop = walls[walls["hopper_contact"] > 0.5]
@@ -253,6 +275,7 @@ def test_shear_runs_and_contacts_cross_every_periodic_boundary(runs):
         # step, the header shows the tilt after it: the force-time tilt is one step less
         xy_force = head["tilt"][0] - gdot * TC * DT_FRAC * ly
         naive = _check_pairs(atoms, pairs, head, xy_force)
+        assert_dump_complete(atoms, pairs, head, xy_force)
         wy_all = np.abs(naive[:, 1]) > ly / 2
         with_header_tilt = branch_from_positions(atoms, pairs, head)
         np.testing.assert_allclose(np.abs(with_header_tilt[wy_all, 0] - pairs["dx"][wy_all]),
@@ -275,22 +298,39 @@ def test_shear_runs_and_contacts_cross_every_periodic_boundary(runs):
 
 
 def test_one_and_two_ranks_agree(runs):
-    """Same tiny shear on 1 and 2 MPI ranks: same particle count, contact numbers within
-    10 % and |f_n| distributions not distinguishable (two-sample KS, p > 0.01)."""
-    out1, _ = runs("shear")
-    out2, meta2 = runs("shear", ntasks=2)
+    """Same tiny hopper (walls, periodic y, sub-domain boundary) on 1 and 2 MPI ranks:
+    same particle count and mixture, complete pair dumps, pooled contact numbers within
+    Poisson scatter (3 sigma) and |f_n| distributions not distinguishable (two-sample KS,
+    p > 0.01)."""
+    out1, _ = runs("hopper")
+    out2, meta2 = runs("hopper", ntasks=2)
     assert meta2["ntasks"] == 2
     f1, f2 = snapshots(out1, "pairs"), snapshots(out2, "pairs")
     assert [p.name for p in f1] == [p.name for p in f2]
     fn1, fn2 = [], []
     for a, b in zip(f1, f2):
-        h1, _, p1 = _check_snapshot(out1, a, TINY_SHEAR["n_particles"])
-        h2, _, p2 = _check_snapshot(out2, b, TINY_SHEAR["n_particles"])
-        assert len(p2) == pytest.approx(len(p1), rel=0.10)
-        assert not p2.duplicated(["id_i", "id_j"]).any()
+        _, _, p1 = _check_snapshot(out1, a, TINY_HOPPER["n_particles"])
+        h2, atoms2, p2 = _check_snapshot(out2, b, TINY_HOPPER["n_particles"])
+        assert_dump_complete(atoms2, p2, h2)
         fn1.append(np.hypot(p1["fnx"], p1["fny"]))
         fn2.append(np.hypot(p2["fnx"], p2["fny"]))
-    assert stats.ks_2samp(np.concatenate(fn1), np.concatenate(fn2)).pvalue > 0.01
+    fn1, fn2 = np.concatenate(fn1), np.concatenate(fn2)
+    assert len(fn1) >= 20
+    assert abs(len(fn1) - len(fn2)) <= 3.0 * math.sqrt(len(fn1) + len(fn2))
+    assert stats.ks_2samp(fn1, fn2).pvalue > 0.01
+
+
+def test_two_rank_shear_dump_complete(runs):
+    """Sheared box on 2 ranks: every touching pair (x, tilted-y and sub-domain images)
+    is dumped exactly once with the force-time branch vector."""
+    out, meta = runs("shear", ntasks=2)
+    gdot = meta["deck_meta"]["gdot"]
+    for f in snapshots(out, "pairs"):
+        head, atoms, pairs = _check_snapshot(out, f, TINY_SHEAR["n_particles"])
+        ly = (head["hi"] - head["lo"])[1]
+        xy_force = head["tilt"][0] - gdot * TC * DT_FRAC * ly
+        _check_pairs(atoms, pairs, head, xy_force)
+        assert_dump_complete(atoms, pairs, head, xy_force)
 
 
 # ---------------------------------------------------------------- failure detection

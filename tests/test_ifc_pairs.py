@@ -95,3 +95,13 @@ def test_alpha_under_both_peaks_low_then_plateaus():
     assert x[np.argmax(p)] < 10.0
     plateau = p[a.bin_lo.to_numpy() >= 30]
     assert np.all(np.abs(plateau / plateau.mean() - 1) <= 0.25)
+
+
+def test_exact_chunked_equals_unchunked(monkeypatch):
+    """Blocking of P1 configurations (memory bound) does not change the counts."""
+    import ifc.pairs as pairs
+    s = set_samples(cs.configurations(5.0, "nodes"), cs.standard_sets()["angles"])
+    ps = s.pair_samples(1)
+    ref = pair_histograms_exact(ps)[0]
+    monkeypatch.setattr(pairs, "P1_CHUNK", 7)
+    np.testing.assert_array_equal(pair_histograms_exact(ps)[0], ref)

@@ -18,8 +18,21 @@ FIX = Path(__file__).parent / "fixtures" / "postproc" / "lammps_chain"
 
 
 def _cli(*args):
+    """Run the CLI as a subprocess (used once, for the exit status of a failing run)."""
     return subprocess.run([sys.executable, "-m", "postproc", *args], cwd=ROOT, capture_output=True,
                           text=True, timeout=120)
+
+
+class _R:
+    def __init__(self, rc, err):
+        self.returncode, self.stderr = rc, err
+
+
+def _main(capsys, *args):
+    """The same CLI in-process (saves interpreter start-up and imports per call)."""
+    from postproc.__main__ import main
+    rc = main(list(args))
+    return _R(rc, capsys.readouterr().err)
 
 
 def _fake_ifc(path):
@@ -36,10 +49,10 @@ def _fake_ifc(path):
     pd.concat(rows).to_csv(path, index=False)
 
 
-def test_analyse_and_compare(tmp_path):
+def test_analyse_and_compare(tmp_path, capsys):
     """Reason: the interface other tools read -- file names, columns, summary keys -- and the
     KS of the uniform-beta baseline to itself is ~0 (tests the KS code path)."""
-    r = _cli("analyse", "--pairs", str(FIX / "pairs.dump"), "--atoms", str(FIX / "atoms.dump"),
+    r = _main(capsys, "analyse", "--pairs", str(FIX / "pairs.dump"), "--atoms", str(FIX / "atoms.dump"),
              "--out", str(tmp_path / "a1"), "--case", "chain", "--alpha-max", "90")
     assert r.returncode == 0, r.stderr
     part = pd.read_parquet(tmp_path / "a1" / "particles.parquet")
@@ -65,11 +78,11 @@ def test_analyse_and_compare(tmp_path):
     i, j = np.nonzero(np.triu(dist < 1.3, 1))
     f = -(pos[j] - pos[i]) + rng.normal(0, 0.4, (len(i), 3)) * [1, 1, 0]
     p, a = cases.write_case(tmp_path / "rand", pos, 0.65, np.c_[i, j], f, snapshots=3)
-    r = _cli("analyse", "--pairs", p, "--atoms", a, "--out", str(tmp_path / "a2"), "--case", "random")
+    r = _main(capsys, "analyse", "--pairs", p, "--atoms", a, "--out", str(tmp_path / "a2"), "--case", "random")
     assert r.returncode == 0, r.stderr
     ifc = tmp_path / "ifc.csv"
     _fake_ifc(ifc)
-    r = _cli("compare", "--analyses", str(tmp_path / "a1"), str(tmp_path / "a2"), "--labels", "chain", "random",
+    r = _main(capsys, "compare", "--analyses", str(tmp_path / "a1"), str(tmp_path / "a2"), "--labels", "chain", "random",
              "--ifc", str(ifc), "--out", str(tmp_path / "fig" / "fig4.png"))
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "fig" / "fig4.png").stat().st_size > 10_000

@@ -66,7 +66,7 @@ def lammps_run(tmp_path_factory):
 
 
 def _load(d, lever):
-    ps = next(readers.iter_snapshots(d / "pairs.dump"))
+    ps = next(readers.iter_snapshots(d / "pairs.dump", names=readers.LAMMPS_PAIR_COLUMNS))
     at = next(readers.iter_snapshots(d / "atoms.dump"))
     atoms = atoms_from_snapshot(at)
     o = Options(layout="lammps", dim=2, lever=lever).resolved()

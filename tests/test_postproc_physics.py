@@ -161,3 +161,53 @@ def test_chains_independent_of_visiting_order(tmp_path):
     g0 = p0[p0.chain_id >= 0].groupby("chain_id")["id"].apply(frozenset)
     g1 = p1[p1.chain_id >= 0].groupby("chain_id")["id"].apply(frozenset)
     assert set(g0) == set(g1)
+
+
+def test_dim3_chain_along_oblique_axis(tmp_path):
+    """Reason: the 3D path (full tensors, sphere volume, unsigned angles) on an exact case."""
+    pos, R, pairs, f = cases.straight_chain(6)
+    u = np.array([1.0, 2.0, 2.0]) / 3.0
+    pos = np.outer(np.linalg.norm(pos, axis=1), u)
+    f = -10.0 * np.tile(u, (len(pairs), 1))
+    box = Box(np.full(3, -50.0), np.full(3, 50.0))
+    p, a = cases.write_case(tmp_path / "d3", pos, R, pairs, f, box=box, meta={"dimension": 3})
+    s = analyse([p], [a], tmp_path / "o3", Options(layout="liggghts", dim=3, n_boot=10))
+    part = pd.read_parquet(tmp_path / "o3" / "particles.parquet")
+    con = pd.read_parquet(tmp_path / "o3" / "contacts.parquet").dropna(subset=["alpha"])
+    inner = part[~part.rattler]
+    np.testing.assert_allclose(np.abs(inner[["minor_x", "minor_y", "minor_z"]].to_numpy() @ u), 1.0, atol=1e-9)
+    np.testing.assert_allclose(inner["sigma2"], -10.0 * (2 * R - 1e-3) / (4 / 3 * np.pi * R**3) * 2 * R / (2 * R - 1e-3),
+                               rtol=1e-9)
+    np.testing.assert_allclose(con[["beta_i", "beta_j", "delta", "alpha"]].to_numpy(), 0.0, atol=1e-6)
+    assert s["counts"]["chains"] == 1 and s["dim"] == 3
+
+
+def test_liggghts_split_forces_and_contact_point(tmp_path):
+    """Reason: force_normal + force_tangential columns and the dumped contact point give the
+    same stress as the total force with the R n lever (equal disks, contact point at R n)."""
+    from postproc.dumpwrite import ATOM_COLUMNS, atoms_array, format_snapshot
+    from postproc.readers import liggghts_pair_columns
+    rng = np.random.default_rng(5)
+    pos, R, pairs, f, _ = cases.ifc_cluster(110.0, 240.0)
+    f = f + np.c_[rng.normal(0, 0.2, (3, 2)), np.zeros(3)]          # add friction-like parts
+    ids = np.arange(1, 5)
+    i, j = pairs[:, 0], pairs[:, 1]
+    n = (pos[j] - pos[i]) / np.linalg.norm(pos[j] - pos[i], axis=1, keepdims=True)
+    fn = np.einsum("ij,ij->i", f, n)[:, None] * n
+    cp = pos[i] + R * n
+    kw = ["id", "force_normal", "force_tangential", "contactPoint"]
+    cols = liggghts_pair_columns(kw)
+    rows = np.c_[ids[i], ids[j], np.zeros(3), fn, f - fn, cp]
+    box = cases.Box(np.array([-5.0, -5.0, -0.5]), np.array([5.0, 5.0, 0.5]))
+    d = tmp_path / "lg"
+    d.mkdir()
+    (d / "pairs.dump").write_text(format_snapshot(0, box, cols, rows, kind="entries"))
+    (d / "atoms.dump").write_text(format_snapshot(0, box, ATOM_COLUMNS, atoms_array(ids, pos, np.full(4, R))))
+    (d / "meta.json").write_text(__import__("json").dumps({"pair_keywords": kw, "dimension": 2}))
+    analyse([str(d / "pairs.dump")], [str(d / "atoms.dump")], tmp_path / "o1", Options(layout="liggghts", n_boot=10))
+    p_split = pd.read_parquet(tmp_path / "o1" / "particles.parquet").set_index("id")
+    s, p_tot, _ = run(tmp_path, pos, R, pairs, f, name="tot")
+    p_tot = p_tot.set_index("id")
+    np.testing.assert_allclose(p_split.loc[1, ["sigma1", "sigma2", "A"]].to_numpy(float),
+                               p_tot.loc[1, ["sigma1", "sigma2", "A"]].to_numpy(float), rtol=1e-9)
+    assert p_tot.loc[1, "asym"] > 1e-3          # tangential parts make the tensor asymmetric

@@ -277,6 +277,7 @@ $defs:
     propertyNames: {pattern: "^[A-Za-z_][A-Za-z0-9_]*$"}
     additionalProperties:
       type: [number, string, boolean]
+      description: "Value of one deck variable, verbatim [the deck's unit]."
   case:
     type: object
     description: "One case of the run matrix."

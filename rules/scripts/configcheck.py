@@ -188,14 +188,19 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description="validate one preset of config.yaml")
     ap.add_argument("--config", type=Path, default=HERE.parents[1] / "config.yaml")
     ap.add_argument("--preset", default=None)
+    ap.add_argument("--results-dir", action="store_true", help="print only the preset's results_dir")
     args = ap.parse_args(argv)
     config = yaml.safe_load(args.config.read_text())
     try:
-        resolve(config, args.preset)
+        cfg = resolve(config, args.preset)
     except ConfigError as exc:
         print(exc, file=sys.stderr)
         return 1
-    print(f"{args.config}: preset {args.preset or config.get('preset', BASE_PRESET)!r} is valid")
+    if args.results_dir:
+        print(cfg["results_dir"])
+    else:
+        print(f"{args.config}: preset {args.preset or config.get('preset', BASE_PRESET)!r} is valid; "
+              f"outputs in {cfg['results_dir']}/")
     return 0
 
 

@@ -1,0 +1,274 @@
+"""Speed vs accuracy of the IFC pair statistics (issue 2).
+
+For grid steps 2, 1, 0.5 (and 0.25 unless --no-quarter) deg, cell-centred sampling, prints per
+constraint set the CPU seconds of the exact method, the FFT approximation and the 4D brute force,
+the brute/exact ratio, the peak memory of each run, and the accuracy of p(delta), p(alpha)
+against the finest grid (total variation on 1 deg bins).  The brute force is run in full where it
+takes less than --brute-budget CPU seconds (estimated); otherwise on a random subset of P1
+configurations and extrapolated linearly in the number of P1 configurations (marked '~').  A Monte
+Carlo sampler of (P1, P2) pairs (rejection sampling of continuous angles) is the alternative a user
+might pick; its error vs CPU time is measured too.  Writes benchmarks/out/ifc_bench.json and
+benchmarks/out/ifc_speed_accuracy.png.
+
+Each measurement runs in a fresh subprocess (one core: OMP/BLAS threads = 1) so peak RSS is
+per run.  Usage:  .venv/bin/python benchmarks/ifc_bench.py [--no-quarter] [--quick]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+OUT = ROOT / "benchmarks" / "out"
+SETS = ("none", "angles", "forces", "both")
+
+
+def _peak_mb():
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def worker(step, method, subset, seed, mc_pairs):
+    """Run one measurement; print JSON {set: {cpu, delta, alpha, ...}, peak_mb}."""
+    from ifc import constraints as cs
+    from ifc.model import pair_counts, set_samples
+    from ifc.pairs import PairSamples, pair_histograms_bruteforce
+
+    out = {}
+    if method == "mc":
+        out = monte_carlo(mc_pairs, seed)
+        out["peak_mb"] = _peak_mb()
+        print(json.dumps(out))
+        return
+    conf = cs.configurations(step, "centred")
+    for name, cset in cs.standard_sets().items():
+        t0 = time.process_time()
+        s = set_samples(conf, cset)
+        if method == "bruteforce" and subset:
+            # random subset of P1 configurations against all P2; extrapolated by the caller
+            rng = np.random.default_rng(seed)
+            d = np.zeros(90)
+            a = np.zeros(90)
+            n_p1 = 0
+            for sign in cset.signs():
+                ps = s.pair_samples(sign)
+                n_p1 += ps.beta.size
+            frac = min(1.0, subset / max(n_p1, 1))
+            t0 = time.process_time()
+            for sign in cset.signs():
+                ps = s.pair_samples(sign)
+                pick = rng.random(ps.beta.size) < frac
+                # brute force restricted to picked P1 rows: same loop body as the reference
+                sub = _bruteforce_rows(ps, np.flatnonzero(pick))
+                d += sub[0]
+                a += sub[1]
+            cpu = (time.process_time() - t0) / frac
+            out[name] = {"cpu": cpu, "extrapolated": True, "fraction": frac}
+            continue
+        d, a = pair_counts(s, 1.0, method)
+        cpu = time.process_time() - t0
+        out[name] = {"cpu": cpu, "extrapolated": False, "delta": list(map(float, d)),
+                     "alpha": list(map(float, a))}
+    out["peak_mb"] = _peak_mb()
+    print(json.dumps(out))
+
+
+def _bruteforce_rows(ps, rows):
+    """The brute-force loop of ifc.pairs restricted to the given P1 rows."""
+    from ifc.constraints import TOL_DEG, pair_bounds
+    from ifc.pairs import angle_bin_index, misalignment, screening_angle
+    d = np.zeros(90, np.int64)
+    a = np.zeros(90, np.int64)
+    t2, t3, b = ps.theta2, ps.theta3, ps.beta
+    lo, hi = pair_bounds(t2, t3)
+    for p in rows:
+        b2 = b[(t2 >= lo[p] - TOL_DEG) & (t3 <= hi[p] + TOL_DEG)] if ps.region_rules else b
+        d += np.bincount(angle_bin_index(misalignment(b[p], b2), 1.0, 90), minlength=90)
+        a += np.bincount(angle_bin_index(screening_angle(b[p], b2), 1.0, 90), minlength=90)
+    return d, a
+
+
+def monte_carlo(n_pairs, seed):
+    """Uniform (P1, P2) pairs of continuous configurations by rejection; per-set histograms."""
+    from ifc import constraints as cs
+    from ifc import equilibrium as eq
+    from ifc.pairs import angle_bin_index, misalignment, screening_angle
+    rng = np.random.default_rng(seed)
+    out = {}
+    for name, cset in cs.standard_sets().items():
+        t0 = time.process_time()
+        d = np.zeros(90)
+        a = np.zeros(90)
+        got = 0
+        while got < n_pairs:
+            m = min(2_000_000, 4 * (n_pairs - got) + 1000)
+            t = np.sort(rng.uniform(0, 360, size=(2, m, 2)), axis=2)
+            sign = np.where(rng.random(m) < 0.5, 1, -1) if len(cset.signs()) == 2 else np.ones(m, int)
+            betas, oks = [], []
+            for k in range(2):
+                st = eq.solve_disk(t[k, :, 0], t[k, :, 1])
+                ok = cset.angle_mask(t[k, :, 0], t[k, :, 1]) & (st.status == eq.OK)
+                fm = np.zeros(m, bool)
+                for sg in cset.signs():
+                    fm |= (sign == sg) & cset.force_mask(st.F2, st.F3, sg)
+                ok &= fm
+                b = st.beta
+                bn, _ = eq.swap_for_negative_c(b, st.A)
+                betas.append(np.where(sign < 0, bn, b))
+                oks.append(ok)
+            ok = oks[0] & oks[1]
+            if cset.angles:
+                lo, hi = cs.pair_bounds(t[0, :, 0], t[0, :, 1])
+                ok &= (t[1, :, 0] >= lo) & (t[1, :, 1] <= hi)
+            b1, b2 = betas[0][ok], betas[1][ok]
+            take = min(b1.size, n_pairs - got)
+            b1, b2 = b1[:take], b2[:take]
+            d += np.bincount(angle_bin_index(misalignment(b1, b2), 1.0, 90), minlength=90)
+            a += np.bincount(angle_bin_index(screening_angle(b1, b2), 1.0, 90), minlength=90)
+            got += take
+        out[name] = {"cpu": time.process_time() - t0, "extrapolated": False,
+                     "delta": list(map(float, d)), "alpha": list(map(float, a))}
+    return out
+
+
+def run(step, method, subset=0, seed=0, mc_pairs=0):
+    env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
+    cmd = [sys.executable, __file__, "--worker", str(step), method, str(subset), str(seed), str(mc_pairs)]
+    r = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    if r.returncode != 0:
+        raise RuntimeError(f"worker {step} {method} failed:\n{r.stderr}")
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+def tv(p, q):
+    p, q = np.asarray(p, float), np.asarray(q, float)
+    return float(0.5 * np.abs(p / p.sum() - q / q.sum()).sum())
+
+
+def convergence(steps=(2.0, 1.0, 0.5), method="exact"):
+    """Markdown table of the headline numbers vs grid step for both samplings."""
+    from ifc.model import run_model
+    keys = ("A_min", "A_max", "alpha_peak_deg", "alpha50_deg", "delta50_deg")
+    rows = ["| set | quantity | " + " | ".join(f"{st:g}° {sa}" for sa in ("nodes", "centred")
+                                             for st in steps) + " |",
+            "|---|---|" + "---|" * (2 * len(steps))]
+    res = {(st, sa): run_model(st, sa, method=method).summary for sa in ("nodes", "centred")
+           for st in steps}
+    for name in SETS:
+        for k in keys:
+            vals = [res[(st, sa)][name][k] for sa in ("nodes", "centred") for st in steps]
+            rows.append(f"| {name} | {k} | " + " | ".join(f"{v:.4g}" for v in vals) + " |")
+    rows.append("| all | seconds | " + " | ".join(f"{res[(st, sa)]['seconds']:.1f}"
+                                                  for sa in ("nodes", "centred") for st in steps) + " |")
+    print("\n".join(rows))
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--convergence", action="store_true",
+                    help="only print the grid-convergence table of the headline numbers")
+    ap.add_argument("--no-quarter", action="store_true", help="skip the 0.25 deg grid")
+    ap.add_argument("--quick", action="store_true", help="steps 2 and 1 only")
+    ap.add_argument("--brute-budget", type=float, default=60.0,
+                    help="run the brute force in full only if its estimate is below this (CPU s/set)")
+    a = ap.parse_args()
+    if a.convergence:
+        convergence()
+        return
+    steps = [2.0, 1.0] if a.quick else [2.0, 1.0, 0.5] + ([] if a.no_quarter else [0.25])
+    res = {}
+    for st in steps:
+        res[(st, "exact")] = run(st, "exact")
+        res[(st, "fft")] = run(st, "fft")
+        print(f"step {st}: exact {sum(res[(st, 'exact')][s]['cpu'] for s in SETS):.2f} s, "
+              f"fft {sum(res[(st, 'fft')][s]['cpu'] for s in SETS):.2f} s", flush=True)
+    for st in steps:
+        # brute force: full at 2 deg, P1 subsets (extrapolated) at finer grids
+        if st >= 2.0:
+            res[(st, "bruteforce")] = run(st, "bruteforce")
+        elif st >= 0.5:
+            res[(st, "bruteforce")] = run(st, "bruteforce", subset=int(3000 * st * st))
+    mc = {n: run(0, "mc", seed=1, mc_pairs=n) for n in (10_000, 100_000, 1_000_000)}
+    finest = min(steps)
+    ref = res[(finest, "exact")]
+
+    lines = []
+    hdr = (f"{'step':>5} {'set':>7} {'exact s':>8} {'fft s':>7} {'brute s':>9} {'brute/exact':>11} "
+           f"{'TVd exact':>10} {'TVd fft':>9} {'TVd fft-ex':>10} {'TVa exact':>10}")
+    lines.append(hdr)
+    for st in steps:
+        ex, ff = res[(st, "exact")], res[(st, "fft")]
+        bf = res.get((st, "bruteforce"))
+        for s in SETS:
+            b = bf[s] if bf else None
+            bs = "-" if b is None else (("~" if b["extrapolated"] else "") + f"{b['cpu']:.1f}")
+            ratio = "-" if b is None else f"{b['cpu'] / ex[s]['cpu']:.0f}"
+            lines.append(f"{st:5.2f} {s:>7} {ex[s]['cpu']:8.2f} {ff[s]['cpu']:7.2f} {bs:>9} {ratio:>11} "
+                         f"{tv(ex[s]['delta'], ref[s]['delta']):10.2e} {tv(ff[s]['delta'], ref[s]['delta']):9.2e} "
+                         f"{tv(ff[s]['delta'], ex[s]['delta']):10.2e} {tv(ex[s]['alpha'], ref[s]['alpha']):10.2e}")
+        tot = lambda r: sum(r[s]["cpu"] for s in SETS)  # noqa: E731
+        lines.append(f"{st:5.2f} {'ALL':>7} {tot(ex):8.2f} {tot(ff):7.2f} "
+                     f"{('~' if bf and any(bf[s]['extrapolated'] for s in SETS) else '') + (f'{tot(bf):.1f}' if bf else '-'):>9} "
+                     f"{(f'{tot(bf) / tot(ex):.0f}' if bf else '-'):>11}   peak MB exact {ex['peak_mb']:.0f}, "
+                     f"fft {ff['peak_mb']:.0f}" + (f", brute {bf['peak_mb']:.0f}" if bf else ""))
+    lines.append("")
+    lines.append(f"Monte Carlo (continuous angles, rejection), TV of delta vs exact {finest} deg grid:")
+    for n, r in mc.items():
+        lines.append(f"  {n:>9} pairs/set: {sum(r[s]['cpu'] for s in SETS):7.2f} s, TV delta "
+                     + ", ".join(f"{s} {tv(r[s]['delta'], ref[s]['delta']):.1e}" for s in SETS)
+                     + f", peak MB {r['peak_mb']:.0f}")
+    print("\n".join(lines))
+
+    OUT.mkdir(parents=True, exist_ok=True)
+    dump = {f"{k[0]}_{k[1]}": v for k, v in res.items()}
+    dump.update({f"mc_{n}": v for n, v in mc.items()})
+    tmp = OUT / ".ifc_bench.json.tmp"
+    tmp.write_text(json.dumps(dump))
+    os.replace(tmp, OUT / "ifc_bench.json")
+
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    worst = lambda r: max(tv(r[s]["delta"], ref[s]["delta"]) for s in SETS)  # noqa: E731
+    for method, mk in (("exact", "o-"), ("fft", "s-"), ("bruteforce", "^--")):
+        pts = []
+        for st in steps:
+            if (st, method) not in res or st == finest:
+                continue
+            r = res[(st, method)]
+            acc = res[(st, "exact")] if method == "bruteforce" else r   # brute = exact histograms
+            pts.append((sum(r[s]["cpu"] for s in SETS), worst(acc), st))
+        if pts:
+            x, y, lab = zip(*pts)
+            ax.loglog(x, y, mk, label=method)
+            for xi, yi, li in pts:
+                ax.annotate(f"{li:g}°", (xi, yi), fontsize=7)
+    x = [sum(r[s]["cpu"] for s in SETS) for r in mc.values()]
+    y = [worst(r) for r in mc.values()]
+    ax.loglog(x, y, "x:", label="Monte Carlo")
+    ax.set_xlabel("CPU seconds, all four sets (one core)")
+    ax.set_ylabel(f"max over sets of TV(p(δ), exact {finest}° grid)")
+    ax.set_title("IFC pair statistics: speed vs accuracy (~ = extrapolated brute force)")
+    ax.legend()
+    fig.tight_layout()
+    tmp = OUT / ".ifc_speed_accuracy.tmp.png"
+    fig.savefig(tmp, dpi=120)
+    os.replace(tmp, OUT / "ifc_speed_accuracy.png")
+    print(f"wrote {OUT / 'ifc_speed_accuracy.png'}")
+
+
+if __name__ == "__main__":
+    if len(sys.argv) > 1 and sys.argv[1] == "--worker":
+        step, method, subset, seed, mc_pairs = sys.argv[2:7]
+        worker(float(step), method, int(subset), int(seed), int(mc_pairs))
+    else:
+        main()

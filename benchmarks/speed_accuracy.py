@@ -1,0 +1,855 @@
+#!/usr/bin/env python3
+"""Speed against accuracy: one sweep per lever, cost (CPU seconds, measured) against accuracy
+(KS distance of P(A), P(delta), P(alpha) to a reference run, with a block-bootstrap noise floor).
+
+    python benchmarks/speed_accuracy.py [--levers timestep,particles,window,rate,engine,ifc]
+        [--out results/speed_accuracy] [--work work/speed_accuracy] [--reference affordable|paper]
+        [--particles 200,400,1000] [--ref-n 400] [--strain-transient 0.06] [--strain-sample 0.06]
+        [--snapshots 20] [--n-boot 200] [--dry-run]
+
+Writes, for each lever, ``<out>/<lever>.csv`` and ``<out>/<lever>.png`` (temp name + os.replace), and
+``<out>/reference.json`` (the reference run's summary numbers).  Every simulation goes through
+``inputs/run.py`` (``run_deck``) and every analysis through ``postproc.pipeline.analyse``; both are
+cached under ``--work`` (a run is keyed by engine, scene and its deck variables), so re-running the
+driver after adding a lever value only runs what is new.
+
+Scene.  Every DEM lever uses the simple-shear scene (no gravity, fully periodic in LAMMPS, the
+cheapest scene with a steady state).  Run lengths are set in STRAIN, not steps:
+``steps = strain / (gdot dt)``, with gdot = gdot_hat x rate_factor x (k_n/(rho d_p^3))^(1/2) and
+dt = dt_frac t_c, so a larger timestep or rate really is cheaper for the same sampled strain.
+
+Reference.  ``--reference paper`` is the paper's scale (N = 5000, dt = 0.01 t_c, gdot_hat = 8.23e-6,
+2e6 + 2e6 steps = strain 0.266 + 0.266, 20 snapshots) -- one command for a machine that can afford
+it.  ``--reference affordable`` (default) keeps the paper's dt and rate but N = --ref-n and the
+strains given on the command line: it is labelled "affordable reference (NOT paper scale)" in every
+CSV row, figure title and reference.json.
+
+Accuracy.  KS = sup_x |F_case(x) - F_ref(x)| on postproc's fine grids (0.005 in A, 0.05 deg in
+delta, alpha), pooled over snapshots (A over non-rattler particles, delta/alpha over contacts with
+both particles stressed).  Noise floor: for each run, q95 = 95th percentile of the KS distance
+between its pooled ECDF and block-bootstrap replicates (whole snapshots resampled with replacement,
+--n-boot replicates).  A case is "inside the band" when KS <= sqrt(q95_case^2 + q95_ref^2) for all
+three quantities (the two-sample version of the band; for i.i.d. samples it is K_0.95 (1/n+1/m)^(1/2)).
+Snapshots of one run are correlated in time, so the bootstrap floor is a lower bound of the
+run-to-run scatter (stated in the CSV ``note``).
+
+Cost.  ``cpu_s`` = user + system CPU of the engine process (resource.getrusage of children around
+run_deck), ``wall_s`` = elapsed; ``analysis_cpu_s`` = CPU of postproc.  Window/snapshot rows are
+subsets of the reference run: their cost is PRORATED from its measured CPU by steps
+(``cost_kind = prorated``).  IFC rows are timed runs of ``python -m ifc`` (``--no-figures``).
+
+Failure (timestep lever).  A run that the deck or run.py rejects is kept as a row with
+``status = failed`` and ``failure`` = the detector's message (deck guard: KE/overlap/lost atoms via
+``fix halt`` -> DECK_FAILED; LIGGGHTS run_checked.in: overlap/speed/lost; run.py: NaN thermo,
+engine ERROR, missing DECK_DONE).
+"""
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import math
+import os
+import re
+import resource
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "inputs"))
+
+from postproc import cdfs  # noqa: E402
+
+# ----------------------------------------------------------------------------- physics ----
+KN_HAT, GN_HAT, MREF, DP = 1.0e6, 317.0, 1.0, 1.0
+RHO_SPHERE = 6.0 * MREF / (math.pi * DP**3)      # material density of the decks [m/d_p^3]
+RHO_AREAL = MREF / (math.pi * DP**2 / 4.0)       # mass per area of a d_p disk [m/d_p^2] (for 2D I)
+TC = math.pi / math.sqrt(2.0 * KN_HAT / MREF - GN_HAT**2 / (4.0 * MREF**2))   # 2.2355e-3
+GDOT_HAT_PAPER = 8.23e-6
+GDOT_PAPER = GDOT_HAT_PAPER * math.sqrt(KN_HAT / (RHO_SPHERE * DP**3))          # 5.955e-3
+
+QUANTITIES = ("A", "delta", "alpha")
+LEVERS = ("timestep", "particles", "window", "rate", "engine", "ifc", "stability")
+
+# canonical (LAMMPS / config.yaml) deck variable -> the name an engine's deck uses
+DECK_NAMES_FALLBACK = {
+    "lammps": {},
+    "liggghts": {"n_particles": "natoms", "steps_transient": "ntransient", "steps_sample": "nsteps",
+                 "steps_compress": "ncompress", "gdot_hat": "shear_rate_hat",
+                 "dt_max_frac": "dt_frac_max"},
+}
+_VARIABLE = re.compile(r"^\s*variable\s+([A-Za-z_][A-Za-z0-9_]*)\s+index\b", re.MULTILINE)
+_INCLUDE = re.compile(r"include\s+\$\{inputs_dir\}/(\S+?)\"?\s*$", re.MULTILINE)
+
+
+def deck_names(engine: str) -> dict:
+    """Canonical -> engine deck variable names (the workflow's table when importable)."""
+    names = dict(DECK_NAMES_FALLBACK[engine])
+    try:
+        sys.path.insert(0, str(ROOT / "rules" / "scripts"))
+        import workflow_lib  # type: ignore
+        names.update(getattr(workflow_lib, "DECK_NAMES", {}).get(engine, {}))
+    except Exception:  # the workflow helper is optional here
+        pass
+    return names
+
+
+def declared_variables(engine: str, scene: str) -> set[str]:
+    """`index` variables declared by inputs/<engine>/in.<scene> and the repository files it includes."""
+    todo, seen, names = [ROOT / "inputs" / engine / f"in.{scene}"], set(), set()
+    while todo:
+        p = todo.pop()
+        if p in seen or not p.is_file():
+            continue
+        seen.add(p)
+        text = p.read_text(errors="replace")
+        names.update(_VARIABLE.findall(text))
+        todo += [ROOT / "inputs" / t for t in _INCLUDE.findall(text)]
+    return names
+
+
+# ----------------------------------------------------------------------------- settings ----
+@dataclass(frozen=True)
+class Settings:
+    """One shear simulation.  Strains are shear strains (gdot t); n_snapshots = dumps sampled."""
+
+    engine: str = "lammps"
+    n_particles: int = 400
+    dt_frac: float = 0.01            # dt / t_c
+    rate_factor: float = 1.0         # gdot / gdot_paper
+    strain_transient: float = 0.06
+    strain_sample: float = 0.06
+    n_snapshots: int = 20
+    seed: int = 1
+    compress_time: float = 0.45      # duration of the affine compression [sqrt(d_p/g)] (= 20000 steps at 0.01 t_c)
+
+    @property
+    def dt(self) -> float:
+        return self.dt_frac * TC
+
+    @property
+    def gdot(self) -> float:
+        return self.rate_factor * GDOT_PAPER
+
+    def steps(self) -> dict:
+        per_strain = 1.0 / (self.gdot * self.dt)
+        every = max(int(round(self.strain_sample * per_strain / self.n_snapshots)), 10)
+        every = int(math.ceil(every / 10.0) * 10)           # LAMMPS fix ave/time samples every 10 steps
+        sample = every * self.n_snapshots
+        transient = int(math.ceil(self.strain_transient * per_strain / every) * every)
+        compress = int(math.ceil(self.compress_time / self.dt / 100.0) * 100)
+        return {"steps_compress": compress, "steps_transient": transient, "steps_sample": sample,
+                "dump_every": every}
+
+    def deck_vars(self) -> dict:
+        """Canonical deck variables (renamed per engine in engine_vars)."""
+        s = self.steps()
+        v = {"n_particles": self.n_particles, "dt_frac": self.dt_frac,
+             "gdot_hat": GDOT_HAT_PAPER * self.rate_factor, "seed": self.seed, **s}
+        if self.dt_frac > 0.05:
+            v["allow_large_timestep"] = "true"
+            v["dt_max_frac"] = 10.0
+        if self.engine == "lammps":
+            v["series_every"] = min(1000, s["dump_every"])
+            v["thermo_every"] = max(s["dump_every"], 1000)
+        else:
+            v["check_every"] = min(2000, s["dump_every"])
+            v["thermo_every"] = max(s["dump_every"], 2000)
+            v["nrelax"] = int(math.ceil(0.1 * self.compress_time / self.dt / 100.0) * 100)
+        return v
+
+    def engine_vars(self) -> dict:
+        names = deck_names(self.engine)
+        declared = declared_variables(self.engine, "shear")
+        out, missing = {}, []
+        for k, val in self.deck_vars().items():
+            name = names.get(k, k)
+            if name == "allow_large_timestep" and self.engine == "liggghts":
+                continue                       # LIGGGHTS has only the dt_frac_max guard
+            if name not in declared:
+                missing.append(f"{k} (-> {name})")
+                continue
+            out[name] = val
+        essential = {"n_particles", "dt_frac", "gdot_hat", "steps_transient", "steps_sample", "dump_every"}
+        bad = [m for m in missing if m.split()[0] in essential]
+        if bad:
+            raise SystemExit(f"speed_accuracy: inputs/{self.engine}/in.shear declares no variable for "
+                             f"{', '.join(bad)}; cannot set up the sweep")
+        return out
+
+    def steps_total(self) -> int:
+        s = self.steps()
+        return s["steps_compress"] + s["steps_transient"] + s["steps_sample"]
+
+    def key(self) -> str:
+        blob = json.dumps({"engine": self.engine, "scene": "shear", "vars": self.engine_vars()}, sort_keys=True)
+        return f"{self.engine}-shear-N{self.n_particles}-{hashlib.sha1(blob.encode()).hexdigest()[:10]}"
+
+
+def paper_reference() -> Settings:
+    """The paper's scale: N = 5000, dt = 0.01 t_c, paper rate, 2e6 + 2e6 steps, 20 snapshots."""
+    strain = 2.0e6 * GDOT_PAPER * 0.01 * TC
+    return Settings(n_particles=5000, strain_transient=strain, strain_sample=strain, n_snapshots=20)
+
+
+def inertial_number(gdot: float, pressure_2d: float) -> float:
+    """I = gdot d sqrt(rho / P) in 2D: P = force per length [m g], rho = disk areal density 4/pi [m/d_p^2]."""
+    if not (pressure_2d > 0):
+        return float("nan")
+    return gdot * DP * math.sqrt(RHO_AREAL / pressure_2d)
+
+
+# ------------------------------------------------------------------------------- runs ----
+def _atomic_json(path: Path, obj) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".tmp_", dir=path.parent)
+    with os.fdopen(fd, "w") as fh:
+        json.dump(obj, fh, indent=2, default=float)
+    os.replace(tmp, path)
+
+
+def _children_cpu() -> float:
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def failure_kind(message: str) -> str:
+    """Which detector caught a failed run (for the CSV 'failure' column)."""
+    m = message.split("; outputs kept in")[0].split(" outputs kept in")[0]
+    if "Unmatched" in m or ("engine error" in m and "DECK_FAILED" not in m and "deck reported" not in m):
+        return "engine ERROR: " + m.split("engine error:")[-1].strip()[:80] if "engine error" in m else "engine ERROR"
+    if "timestep" in m and ("dt_max_frac" in m or "dt_frac_max" in m):
+        return "static guard: dt above the deck's limit"
+    if "overlap" in m and "DECK_FAILED" in m or "deck reported: overlap" in m:
+        return "deck check: overlap above overlap_max"
+    if "unstable run halted" in m:
+        hit = []
+        ke = re.search(r"KE/particle=([-+0-9.eE]+) > ke_max=([-+0-9.eE]+)", m)
+        ov = re.search(r"overlap \|f_n\|/k_n=([-+0-9.eE]+) > overlap_max=([-+0-9.eE]+)", m)
+        if ke and float(ke.group(1)) > float(ke.group(2)):
+            hit.append(f"KE/particle {float(ke.group(1)):.3g} > {float(ke.group(2)):g}")
+        if ov and float(ov.group(1)) > float(ov.group(2)):
+            hit.append(f"overlap {float(ov.group(1)):.3g} d_p > {float(ov.group(2)):g}")
+        at = re.search(r"halted at step (\d+)", m)
+        return ("deck guard (fix halt) at step " + (at.group(1) if at else "?") + ": "
+                + ("; ".join(hit) if hit else "lost atoms"))
+    if "lost" in m.lower():
+        return "lost particles"
+    if "speed" in m:
+        return "deck check: particle speed above vmax_fail"
+    if "non-finite" in m:
+        return "run.py: NaN/inf thermo"
+    if "engine error" in m:
+        return "engine ERROR"
+    if "DECK_DONE" in m:
+        return "run.py: no DECK_DONE"
+    return "other"
+
+
+def run_sim(st: Settings, work: Path, dry: bool = False) -> dict:
+    """Run (or reuse) one simulation; returns its record (status, cpu_s, wall_s, dir, failure)."""
+    from run import DeckError, run_deck  # inputs/run.py
+    key = st.key()
+    rec_path = work / "runs" / f"{key}.record.json"
+    if rec_path.exists():
+        return json.loads(rec_path.read_text())
+    out = work / "runs" / key
+    rec = {"key": key, "settings": asdict(st), "vars": st.engine_vars(), "steps_total": st.steps_total(),
+           "dir": str(out)}
+    if dry:
+        print(f"[dry] {key}: {st.steps_total()} steps x {st.n_particles} particles")
+        return {**rec, "status": "dry"}
+    print(f"[speed_accuracy] run {key}: N={st.n_particles} dt={st.dt_frac} t_c rate x{st.rate_factor} "
+          f"{st.steps_total()} steps", flush=True)
+    # a private copy of the deck: LAMMPS/LIGGGHTS read the main input file lazily, so an edit of the
+    # shared deck during a long run would be executed by the running engine
+    deck_src = ROOT / "inputs" / st.engine / "in.shear"
+    deck_copy = work / "decks" / f"{key}.in.shear"
+    deck_copy.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(deck_src, deck_copy)
+    rec["deck_sha1"] = hashlib.sha1(deck_copy.read_bytes()).hexdigest()
+    c0, t0 = _children_cpu(), time.time()
+    try:
+        meta = run_deck(st.engine, "shear", out, rec["vars"], ntasks=1, quiet=True, deck=deck_copy)
+        rec.update(status="ok", deck_meta=meta.get("deck_meta", {}))
+    except DeckError as exc:
+        msg = str(exc)
+        rec.update(status="failed", failure=msg[:600], failure_kind=failure_kind(msg))
+        failed = out.with_name(out.name + ".failed")
+        log = failed / "log.engine"
+        if log.exists():
+            rec["log_tail"] = log.read_text(errors="replace").splitlines()[-6:]
+        shutil.rmtree(failed, ignore_errors=True)
+    rec["cpu_s"] = _children_cpu() - c0
+    rec["wall_s"] = time.time() - t0
+    print(f"[speed_accuracy]   -> {rec['status']} cpu {rec['cpu_s']:.1f} s wall {rec['wall_s']:.1f} s"
+          + (f" ({rec['failure_kind']})" if rec["status"] == "failed" else ""), flush=True)
+    _atomic_json(rec_path, rec)
+    return rec
+
+
+def _dump_files(d: Path, prefix: str) -> list[str]:
+    files = list(d.glob(f"{prefix}.*.dump"))
+    return [str(f) for f in sorted(files, key=lambda f: int(f.name.split(".")[1]))]
+
+
+def analyse_run(rec: dict, work: Path) -> Path:
+    """postproc analysis of one run (cached); returns the analysis dir."""
+    from postproc.pipeline import Options, analyse
+    adir = work / "analysis" / rec["key"]
+    if (adir / "summary.json").exists():
+        return adir
+    d = Path(rec["dir"])
+    meta = json.loads((d / "meta.json").read_text())
+    dm = meta.get("deck_meta", {})
+    layout = "lammps" if dm.get("pair_columns") else "liggghts"
+    opts = Options(layout=layout, dim=2, case=rec["key"], n_boot=20, mu=0.5,
+                   pair_keywords=dm.get("pair_keywords"), pair_columns=dm.get("pair_columns"))
+    c0 = time.process_time()
+    analyse(_dump_files(d, "pairs"), _dump_files(d, "atoms"), str(adir), opts)
+    _atomic_json(adir / "cpu.json", {"analysis_cpu_s": time.process_time() - c0})
+    return adir
+
+
+# --------------------------------------------------------------------------- statistics ----
+@dataclass
+class Samples:
+    """Per-snapshot fine-grid cumulative counts for A, delta, alpha of one run."""
+
+    snapshots: np.ndarray                          # (S,) timesteps
+    counts: dict = field(default_factory=dict)     # quantity -> (S, G+1) histogram counts
+
+    def subset(self, idx) -> "Samples":
+        idx = np.asarray(idx)
+        return Samples(self.snapshots[idx], {q: c[idx] for q, c in self.counts.items()})
+
+    def n(self, q: str) -> int:
+        return int(self.counts[q].sum())
+
+    def cdf(self, q: str) -> np.ndarray:
+        c = self.counts[q].sum(axis=0)
+        return np.cumsum(c)[:-1] / max(c.sum(), 1)
+
+    def boot_q95(self, q: str, n_boot: int, seed: int = 0) -> float:
+        """95th percentile of KS(bootstrap replicate, pooled ECDF), snapshots resampled as blocks."""
+        C = self.counts[q].astype(float)
+        S = len(C)
+        if S < 2:
+            return float("nan")
+        w = np.random.default_rng(seed).multinomial(S, np.full(S, 1.0 / S), size=n_boot).astype(float)
+        rep = w @ C                                               # (B, G+1)
+        tot = rep.sum(axis=1, keepdims=True)
+        F = np.cumsum(rep, axis=1)[:, :-1] / np.maximum(tot, 1)
+        ks = np.abs(F - self.cdf(q)[None, :]).max(axis=1)
+        return float(np.percentile(ks, 95))
+
+    def quantile(self, q: str, p: float) -> float:
+        F = self.cdf(q)
+        e = cdfs.FINE_EDGES[q]
+        k = int(np.searchsorted(F, p, side="left"))
+        if k <= 0 or k >= len(e):
+            return float(e[min(max(k, 0), len(e) - 1)])
+        return float(e[k - 1] + (p - F[k - 1]) / max(F[k] - F[k - 1], 1e-300) * (e[k] - e[k - 1]))
+
+
+def load_samples(adir: Path, exclude_y: float | None = None) -> Samples:
+    """Fine-grid counts per snapshot from particles/contacts.parquet.  ``exclude_y``: drop particles
+    with |y| > exclude_y (LIGGGHTS rough-wall grains) and every contact touching one."""
+    P = pd.read_parquet(adir / "particles.parquet", columns=["snapshot", "id", "y", "A", "rattler"])
+    Cn = pd.read_parquet(adir / "contacts.parquet", columns=["snapshot", "i", "j", "delta", "alpha"])
+    if exclude_y is not None:
+        wall = P.loc[P["y"].abs() > exclude_y, ["snapshot", "id"]]
+        P = P[P["y"].abs() <= exclude_y]
+        for col in ("i", "j"):
+            m = Cn.merge(wall, left_on=["snapshot", col], right_on=["snapshot", "id"], how="left",
+                         indicator=True)["_merge"].to_numpy() == "both"
+            Cn = Cn[~m]
+    P = P[~P["rattler"].astype(bool)]
+    snaps = np.unique(np.concatenate([P["snapshot"].unique(), Cn["snapshot"].unique()]))
+    out = Samples(snaps)
+    for q, df in (("A", P), ("delta", Cn), ("alpha", Cn)):
+        g = {s: v[q].to_numpy() for s, v in df.groupby("snapshot")}
+        out.counts[q] = np.stack([cdfs.fine_counts(g.get(s, np.zeros(0)), q) for s in snaps])
+    return out
+
+
+ISOTROPY_TOL = 0.01
+
+
+def near_isotropic(sigma1: np.ndarray, sigma2: np.ndarray, tol: float = ISOTROPY_TOL) -> np.ndarray:
+    """(n,) bool: principal stresses too close for a meaningful axis, |sigma1 - sigma2| <=
+    tol |sigma1 + sigma2| (i.e. |A| <= tol).  With relative stress errors e the axis moves by
+    ~e/|A| rad; tol = 0.01 matches the ~1 % error of LAMMPS' dumped tangential force (postproc
+    README), so an unflagged beta is good to ~1 rad * e/tol ~ a degree or better.  postproc has no
+    such flag (yet); this is the driver's own screen and the fraction is reported."""
+    s1, s2 = np.asarray(sigma1, float), np.asarray(sigma2, float)
+    return np.abs(s1 - s2) <= tol * np.abs(s1 + s2)
+
+
+def isotropic_fraction(adir: Path, tol: float = ISOTROPY_TOL) -> float:
+    P = pd.read_parquet(adir / "particles.parquet", columns=["sigma1", "sigma2", "rattler"])
+    P = P[~P["rattler"].astype(bool)]
+    return float(near_isotropic(P["sigma1"].to_numpy(), P["sigma2"].to_numpy(), tol).mean()) if len(P) else float("nan")
+
+
+def ks(a: Samples, b: Samples, q: str) -> float:
+    return float(np.abs(a.cdf(q) - b.cdf(q)).max())
+
+
+def mean_pressure(rec: dict) -> float:
+    """Mean 2D pressure (force per length, compression positive) over the sampled window, from
+    stress.txt (LAMMPS: (P_xx+P_yy)/2 with kinetic part; LIGGGHTS: (pxx+pyy)/2)."""
+    f = Path(rec["dir"]) / "stress.txt"
+    if not f.exists():
+        return float("nan")
+    lines = [ln for ln in f.read_text().splitlines() if ln.strip() and not ln.startswith("#")]
+    if not lines:
+        return float("nan")
+    arr = np.array([[float(x) for x in ln.split()] for ln in lines if len(ln.split()) >= 6])
+    ts = rec["settings"]
+    st = Settings(**ts)
+    t0 = st.steps()["steps_transient"]
+    if rec["settings"]["engine"] == "lammps":         # step strain phi Pc_xx Pc_yy Pc_xy P_xx P_yy ...
+        sel = arr[arr[:, 0] > t0]
+        return float(np.mean(0.5 * (sel[:, 6] + sel[:, 7]))) if len(sel) else float("nan")
+    sel = arr[arr[:, 2] > st.strain_transient * 0.999]  # step time strain pxx pyy pxy ...
+    return float(np.mean(0.5 * (sel[:, 3] + sel[:, 4]))) if len(sel) else float("nan")
+
+
+# ------------------------------------------------------------------------------- levers ----
+@dataclass
+class Context:
+    work: Path
+    out: Path
+    ref: Settings
+    ref_label: str
+    n_boot: int
+    dry: bool
+    _cache: dict = field(default_factory=dict)
+
+    def samples(self, rec: dict) -> Samples:
+        k = rec["key"]
+        if k not in self._cache:
+            adir = analyse_run(rec, self.work)
+            excl = None
+            wy = rec.get("deck_meta", {}).get("wall_inner_y")
+            if rec["settings"]["engine"] == "liggghts" and wy is not None:
+                excl = float(wy)
+            self._cache[k] = load_samples(adir, excl)
+        return self._cache[k]
+
+    def analysis_cpu(self, rec: dict) -> float:
+        f = self.work / "analysis" / rec["key"] / "cpu.json"
+        return json.loads(f.read_text())["analysis_cpu_s"] if f.exists() else float("nan")
+
+
+def _row(ctx: Context, lever: str, label: str, value, st: Settings, rec: dict, smp: Samples | None,
+         ref_smp: Samples | None, ref_q95: dict, cost_kind="measured", cpu=None, note="") -> dict:
+    row = {"lever": lever, "label": label, "value": value, "engine": st.engine, "scene": "shear",
+           "n_particles": st.n_particles, "dt_frac": st.dt_frac, "rate_factor": st.rate_factor,
+           "gdot": st.gdot, "strain_transient": st.strain_transient, "strain_sample": st.strain_sample,
+           "n_snapshots": st.n_snapshots, "steps_total": st.steps_total(),
+           "status": rec.get("status", "?"), "failure": failure_kind(rec["failure"]) if rec.get("failure") else "",
+           "failure_message": rec.get("failure", ""),
+           "cpu_s": rec.get("cpu_s", float("nan")) if cpu is None else cpu, "cost_kind": cost_kind,
+           "wall_s": rec.get("wall_s", float("nan")) if cost_kind == "measured" else float("nan"),
+           "analysis_cpu_s": ctx.analysis_cpu(rec) if rec.get("status") == "ok" else float("nan"),
+           "reference": ctx.ref_label, "note": note}
+    if rec.get("status") == "ok":
+        P = mean_pressure(rec)
+        row["pressure_2d"] = P
+        row["inertial_number"] = inertial_number(st.gdot, P)
+    inside = smp is not None
+    for q in QUANTITIES:
+        if smp is None or ref_smp is None:
+            row.update({f"ks_{q}": float("nan"), f"floor_{q}": float("nan"), f"ref_floor_{q}": ref_q95.get(q)})
+            continue
+        qc = smp.boot_q95(q, ctx.n_boot, seed=1)
+        k = ks(smp, ref_smp, q)
+        fl = math.sqrt(qc**2 + ref_q95[q]**2) if np.isfinite(qc) else ref_q95[q]
+        row.update({f"ks_{q}": k, f"floor_{q}": fl, f"ref_floor_{q}": ref_q95[q], f"n_{q}": smp.n(q),
+                    f"{q}50": smp.quantile(q, 0.5)})
+        inside = inside and k <= fl
+    row["inside_band"] = bool(inside) if smp is not None else False
+    return row
+
+
+def reference(ctx: Context):
+    rec = run_sim(ctx.ref, ctx.work, ctx.dry)
+    if ctx.dry:
+        return rec, None, {}
+    if rec["status"] != "ok":
+        raise SystemExit(f"speed_accuracy: the reference run failed: {rec.get('failure')}")
+    smp = ctx.samples(rec)
+    q95 = {q: smp.boot_q95(q, ctx.n_boot, seed=0) for q in QUANTITIES}
+    return rec, smp, q95
+
+
+def write_reference_json(ctx: Context, rec, smp: Samples, q95: dict) -> None:
+    summ = {"label": ctx.ref_label, "settings": asdict(ctx.ref), "deck_vars": rec["vars"],
+            "cpu_s": rec["cpu_s"], "wall_s": rec["wall_s"], "snapshots": int(len(smp.snapshots)),
+            "pressure_2d": mean_pressure(rec), "inertial_number": inertial_number(ctx.ref.gdot, mean_pressure(rec)),
+            "near_isotropic_fraction": isotropic_fraction(ctx.work / "analysis" / rec["key"]),
+            "near_isotropic_rule": f"|A| <= {ISOTROPY_TOL} (speed_accuracy.near_isotropic; postproc has no flag)",
+            "quantities": {}}
+    for q in QUANTITIES:
+        summ["quantities"][q] = {"n": smp.n(q), "q95_boot_ks": q95[q],
+                                 "quantiles": {str(p): smp.quantile(q, p) for p in (0.1, 0.25, 0.5, 0.75, 0.9)}}
+    _atomic_json(ctx.out / "reference.json", summ)
+
+
+def sweep_settings(ctx: Context, lever: str, args) -> list[tuple[str, float, Settings]]:
+    r = ctx.ref
+    if lever == "timestep":
+        return [(f"dt={v:g} t_c", v, replace(r, dt_frac=v)) for v in args.dt_values]
+    if lever == "particles":
+        return [(f"N={n}", n, replace(r, n_particles=n)) for n in args.particles]
+    if lever == "rate":
+        return [(f"rate x{f:g}", f, replace(r, rate_factor=f)) for f in args.rates]
+    if lever == "engine":
+        return [("LAMMPS 2D (Lees-Edwards)", 0, r), ("LIGGGHTS monolayer (rough walls)", 1, replace(r, engine="liggghts"))]
+    raise ValueError(lever)
+
+
+def lever_runs(ctx: Context, lever: str, args, ref_rec, ref_smp, ref_q95) -> list[dict]:
+    rows = []
+    for label, value, st in sweep_settings(ctx, lever, args):
+        if lever == "timestep" and rows and all(x["status"] == "failed" for x in rows[-2:]):
+            rows.append({"lever": lever, "label": label, "value": value, "status": "skipped",
+                         "note": "two smaller timesteps already failed"})
+            continue
+        rec = ref_rec if st == ctx.ref else run_sim(st, ctx.work, ctx.dry)
+        if ctx.dry:
+            continue
+        smp = ctx.samples(rec) if rec["status"] == "ok" else None
+        note = "the reference itself" if st == ctx.ref else ""
+        if lever == "engine" and st.engine == "liggghts":
+            note = ("LIGGGHTS shear is driven by rough walls (its Lees-Edwards loses particles), LAMMPS by "
+                    "Lees-Edwards; wall grains excluded")
+        rows.append(_row(ctx, lever, label, value, st, rec, smp, ref_smp, ref_q95, note=note))
+    if lever == "engine" and len(rows) == 2 and rows[1]["status"] == "ok":
+        rows[1]["speed_ratio_vs_lammps"] = rows[1]["cpu_s"] / rows[0]["cpu_s"]
+    return rows
+
+
+def window_rows(ctx: Context, ref_rec, ref_smp: Samples, ref_q95) -> list[dict]:
+    """Analysis window (first k snapshots) and number of snapshots (every m-th) from the reference run."""
+    rows = []
+    S = len(ref_smp.snapshots)
+    st = ctx.ref
+    s = st.steps()
+    per_snap = s["dump_every"]
+    fixed = s["steps_compress"] + s["steps_transient"]
+    tot = fixed + s["steps_sample"]
+    for k in sorted({1, 2, 3, 5, 10, S // 2, S}):
+        if k < 1 or k > S:
+            continue
+        sub = ref_smp.subset(np.arange(k))
+        steps = fixed + (k - 1) * per_snap
+        cpu = ref_rec["cpu_s"] * steps / tot
+        strain = (k - 1) * per_snap * st.gdot * st.dt
+        stk = replace(st, strain_sample=strain, n_snapshots=k)
+        rows.append(_row(ctx, "window", f"first {k} snapshots (strain {strain:.3g})", k, stk, ref_rec, sub,
+                         ref_smp, ref_q95, cost_kind="prorated", cpu=cpu,
+                         note="subset of the reference run (overlaps it: KS biased low)"))
+    for m in (2, 4, 5, 10):
+        idx = np.arange(0, S, m)
+        if len(idx) < 2 or m >= S:
+            continue
+        sub = ref_smp.subset(idx)
+        stm = replace(st, n_snapshots=len(idx))
+        rows.append(_row(ctx, "snapshots", f"every {m}th snapshot ({len(idx)} of {S})", len(idx), stm, ref_rec,
+                         sub, ref_smp, ref_q95, cost_kind="prorated", cpu=ref_rec["cpu_s"],
+                         note="same window, thinned; dumps cost little, so CPU = the reference's"))
+    return rows
+
+
+def ifc_rows(ctx: Context, steps=(5.0, 2.0, 1.0, 0.5), ref_step=0.5) -> list[dict]:
+    """IFC grid step and method: time `python -m ifc` and KS of the 'both' CDFs to the finest grid.
+    Reuses benchmarks/out/ifc_bench results only through the same CLI (the model is deterministic:
+    no bootstrap floor)."""
+    runs = []
+    for method in ("exact", "bruteforce"):
+        for s in steps:
+            if method == "bruteforce" and s < 2:
+                continue
+            d = ctx.work / "ifc" / f"{method}-{s:g}"
+            rec_f = d / "record.json"
+            if not rec_f.exists():
+                if ctx.dry:
+                    print(f"[dry] ifc {method} step {s}")
+                    continue
+                tmp = d.with_name(d.name + ".tmp")
+                shutil.rmtree(tmp, ignore_errors=True)
+                tmp.mkdir(parents=True)
+                c0, t0 = _children_cpu(), time.time()
+                subprocess.run([sys.executable, "-m", "ifc", "--step", str(s), "--out", str(tmp), "--method", method,
+                                "--no-figures"], check=True, cwd=ROOT, stdout=subprocess.DEVNULL)
+                _atomic_json(tmp / "record.json", {"cpu_s": _children_cpu() - c0, "wall_s": time.time() - t0})
+                shutil.rmtree(d, ignore_errors=True)
+                os.replace(tmp, d)
+            runs.append((method, s, d))
+    if ctx.dry:
+        return []
+    tables = {(m, s): pd.read_csv(d / "distributions.csv") for m, s, d in runs}
+    ref = tables.get(("exact", ref_step))
+    rows = []
+    for (m, s), t in tables.items():
+        rec = json.loads((ctx.work / "ifc" / f"{m}-{s:g}" / "record.json").read_text())
+        row = {"lever": "ifc", "label": f"{m} step {s:g} deg", "value": s, "method": m, "status": "ok",
+               "cpu_s": rec["cpu_s"], "wall_s": rec["wall_s"], "cost_kind": "measured",
+               "reference": f"IFC exact, step {ref_step:g} deg (nodes/centred default of python -m ifc)",
+               "note": "deterministic model: no bootstrap floor; KS on the histogram CDFs of set 'both'"}
+        for q in QUANTITIES:
+            a = t[(t.constraint == "both") & (t.quantity == q)]
+            b = ref[(ref.constraint == "both") & (ref.quantity == q)]
+            grid = np.union1d(a.bin_hi.to_numpy(), b.bin_hi.to_numpy())
+            fa = np.interp(grid, a.bin_hi, a.cdf, left=0, right=1)
+            fb = np.interp(grid, b.bin_hi, b.cdf, left=0, right=1)
+            row[f"ks_{q}"] = float(np.abs(fa - fb).max())
+            row[f"floor_{q}"] = float("nan")
+        rows.append(row)
+    return rows
+
+
+STABILITY_DT = (0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6, 0.65, 0.7)
+COLLISION_DT = (0.01, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.62, 0.64, 0.66, 0.7, 0.8)
+
+
+def collision_run(engine: str, dt_frac: float, work: Path) -> dict:
+    """Two-body head-on collision at dt_frac (override on): restitution and contact duration from
+    collision.txt; the damped spring of one contact is stable only for dt < ~2/omega_0."""
+    from run import DeckError, run_deck
+    out = work / "collision" / f"{engine}-dt{dt_frac:g}"
+    rec_f = out.with_name(out.name + ".record.json")
+    if rec_f.exists():
+        return json.loads(rec_f.read_text())
+    v = {"dt_frac": dt_frac}
+    declared = declared_variables(engine, "collision")
+    if engine == "lammps":
+        v.update(allow_large_timestep="true", dt_max_frac=10.0)
+    else:
+        v.update(dt_frac_max=10.0)
+    v = {k: x for k, x in v.items() if k in declared}
+    rec = {"engine": engine, "dt_frac": dt_frac, "vars": v}
+    c0 = _children_cpu()
+    try:
+        run_deck(engine, "collision", out, v, ntasks=1, quiet=True)
+        arr = np.loadtxt(out / "collision.txt", comments="#", ndmin=2)
+        vrel = arr[:, 4] - arr[:, 5]                    # v1 - v2 (> 0 approaching)
+        force = arr[:, 6]
+        touching = np.abs(force) > 0
+        rec["status"] = "ok"
+        rec["restitution"] = float(-vrel[-1] / vrel[0]) if vrel[0] != 0 else float("nan")
+        rec["steps_in_contact"] = int(touching.sum())
+        rec["contact_time_tc"] = float(touching.sum() * dt_frac)
+    except (DeckError, OSError, ValueError) as exc:
+        rec.update(status="failed", failure=str(exc)[:400], failure_kind=failure_kind(str(exc)))
+        shutil.rmtree(out.with_name(out.name + ".failed"), ignore_errors=True)
+    rec["cpu_s"] = _children_cpu() - c0
+    shutil.rmtree(out, ignore_errors=True)
+    _atomic_json(rec_f, rec)
+    return rec
+
+
+def stability_rows(ctx: Context, engines=("lammps", "liggghts"), n: int = 100) -> list[dict]:
+    """Where each engine's shear deck fails: a tiny packing (n grains) over the same physical time
+    at each dt, override on; plus the two-body collision (restitution against dt)."""
+    rows = []
+    for engine in engines:
+        first_fail = None
+        for dt in STABILITY_DT:
+            st = Settings(engine=engine, n_particles=n, dt_frac=dt, strain_transient=0.004, strain_sample=0.002,
+                          n_snapshots=2)
+            if first_fail is not None and dt > first_fail + 0.11:
+                break
+            rec = run_sim(st, ctx.work, ctx.dry)
+            if ctx.dry:
+                continue
+            if rec["status"] == "failed" and first_fail is None:
+                first_fail = dt
+            rows.append({"lever": "stability", "label": f"{engine} shear N={n} dt={dt:g} t_c", "engine": engine,
+                         "scene": "shear", "n_particles": n, "dt_frac": dt, "value": dt,
+                         "steps_total": st.steps_total(), "status": rec["status"],
+                         "failure": failure_kind(rec["failure"]) if rec.get("failure") else "",
+                         "failure_message": rec.get("failure", ""), "cpu_s": rec.get("cpu_s"),
+                         "wall_s": rec.get("wall_s"), "cost_kind": "measured",
+                         "note": "same physical time (compression 0.45 + strain 0.006 at the paper rate) at every dt"})
+        for dt in COLLISION_DT:
+            if ctx.dry:
+                break
+            rec = collision_run(engine, dt, ctx.work)
+            rows.append({"lever": "stability", "label": f"{engine} collision dt={dt:g} t_c", "engine": engine,
+                         "scene": "collision", "n_particles": 2, "dt_frac": dt, "value": dt,
+                         "status": rec["status"], "failure": rec.get("failure_kind", ""),
+                         "failure_message": rec.get("failure", ""), "cpu_s": rec.get("cpu_s"),
+                         "restitution": rec.get("restitution"), "contact_time_tc": rec.get("contact_time_tc"),
+                         "steps_in_contact": rec.get("steps_in_contact"), "cost_kind": "measured",
+                         "note": "theory e = exp(-gamma_n t_c / 2) = %.5f, contact time 1 t_c" %
+                                 math.exp(-GN_HAT * TC / 2)})
+    return rows
+
+
+def plot_stability(df: pd.DataFrame, path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
+    for k, (engine, g) in enumerate(df[df.scene == "shear"].groupby("engine")):
+        okm = g.status == "ok"
+        a1.scatter(g.dt_frac[okm], np.full(okm.sum(), k), marker="o", c="g", label="ran" if k == 0 else None)
+        a1.scatter(g.dt_frac[~okm], np.full((~okm).sum(), k), marker="x", c="r", s=60,
+                   label="stopped by deck check" if k == 0 else None)
+        a1.text(0.05, k + 0.15, engine, fontsize=8)
+    a1.axvline(2 / math.sqrt(2 * KN_HAT) / TC, ls="--", c="k", lw=0.8, label="2/omega_0 (two equal grains)")
+    a1.set_yticks([])
+    a1.set_ylim(-0.5, 1.8)
+    a1.set_xlabel("dt / t_c")
+    a1.set_title("tiny sheared packing (N=100): run or stopped")
+    a1.legend(fontsize=7)
+    c = df[(df.scene == "collision") & (df.status == "ok")]
+    for engine, g in c.groupby("engine"):
+        a2.plot(g.dt_frac, g.restitution, "o-", label=engine)
+    a2.axhline(math.exp(-GN_HAT * TC / 2), c="k", ls=":", lw=0.8, label="theory e")
+    a2.axvline(2 / math.sqrt(2 * KN_HAT) / TC, ls="--", c="k", lw=0.8)
+    a2.set_xlabel("dt / t_c")
+    a2.set_ylabel("restitution (two-body collision)")
+    a2.set_yscale("log")
+    a2.legend(fontsize=7)
+    fig.tight_layout()
+    fd, tmp = tempfile.mkstemp(prefix=".tmp_", suffix=".png", dir=path.parent)
+    os.close(fd)
+    fig.savefig(tmp, dpi=120)
+    plt.close(fig)
+    os.replace(tmp, path)
+
+
+# ------------------------------------------------------------------------------- output ----
+def write_csv(df: pd.DataFrame, path: Path) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=".tmp_", suffix=".csv", dir=path.parent)
+    os.close(fd)
+    df.to_csv(tmp, index=False)
+    os.replace(tmp, path)
+
+
+def plot_lever(df: pd.DataFrame, lever: str, path: Path, ref_label: str) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4.2), sharey=False)
+    ok = df[df["status"] == "ok"].copy()
+    ok = ok[np.isfinite(ok["cpu_s"].astype(float))]
+    groups = [(m, g) for m, g in ok.groupby("method")] if lever == "ifc" else \
+        [(lv, g) for lv, g in ok.groupby("lever")]
+    for ax, q in zip(axes, QUANTITIES):
+        for name, g in groups:
+            g = g.sort_values("cpu_s")
+            ax.plot(g["cpu_s"], g[f"ks_{q}"].clip(lower=1e-5), "o-", label=str(name))
+            for _, r in g.iterrows():
+                ax.annotate(str(r["label"]).split(" (")[0], (r["cpu_s"], max(r[f"ks_{q}"], 1e-5)),
+                            fontsize=7, xytext=(3, 3), textcoords="offset points")
+            if f"floor_{q}" in g and np.isfinite(g[f"floor_{q}"].astype(float)).any():
+                ax.fill_between(g["cpu_s"], 0, g[f"floor_{q}"].astype(float), alpha=0.2, step="mid",
+                                label="bootstrap noise floor (95 %)")
+        if f"ref_floor_{q}" in df and np.isfinite(pd.to_numeric(df[f"ref_floor_{q}"], errors="coerce")).any():
+            ax.axhline(float(pd.to_numeric(df[f"ref_floor_{q}"], errors="coerce").dropna().iloc[0]), ls="--",
+                       c="k", lw=0.8, label="reference's own q95")
+        bad = df[df["status"] == "failed"]
+        for _, r in bad.iterrows():
+            ax.axvline(r["cpu_s"], c="r", ls=":", lw=1)
+            ax.annotate(f"FAILED {r['label']}\n{r['failure']}", (r["cpu_s"], 0.5), color="r", fontsize=6,
+                        rotation=90, xycoords=("data", "axes fraction"), ha="right", va="center")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("CPU seconds (measured; window rows prorated)")
+        ax.set_ylabel(f"KS distance of P({q}) to reference")
+        ax.set_title(f"P({q})")
+    axes[0].legend(fontsize=7, loc="best")
+    fig.suptitle(f"speed vs accuracy: {lever} -- reference: {ref_label}", fontsize=8)
+    fig.tight_layout()
+    fd, tmp = tempfile.mkstemp(prefix=".tmp_", suffix=".png", dir=path.parent)
+    os.close(fd)
+    fig.savefig(tmp, dpi=120)
+    plt.close(fig)
+    os.replace(tmp, path)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--levers", default=",".join(LEVERS))
+    ap.add_argument("--out", type=Path, default=ROOT / "results" / "speed_accuracy")
+    ap.add_argument("--work", type=Path, default=ROOT / "work" / "speed_accuracy")
+    ap.add_argument("--reference", choices=("affordable", "paper"), default="affordable")
+    ap.add_argument("--ref-n", type=int, default=400)
+    ap.add_argument("--strain-transient", type=float, default=0.06)
+    ap.add_argument("--strain-sample", type=float, default=0.06)
+    ap.add_argument("--snapshots", type=int, default=20)
+    ap.add_argument("--dt-values", default="0.005,0.01,0.02,0.05,0.1,0.2,0.3,0.4,0.5,0.6,0.7")
+    ap.add_argument("--particles", default="200,400,1000")
+    ap.add_argument("--rates", default="1,3,10,30")
+    ap.add_argument("--ifc-steps", default="5,2,1,0.5")
+    ap.add_argument("--n-boot", type=int, default=200)
+    ap.add_argument("--dry-run", action="store_true", help="print the runs (steps x particles) and stop")
+    a = ap.parse_args(argv)
+    a.dt_values = [float(x) for x in a.dt_values.split(",")]
+    a.particles = [int(x) for x in a.particles.split(",")]
+    a.rates = [float(x) for x in a.rates.split(",")]
+    levers = [x.strip() for x in a.levers.split(",") if x.strip()]
+    for lv in levers:
+        if lv not in LEVERS:
+            ap.error(f"unknown lever {lv!r}; known: {', '.join(LEVERS)}")
+    if a.reference == "paper":
+        ref = paper_reference()
+        label = "paper scale (N=5000, dt=0.01 t_c, paper rate, strain 0.266+0.266)"
+        if "particles" in levers:
+            a.particles = sorted(set(a.particles) | {500, 1000, 2000, 5000})
+    else:
+        ref = Settings(n_particles=a.ref_n, strain_transient=a.strain_transient, strain_sample=a.strain_sample,
+                       n_snapshots=a.snapshots)
+        label = (f"affordable reference (NOT paper scale): LAMMPS 2D shear N={a.ref_n}, dt=0.01 t_c, paper rate, "
+                 f"strain {a.strain_transient:g}+{a.strain_sample:g}, {a.snapshots} snapshots")
+    a.out.mkdir(parents=True, exist_ok=True)
+    ctx = Context(a.work, a.out, ref, label, a.n_boot, a.dry_run)
+    ref_rec = ref_smp = None
+    ref_q95 = {}
+    if any(lv not in ("ifc", "stability") for lv in levers):
+        ref_rec, ref_smp, ref_q95 = reference(ctx)
+        if not a.dry_run:
+            write_reference_json(ctx, ref_rec, ref_smp, ref_q95)
+    for lv in levers:
+        if lv == "ifc":
+            rows = ifc_rows(ctx, tuple(float(x) for x in a.ifc_steps.split(",")),
+                            ref_step=min(float(x) for x in a.ifc_steps.split(",")))
+        elif lv == "stability":
+            rows = stability_rows(ctx)
+        elif lv == "window":
+            rows = [] if a.dry_run else window_rows(ctx, ref_rec, ref_smp, ref_q95)
+        else:
+            rows = lever_runs(ctx, lv, a, ref_rec, ref_smp, ref_q95)
+        if a.dry_run or not rows:
+            continue
+        df = pd.DataFrame(rows)
+        write_csv(df, a.out / f"{lv}.csv")
+        if lv == "stability":
+            plot_stability(df, a.out / f"{lv}.png")
+        else:
+            plot_lever(df, lv, a.out / f"{lv}.png", label if lv != "ifc" else "IFC finest grid")
+        cols = [c for c in ("label", "status", "cpu_s", "ks_A", "ks_delta", "ks_alpha", "floor_A", "floor_delta",
+                            "floor_alpha", "inside_band", "inertial_number", "restitution", "failure") if c in df]
+        with pd.option_context("display.width", 200, "display.max_columns", 20, "display.precision", 4):
+            print(f"\n== {lv} ==\n{df[cols].to_string(index=False)}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

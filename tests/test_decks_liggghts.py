@@ -1,0 +1,378 @@
+"""LIGGGHTS decks (inputs/liggghts/): real engine runs on tiny scenes.
+
+Each test runs the Debian ``liggghts`` binary through ``inputs/run.py`` (the same launcher
+the workflow uses) and checks physics or the output contract.  Skipped when ``liggghts`` is
+not installed.  Total run time on 2 idle cores: about 1-2 minutes.
+"""
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy import stats
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "inputs"))
+from run import DeckError, run_deck  # noqa: E402
+
+pytestmark = pytest.mark.skipif(shutil.which("liggghts") is None, reason="liggghts not installed")
+
+KN, GN = 1.0e6, 317.0
+TC = math.pi / math.sqrt(2.0 * KN - GN ** 2 / 4.0)          # two unit-mass spheres
+E_THEORY = math.exp(-0.5 * GN * TC)                             # e = exp(-gamma_n t_c / 2)
+MIXTURE = {1: 0.95, 2: 1.0, 3: 1.05}                            # type -> diameter [d_p]
+
+# tiny scenes: a few hundred grains, a few thousand steps (seconds each)
+TINY_HOPPER = {"natoms": 300, "wall_length": 30.0, "opening": 10.0, "ntransient": 20000,
+               "nsteps": 2000, "dump_every": 1000, "check_every": 1000}
+TINY_SHAKEN = dict(TINY_HOPPER, ntransient=8000, shm_amplitude=2.0, shm_period_tc=640.0, drop_height=6.0, head_height=6.0)
+TINY_SHEAR = {"natoms": 300, "shear_rate_hat": 8.23e-4, "ncompress": 20000, "nrelax": 2000,
+              "ntransient": 1000, "nsteps": 2000, "dump_every": 1000, "check_every": 1000}
+
+
+# --------------------------------------------------------------------------------------------
+# dump reading (the LAMMPS text format both engines write)
+# --------------------------------------------------------------------------------------------
+def read_dump(path: Path) -> tuple[dict, np.ndarray]:
+    """One snapshot: header dict (step, n, bounds (3, 2), tilt (3,), periodic (3,)) and data (n, ncol)."""
+    lines = path.read_text().splitlines()
+    head = {"step": int(lines[1]), "n": int(lines[3])}
+    box_tag = lines[4].split()
+    bounds = np.array([[float(v) for v in lines[5 + k].split()] for k in range(3)])
+    head["tilt"] = bounds[:, 2] if bounds.shape[1] == 3 else np.zeros(3)
+    head["bounds"] = bounds[:, :2]
+    head["periodic"] = np.array([tag == "pp" for tag in box_tag[-3:]])
+    head["columns"] = lines[8].split()[2:]
+    data = np.loadtxt(lines[9:], ndmin=2) if head["n"] else np.zeros((0, len(head["columns"])))
+    assert data.shape == (head["n"], len(head["columns"])), path
+    return head, data
+
+
+def pair_columns(meta: dict) -> dict[str, int]:
+    """Column index of each named per-contact quantity, from the deck's DECK_META."""
+    names = meta["deck_meta"]["pair_columns"]
+    assert len(names) == 19 and meta["deck_meta"]["pair_keywords"][0] == "pos"
+    return {n: k for k, n in enumerate(names)}
+
+
+def branch_vectors(head: dict, pairs: np.ndarray, col: dict[str, int], lengths=None) -> np.ndarray:
+    """x_j - x_i by minimum image in an orthogonal or tilted (xy) box; shape (n, 3) [d_p].
+
+    lengths = (Lx, Ly) exact box lengths (meta.json box_lx/box_ly); LIGGGHTS writes the dump
+    header box with only 6 significant digits, too coarse for a 1e-8 branch-vector check."""
+    xi = pairs[:, [col["x_i"], col["y_i"], col["z_i"]]]
+    xj = pairs[:, [col["x_j"], col["y_j"], col["z_j"]]]
+    d = xj - xi
+    lo, hi = head["bounds"][:, 0], head["bounds"][:, 1]
+    xy = head["tilt"][0]
+    # LAMMPS writes the bounding box for tilted boxes; recover the true box lengths
+    lx = (hi[0] - lo[0]) - abs(xy)
+    ly = hi[1] - lo[1]
+    if lengths is not None:
+        lx, ly = lengths
+    if head["periodic"][1]:
+        shift = np.round(d[:, 1] / ly)
+        d[:, 1] -= shift * ly
+        d[:, 0] -= shift * xy
+    if head["periodic"][0]:
+        d[:, 0] -= np.round(d[:, 0] / lx) * lx
+    return d
+
+
+def snapshots(out: Path, kind: str) -> list[Path]:
+    return sorted(out.glob(f"{kind}.*.dump"), key=lambda p: int(p.name.split(".")[1]))
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """Run each tiny scene once per module (reused by several tests)."""
+    base = tmp_path_factory.mktemp("liggghts")
+    cache: dict[str, tuple[Path, dict]] = {}
+
+    def get(name: str, scene: str, variables: dict, ntasks: int = 1):
+        if name not in cache:
+            out = base / name
+            meta = run_deck("liggghts", scene, out, {k: str(v) for k, v in variables.items()},
+                            ntasks=ntasks, quiet=True)
+            cache[name] = (out, meta)
+        return cache[name]
+    return get
+
+
+# --------------------------------------------------------------------------------------------
+# physics: two-sphere head-on collision
+# --------------------------------------------------------------------------------------------
+def test_collision_duration_and_restitution_match_theory(runs):
+    """t_c and e of a head-on collision of two unit spheres equal the paper's formulas within 1 %."""
+    out, meta = runs("collision", "collision", {"v_impact": 1.0})
+    data = np.loadtxt(out / "collision.txt")
+    t, x1, x2, v1, v2 = data[:, 1], data[:, 2], data[:, 3], data[:, 4], data[:, 5]
+    overlap = 1.0 - (x2 - x1)                       # d_p - centre distance
+    inside = np.flatnonzero(overlap > 0.0)
+    assert inside.size > 50 and inside[-1] + 1 < len(t), "collision not resolved / not finished"
+    a, b = inside[0], inside[-1]
+    t_in = t[a - 1] - overlap[a - 1] * (t[a] - t[a - 1]) / (overlap[a] - overlap[a - 1])
+    t_out = t[b] - overlap[b] * (t[b + 1] - t[b]) / (overlap[b + 1] - overlap[b])
+    duration = t_out - t_in
+    restitution = -(v2[-1] - v1[-1]) / (v2[0] - v1[0])
+    assert duration == pytest.approx(TC, rel=0.01)
+    assert restitution == pytest.approx(E_THEORY, rel=0.01)
+    assert meta["deck_meta"]["tc"] == pytest.approx(TC, rel=1e-9)
+
+
+def test_collision_pair_dump_columns_and_force_sign(runs):
+    """Per-contact columns follow DECK_META; 'force' is the force ON i (repulsive: points from j to i)."""
+    out, meta = runs("collision", "collision", {"v_impact": 1.0})
+    col = pair_columns(meta)
+    rows = []
+    for path in snapshots(out, "pairs"):
+        head, pairs = read_dump(path)
+        assert len(head["columns"]) == 19
+        rows.extend(pairs)
+    rows = np.array(rows)
+    assert len(rows) >= 5, "no contact captured in the pair dumps"
+    branch = branch_vectors({"bounds": np.array([[-3, 3]] * 3), "tilt": np.zeros(3),
+                             "periodic": np.zeros(3, bool)}, rows, col)
+    fn = rows[:, [col["fnx"], col["fny"], col["fnz"]]]
+    f = rows[:, [col["fx"], col["fy"], col["fz"]]]
+    np.testing.assert_allclose(np.linalg.norm(branch, axis=1) + rows[:, col["delta"]], 1.0, atol=1e-8)
+    compress = rows[:, col["delta"]] > 2e-4         # well inside the contact the spring dominates
+    assert np.all(np.einsum("ij,ij->i", f[compress], branch[compress]) < 0)
+    np.testing.assert_allclose(f, fn + rows[:, [col["ftx"], col["fty"], col["ftz"]]], atol=1e-9)
+    assert set(rows[:, col["id_i"]].astype(int)) | set(rows[:, col["id_j"]].astype(int)) == {1, 2}
+
+
+# --------------------------------------------------------------------------------------------
+# each scene runs and writes parseable dumps with the expected count and mixture
+# --------------------------------------------------------------------------------------------
+def check_atoms_dump(path: Path, natoms: int) -> np.ndarray:
+    head, atoms = read_dump(path)
+    assert head["columns"] == ["id", "type", "x", "y", "z", "ix", "iy", "iz", "vx", "vy", "vz",
+                               "fx", "fy", "fz", "omegax", "omegay", "omegaz", "radius"]
+    assert head["n"] == natoms
+    np.testing.assert_array_equal(atoms[:, 0], np.arange(1, natoms + 1))   # sorted by id
+    types = atoms[:, 1].astype(int)
+    counts = np.bincount(types, minlength=4)[1:]
+    assert counts.max() - counts.min() <= 1, f"not equimolar: {counts}"
+    np.testing.assert_allclose(2 * atoms[:, 17], [MIXTURE[t] for t in types], rtol=1e-9)
+    np.testing.assert_allclose(atoms[:, 4], 0.0, atol=1e-12)              # monolayer at z = 0
+    np.testing.assert_allclose(atoms[:, 10], 0.0, atol=1e-12)
+    return atoms
+
+
+@pytest.mark.parametrize("scene,variables", [("hopper", TINY_HOPPER), ("shaken", TINY_SHAKEN),
+                                             ("shear", TINY_SHEAR)])
+def test_scene_runs_and_dumps_parse(runs, scene, variables):
+    """Tiny scene: dumps at the configured steps, N grains, exact equimolar mixture, time series."""
+    out, meta = runs(scene, scene, variables)
+    first = meta["deck_meta"]["dump_first_step"]
+    atom_files = snapshots(out, "atoms")
+    pair_files = snapshots(out, "pairs")
+    assert len(atom_files) >= 2 and [p.name for p in pair_files] == [p.name.replace("atoms", "pairs")
+                                                                        for p in atom_files]
+    assert int(atom_files[0].name.split(".")[1]) == first
+    for path in atom_files:
+        check_atoms_dump(path, variables["natoms"])
+    col = pair_columns(meta)
+    pairs = np.concatenate([read_dump(p)[1] for p in pair_files])
+    assert len(pairs) > 0, "no contact in any snapshot"
+    ids = pairs[:, [col["id_i"], col["id_j"]]]
+    assert ids.min() >= 1 and ids.max() <= variables["natoms"] and np.all(ids[:, 0] != ids[:, 1])
+    if scene in ("hopper", "shaken"):
+        assert snapshots(out, "walls"), "no wall-contact dumps"
+        series = np.loadtxt(out / "discharge.txt")
+        assert series.shape[1] == 7 and np.all(np.diff(series[:, 0]) > 0)
+    else:
+        series = np.loadtxt(out / "stress.txt")
+        assert series.shape[1] == 10 and np.all(np.isfinite(series))
+        assert np.mean(series[:, 5]) < 0, "shear stress pxy should oppose the imposed shear"
+
+
+def test_shaken_walls_move(runs):
+    """Shaken hopper: the exported wall mesh (wallmesh.<step>.stl) sits at y_w(0) + A sin(2 pi t/T),
+    and the wall-contact points lie on the displaced walls."""
+    out, meta = runs("shaken", "shaken", TINY_SHAKEN)
+    dm = meta["deck_meta"]
+    amp, period = dm["shm_amplitude"], dm["shm_period"]
+    tan_psi = math.tan(math.radians(dm["psi"]))
+    shifts = []
+    for path in sorted(out.glob("wallmesh.*.stl")):
+        step = int(path.name.split(".")[1])
+        shift = amp * math.sin(2.0 * math.pi * step * dm["dt"] / period)
+        vertices = np.array([line.split()[1:] for line in path.read_text().splitlines()
+                             if line.strip().startswith("vertex")], float)
+        assert vertices[:, 1].min() == pytest.approx(dm["outlet_y"] + shift, abs=1e-4)  # 6 digits
+        shifts.append(shift)
+        walls_file = out / f"walls.{step}.dump"
+        head, walls = read_dump(walls_file)
+        if head["n"]:
+            static = dm["outlet_y"] + (np.abs(walls[:, 0]) - 0.5 * dm["opening"]) * tan_psi
+            np.testing.assert_allclose(walls[:, 1] - static, shift, atol=1e-4)   # << wall speed * dt
+    assert len(shifts) >= 2 and max(shifts) - min(shifts) > 0.1, "snapshots do not sample the motion"
+
+
+# --------------------------------------------------------------------------------------------
+# periodic boundaries: contacts across them carry the right branch vector
+# --------------------------------------------------------------------------------------------
+def test_shear_contacts_across_periodic_boundary(runs):
+    """Tiny shear: every contact's min-image branch vector satisfies |b| = r_i + r_j - delta, fn || b;
+    contacts across the x-periodic boundary exist (LIGGGHTS shear uses rough walls in y)."""
+    out, meta = runs("shear", "shear", TINY_SHEAR)
+    col = pair_columns(meta)
+    head, pairs = read_dump(snapshots(out, "pairs")[-1])
+    _, atoms = read_dump(snapshots(out, "atoms")[-1])
+    radius = atoms[:, 17]
+    i = pairs[:, col["id_i"]].astype(int) - 1
+    j = pairs[:, col["id_j"]].astype(int) - 1
+    dm = meta["deck_meta"]
+    b = branch_vectors(head, pairs, col, lengths=(dm["box_lx"], dm["box_ly"]))
+    np.testing.assert_allclose(np.linalg.norm(b, axis=1), radius[i] + radius[j] - pairs[:, col["delta"]],
+                               atol=2e-8)
+    fn = pairs[:, [col["fnx"], col["fny"], col["fnz"]]]
+    cross = np.cross(fn, b)
+    assert np.abs(cross).max() <= 1e-6 * np.abs(fn).max() * np.abs(b).max()
+    raw = pairs[:, col["x_j"]] - pairs[:, col["x_i"]]
+    across_x = np.abs(raw) > 2.0
+    assert across_x.sum() >= 3, "no contact across the x-periodic boundary"
+    assert head["periodic"][0] and not head["periodic"][1]
+
+
+FIXTURE_DECK = """
+# fixture: four particle pairs in contact (delta = 5e-4), positions from -var p<k>x/p<k>y
+include ${inputs_dir}/common/physics.in
+include ${inputs_dir}/liggghts/engine.in
+boundary p p f
+${region_box}
+create_box 3 box
+neighbor 0.2 bin
+neigh_modify delay 0
+include ${inputs_dir}/liggghts/contact.in
+create_atoms 1 single ${p1x} ${p1y} 0 units box
+create_atoms 1 single ${p2x} ${p2y} 0 units box
+create_atoms 1 single ${p3x} ${p3y} 0 units box
+create_atoms 1 single ${p4x} ${p4y} 0 units box
+create_atoms 1 single ${p5x} ${p5y} 0 units box
+create_atoms 1 single ${p6x} ${p6y} 0 units box
+create_atoms 1 single ${p7x} ${p7y} 0 units box
+create_atoms 1 single ${p8x} ${p8y} 0 units box
+set atom * diameter 1.0 density ${rho}
+fix integr all nve/sphere
+variable dump_every index 1
+include ${inputs_dir}/liggghts/output.in
+run 0
+print "DECK_DONE"
+"""
+
+
+def fixture_positions(tilt: float) -> dict[str, float]:
+    """Pairs (1,2) inside, (3,4) across x, (5,6) across y, (7,8) across the corner, in the box
+    [-5,5]^2 with tilt xy (images: (x + 10, y) and (x + tilt, y + 10)); centre distance 0.9995."""
+    gap = 0.9995
+    x_start = lambda y: -5.0 + tilt * (y + 5.0) / 10.0          # left edge of the box at height y
+    p = {1: (-1.0, 0.0), 2: (-1.0 + gap, 0.0)}
+    p[3] = (x_start(-2.5) + 0.4, -2.5)
+    p[4] = (p[3][0] - (gap - 0.4) + 10.0 - 0.4, -2.5)           # image 4 - (10, 0) left of 3
+    p[5] = (0.96 * tilt, 4.6)
+    p[6] = (p[5][0] - tilt, 4.6 + gap - 10.0)                    # image 6 + (tilt, 10) above 5
+    c = gap / math.sqrt(2.0)
+    p[7] = (x_start(4.8) + 0.3, 4.8)
+    p[8] = (p[7][0] - c - tilt + 10.0, 4.8 + c - 10.0)           # image 8 + (tilt - 10, 10): up-left of 7
+    return {f"p{k}{ax}": v for k, xy in p.items() for ax, v in zip("xy", xy)}
+
+
+def run_fixture(tmp_path: Path, tilt: float, triclinic: bool):
+    """Write the fixture deck with literal values and run it; returns (meta, header, pairs)."""
+    # values are written into the deck: a "-var NAME VALUE" with a negative VALUE is taken by the
+    # engines' command-line parser as a new switch (LIGGGHTS then aborts without a message)
+    region = (f"region box prism -5 5 -5 5 -0.6 0.6 {tilt!r} 0 0 units box" if triclinic
+              else "region box block -5 5 -5 5 -0.6 0.6 units box")
+    text = FIXTURE_DECK.replace("${region_box}", region)
+    for name, value in fixture_positions(tilt).items():
+        text = text.replace("${%s}" % name, repr(value))
+    deck = tmp_path / "in.fixture"
+    deck.write_text(text)
+    meta = run_deck("liggghts", "collision", tmp_path / "out", {}, deck=deck, quiet=True)
+    head, pairs = read_dump(tmp_path / "out" / "pairs.0.dump")
+    return meta, head, pairs
+
+
+def test_fixture_contact_across_each_periodic_boundary(tmp_path):
+    """Orthogonal periodic box: a contact inside, across x, across y and across the corner are all
+    seen (delta = 5e-4, periodic flag set) and the min-image branch vector is the true one."""
+    meta, head, pairs = run_fixture(tmp_path, 0.0, triclinic=False)
+    col = pair_columns(meta)
+    ids = {tuple(sorted(p)) for p in pairs[:, [col["id_i"], col["id_j"]]].astype(int)}
+    assert ids == {(1, 2), (3, 4), (5, 6), (7, 8)}, f"contacts seen by the engine: {ids}"
+    np.testing.assert_allclose(pairs[:, col["delta"]], 5e-4, atol=1e-9)
+    inside = pairs[:, col["id_i"]] + pairs[:, col["id_j"]] == 3
+    np.testing.assert_array_equal(pairs[:, col["periodic"]], np.where(inside, 0.0, 1.0))
+    b = branch_vectors(head, pairs, col)
+    np.testing.assert_allclose(np.linalg.norm(b, axis=1), 0.9995, atol=1e-8)
+    fn = pairs[:, [col["fnx"], col["fny"], col["fnz"]]]
+    np.testing.assert_allclose(np.linalg.norm(fn, axis=1), KN * 5e-4, rtol=1e-6)
+    # force on i points from j to i: f . (x_j - x_i) < 0
+    assert np.all(np.einsum("ij,ij->i", fn, b) < 0)
+
+
+def test_liggghts_triclinic_box_has_no_periodic_contacts(tmp_path):
+    """Engine fact behind the rough-wall shear: Debian LIGGGHTS 3.8 builds NO ghost atoms in a
+    triclinic box (prism), so no contact across any periodic boundary exists (here: tilt 2.5, only
+    the inside pair).  If this test fails, LIGGGHTS got fixed: Lees-Edwards may be possible."""
+    meta, head, pairs = run_fixture(tmp_path, 2.5, triclinic=True)
+    col = pair_columns(meta)
+    assert head["tilt"][0] == pytest.approx(2.5)
+    ids = {tuple(sorted(p)) for p in pairs[:, [col["id_i"], col["id_j"]]].astype(int)}
+    assert ids == {(1, 2)}
+    log = (tmp_path / "out" / "log.engine").read_text()
+    assert "Nghost:    0 ave 0 max 0 min" in log
+
+
+# --------------------------------------------------------------------------------------------
+# MPI: same scene on 1 and 2 ranks
+# --------------------------------------------------------------------------------------------
+def test_one_and_two_ranks_agree_statistically(runs):
+    """Tiny shear on 1 and 2 MPI ranks: same N and mixture; normal-force distributions agree (KS)."""
+    out1, _ = runs("shear", "shear", TINY_SHEAR)
+    out2, meta2 = runs("shear_np2", "shear", TINY_SHEAR, ntasks=2)
+    assert meta2["ntasks"] == 2
+    col = pair_columns(meta2)
+    fns = []
+    for out in (out1, out2):
+        atoms = check_atoms_dump(snapshots(out, "atoms")[-1], TINY_SHEAR["natoms"])
+        assert atoms.shape[0] == TINY_SHEAR["natoms"]
+        fn = []
+        for path in snapshots(out, "pairs"):
+            _, pairs = read_dump(path)
+            fn.append(np.linalg.norm(pairs[:, [col["fnx"], col["fny"], col["fnz"]]], axis=1))
+        fns.append(np.concatenate(fn))
+    # each contact reported once (newton off: a pair across ranks must not be doubled)
+    assert abs(len(fns[1]) - len(fns[0])) < 0.2 * len(fns[0])
+    ks = stats.ks_2samp(fns[0], fns[1])
+    assert ks.pvalue > 1e-3, f"force distributions differ between 1 and 2 ranks: {ks}"
+
+
+# --------------------------------------------------------------------------------------------
+# instability detection
+# --------------------------------------------------------------------------------------------
+def test_static_timestep_guard_reports(tmp_path):
+    """dt/t_c above dt_frac_max is refused before any step, with a DECK_FAILED reason."""
+    with pytest.raises(DeckError, match="timestep too large"):
+        run_deck("liggghts", "collision", tmp_path / "out", {"dt_frac": "0.1"}, quiet=True)
+    assert not (tmp_path / "out").exists() and (tmp_path / "out.failed").is_dir()
+
+
+def test_too_large_timestep_detected_dynamically(tmp_path):
+    """With the guard lifted, dt = 0.7 t_c (beyond Verlet stability) blows up the dense packing:
+    the run stops with DECK_FAILED (overlap or speed), no complete-looking output."""
+    variables = dict(TINY_SHEAR, dt_frac=0.7, dt_frac_max=1.0, ncompress=4000)
+    with pytest.raises(DeckError, match="overlap|speed|lost particles"):
+        run_deck("liggghts", "shear", tmp_path / "out", {k: str(v) for k, v in variables.items()},
+                 quiet=True)
+    assert not (tmp_path / "out").exists()
+    failure = json.loads((tmp_path / "out.failed" / "meta.json").read_text())["failure"]
+    assert any("DECK_FAILED" in r or "deck reported" in r for r in failure)

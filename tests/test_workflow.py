@@ -1,0 +1,290 @@
+"""The Snakemake workflow: lint, the paper-scale DAG, config validation, and a real `tiny` run.
+
+The end-to-end test runs the `tiny` preset (both engines, every case, IFC at 5 deg) in a temporary
+working directory with the repository's Snakefile, then checks every figure and the report, that a
+second run has nothing to do, that one changed parameter reruns only what it affects, and that a
+run killed in the middle of a simulation resumes with --rerun-incomplete to the same results.
+"""
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "rules" / "scripts"))
+import configcheck  # noqa: E402
+import workflow_lib  # noqa: E402
+
+SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile")]
+CASES = ("hopper30", "hopper45", "hopper60", "shaken", "shear")
+ENGINES = ("liggghts", "lammps")
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+pytestmark = pytest.mark.workflow
+
+
+def snakemake(args, workdir, timeout=300, check=False):
+    """Run snakemake in its own process group (killed whole on timeout); return (rc, output)."""
+    proc = subprocess.Popen(SNAKEMAKE + ["-d", str(workdir)] + list(args), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    try:
+        out, _ = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        out, _ = proc.communicate()
+        pytest.fail(f"snakemake {' '.join(args)} timed out after {timeout} s:\n{out[-4000:]}")
+    if check and proc.returncode != 0:
+        pytest.fail(f"snakemake {' '.join(args)} failed (rc {proc.returncode}):\n{out[-6000:]}")
+    return proc.returncode, out
+
+
+def job_counts(output: str) -> dict:
+    """{rule: count} from snakemake's 'Job stats' table."""
+    block = output.split("Job stats:", 1)[1] if "Job stats:" in output else ""
+    counts = {}
+    for line in block.splitlines()[3:]:
+        parts = line.split()
+        if len(parts) != 2 or not parts[1].isdigit():
+            if counts:
+                break
+            continue
+        counts[parts[0]] = int(parts[1])
+    return counts
+
+
+def write_override(path: Path, preset: str, override: dict) -> Path:
+    path.write_text(yaml.safe_dump({"presets": {preset: override}}))
+    return path
+
+
+# ------------------------------------------------------------------ static checks (seconds)
+def test_lint_is_clean(tmp_path):
+    """`snakemake --lint` reports nothing (exit 0 and the 'good condition' message)."""
+    rc, out = snakemake(["--lint"], tmp_path, timeout=120)
+    assert rc == 0 and "good condition" in out, out[-3000:]
+
+
+def test_dry_run_of_the_paper_workflow_has_the_whole_matrix(tmp_path):
+    """5 cases x 2 engines x 1 seed: 10 simulations, 10 analyses, one IFC, compare and report."""
+    rc, out = snakemake(["-n", "--config", "preset=paper"], tmp_path, timeout=120)
+    assert rc == 0, out[-3000:]
+    counts = job_counts(out)
+    assert counts == {"all": 1, "analyse": 10, "compare": 1, "ifc": 1, "report": 1, "simulate": 10,
+                      "total": 24}, counts
+    assert not (tmp_path / "results").exists(), "a dry run must not create outputs"
+
+
+def test_deck_parameters_reach_the_launcher_as_vars(tmp_path):
+    """config -> params -> `--var NAME VALUE` (run.py's -var), renamed per engine, with MPI resources."""
+    rc, out = snakemake(["-n", "-p", "--config", "preset=paper"], tmp_path, timeout=120)
+    assert rc == 0, out[-3000:]
+    cmds = [c for c in re.split(r"\n\s*\n", out) if "inputs/run.py" in c]
+    lammps = next(c for c in cmds if "--engine lammps --scene hopper --out results/sim/lammps/hopper30/" in c)
+    liggghts = next(c for c in cmds if "--engine liggghts --scene hopper --out results/sim/liggghts/hopper30/" in c)
+    for text in ("--var psi 30.0", "--var kn_hat 1000000.0", "--var gn_hat 317.0", "--var mu 0.5",
+                 "--var dt_frac 0.01", "--var n_particles 5000", "--var steps_transient 400000",
+                 "--var allow_large_timestep false", "--np 2"):
+        assert text in lammps, (text, lammps)
+    for text in ("--var psi 30.0", "--var natoms 5000", "--var ntransient 400000", "--var dt_frac_max 0.05",
+                 "--launcher '/usr/bin/mpirun --allow-run-as-root --oversubscribe' --np 2"):
+        assert text in liggghts, (text, liggghts)
+    assert re.search(r"--launcher '\S+/mpiexec' --np 2", lammps), lammps
+
+
+def test_every_schema_key_has_type_description_unit_default_and_bounds():
+    """The schema promise: each leaf key has a type, a description with a unit in [...], a default,
+    and bounds (min/max for numbers, enum or pattern for strings)."""
+    schema = configcheck.load_schema()
+    leaves = []
+
+    def walk(node, path, required=()):
+        node = configcheck._deref(node, schema)
+        if node.get("type") == "object" and "properties" in node:
+            for key, sub in node["properties"].items():
+                walk(sub, path + [key], node.get("required", ()))
+        elif path:
+            leaves.append((".".join(path), node, path[-1] in required))
+            # into the schema of map entries (a case), not into verbatim engine-only deck values
+            if node.get("type") == "object" and isinstance(node.get("additionalProperties"), dict) \
+                    and "engine_vars" not in path:
+                walk(node["additionalProperties"], path + ["<name>"])
+
+    walk(schema, [])
+    for name in ("hopper", "shaken", "shear"):
+        walk(schema["$defs"][name], ["scenes", name])
+    assert len(leaves) > 30
+    for key, node, required in leaves:
+        assert "type" in node and node.get("description"), key
+        assert "default" in node or required, f"{key}: no default"
+        t = node["type"]
+        if t == "object":
+            continue  # a mapping (case table, overrides, engine-only deck variables): no unit, no bounds
+        assert re.search(r"\[[^\]]+\]", node["description"]), f"{key}: no [unit] in description"
+        if t in ("number", "integer") and "enum" not in node:
+            assert ("minimum" in node or "exclusiveMinimum" in node) and \
+                   ("maximum" in node or "exclusiveMaximum" in node or "enum" in node), key
+        elif t == "string":
+            assert "enum" in node or "pattern" in node or "minLength" in node, key
+        elif t == "array":
+            assert "items" in node and "minItems" in node, key
+
+
+def test_presets_are_valid_and_schema_defaults_are_the_papers():
+    """All three presets validate; an empty paper preset resolves to the paper's values."""
+    config = yaml.safe_load((ROOT / "config.yaml").read_text())
+    for preset in ("paper", "quick", "tiny"):
+        configcheck.resolve(config, preset)
+    bare = configcheck.resolve({"presets": {"paper": {}}})
+    assert bare["physics"] == {"kn_hat": 1.0e6, "gn_hat": 317.0, "mu": 0.5, "dt_frac": 0.01,
+                               "allow_large_timestep": False}
+    assert bare["scenes"]["shear"]["phi"] == 0.82 and bare["scenes"]["shear"]["gdot_hat"] == 8.23e-6
+    assert bare["scenes"]["shaken"]["amplitude"] == 8.0 and bare["scenes"]["shaken"]["period_tc"] == 640.0
+    assert [bare["cases"][c].get("vars", {}).get("psi") for c in ("hopper30", "hopper45", "hopper60")] == [30, 45, 60]
+    assert workflow_lib.DT_FRAC_LIMIT == \
+        configcheck.load_schema()["properties"]["physics"]["then"]["properties"]["dt_frac"]["maximum"]
+
+
+def test_every_deck_variable_the_workflow_passes_is_declared_by_its_deck():
+    """No config key silently misses its deck variable (the deck would run with its own default)."""
+    config = yaml.safe_load((ROOT / "config.yaml").read_text())
+    for preset in ("paper", "quick", "tiny"):
+        C = configcheck.resolve(config, preset)
+        assert workflow_lib.check_deck_variables(C, ROOT / "inputs") == []
+    bogus = configcheck.deep_merge(config, {"presets": {"tiny": {"scenes": {"shear": {
+        "engine_vars": {"lammps": {"no_such_variable": 1}}}}}}})
+    problems = workflow_lib.check_deck_variables(configcheck.resolve(bogus, "tiny"), ROOT / "inputs")
+    assert problems and "scenes.shear.engine_vars.lammps.no_such_variable" in problems[0]
+
+
+# invalid config: (override of the tiny preset, key named in the error, allowed range named)
+INVALID = [
+    ({"physics": {"dt_frac": 0.2}}, "presets.tiny.physics.dt_frac", "<= 0.05"),
+    ({"scenes": {"shear": {"phi": 0.9}}}, "presets.tiny.scenes.shear.phi", "< 0.84"),
+    ({"cases": {"hopper30": {"vars": {"psi": 90.0}}}}, "presets.tiny.cases.hopper30.vars.psi", "< 90"),
+    ({"engines": ["lammps", "gromacs"]}, "presets.tiny.engines.1", "one of liggghts, lammps"),
+    ({"scenes": {"hopper": {"n_particle": 300}}}, "presets.tiny.scenes.hopper.n_particle", "allowed keys"),
+    ({"ifc": {"step": 0.0}}, "presets.tiny.ifc.step", ">= 0.1"),
+]
+
+
+@pytest.mark.parametrize("override,key,allowed", INVALID, ids=[k for _, k, _ in INVALID])
+def test_invalid_config_fails_before_any_job_naming_the_key(tmp_path, override, key, allowed):
+    """A real (not dry) run with a bad value stops at start-up, names the key and the range, runs nothing."""
+    extra = write_override(tmp_path / "bad.yaml", "tiny", override)
+    rc, out = snakemake(["--cores", "1", "--config", "preset=tiny", "--configfile", str(ROOT / "config.yaml"),
+                         str(extra)], tmp_path / "wd", timeout=120)
+    assert rc != 0
+    assert key in out and allowed in out, out[-3000:]
+    assert not (tmp_path / "wd" / "results").exists(), "no job may run on an invalid config"
+
+
+def test_large_timestep_needs_the_explicit_override(tmp_path):
+    """dt/t_c = 0.2 is accepted with physics.allow_large_timestep and reaches both decks' guards."""
+    extra = write_override(tmp_path / "ok.yaml", "tiny", {"physics": {"dt_frac": 0.2, "allow_large_timestep": True}})
+    rc, out = snakemake(["-n", "-p", "--config", "preset=tiny", "--configfile", str(ROOT / "config.yaml"),
+                         str(extra)], tmp_path / "wd", timeout=120)
+    assert rc == 0, out[-3000:]
+    assert "--var dt_frac 0.2" in out and "--var allow_large_timestep true" in out
+    assert "--var dt_max_frac 0.64" in out and "--var dt_frac_max 0.64" in out
+
+
+# ------------------------------------------------------------------ the real tiny run (~2 min)
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    workdir = tmp_path_factory.mktemp("tiny_workflow")
+    t0 = time.time()
+    rc, out = snakemake(["--cores", "2", "--config", "preset=tiny"], workdir, timeout=420)
+    seconds = time.time() - t0
+    (workdir / "snakemake.out").write_text(out)
+    print(f"tiny workflow: rc {rc} in {seconds:.1f} s ({workdir})")
+    return workdir, rc, out
+
+
+def test_tiny_end_to_end_produces_every_figure_and_the_report(tiny_run):
+    workdir, rc, out = tiny_run
+    assert rc == 0, out[-8000:]
+    res = workdir / "results" / "tiny"
+    figures = [res / "ifc" / "fig2.png", res / "ifc" / "fig3.png", res / "compare" / "fig4.png"]
+    for fig in figures:
+        assert fig.read_bytes()[:8] == PNG_MAGIC and fig.stat().st_size > 5000, fig
+    for engine in ENGINES:
+        for case in CASES:
+            sim = res / "sim" / engine / case / "seed1"
+            meta = json.loads((sim / "meta.json").read_text())
+            assert meta["ok"] and meta["engine"] == engine, meta
+            assert sorted(sim.glob("pairs.*.dump")) and sorted(sim.glob("atoms.*.dump"))
+            ana = res / "analysis" / engine / case / "seed1"
+            for name in ("particles.parquet", "contacts.parquet", "cdfs.csv", "summary.json"):
+                assert (ana / name).is_file(), ana / name
+            assert (res / "logs" / "simulate" / engine / case / "seed1.log").stat().st_size > 0
+            assert (res / "benchmarks" / "simulate" / engine / case / "seed1.tsv").is_file()
+    report = (res / "report.md").read_text()
+    links = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", report)
+    assert len(links) == 3 and all((res / link).is_file() for link in links), links
+    assert "The paper's numbers next to the reproduced ones" in report
+    for engine in ENGINES:
+        for case in CASES:
+            assert re.search(rf"^\| {case} \| {engine} \|", report, re.MULTILINE), (case, engine)
+    table = pd.read_csv(res / "compare" / "table.csv")
+    assert len(table) == len(CASES) * len(ENGINES)
+    assert not list(res.rglob("*.tmp")) and not list(res.rglob(".scratch")), "scratch files left behind"
+
+
+def test_second_run_has_nothing_to_do(tiny_run):
+    workdir, rc, _ = tiny_run
+    assert rc == 0
+    rc, out = snakemake(["-n", "--config", "preset=tiny"], workdir, timeout=120)
+    assert rc == 0 and "Nothing to be done" in out, out[-3000:]
+
+
+def test_one_changed_parameter_reruns_only_what_it_affects(tiny_run, tmp_path):
+    """psi of hopper30 changes: its 2 simulations + 2 analyses, then compare and report; not the IFC."""
+    workdir, rc, _ = tiny_run
+    assert rc == 0
+    extra = write_override(tmp_path / "psi.yaml", "tiny", {"cases": {"hopper30": {"vars": {"psi": 31.0}}}})
+    rc, out = snakemake(["-n", "--config", "preset=tiny", "--configfile", str(ROOT / "config.yaml"), str(extra)],
+                        workdir, timeout=120)
+    assert rc == 0, out[-3000:]
+    counts = job_counts(out)
+    assert counts == {"all": 1, "analyse": 2, "compare": 1, "report": 1, "simulate": 2, "total": 7}, counts
+    rerun = set(re.findall(r"output: results/tiny/sim/(\w+)/(\w+)/seed1", out))
+    assert rerun == {("liggghts", "hopper30"), ("lammps", "hopper30")}, rerun
+
+
+def test_killed_run_resumes_with_rerun_incomplete_to_the_same_results(tiny_run):
+    """SIGKILL the whole snakemake process group while a simulation runs: no output that looks complete is
+    left; `--rerun-incomplete` then finishes and reproduces the uninterrupted run's contacts exactly."""
+    workdir, rc, _ = tiny_run
+    assert rc == 0
+    res = workdir / "results" / "tiny"
+    sim = res / "sim" / "lammps" / "shear" / "seed1"
+    contacts = res / "analysis" / "lammps" / "shear" / "seed1" / "contacts.parquet"
+    reference = pd.read_parquet(contacts)
+    target = str(contacts.relative_to(workdir))
+    log = res / "logs" / "simulate" / "lammps" / "shear" / "seed1.log"
+    log.unlink()
+    proc = subprocess.Popen(SNAKEMAKE + ["-d", str(workdir), "--cores", "1", "--config", "preset=tiny",
+                                         "--forcerun", "simulate", "--", target],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and not (log.exists() and "Step" in log.read_text(errors="replace")):
+        time.sleep(0.2)
+    assert log.exists(), "the simulation never started"
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not sim.exists(), "a killed simulation left an output directory that looks complete"
+    # a SIGKILL leaves snakemake's lock behind: release it (the documented step), then resume
+    snakemake(["--unlock", "--config", "preset=tiny"], workdir, timeout=120, check=True)
+    rc, out = snakemake(["--cores", "1", "--config", "preset=tiny", "--rerun-incomplete", target], workdir,
+                        timeout=300)
+    assert rc == 0, out[-4000:]
+    assert json.loads((sim / "meta.json").read_text())["ok"]
+    pd.testing.assert_frame_equal(pd.read_parquet(contacts), reference)
