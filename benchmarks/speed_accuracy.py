@@ -78,7 +78,7 @@ GDOT_HAT_PAPER = 8.23e-6
 GDOT_PAPER = GDOT_HAT_PAPER * math.sqrt(KN_HAT / (RHO_SPHERE * DP**3))          # 5.955e-3
 
 QUANTITIES = ("A", "delta", "alpha")
-LEVERS = ("timestep", "particles", "window", "rate", "engine", "ifc", "stability")
+LEVERS = ("timestep", "particles", "window", "rate", "engine", "ifc", "stability", "quick")
 
 # canonical (LAMMPS / config.yaml) deck variable -> the name an engine's deck uses
 DECK_NAMES_FALLBACK = {
@@ -733,6 +733,45 @@ def plot_stability(df: pd.DataFrame, path: Path) -> None:
     os.replace(tmp, path)
 
 
+def quick_settings(a) -> Settings:
+    return Settings(n_particles=a.quick_n, dt_frac=a.quick_dt, rate_factor=a.quick_rate,
+                    strain_transient=a.quick_strain_transient, strain_sample=a.quick_strain_sample,
+                    n_snapshots=a.quick_snapshots)
+
+
+def quick_rows(ctx: Context, a, ref_rec, ref_smp, ref_q95) -> tuple[list[dict], dict]:
+    """Run the quick settings and compare with the reference; returns (rows, fixture dict)."""
+    st = quick_settings(a)
+    rec = run_sim(st, ctx.work, ctx.dry)
+    if ctx.dry:
+        return [], {}
+    smp = ctx.samples(rec) if rec["status"] == "ok" else None
+    rows = [_row(ctx, "quick", "reference", 0, ctx.ref, ref_rec, ref_smp, ref_smp, ref_q95, note="the reference"),
+            _row(ctx, "quick", "quick", 1, st, rec, smp, ref_smp, ref_q95, note="the quick preset (shear)")]
+    qrow = rows[1]
+    probs = (0.1, 0.25, 0.5, 0.75, 0.9)
+    fix = {
+        "command": "python benchmarks/speed_accuracy.py " + " ".join(sys.argv[1:]) if sys.argv[1:] else
+                   "python benchmarks/speed_accuracy.py --levers quick --fixture tests/fixtures/speed_accuracy/quick_vs_reference.json",
+        "workflow_target": "snakemake --cores 2 speed_accuracy_fixture",
+        "generated_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "reference": {"label": ctx.ref_label, "settings": asdict(ctx.ref), "lammps_deck_vars": ref_rec["vars"],
+                      "cpu_s": ref_rec["cpu_s"],
+                      "quantities": {q: {"n": ref_smp.n(q), "q95_boot_ks": ref_q95[q],
+                                         "quantiles": {str(p): ref_smp.quantile(q, p) for p in probs}}
+                                     for q in QUANTITIES}},
+        "quick": {"settings": asdict(st), "lammps_deck_vars": rec["vars"], "cpu_s": rec.get("cpu_s"),
+                  "status": rec["status"], "inside_band": qrow.get("inside_band"),
+                  "quantities": {q: {"ks_to_reference": qrow.get(f"ks_{q}"), "floor": qrow.get(f"floor_{q}"),
+                                     "q95_boot_ks": (smp.boot_q95(q, ctx.n_boot, seed=1) if smp else None),
+                                     "quantiles": ({str(p): smp.quantile(q, p) for p in probs} if smp else None)}
+                                 for q in QUANTITIES}},
+        "rule": ("the quick CDFs are accepted when KS(quick, reference) <= sqrt(q95_quick^2 + q95_ref^2) "
+                 "for A, delta and alpha (q95 = 95th percentile of the block-bootstrap KS of a run to itself)"),
+    }
+    return rows, fix
+
+
 # ------------------------------------------------------------------------------- output ----
 def write_csv(df: pd.DataFrame, path: Path) -> None:
     fd, tmp = tempfile.mkstemp(prefix=".tmp_", suffix=".csv", dir=path.parent)
@@ -799,6 +838,13 @@ def main(argv=None) -> int:
     ap.add_argument("--rates", default="1,3,10,30")
     ap.add_argument("--ifc-steps", default="5,2,1,0.5")
     ap.add_argument("--n-boot", type=int, default=200)
+    ap.add_argument("--quick-n", type=int, default=400, help="quick preset: particles")
+    ap.add_argument("--quick-dt", type=float, default=0.02, help="quick preset: dt / t_c")
+    ap.add_argument("--quick-rate", type=float, default=3.0, help="quick preset: gdot / gdot_paper")
+    ap.add_argument("--quick-strain-transient", type=float, default=0.06)
+    ap.add_argument("--quick-strain-sample", type=float, default=0.06)
+    ap.add_argument("--quick-snapshots", type=int, default=20)
+    ap.add_argument("--fixture", default=None, help="with --levers quick: write the test fixture JSON here")
     ap.add_argument("--dry-run", action="store_true", help="print the runs (steps x particles) and stop")
     a = ap.parse_args(argv)
     a.dt_values = [float(x) for x in a.dt_values.split(",")]
@@ -830,6 +876,11 @@ def main(argv=None) -> int:
         if lv == "ifc":
             rows = ifc_rows(ctx, tuple(float(x) for x in a.ifc_steps.split(",")),
                             ref_step=min(float(x) for x in a.ifc_steps.split(",")))
+        elif lv == "quick":
+            rows, fix = quick_rows(ctx, a, ref_rec, ref_smp, ref_q95)
+            if a.fixture and fix:
+                _atomic_json(Path(a.fixture), fix)
+                print(f"[speed_accuracy] wrote {a.fixture}")
         elif lv == "stability":
             rows = stability_rows(ctx)
         elif lv == "window":

@@ -249,10 +249,10 @@ def make_hopper(a) -> dict[str, float]:
             reach = r + a.gap
             d_edge = abs(x) - 0.5 * a.opening
             y = y_out + reach                                   # virtual floor at the outlet
-            if d_edge > 0:
+            if d_edge > -reach / math.sin(math.radians(a.psi)):
+                # clear of the wall's plane, even where it is extended below the outlet edge
+                # (grains just inside the opening were kicked out by the engine otherwise)
                 y = max(y, y_out + d_edge * tan_psi + reach / cos_psi)
-            elif d_edge > -reach:
-                y = max(y, y_out + math.sqrt(reach * reach - d_edge * d_edge))
             return y
         particles = settle_down(particles, floor_y, a.gap)
         y_fill = max(p[2] + 0.5 * MIXTURE[p[0] - 1] for p in particles)

@@ -75,8 +75,12 @@ class Principal:
 
 def antisymmetric_ratio(sig: np.ndarray) -> np.ndarray:
     """|sigma - sigma^T| / (2 |sigma|) (Frobenius norms), (n,); NaN for zero tensors."""
-    num = np.linalg.norm(sig - np.swapaxes(sig, 1, 2), axis=(1, 2)) / 2
-    den = np.linalg.norm(sig, axis=(1, 2))
+    if sig.shape[1] == 2:
+        num = np.abs(sig[:, 0, 1] - sig[:, 1, 0]) * np.sqrt(0.5)
+        den = np.sqrt(np.einsum("nij,nij->n", sig, sig))
+    else:
+        num = np.linalg.norm(sig - np.swapaxes(sig, 1, 2), axis=(1, 2)) / 2
+        den = np.linalg.norm(sig, axis=(1, 2))
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(den > 0, num / den, np.nan)
 
@@ -84,10 +88,10 @@ def antisymmetric_ratio(sig: np.ndarray) -> np.ndarray:
 def principal_symmetric(sig: np.ndarray) -> Principal:
     """Principal values/axes of the symmetric part.  ``sig``: (n, 2, 2) or (n, 3, 3)."""
     n, dim, _ = sig.shape
-    s = 0.5 * (sig + np.swapaxes(sig, 1, 2))
-    axis = np.full((n, 3), np.nan)
+    axis = np.empty((n, 3))
     if dim == 2:
-        sxx, syy, sxy = s[:, 0, 0], s[:, 1, 1], s[:, 0, 1]
+        sxx, syy = sig[:, 0, 0], sig[:, 1, 1]
+        sxy = 0.5 * (sig[:, 0, 1] + sig[:, 1, 0])
         mean = 0.5 * (sxx + syy)
         rad = np.hypot(0.5 * (sxx - syy), sxy)
         s1, s2 = mean + rad, mean - rad
@@ -95,10 +99,11 @@ def principal_symmetric(sig: np.ndarray) -> Principal:
         gamma = 0.5 * np.arctan2(2 * sxy, sxx - syy) + 0.5 * np.pi
         axis[:, 0], axis[:, 1], axis[:, 2] = np.cos(gamma), np.sin(gamma), 0.0
     else:
+        s = 0.5 * (sig + np.swapaxes(sig, 1, 2))
         w, v = np.linalg.eigh(s)
         s1, s2 = w[:, -1], w[:, 0]
         axis = v[:, :, 0].copy()
-    zero = ~np.any(sig != 0, axis=(1, 2))
+    zero = ~np.any(sig.reshape(n, -1) != 0, axis=1)
     axis[zero] = np.nan
     return Principal(s1, s2, axis, antisymmetric_ratio(sig), (s2 < 0) & ~zero)
 
@@ -136,14 +141,15 @@ def axis_shift_from_symmetrising(sig: np.ndarray, sym_axis: np.ndarray | None = 
         disc = (0.5 * (a - e)) ** 2 + b * c
         with np.errstate(invalid="ignore"):
             lam = 0.5 * (a + e) - np.sqrt(disc)           # NaN when complex
-        v1 = np.stack([b, lam - a], axis=1)
-        v2 = np.stack([lam - e, c], axis=1)
-        n1, n2 = np.linalg.norm(v1, axis=1), np.linalg.norm(v2, axis=1)
-        v = np.where((n1 >= n2)[:, None], v1, v2)
+        n1 = np.hypot(b, lam - a)                         # eigenvector (b, lam - a) ...
+        n2 = np.hypot(lam - e, c)                         # ... or (lam - e, c), whichever is longer
+        first = n1 >= n2
+        vx = np.where(first, b, lam - e)
+        vy = np.where(first, lam - a, c)
         nv = np.maximum(n1, n2)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            v = v / nv[:, None]
         diag = (nv == 0) & np.isfinite(lam)                # already diagonal: axis along lower entry
-        v[diag] = np.where((a[diag] <= e[diag])[:, None], [1.0, 0.0], [0.0, 1.0])
-        g = np.c_[v, np.zeros(len(v))]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            dot = np.abs(vx * s_axis[:, 0] + vy * s_axis[:, 1]) / nv
+        dot[diag] = np.where(a[diag] <= e[diag], np.abs(s_axis[diag, 0]), np.abs(s_axis[diag, 1]))
+        return 1.0 - dot
     return 1.0 - np.abs(np.einsum("ij,ij->i", g, s_axis))

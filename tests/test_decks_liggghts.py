@@ -28,9 +28,9 @@ E_THEORY = math.exp(-0.5 * GN * TC)                             # e = exp(-gamma
 MIXTURE = {1: 0.95, 2: 1.0, 3: 1.05}                            # type -> diameter [d_p]
 
 # tiny scenes: a few hundred grains, a few thousand steps (seconds each)
-TINY_HOPPER = {"natoms": 300, "wall_length": 30.0, "opening": 10.0, "ntransient": 20000,
+TINY_HOPPER = {"natoms": 300, "wall_length": 30.0, "opening": 10.0, "nfill": 6000, "ntransient": 2000,
                "nsteps": 2000, "dump_every": 1000, "check_every": 1000}
-TINY_SHAKEN = dict(TINY_HOPPER, ntransient=8000, shm_amplitude=2.0, shm_period_tc=640.0, drop_height=6.0, head_height=6.0)
+TINY_SHAKEN = dict(TINY_HOPPER, shm_amplitude=2.0, shm_period_tc=640.0, drop_height=6.0, head_height=6.0)
 TINY_SHEAR = {"natoms": 300, "shear_rate_hat": 8.23e-4, "ncompress": 20000, "nrelax": 2000,
               "ntransient": 1000, "nsteps": 2000, "dump_every": 1000, "check_every": 1000}
 
@@ -203,7 +203,7 @@ def test_shaken_walls_move(runs):
     shifts = []
     for path in sorted(out.glob("wallmesh.*.stl")):
         step = int(path.name.split(".")[1])
-        shift = amp * math.sin(2.0 * math.pi * step * dm["dt"] / period)
+        shift = amp * math.sin(2.0 * math.pi * (step - dm["shm_t0_step"]) * dm["dt"] / period)
         vertices = np.array([line.split()[1:] for line in path.read_text().splitlines()
                              if line.strip().startswith("vertex")], float)
         assert vertices[:, 1].min() == pytest.approx(dm["outlet_y"] + shift, abs=1e-4)  # 6 digits

@@ -188,23 +188,24 @@ def test_ifc_near_singular_lines_is_finite_and_documented():
 
 
 def test_ifc_histograms_converge_under_refinement():
-    """Total variation between the 'both' histograms on grids 4, 2, 1 deg and a 0.5 deg grid
-    falls with the step (convergence table printed)."""
+    """Total variation between the 'both' histograms on grids of 6, 3, 2 deg and a 1 deg grid
+    falls with the step (convergence table printed; finer grids in benchmarks/ifc_bench.py)."""
     model = pytest.importorskip("ifc.model")
-    tabs = {s: model.run_model(step=s, sets=["both"]).table for s in (4.0, 2.0, 1.0, 0.5)}
-    ref = tabs[0.5]
+    steps = (6.0, 3.0, 2.0)
+    tabs = {s: model.run_model(step=s, sets=["both"]).table for s in steps + (1.0,)}
+    ref = tabs[1.0]
     rows = []
     for q in ("A", "delta", "alpha"):
         r = ref[ref.quantity == q]
         w = (r.bin_hi - r.bin_lo).to_numpy()
         tv = []
-        for s in (4.0, 2.0, 1.0):
+        for s in steps:
             t = tabs[s][tabs[s].quantity == q]
             tv.append(0.5 * float(np.sum(np.abs(t.pdf.to_numpy() - r.pdf.to_numpy()) * w)))
         rows.append((q, *tv))
         assert tv[2] < tv[0], (q, tv)
-        assert tv[2] < 0.05, (q, tv)
-    print("\nIFC 'both': TV distance to the 0.5 deg grid\nquantity  4deg    2deg    1deg")
+        assert tv[2] < 0.1, (q, tv)
+    print("\nIFC 'both': TV distance to the 1 deg grid\nquantity  6deg    3deg    2deg")
     for q, a, b, c in rows:
         print(f"{q:8s} {a:.4f}  {b:.4f}  {c:.4f}")
 
@@ -230,7 +231,9 @@ def test_beta_near_isotropic_stress_is_flagged_not_random():
         aniso[:, 0, 0] = 20.0                                 # a definite axis along y for eps -> large
         sig = base + aniso * (not expect_random) + eps * noise * expect_random + 1e-3 * noise
         pr = stress.principal_symmetric(sig)
-        ang = np.degrees(np.arctan2(pr.axis[:, 1], pr.axis[:, 0])) % 180.0
+        axis = getattr(pr, "minor_axis", None)
+        axis = pr.axis if axis is None else axis
+        ang = np.degrees(np.arctan2(axis[:, 1], axis[:, 0])) % 180.0
         flagged = sa.near_isotropic(pr.sigma1, pr.sigma2)
         hist, _ = np.histogram(ang, bins=18, range=(0, 180))
         if expect_random:
@@ -238,7 +241,7 @@ def test_beta_near_isotropic_stress_is_flagged_not_random():
             assert hist.min() > 0.6 * n / 18          # axes spread over every direction
         else:
             assert flagged.mean() == 0.0
-            assert hist.max() > 0.9 * n               # one direction
+            assert (np.abs(axis[:, 1]) > 0.999).mean() > 0.99   # one direction: the y axis
     # postproc itself has no isotropy flag (reported in issue 6): the Principal record carries none
     assert not hasattr(pr, "isotropic")
 

@@ -1,0 +1,86 @@
+# Speed against accuracy (issue 6): one chart + CSV per lever, and the fixture that holds the `quick`
+# preset honest.  Self-contained: include it from the Snakefile (`include: "rules/speed_accuracy.smk"`);
+# it reads only the optional top-level `speed_accuracy:` section of config.yaml (defaults below).
+#
+#   snakemake --cores 2 speed_accuracy                # the affordable reference (NOT paper scale)
+#   snakemake --cores 2 speed_accuracy --config 'speed_accuracy={"reference": "paper"}'   # paper scale
+#   snakemake --cores 2 speed_accuracy_fixture        # regenerate tests/fixtures/speed_accuracy/*.json
+#
+# Every simulation runs through inputs/run.py and every analysis through postproc (cached under
+# speed_accuracy.work, so a re-run only runs what is new).  Outputs are written by the driver under
+# temporary names and renamed (os.replace), so a killed job leaves no complete-looking file.
+import os as _sa_os
+
+_SA_DEFAULTS = {
+    "levers": ["timestep", "particles", "window", "rate", "engine", "ifc", "stability"],
+    "reference": "affordable",      # affordable | paper (N=5000, 2e6+2e6 steps: hours on 2 cores)
+    "ref_n": 400,                   # particles of the affordable reference [-]
+    "strain_transient": 0.06,       # shear strain before sampling [-]
+    "strain_sample": 0.06,          # sampled shear strain [-]
+    "snapshots": 20,                # snapshots in the sampled window [-]
+    "dt_values": [0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6],   # dt / t_c
+    "particles": [200, 400, 1000],  # particle counts of the particles lever [-]
+    "rates": [1, 3, 10, 30],        # gdot / gdot_paper [-]
+    "ifc_steps": [5, 2, 1, 0.5],    # IFC grid steps [deg]
+    "n_boot": 200,                  # bootstrap replicates of the noise floor [-]
+    "out": "results/speed_accuracy",
+    "work": "work/speed_accuracy",
+}
+SA = {**_SA_DEFAULTS, **(config.get("speed_accuracy") or {})}
+# the repository = the parent of this file's folder (rules/), whatever Snakefile includes it
+_SA_ROOT = _sa_os.path.dirname(_sa_os.path.abspath(str(workflow.current_basedir)))
+_SA_OUT = SA["out"].rstrip("/")
+
+
+def _sa_list(values):
+    return ",".join(str(v) for v in values)
+
+
+def _sa_args(with_sweeps=True):
+    """Command-line arguments of benchmarks/speed_accuracy.py from the speed_accuracy section."""
+    args = (f"--out {_SA_OUT} --work {SA['work']} --reference {SA['reference']} --ref-n {SA['ref_n']}"
+            f" --strain-transient {SA['strain_transient']} --strain-sample {SA['strain_sample']}"
+            f" --snapshots {SA['snapshots']} --n-boot {SA['n_boot']}")
+    if with_sweeps:
+        args += (f" --levers {_sa_list(SA['levers'])} --dt-values {_sa_list(SA['dt_values'])}"
+                 f" --particles {_sa_list(SA['particles'])} --rates {_sa_list(SA['rates'])}"
+                 f" --ifc-steps {_sa_list(SA['ifc_steps'])}")
+    return args
+
+
+rule speed_accuracy:
+    """Cost (CPU s) against accuracy (KS of P(A), P(delta), P(alpha) to the reference, bootstrap
+    noise floor) for each lever: results/speed_accuracy/<lever>.csv and <lever>.png."""
+    input:
+        driver=_sa_os.path.join(_SA_ROOT, "benchmarks", "speed_accuracy.py"),
+        launcher=_sa_os.path.join(_SA_ROOT, "inputs", "run.py"),
+    output:
+        csv=[f"{_SA_OUT}/{lv}.csv" for lv in SA["levers"]],
+        png=[f"{_SA_OUT}/{lv}.png" for lv in SA["levers"]],
+    params:
+        args=_sa_args(),
+    log:
+        f"{_SA_OUT}/logs/speed_accuracy.log",
+    benchmark:
+        f"{_SA_OUT}/logs/speed_accuracy.tsv"
+    threads: 1
+    shell:
+        "python {input.driver} {params.args} > {log} 2>&1"
+
+
+rule speed_accuracy_fixture:
+    """The small JSON behind tests/test_quick_preset.py: the reference's summary numbers and the
+    validated quick settings with their measured KS distances (command stored inside)."""
+    input:
+        driver=_sa_os.path.join(_SA_ROOT, "benchmarks", "speed_accuracy.py"),
+    output:
+        _sa_os.path.join(_SA_ROOT, "tests", "fixtures", "speed_accuracy", "quick_vs_reference.json"),
+    params:
+        args=_sa_args(with_sweeps=False),
+    log:
+        f"{_SA_OUT}/logs/speed_accuracy_fixture.log",
+    benchmark:
+        f"{_SA_OUT}/logs/speed_accuracy_fixture.tsv"
+    threads: 1
+    shell:
+        "python {input.driver} --levers quick {params.args} --fixture {output} > {log} 2>&1"

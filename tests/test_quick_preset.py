@@ -1,0 +1,117 @@
+"""Hold the `quick` preset honest (issue 6).
+
+tests/fixtures/speed_accuracy/quick_vs_reference.json stores the reference run's summary numbers
+(quantiles of P(A), P(delta), P(alpha) and its bootstrap noise floor) and the validated quick
+settings with their measured KS distances; it records the command that regenerated it
+(``snakemake --cores 2 speed_accuracy_fixture`` = ``python benchmarks/speed_accuracy.py --levers quick
+--fixture ...``).  The reference is the AFFORDABLE one unless its label says "paper scale".
+
+The tests: the fixture is complete; its stored quick run lies inside the band; config.yaml's quick
+preset (shear scene, LAMMPS) is exactly the validated setting; and a fresh quick run (LAMMPS shear,
+~10 s of CPU) reproduces the reference's CDFs at the stored quantiles within the stored floor.
+"""
+from __future__ import annotations
+
+import json
+import shutil
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+FIXTURE = ROOT / "tests" / "fixtures" / "speed_accuracy" / "quick_vs_reference.json"
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "inputs"))
+QUANTITIES = ("A", "delta", "alpha")
+
+
+@pytest.fixture(scope="module")
+def fix():
+    return json.loads(FIXTURE.read_text())
+
+
+def test_fixture_records_how_it_was_made(fix):
+    """The fixture names its command, its reference (labelled as affordable or paper scale), and
+    monotone quantiles with finite floors for every quantity."""
+    assert "speed_accuracy.py" in fix["command"] and "--levers" in fix["command"]
+    assert "speed_accuracy_fixture" in fix["workflow_target"]
+    label = fix["reference"]["label"]
+    assert ("NOT paper scale" in label) or ("paper scale" in label and fix["reference"]["settings"]["n_particles"] >= 5000)
+    for part in ("reference", "quick"):
+        for q in QUANTITIES:
+            qs = fix[part]["quantities"][q]["quantiles"]
+            vals = [qs[k] for k in sorted(qs, key=float)]
+            assert np.all(np.diff(vals) >= 0), (part, q, vals)
+            assert 0 < fix[part]["quantities"][q]["q95_boot_ks"] < 0.5
+
+
+def test_stored_quick_run_is_inside_the_band(fix):
+    """The validated quick run: KS to the reference <= the combined bootstrap floor, for A, delta, alpha;
+    and it is cheaper than the reference."""
+    assert fix["quick"]["status"] == "ok"
+    for q in QUANTITIES:
+        d = fix["quick"]["quantities"][q]
+        assert d["ks_to_reference"] <= d["floor"], (q, d)
+    assert fix["quick"]["cpu_s"] < fix["reference"]["cpu_s"]
+
+
+def _merged_quick(cfg: dict) -> dict:
+    """config.yaml's quick preset deep-merged on the paper preset (the workflow's rule)."""
+    def merge(a, b):
+        out = dict(a)
+        for k, v in (b or {}).items():
+            out[k] = merge(a[k], v) if isinstance(v, dict) and isinstance(a.get(k), dict) else v
+        return out
+    return merge(cfg["presets"]["paper"], cfg["presets"]["quick"])
+
+
+def test_config_quick_preset_is_the_validated_one(fix):
+    """config.yaml presets.quick (shear scene and physics.dt_frac) equals the settings the fixture
+    validated; otherwise regenerate the fixture (its 'workflow_target') after changing the preset."""
+    yaml = pytest.importorskip("yaml")
+    quick = _merged_quick(yaml.safe_load((ROOT / "config.yaml").read_text()))
+    v = fix["quick"]["lammps_deck_vars"]
+    got = {"dt_frac": float(quick["physics"]["dt_frac"]),
+           **{k: float(quick["scenes"]["shear"][k]) for k in
+              ("n_particles", "gdot_hat", "steps_compress", "steps_transient", "steps_sample", "dump_every")}}
+    want = {k: float(v[k]) for k in got}
+    bad = {k: (got[k], want[k]) for k in got if not np.isclose(got[k], want[k], rtol=1e-9)}
+    assert not bad, (f"config.yaml quick preset differs from the validated settings in {FIXTURE.name} "
+                     f"(key: (config, validated)) {bad}; run `{fix['workflow_target']}` after changing it")
+
+
+@pytest.mark.skipif(shutil.which("lmp", path=str(Path(sys.executable).parent)) is None and shutil.which("lmp") is None,
+                    reason="LAMMPS (lmp) not installed")
+def test_fresh_quick_run_reproduces_reference_cdfs(fix, tmp_path):
+    """Run the validated quick setting now (LAMMPS shear) and compare its ECDFs at the reference's
+    stored quantiles: |F_quick(x_p) - p| <= the stored combined floor (a KS-type bound at 5 points;
+    a run inside the band satisfies it)."""
+    from run import run_deck
+    from postproc.pipeline import Options, analyse
+    out = tmp_path / "quick"
+    v = {k: str(x) for k, x in fix["quick"]["lammps_deck_vars"].items()}
+    meta = run_deck("lammps", "shear", out, v, ntasks=1, quiet=True)
+    key = lambda f: int(f.name.split(".")[1])  # noqa: E731
+    pairs = [str(f) for f in sorted(out.glob("pairs.*.dump"), key=key)]
+    atoms = [str(f) for f in sorted(out.glob("atoms.*.dump"), key=key)]
+    analyse(pairs, atoms, str(tmp_path / "an"), Options(layout="lammps", dim=2, n_boot=10,
+                                                         pair_columns=meta["deck_meta"].get("pair_columns")))
+    import pandas as pd
+    P = pd.read_parquet(tmp_path / "an" / "particles.parquet", columns=["A", "rattler"])
+    C = pd.read_parquet(tmp_path / "an" / "contacts.parquet", columns=["delta", "alpha"])
+    values = {"A": P.loc[~P["rattler"].astype(bool), "A"].to_numpy(),
+              "delta": C["delta"].to_numpy(), "alpha": C["alpha"].to_numpy()}
+    report = []
+    for q in QUANTITIES:
+        x = values[q][np.isfinite(values[q])]
+        assert len(x) > 100, q
+        floor = fix["quick"]["quantities"][q]["floor"]
+        for p, xp in fix["reference"]["quantities"][q]["quantiles"].items():
+            F = float(np.mean(x <= xp))
+            report.append((q, float(p), xp, F))
+            assert abs(F - float(p)) <= floor, (q, p, xp, F, floor)
+    print("\nquantity  p     x_ref      F_quick(x_ref)")
+    for q, p, xp, F in report:
+        print(f"{q:8s} {p:.2f}  {xp:9.4f}  {F:.4f}")
