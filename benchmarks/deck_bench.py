@@ -33,6 +33,7 @@ OUT = ROOT / "benchmarks" / "out" / "deck_bench"
 LOOP = re.compile(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms")
 # config.yaml name -> alternative deck variable names (an engine's decks may use either)
 ALIASES = {"n_particles": ("n_particles", "natoms"),
+           "steps_fill": ("nfill",),
            "steps_transient": ("steps_transient", "ntransient"),
            "steps_sample": ("steps_sample", "nsteps"),
            "dump_every": ("dump_every",)}
@@ -46,18 +47,26 @@ def deck_names(engine: str) -> dict[str, str]:
                      if p.is_file())
     names = {}
     for key, options in ALIASES.items():
-        names[key] = next((o for o in options if re.search(rf"^variable\s+{o}\s+index", text, re.M)),
-                          options[0])
+        found = next((o for o in options if re.search(rf"^variable\s+{o}\s+index", text, re.M)), None)
+        if found or key != "steps_fill":
+            names[key] = found or options[0]
     return names
 
 
-def loop_rate(log: Path) -> tuple[float, int]:
-    """(particle-steps/s, ranks) of the last run in an engine log."""
+def loop_rate(log: Path, sample_steps: int = 0) -> tuple[float, int]:
+    """(particle-steps/s, ranks) over the trailing runs of an engine log that cover
+    `sample_steps` (a deck may run its sampling phase as one run or in chunks)."""
     hits = LOOP.findall(log.read_text(errors="replace"))
     if not hits:
         raise DeckError(f"no 'Loop time' line in {log}")
-    t, procs, steps, atoms = hits[-1]
-    return int(atoms) * int(steps) / float(t), int(procs)
+    seconds = work = steps_seen = 0.0
+    for t, procs, steps, atoms in reversed(hits):
+        seconds += float(t)
+        work += int(atoms) * int(steps)
+        steps_seen += int(steps)
+        if steps_seen >= sample_steps:
+            break
+    return work / seconds, int(hits[-1][1])
 
 
 def hex_packing(n: int, seed: int = 1) -> tuple[np.ndarray, np.ndarray, float, float]:
@@ -135,7 +144,7 @@ def run_bare(engine: str, n: int, steps: int, ranks: int) -> float:
     # run.py runs in a scratch dir: point the include at the absolute atoms file
     deck.write_text(deck.read_text().replace("include atoms.in", f"include {where / 'atoms.in'}"))
     run_deck(engine, "bare", out, {}, ntasks=ranks, deck=deck, quiet=True)
-    return loop_rate(out / "log.engine")[0]
+    return loop_rate(out / "log.engine", steps)[0]
 
 
 def run_scene(engine: str, scene: str, n: int, steps: int, ranks: int, dump_every: int) -> float:
@@ -144,11 +153,13 @@ def run_scene(engine: str, scene: str, n: int, steps: int, ranks: int, dump_ever
     variables = {names["n_particles"]: n, names["steps_transient"]: transient,
                  names["steps_sample"]: steps - transient,
                  names["dump_every"]: dump_every if dump_every > 0 else 10 ** 9}
+    if "steps_fill" in names:  # a settling stage before the transient: keep it short
+        variables[names["steps_fill"]] = transient
     if scene == "shear" and engine == "lammps":
         variables.update(steps_compress=10000, steps_relax=2000)
     tag = f"{engine}_{scene}_n{n}_np{ranks}_d{dump_every}"
     run_deck(engine, scene, OUT / tag, variables, ntasks=ranks, quiet=True)
-    return loop_rate(OUT / tag / "log.engine")[0]
+    return loop_rate(OUT / tag / "log.engine", steps - transient)[0]
 
 
 def main(argv=None) -> int:

@@ -171,8 +171,55 @@ def convergence(steps=(2.0, 1.0, 0.5), method="exact"):
     print("\n".join(rows))
 
 
+def paper_checks(step=0.5, sampling="centred"):
+    """Measured figures behind the paper's verbal statements (README section 'vs the paper')."""
+    from ifc.model import run_model
+    r = run_model(step, sampling)
+    t = r.table
+
+    def q(name, qty):
+        d = t[(t.constraint == name) & (t.quantity == qty)]
+        return (0.5 * (d.bin_lo + d.bin_hi)).to_numpy(), d.pdf.to_numpy(), d
+
+    out = {}
+    x, p, _ = q("none", "delta")
+    out["none_delta_pdf_first_last_bin"] = (p[0], p[-1], p[0] / p[-1])
+    out["none_delta_max_dev_from_uniform_(pdf*90-1)"] = float(np.max(np.abs(p * 90 - 1)))
+    for name in SETS:
+        _, p, _ = q(name, "delta")
+        out[f"{name}_delta_TV_vs_angles"] = 0.5 * np.sum(np.abs(p - q("angles", "delta")[1]))
+        out[f"{name}_delta_TV_vs_forces"] = 0.5 * np.sum(np.abs(p - q("forces", "delta")[1]))
+        m = (x >= 1) & (x <= 10)
+        out[f"{name}_delta_loglog_slope_1_10"] = float(np.polyfit(np.log(x[m]), np.log(p[m]), 1)[0])
+        m = (x >= 10) & (x <= 60)
+        out[f"{name}_delta_loglog_slope_10_60"] = float(np.polyfit(np.log(x[m]), np.log(p[m]), 1)[0])
+        xb, pb, _ = q(name, "beta")
+        m = (xb >= 1) & (xb <= 30)
+        out[f"{name}_beta_loglog_slope_1_30"] = float(np.polyfit(np.log(xb[m]), np.log(pb[m]), 1)[0])
+        xa, pa, _ = q(name, "alpha")
+        out[f"{name}_alpha_peak_bin_centre"] = float(xa[np.argmax(pa)])
+        pl = pa[xa >= 30]
+        out[f"{name}_alpha_plateau_min_max_over_mean_(alpha>=30)"] = (pl.min() / pl.mean(), pl.max() / pl.mean())
+        xA, pA, _ = q(name, "A")
+        m = (xA > -1) & (xA < 0)
+        dp = np.sign(np.diff(pA[m]))
+        out[f"{name}_A_pdf_sign_changes_in_(-1,0)"] = int(np.count_nonzero(np.diff(dp[dp != 0]) != 0))
+    xa, pa, _ = q("none", "alpha")
+    m = (xa >= 5) & (xa <= 70)
+    fit = np.polyfit(xa[m], pa[m], 1)
+    out["none_alpha_linear_fit_5_70_(slope,intercept,max_rel_resid)"] = (
+        fit[0], fit[1], float(np.max(np.abs(np.polyval(fit, xa[m]) / pa[m] - 1))))
+    for name in SETS:
+        out[f"{name}_summary"] = {k: r.summary[name][k] for k in
+                                  ("A_min", "A_max", "alpha_peak_deg", "alpha50_deg", "delta50_deg")}
+    for k, v in out.items():
+        print(f"{k}: {v}")
+
+
 def main():
     ap = argparse.ArgumentParser()
+    ap.add_argument("--paper", action="store_true",
+                    help="only print the measured figures behind the paper's wording (0.5 deg)")
     ap.add_argument("--convergence", action="store_true",
                     help="only print the grid-convergence table of the headline numbers")
     ap.add_argument("--no-quarter", action="store_true", help="skip the 0.25 deg grid")
@@ -182,6 +229,9 @@ def main():
     a = ap.parse_args()
     if a.convergence:
         convergence()
+        return
+    if a.paper:
+        paper_checks()
         return
     steps = [2.0, 1.0] if a.quick else [2.0, 1.0, 0.5] + ([] if a.no_quarter else [0.25])
     res = {}

@@ -69,6 +69,37 @@ sys.path.insert(0, str(ROOT / "inputs"))
 
 from postproc import cdfs  # noqa: E402
 
+INPUTS = ROOT / "inputs"        # replaced by a frozen copy (freeze_inputs) for a consistent sweep
+INPUTS_HASH = "live"
+
+
+def tree_hash(folder: Path) -> str:
+    h = hashlib.sha1()
+    for f in sorted(p for p in folder.rglob("*") if p.is_file() and "__pycache__" not in p.parts):
+        h.update(str(f.relative_to(folder)).encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()[:10]
+
+
+def freeze_inputs(work: Path, snapshot: Path | None = None) -> Path:
+    """Copy inputs/ (decks, includes, launcher, geometry script) to work/inputs/<hash>/inputs and
+    run every simulation from there: the decks are being edited while sweeps run, and an engine
+    reads its main input lazily.  ``snapshot``: reuse an existing frozen copy (its inputs/ folder)."""
+    global INPUTS, INPUTS_HASH
+    if snapshot is None:
+        hsh = tree_hash(ROOT / "inputs")
+        dest = work / "inputs" / hsh / "inputs"
+        if not dest.exists():
+            tmp = dest.with_name(f"inputs.tmp-{os.getpid()}")
+            shutil.copytree(ROOT / "inputs", tmp, ignore=shutil.ignore_patterns("__pycache__"))
+            os.replace(tmp, dest)
+        snapshot = dest
+    snapshot = Path(snapshot).resolve()
+    INPUTS, INPUTS_HASH = snapshot, snapshot.parent.name
+    sys.modules.pop("run", None)
+    sys.path.insert(0, str(snapshot))
+    return snapshot
+
 # ----------------------------------------------------------------------------- physics ----
 KN_HAT, GN_HAT, MREF, DP = 1.0e6, 317.0, 1.0, 1.0
 RHO_SPHERE = 6.0 * MREF / (math.pi * DP**3)      # material density of the decks [m/d_p^3]
@@ -78,7 +109,7 @@ GDOT_HAT_PAPER = 8.23e-6
 GDOT_PAPER = GDOT_HAT_PAPER * math.sqrt(KN_HAT / (RHO_SPHERE * DP**3))          # 5.955e-3
 
 QUANTITIES = ("A", "delta", "alpha")
-LEVERS = ("timestep", "particles", "window", "rate", "engine", "ifc", "stability", "quick")
+LEVERS = ("timestep", "particles", "window", "rate", "engine", "seed", "ifc", "stability", "quick")
 
 # canonical (LAMMPS / config.yaml) deck variable -> the name an engine's deck uses
 DECK_NAMES_FALLBACK = {
@@ -105,7 +136,7 @@ def deck_names(engine: str) -> dict:
 
 def declared_variables(engine: str, scene: str) -> set[str]:
     """`index` variables declared by inputs/<engine>/in.<scene> and the repository files it includes."""
-    todo, seen, names = [ROOT / "inputs" / engine / f"in.{scene}"], set(), set()
+    todo, seen, names = [INPUTS / engine / f"in.{scene}"], set(), set()
     while todo:
         p = todo.pop()
         if p in seen or not p.is_file():
@@ -113,7 +144,7 @@ def declared_variables(engine: str, scene: str) -> set[str]:
         seen.add(p)
         text = p.read_text(errors="replace")
         names.update(_VARIABLE.findall(text))
-        todo += [ROOT / "inputs" / t for t in _INCLUDE.findall(text)]
+        todo += [INPUTS / t for t in _INCLUDE.findall(text)]
     return names
 
 
@@ -126,11 +157,12 @@ class Settings:
     n_particles: int = 400
     dt_frac: float = 0.01            # dt / t_c
     rate_factor: float = 1.0         # gdot / gdot_paper
-    strain_transient: float = 0.06
-    strain_sample: float = 0.06
+    strain_transient: float = 0.25
+    strain_sample: float = 0.1
     n_snapshots: int = 20
     seed: int = 1
-    compress_time: float = 0.45      # duration of the affine compression [sqrt(d_p/g)] (= 20000 steps at 0.01 t_c)
+    compress_time: float = 50000 * 0.01 * TC   # frictionless compression [sqrt(d_p/g)] (decks' default steps at 0.01 t_c)
+    relax_time: float = 10000 * 0.01 * TC      # damped relaxation before shear [sqrt(d_p/g)]
 
     @property
     def dt(self) -> float:
@@ -147,8 +179,9 @@ class Settings:
         sample = every * self.n_snapshots
         transient = int(math.ceil(self.strain_transient * per_strain / every) * every)
         compress = int(math.ceil(self.compress_time / self.dt / 100.0) * 100)
-        return {"steps_compress": compress, "steps_transient": transient, "steps_sample": sample,
-                "dump_every": every}
+        relax = int(math.ceil(self.relax_time / self.dt / 100.0) * 100)
+        return {"steps_compress": compress, "steps_relax": relax, "steps_transient": transient,
+                "steps_sample": sample, "dump_every": every}
 
     def deck_vars(self) -> dict:
         """Canonical deck variables (renamed per engine in engine_vars)."""
@@ -164,7 +197,6 @@ class Settings:
         else:
             v["check_every"] = min(2000, s["dump_every"])
             v["thermo_every"] = max(s["dump_every"], 2000)
-            v["nrelax"] = int(math.ceil(0.1 * self.compress_time / self.dt / 100.0) * 100)
         return v
 
     def engine_vars(self) -> dict:
@@ -172,7 +204,7 @@ class Settings:
         declared = declared_variables(self.engine, "shear")
         out, missing = {}, []
         for k, val in self.deck_vars().items():
-            name = names.get(k, k)
+            name = k if k in declared else names.get(k, k)
             if name == "allow_large_timestep" and self.engine == "liggghts":
                 continue                       # LIGGGHTS has only the dt_frac_max guard
             if name not in declared:
@@ -188,10 +220,11 @@ class Settings:
 
     def steps_total(self) -> int:
         s = self.steps()
-        return s["steps_compress"] + s["steps_transient"] + s["steps_sample"]
+        return s["steps_compress"] + s["steps_relax"] + s["steps_transient"] + s["steps_sample"]
 
     def key(self) -> str:
-        blob = json.dumps({"engine": self.engine, "scene": "shear", "vars": self.engine_vars()}, sort_keys=True)
+        blob = json.dumps({"engine": self.engine, "scene": "shear", "vars": self.engine_vars(),
+                           "inputs": INPUTS_HASH}, sort_keys=True)
         return f"{self.engine}-shear-N{self.n_particles}-{hashlib.sha1(blob.encode()).hexdigest()[:10]}"
 
 
@@ -270,16 +303,11 @@ def run_sim(st: Settings, work: Path, dry: bool = False) -> dict:
         return {**rec, "status": "dry"}
     print(f"[speed_accuracy] run {key}: N={st.n_particles} dt={st.dt_frac} t_c rate x{st.rate_factor} "
           f"{st.steps_total()} steps", flush=True)
-    # a private copy of the deck: LAMMPS/LIGGGHTS read the main input file lazily, so an edit of the
-    # shared deck during a long run would be executed by the running engine
-    deck_src = ROOT / "inputs" / st.engine / "in.shear"
-    deck_copy = work / "decks" / f"{key}.in.shear"
-    deck_copy.parent.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(deck_src, deck_copy)
-    rec["deck_sha1"] = hashlib.sha1(deck_copy.read_bytes()).hexdigest()
+    rec["inputs"] = str(INPUTS)
+    rec["inputs_hash"] = INPUTS_HASH
     c0, t0 = _children_cpu(), time.time()
     try:
-        meta = run_deck(st.engine, "shear", out, rec["vars"], ntasks=1, quiet=True, deck=deck_copy)
+        meta = run_deck(st.engine, "shear", out, rec["vars"], ntasks=1, quiet=True)
         rec.update(status="ok", deck_meta=meta.get("deck_meta", {}))
     except DeckError as exc:
         msg = str(exc)
@@ -515,6 +543,8 @@ def sweep_settings(ctx: Context, lever: str, args) -> list[tuple[str, float, Set
         return [(f"N={n}", n, replace(r, n_particles=n)) for n in args.particles]
     if lever == "rate":
         return [(f"rate x{f:g}", f, replace(r, rate_factor=f)) for f in args.rates]
+    if lever == "seed":
+        return [(f"seed {k}", k, replace(r, seed=k)) for k in args.seeds]
     if lever == "engine":
         return [("LAMMPS 2D (Lees-Edwards)", 0, r), ("LIGGGHTS monolayer (rough walls)", 1, replace(r, engine="liggghts"))]
     raise ValueError(lever)
@@ -523,15 +553,17 @@ def sweep_settings(ctx: Context, lever: str, args) -> list[tuple[str, float, Set
 def lever_runs(ctx: Context, lever: str, args, ref_rec, ref_smp, ref_q95) -> list[dict]:
     rows = []
     for label, value, st in sweep_settings(ctx, lever, args):
-        if lever == "timestep" and rows and all(x["status"] == "failed" for x in rows[-2:]):
+        if lever == "timestep" and sum(1 for x in rows if x["status"] == "failed" and x["value"] < value) >= 2:
             rows.append({"lever": lever, "label": label, "value": value, "status": "skipped",
-                         "note": "two smaller timesteps already failed"})
+                         "note": "two smaller timesteps already failed", "cpu_s": float("nan")})
             continue
         rec = ref_rec if st == ctx.ref else run_sim(st, ctx.work, ctx.dry)
         if ctx.dry:
             continue
         smp = ctx.samples(rec) if rec["status"] == "ok" else None
         note = "the reference itself" if st == ctx.ref else ""
+        if lever == "seed" and st != ctx.ref:
+            note = "same settings, another random packing: the run-to-run scatter the bootstrap floor should cover"
         if lever == "engine" and st.engine == "liggghts":
             note = ("LIGGGHTS shear is driven by rough walls (its Lees-Edwards loses particles), LAMMPS by "
                     "Lees-Edwards; wall grains excluded")
@@ -548,7 +580,7 @@ def window_rows(ctx: Context, ref_rec, ref_smp: Samples, ref_q95) -> list[dict]:
     st = ctx.ref
     s = st.steps()
     per_snap = s["dump_every"]
-    fixed = s["steps_compress"] + s["steps_transient"]
+    fixed = s["steps_compress"] + s["steps_relax"] + s["steps_transient"]
     tot = fixed + s["steps_sample"]
     for k in sorted({1, 2, 3, 5, 10, S // 2, S}):
         if k < 1 or k > S:
@@ -683,7 +715,7 @@ def stability_rows(ctx: Context, engines=("lammps", "liggghts"), n: int = 100) -
                          "failure": failure_kind(rec["failure"]) if rec.get("failure") else "",
                          "failure_message": rec.get("failure", ""), "cpu_s": rec.get("cpu_s"),
                          "wall_s": rec.get("wall_s"), "cost_kind": "measured",
-                         "note": "same physical time (compression 0.45 + strain 0.006 at the paper rate) at every dt"})
+                         "note": "same physical time (compression + relaxation + strain 0.006 at the paper rate) at every dt"})
         for dt in COLLISION_DT:
             if ctx.dry:
                 break
@@ -781,38 +813,50 @@ def write_csv(df: pd.DataFrame, path: Path) -> None:
 
 
 def plot_lever(df: pd.DataFrame, lever: str, path: Path, ref_label: str) -> None:
+    """Three panels (A, delta, alpha): KS to the reference against CPU seconds, the combined
+    bootstrap floor as a shaded band, the reference's own q95 dashed, failed runs as red crosses."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4.2), sharey=False)
-    ok = df[df["status"] == "ok"].copy()
-    ok = ok[np.isfinite(ok["cpu_s"].astype(float))]
-    groups = [(m, g) for m, g in ok.groupby("method")] if lever == "ifc" else \
-        [(lv, g) for lv, g in ok.groupby("lever")]
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4.4))
+    df = df.copy()
+    df["cpu_s"] = pd.to_numeric(df.get("cpu_s"), errors="coerce")
+    is_ref = df.get("note", pd.Series("", index=df.index)).astype(str).str.contains("the reference")
+    ok = df[(df["status"] == "ok") & ~is_ref & np.isfinite(df["cpu_s"])]
+    key = "method" if lever == "ifc" else "lever"
     for ax, q in zip(axes, QUANTITIES):
-        for name, g in groups:
+        ymax = 0.0
+        for name, g in ok.groupby(key):
             g = g.sort_values("cpu_s")
-            ax.plot(g["cpu_s"], g[f"ks_{q}"].clip(lower=1e-5), "o-", label=str(name))
+            ax.plot(g["cpu_s"], g[f"ks_{q}"], "o-", label=f"{name}: KS to reference")
+            ymax = max(ymax, float(np.nanmax(g[f"ks_{q}"])))
             for _, r in g.iterrows():
-                ax.annotate(str(r["label"]).split(" (")[0], (r["cpu_s"], max(r[f"ks_{q}"], 1e-5)),
-                            fontsize=7, xytext=(3, 3), textcoords="offset points")
-            if f"floor_{q}" in g and np.isfinite(g[f"floor_{q}"].astype(float)).any():
-                ax.fill_between(g["cpu_s"], 0, g[f"floor_{q}"].astype(float), alpha=0.2, step="mid",
-                                label="bootstrap noise floor (95 %)")
-        if f"ref_floor_{q}" in df and np.isfinite(pd.to_numeric(df[f"ref_floor_{q}"], errors="coerce")).any():
-            ax.axhline(float(pd.to_numeric(df[f"ref_floor_{q}"], errors="coerce").dropna().iloc[0]), ls="--",
-                       c="k", lw=0.8, label="reference's own q95")
+                ax.annotate(str(r["label"]).split(" (")[0], (r["cpu_s"], r[f"ks_{q}"]), fontsize=7,
+                            xytext=(3, 3), textcoords="offset points")
+            fl = pd.to_numeric(g.get(f"floor_{q}"), errors="coerce")
+            if fl is not None and np.isfinite(fl).any():
+                ax.fill_between(g["cpu_s"], 0, fl, alpha=0.2, label="bootstrap noise floor (95 %, two-sample)")
+                ymax = max(ymax, float(np.nanmax(fl)))
+        rf = pd.to_numeric(df.get(f"ref_floor_{q}"), errors="coerce") if f"ref_floor_{q}" in df else None
+        if rf is not None and np.isfinite(rf).any():
+            ax.axhline(float(rf.dropna().iloc[0]), ls="--", c="k", lw=0.8, label="reference's own q95")
+        ref_rows = df[is_ref & np.isfinite(df["cpu_s"])]
+        if len(ref_rows):
+            ax.axvline(float(ref_rows["cpu_s"].iloc[0]), c="grey", lw=0.8, ls="-.", label="reference's cost")
         bad = df[df["status"] == "failed"]
-        for _, r in bad.iterrows():
-            ax.axvline(r["cpu_s"], c="r", ls=":", lw=1)
-            ax.annotate(f"FAILED {r['label']}\n{r['failure']}", (r["cpu_s"], 0.5), color="r", fontsize=6,
-                        rotation=90, xycoords=("data", "axes fraction"), ha="right", va="center")
+        top = max(ymax, 0.05) * 1.15
+        for k, (_, r) in enumerate(bad.iterrows()):
+            ax.plot([r["cpu_s"]], [top], "rx", ms=9)
+            ax.annotate(f"{str(r['label']).split(' (')[0]} FAILED", (r["cpu_s"], top), color="r", fontsize=6,
+                        xytext=(4, -10 - 8 * k), textcoords="offset points", ha="left")
+        if len(bad):
+            ax.plot([], [], "rx", label="stopped by the deck's checks (see CSV 'failure')")
         ax.set_xscale("log")
-        ax.set_yscale("log")
+        ax.set_ylim(0, top * 1.1)
         ax.set_xlabel("CPU seconds (measured; window rows prorated)")
-        ax.set_ylabel(f"KS distance of P({q}) to reference")
+        ax.set_ylabel(f"KS distance of P({q}) to the reference")
         ax.set_title(f"P({q})")
-    axes[0].legend(fontsize=7, loc="best")
+    axes[0].legend(fontsize=6, loc="best")
     fig.suptitle(f"speed vs accuracy: {lever} -- reference: {ref_label}", fontsize=8)
     fig.tight_layout()
     fd, tmp = tempfile.mkstemp(prefix=".tmp_", suffix=".png", dir=path.parent)
@@ -820,6 +864,33 @@ def plot_lever(df: pd.DataFrame, lever: str, path: Path, ref_label: str) -> None
     fig.savefig(tmp, dpi=120)
     plt.close(fig)
     os.replace(tmp, path)
+
+
+def markdown_table(out: Path) -> str:
+    """One markdown table of every lever CSV under ``out`` (the README's measured table)."""
+    lines = ["| lever | setting | CPU s | KS P(A) | KS P(delta) | KS P(alpha) | floor A/delta/alpha | inside | I | status |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+
+    def f(x, fmt="{:.3f}"):
+        try:
+            x = float(x)
+        except (TypeError, ValueError):
+            return ""
+        return fmt.format(x) if np.isfinite(x) else ""
+    for lv in LEVERS:
+        path = out / f"{lv}.csv"
+        if not path.exists() or lv in ("stability",):
+            continue
+        df = pd.read_csv(path)
+        for _, r in df.iterrows():
+            floors = "/".join(f(r.get(f"floor_{q}"), "{:.3f}") for q in QUANTITIES)
+            lines.append(f"| {r['lever']} | {r['label']} | {f(r.get('cpu_s'), '{:.1f}')}"
+                         f"{'*' if r.get('cost_kind') == 'prorated' else ''} | {f(r.get('ks_A'))} | "
+                         f"{f(r.get('ks_delta'))} | {f(r.get('ks_alpha'))} | {floors} | "
+                         f"{'yes' if r.get('inside_band') is True or r.get('inside_band') == 'True' else ('no' if r.get('status') == 'ok' and lv != 'ifc' else '')} | "
+                         f"{f(r.get('inertial_number'), '{:.1e}')} | {r.get('status', '')}"
+                         f"{(': ' + str(r['failure'])) if isinstance(r.get('failure'), str) and r.get('failure') else ''} |")
+    return "\n".join(lines) + "\n\n(* prorated from the reference run's measured CPU by steps)\n"
 
 
 def main(argv=None) -> int:
@@ -830,26 +901,40 @@ def main(argv=None) -> int:
     ap.add_argument("--work", type=Path, default=ROOT / "work" / "speed_accuracy")
     ap.add_argument("--reference", choices=("affordable", "paper"), default="affordable")
     ap.add_argument("--ref-n", type=int, default=400)
-    ap.add_argument("--strain-transient", type=float, default=0.06)
-    ap.add_argument("--strain-sample", type=float, default=0.06)
+    ap.add_argument("--strain-transient", type=float, default=0.25)
+    ap.add_argument("--strain-sample", type=float, default=0.1)
     ap.add_argument("--snapshots", type=int, default=20)
     ap.add_argument("--dt-values", default="0.005,0.01,0.02,0.05,0.1,0.2,0.3,0.4,0.5,0.6,0.7")
     ap.add_argument("--particles", default="200,400,1000")
     ap.add_argument("--rates", default="1,3,10,30")
+    ap.add_argument("--seeds", default="1,2", help="seeds of the seed lever (1 = the reference)")
     ap.add_argument("--ifc-steps", default="5,2,1,0.5")
     ap.add_argument("--n-boot", type=int, default=200)
     ap.add_argument("--quick-n", type=int, default=400, help="quick preset: particles")
     ap.add_argument("--quick-dt", type=float, default=0.02, help="quick preset: dt / t_c")
     ap.add_argument("--quick-rate", type=float, default=3.0, help="quick preset: gdot / gdot_paper")
-    ap.add_argument("--quick-strain-transient", type=float, default=0.06)
-    ap.add_argument("--quick-strain-sample", type=float, default=0.06)
+    ap.add_argument("--quick-strain-transient", type=float, default=0.25)
+    ap.add_argument("--quick-strain-sample", type=float, default=0.1)
     ap.add_argument("--quick-snapshots", type=int, default=20)
     ap.add_argument("--fixture", default=None, help="with --levers quick: write the test fixture JSON here")
+    ap.add_argument("--inputs-snapshot", type=Path, default=None,
+                    help="run from this frozen copy of inputs/ (default: freeze the current inputs/ under --work)")
+    ap.add_argument("--live-inputs", action="store_true", help="run the live inputs/ (no frozen copy)")
     ap.add_argument("--dry-run", action="store_true", help="print the runs (steps x particles) and stop")
+    ap.add_argument("--table", action="store_true", help="print the markdown table of the CSVs under --out and stop")
     a = ap.parse_args(argv)
+    if a.table:
+        text = markdown_table(a.out)
+        print(text)
+        fd, tmp = tempfile.mkstemp(prefix=".tmp_", dir=a.out)
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, a.out / "summary.md")
+        return 0
     a.dt_values = [float(x) for x in a.dt_values.split(",")]
     a.particles = [int(x) for x in a.particles.split(",")]
     a.rates = [float(x) for x in a.rates.split(",")]
+    a.seeds = [int(x) for x in a.seeds.split(",")]
     levers = [x.strip() for x in a.levers.split(",") if x.strip()]
     for lv in levers:
         if lv not in LEVERS:
@@ -865,6 +950,10 @@ def main(argv=None) -> int:
         label = (f"affordable reference (NOT paper scale): LAMMPS 2D shear N={a.ref_n}, dt=0.01 t_c, paper rate, "
                  f"strain {a.strain_transient:g}+{a.strain_sample:g}, {a.snapshots} snapshots")
     a.out.mkdir(parents=True, exist_ok=True)
+    if not a.live_inputs:
+        snap = freeze_inputs(a.work, a.inputs_snapshot)
+        print(f"[speed_accuracy] decks from the frozen copy {snap} (inputs hash {INPUTS_HASH})", flush=True)
+    label += f"; decks {INPUTS_HASH}"
     ctx = Context(a.work, a.out, ref, label, a.n_boot, a.dry_run)
     ref_rec = ref_smp = None
     ref_q95 = {}

@@ -293,13 +293,17 @@ def make_shear(a) -> dict[str, float]:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    global MIXTURE
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], fromfile_prefix_chars="@")
+    ap.convert_arg_line_to_args = lambda line: line.split()
     sub = ap.add_subparsers(dest="scene", required=True)
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--natoms", type=int, required=True, help="number of particles")
     common.add_argument("--seed", type=int, default=1, help="RNG seed of the packing")
     common.add_argument("--slab", type=float, default=1.2, help="slab (box) thickness in z [d_p]")
     common.add_argument("--fill-phi", type=float, default=0.45, help="area fraction of the initial packing")
+    common.add_argument("--diameters", type=float, nargs=3, default=list(MIXTURE),
+                        help="diameters of types 1, 2, 3 [d_p]")
     common.add_argument("--gap", type=float, default=0.005,
                         help="smallest surface gap between particles (and to walls) [d_p]")
     common.add_argument("--out", default=".", help="output directory (the run's working directory)")
@@ -314,6 +318,9 @@ def main(argv=None) -> int:
     s = sub.add_parser("shear", parents=[common], help="periodic packing for simple shear")
     s.add_argument("--phi", type=float, default=0.82, help="target area fraction")
     a = ap.parse_args(argv)
+    MIXTURE = tuple(a.diameters)
+    if min(MIXTURE) <= 0:
+        ap.error(f"--diameters must be positive, got {MIXTURE}")
     if a.natoms < 2:
         ap.error(f"--natoms must be >= 2, got {a.natoms}")
     try:

@@ -8,6 +8,7 @@ rule analyse:
         sim=rules.simulate.output.sim,
         ifc=rules.ifc.output.distributions,
         publish=repo_file("rules", "scripts", "publish.py"),
+        runner=repo_file("rules", "scripts", "analyse_sim.py"),
     output:
         particles=f"{R}/analysis/{{engine}}/{{case}}/seed{{seed}}/particles.parquet",
         contacts=f"{R}/analysis/{{engine}}/{{case}}/seed{{seed}}/contacts.parquet",
@@ -30,8 +31,7 @@ rule analyse:
         "python {input.publish} --scratch {params.scratch}"
         " --put particles.parquet {output.particles} --put contacts.parquet {output.contacts}"
         " --put cdfs.csv {output.cdfs} --put summary.json {output.summary}"
-        " -- python -m postproc analyse"
-        " --pairs $(ls -v {input.sim}/pairs.*.dump) --atoms $(ls -v {input.sim}/atoms.*.dump)"
+        " -- python {input.runner} {input.sim}"
         " --layout {wildcards.engine} --dim {params.dim} --alpha-max {params.alpha_max}"
         " --mu {params.mu} --n-boot {params.n_boot} --ifc {input.ifc}"
         " --case {params.label} --out {{scratch}} 2>&1 | tee {log}"

@@ -12,7 +12,7 @@ rule simulate:
         sim=directory(f"{R}/sim/{{engine}}/{{case}}/seed{{seed}}"),
     params:
         scene=lambda wc: wl.scene_of(C, wc.case),
-        deck_vars=lambda wc: wl.var_args(C, wc.engine, wc.case, wc.seed),
+        deck_vars=lambda wc: wl.var_args(C, wc.engine, wc.case, wc.seed, repo_file("inputs")),
     threads: lambda wc: C["resources"][wc.engine]["tasks"]
     resources:
         tasks=lambda wc: C["resources"][wc.engine]["tasks"],

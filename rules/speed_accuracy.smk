@@ -12,15 +12,16 @@
 import os as _sa_os
 
 _SA_DEFAULTS = {
-    "levers": ["timestep", "particles", "window", "rate", "engine", "ifc", "stability"],
+    "levers": ["timestep", "particles", "window", "rate", "engine", "seed", "ifc", "stability"],
     "reference": "affordable",      # affordable | paper (N=5000, 2e6+2e6 steps: hours on 2 cores)
     "ref_n": 400,                   # particles of the affordable reference [-]
-    "strain_transient": 0.06,       # shear strain before sampling [-]
-    "strain_sample": 0.06,          # sampled shear strain [-]
+    "strain_transient": 0.25,       # shear strain before sampling [-] (paper: 0.266)
+    "strain_sample": 0.1,            # sampled shear strain [-] (paper: 0.266)
     "snapshots": 20,                # snapshots in the sampled window [-]
     "dt_values": [0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6],   # dt / t_c
     "particles": [200, 400, 1000],  # particle counts of the particles lever [-]
     "rates": [1, 3, 10, 30],        # gdot / gdot_paper [-]
+    "seeds": [1, 2],                # packings of the seed lever (1 = the reference) [-]
     "ifc_steps": [5, 2, 1, 0.5],    # IFC grid steps [deg]
     "n_boot": 200,                  # bootstrap replicates of the noise floor [-]
     "out": "results/speed_accuracy",
@@ -44,7 +45,7 @@ def _sa_args(with_sweeps=True):
     if with_sweeps:
         args += (f" --levers {_sa_list(SA['levers'])} --dt-values {_sa_list(SA['dt_values'])}"
                  f" --particles {_sa_list(SA['particles'])} --rates {_sa_list(SA['rates'])}"
-                 f" --ifc-steps {_sa_list(SA['ifc_steps'])}")
+                 f" --ifc-steps {_sa_list(SA['ifc_steps'])} --seeds {_sa_list(SA['seeds'])}")
     return args
 
 
@@ -64,6 +65,8 @@ rule speed_accuracy:
     benchmark:
         f"{_SA_OUT}/logs/speed_accuracy.tsv"
     threads: 1
+    conda:
+        "envs/pipeline.yaml"
     shell:
         "python {input.driver} {params.args} > {log} 2>&1"
 
@@ -82,5 +85,7 @@ rule speed_accuracy_fixture:
     benchmark:
         f"{_SA_OUT}/logs/speed_accuracy_fixture.tsv"
     threads: 1
+    conda:
+        "envs/pipeline.yaml"
     shell:
         "python {input.driver} --levers quick {params.args} --fixture {output} > {log} 2>&1"

@@ -28,11 +28,15 @@ E_THEORY = math.exp(-0.5 * GN * TC)                             # e = exp(-gamma
 MIXTURE = {1: 0.95, 2: 1.0, 3: 1.05}                            # type -> diameter [d_p]
 
 # tiny scenes: a few hundred grains, a few thousand steps (seconds each)
-TINY_HOPPER = {"natoms": 300, "wall_length": 30.0, "opening": 10.0, "nfill": 6000, "ntransient": 2000,
-               "nsteps": 2000, "dump_every": 1000, "check_every": 1000}
-TINY_SHAKEN = dict(TINY_HOPPER, shm_amplitude=2.0, shm_period_tc=640.0, drop_height=6.0, head_height=6.0)
-TINY_SHEAR = {"natoms": 300, "shear_rate_hat": 8.23e-4, "ncompress": 20000, "nrelax": 2000,
-              "ntransient": 1000, "nsteps": 2000, "dump_every": 1000, "check_every": 1000}
+# hopper a third of the paper's size; seed_gap 2e-4 so grains touch within the short fill
+TINY_HOPPER = {"n_particles": 300, "wall_length": 30.0, "opening": 10.0, "steps_fill": 6000,
+               "seed_gap": 0.0002, "steps_transient": 2000, "steps_sample": 2000,
+               "dump_every": 1000, "series_every": 1000}
+# gentle shaking (2 d_p, paper period): three snapshots sample a visible wall displacement
+TINY_SHAKEN = dict(TINY_HOPPER, amplitude=2.0, period_tc=640.0, drop_len=6.0, head_height=6.0)
+# 100x the paper's rate so the walls move ~1 d_p within the 3000 sheared steps
+TINY_SHEAR = {"n_particles": 300, "gdot_hat": 8.23e-4, "steps_compress": 20000, "steps_relax": 2000,
+              "steps_transient": 1000, "steps_sample": 2000, "dump_every": 1000, "series_every": 1000}
 
 
 # --------------------------------------------------------------------------------------------
@@ -105,11 +109,52 @@ def runs(tmp_path_factory):
 
 
 # --------------------------------------------------------------------------------------------
+# geometry generator (pure Python, no engine)
+# --------------------------------------------------------------------------------------------
+def test_make_geometry_hopper_walls_and_packing(tmp_path):
+    """psi = wall angle to the horizontal: STL rectangles end at y_out + L sin psi; the packing is
+    exactly equimolar, inside the funnel and overlap-free (exact geometry, seeded RNG)."""
+    sys.path.insert(0, str(ROOT / "inputs"))
+    import make_geometry
+    rc = make_geometry.main(["hopper", "--out", str(tmp_path), "--natoms", "301", "--psi", "30",
+                             "--wall-length", "20", "--opening", "8", "--seed", "7"])
+    assert rc == 0
+    geo = {line.split()[1]: float(line.split()[3]) for line in (tmp_path / "geometry.in").read_text().splitlines()}
+    assert geo["geo_y_top"] - geo["geo_y_out"] == pytest.approx(20.0 * math.sin(math.radians(30)))
+    assert geo["geo_half_top"] == pytest.approx(4.0 + 20.0 * math.cos(math.radians(30)))
+    verts = np.array([l.split()[1:] for l in (tmp_path / "hopper_right.stl").read_text().splitlines()
+                      if l.strip().startswith("vertex")], float)
+    np.testing.assert_allclose(sorted(set(np.round(verts[:, 0], 9))), [4.0, geo["geo_half_top"]])
+    rows = [l.split() for l in (tmp_path / "particles.in").read_text().splitlines()]
+    types = np.array([int(r[1]) for r in rows])
+    xy = np.array([[float(r[3]), float(r[4])] for r in rows])
+    assert sorted(np.bincount(types)[1:]) == [100, 100, 101]
+    radius = 0.5 * np.array([MIXTURE[t] for t in types])
+    gap = np.linalg.norm(xy[:, None] - xy[None], axis=-1) - radius[:, None] - radius[None]
+    np.fill_diagonal(gap, 1.0)
+    assert gap.min() > 0.0
+    tan_psi = math.tan(math.radians(30))
+    below_wall = (xy[:, 1] - geo["geo_y_out"]) - (np.abs(xy[:, 0]) - 4.0) * tan_psi
+    perpendicular = below_wall * math.cos(math.radians(30))
+    outside = np.abs(xy[:, 0]) > 4.0
+    assert np.all(perpendicular[outside] > radius[outside])
+
+
+def test_make_geometry_reports_bad_input(tmp_path):
+    """A bad psi gives a clear message and a geometry.in that makes the deck print DECK_FAILED."""
+    import make_geometry
+    rc = make_geometry.main(["hopper", "--out", str(tmp_path), "--natoms", "10", "--psi", "95"])
+    assert rc == 1
+    text = (tmp_path / "geometry.in").read_text()
+    assert "DECK_FAILED" in text and "psi" in text
+
+
+# --------------------------------------------------------------------------------------------
 # physics: two-sphere head-on collision
 # --------------------------------------------------------------------------------------------
 def test_collision_duration_and_restitution_match_theory(runs):
     """t_c and e of a head-on collision of two unit spheres equal the paper's formulas within 1 %."""
-    out, meta = runs("collision", "collision", {"v_impact": 1.0})
+    out, meta = runs("collision", "collision", {"v_rel": 1.0})
     data = np.loadtxt(out / "collision.txt")
     t, x1, x2, v1, v2 = data[:, 1], data[:, 2], data[:, 3], data[:, 4], data[:, 5]
     overlap = 1.0 - (x2 - x1)                       # d_p - centre distance
@@ -127,7 +172,7 @@ def test_collision_duration_and_restitution_match_theory(runs):
 
 def test_collision_pair_dump_columns_and_force_sign(runs):
     """Per-contact columns follow DECK_META; 'force' is the force ON i (repulsive: points from j to i)."""
-    out, meta = runs("collision", "collision", {"v_impact": 1.0})
+    out, meta = runs("collision", "collision", {"v_rel": 1.0})
     col = pair_columns(meta)
     rows = []
     for path in snapshots(out, "pairs"):
@@ -177,12 +222,12 @@ def test_scene_runs_and_dumps_parse(runs, scene, variables):
                                                                         for p in atom_files]
     assert int(atom_files[0].name.split(".")[1]) == first
     for path in atom_files:
-        check_atoms_dump(path, variables["natoms"])
+        check_atoms_dump(path, variables["n_particles"])
     col = pair_columns(meta)
     pairs = np.concatenate([read_dump(p)[1] for p in pair_files])
     assert len(pairs) > 0, "no contact in any snapshot"
     ids = pairs[:, [col["id_i"], col["id_j"]]]
-    assert ids.min() >= 1 and ids.max() <= variables["natoms"] and np.all(ids[:, 0] != ids[:, 1])
+    assert ids.min() >= 1 and ids.max() <= variables["n_particles"] and np.all(ids[:, 0] != ids[:, 1])
     if scene in ("hopper", "shaken"):
         assert snapshots(out, "walls"), "no wall-contact dumps"
         series = np.loadtxt(out / "discharge.txt")
@@ -198,7 +243,7 @@ def test_shaken_walls_move(runs):
     and the wall-contact points lie on the displaced walls."""
     out, meta = runs("shaken", "shaken", TINY_SHAKEN)
     dm = meta["deck_meta"]
-    amp, period = dm["shm_amplitude"], dm["shm_period"]
+    amp, period = dm["amplitude"], dm["shm_period"]
     tan_psi = math.tan(math.radians(dm["psi"]))
     shifts = []
     for path in sorted(out.glob("wallmesh.*.stl")):
@@ -343,8 +388,8 @@ def test_one_and_two_ranks_agree_statistically(runs):
     col = pair_columns(meta2)
     fns = []
     for out in (out1, out2):
-        atoms = check_atoms_dump(snapshots(out, "atoms")[-1], TINY_SHEAR["natoms"])
-        assert atoms.shape[0] == TINY_SHEAR["natoms"]
+        atoms = check_atoms_dump(snapshots(out, "atoms")[-1], TINY_SHEAR["n_particles"])
+        assert atoms.shape[0] == TINY_SHEAR["n_particles"]
         fn = []
         for path in snapshots(out, "pairs"):
             _, pairs = read_dump(path)
@@ -352,7 +397,7 @@ def test_one_and_two_ranks_agree_statistically(runs):
         fns.append(np.concatenate(fn))
     # each contact reported once (newton off: a pair across ranks must not be doubled)
     assert abs(len(fns[1]) - len(fns[0])) < 0.2 * len(fns[0])
-    ks = stats.ks_2samp(fns[0], fns[1])
+    ks = stats.ks_2samp(fns[0], fns[1], method="asymp")
     assert ks.pvalue > 1e-3, f"force distributions differ between 1 and 2 ranks: {ks}"
 
 
@@ -369,7 +414,7 @@ def test_static_timestep_guard_reports(tmp_path):
 def test_too_large_timestep_detected_dynamically(tmp_path):
     """With the guard lifted, dt = 0.7 t_c (beyond Verlet stability) blows up the dense packing:
     the run stops with DECK_FAILED (overlap or speed), no complete-looking output."""
-    variables = dict(TINY_SHEAR, dt_frac=0.7, dt_frac_max=1.0, ncompress=4000)
+    variables = dict(TINY_SHEAR, dt_frac=0.7, allow_large_timestep="true", steps_compress=4000)
     with pytest.raises(DeckError, match="overlap|speed|lost particles"):
         run_deck("liggghts", "shear", tmp_path / "out", {k: str(v) for k, v in variables.items()},
                  quiet=True)

@@ -9,9 +9,11 @@ root or when slurm-wlm / munge are not installed (`make test-deps` installs them
 import json
 import os
 import re
+import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -28,12 +30,20 @@ LOOPBACK_FLAGS = ["--slurm-status-command", "squeue", "--slurm-init-seconds-befo
                   "--slurm-no-account"]
 
 
+@pytest.fixture
+def tmp_path():
+    """A private scratch folder (pytest's rotating basetemp may be pruned by a concurrent session)."""
+    d = Path(tempfile.mkdtemp(prefix="test_slurm-"))
+    yield d
+    shutil.rmtree(d, ignore_errors=True)
+
+
 @pytest.fixture(scope="module")
-def cluster(tmp_path_factory):
+def cluster():
     reason = loopback.available()
     if reason:
         pytest.skip(f"no loopback SLURM: {reason}")
-    d = tmp_path_factory.mktemp("slurm")
+    d = Path(tempfile.mkdtemp(prefix="loopback_slurm-"))
     try:
         env = loopback.start(d)
     except loopback.LoopbackError as exc:
@@ -41,6 +51,7 @@ def cluster(tmp_path_factory):
         pytest.fail(f"could not start the loopback SLURM cluster: {exc}")
     yield dict(os.environ, **env), d
     loopback.stop(d)
+    shutil.rmtree(d, ignore_errors=True)
 
 
 def test_tiny_subset_runs_through_the_slurm_executor(cluster, tmp_path):

@@ -8,9 +8,11 @@ run killed in the middle of a simulation resumes with --rerun-incomplete to the 
 import json
 import os
 import re
+import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -29,6 +31,15 @@ ENGINES = ("liggghts", "lammps")
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 pytestmark = pytest.mark.workflow
+
+
+@pytest.fixture
+def tmp_path():
+    """A private scratch folder (not pytest's rotating basetemp, which a concurrent pytest session on
+    the same machine may prune while a long workflow test still runs in it)."""
+    d = Path(tempfile.mkdtemp(prefix="test_workflow-"))
+    yield d
+    shutil.rmtree(d, ignore_errors=True)
 
 
 def snakemake(args, workdir, timeout=300, check=False):
@@ -93,8 +104,11 @@ def test_deck_parameters_reach_the_launcher_as_vars(tmp_path):
                  "--var dt_frac 0.01", "--var n_particles 5000", "--var steps_transient 400000",
                  "--var allow_large_timestep false", "--np 2"):
         assert text in lammps, (text, lammps)
-    for text in ("--var psi 30.0", "--var natoms 5000", "--var ntransient 400000", "--var dt_frac_max 0.05",
-                 "--launcher '/usr/bin/mpirun --allow-run-as-root --oversubscribe' --np 2"):
+    declared = workflow_lib.declared_variables(ROOT / "inputs" / "liggghts" / "in.hopper", ROOT / "inputs")
+    name = lambda key: workflow_lib.deck_name(key, declared)  # noqa: E731  (LIGGGHTS names may differ)
+    guard = "--var dt_frac_max 0.05" if "dt_max_frac" not in declared else "--var dt_max_frac 0.05"
+    for text in ("--var psi 30.0", f"--var {name('n_particles')} 5000", f"--var {name('steps_transient')} 400000",
+                 guard, "--launcher '/usr/bin/mpirun --allow-run-as-root --oversubscribe' --np 2"):
         assert text in liggghts, (text, liggghts)
     assert re.search(r"--launcher '\S+/mpiexec' --np 2", lammps), lammps
 
@@ -192,20 +206,25 @@ def test_large_timestep_needs_the_explicit_override(tmp_path):
     rc, out = snakemake(["-n", "-p", "--config", "preset=tiny", "--configfile", str(ROOT / "config.yaml"),
                          str(extra)], tmp_path / "wd", timeout=120)
     assert rc == 0, out[-3000:]
-    assert "--var dt_frac 0.2" in out and "--var allow_large_timestep true" in out
-    assert "--var dt_max_frac 0.64" in out and "--var dt_frac_max 0.64" in out
+    cmds = [c for c in re.split(r"\n\s*\n", out) if "inputs/run.py" in c]
+    assert len(cmds) == 10
+    for cmd in cmds:
+        assert "--var dt_frac 0.2" in cmd, cmd
+        assert ("--var allow_large_timestep true" in cmd and "--var dt_max_frac 0.64" in cmd) or \
+            "--var dt_frac_max 0.64" in cmd, cmd
 
 
 # ------------------------------------------------------------------ the real tiny run (~2 min)
 @pytest.fixture(scope="module")
-def tiny_run(tmp_path_factory):
-    workdir = tmp_path_factory.mktemp("tiny_workflow")
+def tiny_run():
+    workdir = Path(tempfile.mkdtemp(prefix="test_workflow_tiny-"))
     t0 = time.time()
     rc, out = snakemake(["--cores", "2", "--config", "preset=tiny"], workdir, timeout=420)
     seconds = time.time() - t0
     (workdir / "snakemake.out").write_text(out)
     print(f"tiny workflow: rc {rc} in {seconds:.1f} s ({workdir})")
-    return workdir, rc, out
+    yield workdir, rc, out
+    shutil.rmtree(workdir, ignore_errors=True)
 
 
 def test_tiny_end_to_end_produces_every_figure_and_the_report(tiny_run):

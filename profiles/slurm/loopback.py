@@ -12,9 +12,12 @@ Needs root and the Debian packages ``slurm-wlm`` and ``munge`` (``make test-deps
   ``TaskPlugin=task/none`` (no cgroups needed), no accounting (so the plugin must query
   ``squeue``: keep ``MinJobAge`` well above the plugin's first status check), state, spool, logs
   and PID files inside DIR;
+* links ``/etc/slurm/slurm.conf`` to it (when no such file exists): the plugin's job steps drop
+  every ``SLURM_*`` variable, ``SLURM_CONF`` included, so ``srun`` inside a job only finds the
+  default path -- an existing slurm.conf (a real cluster's) is never touched;
 * starts ``slurmctld`` and ``slurmd`` directly (no systemd) and waits until the node is idle.
 
-``stop`` ends exactly the daemons it started, by the PID files in DIR.
+``stop`` ends exactly the daemons it started, by the PID files in DIR, and removes its link.
 """
 import argparse
 import json
@@ -28,6 +31,7 @@ import time
 from pathlib import Path
 
 DAEMONS = ("slurmd", "slurmctld")
+DEFAULT_CONF = Path("/etc/slurm/slurm.conf")
 
 
 class LoopbackError(RuntimeError):
@@ -139,8 +143,19 @@ def start(d, timeout: float = 60.0) -> dict:
     d = Path(d).resolve()
     d.mkdir(parents=True, exist_ok=True)
     state = {}
-    _start_munge(state)
     conf = write_conf(d)
+    if DEFAULT_CONF.is_symlink() and not DEFAULT_CONF.exists():
+        DEFAULT_CONF.unlink()  # a dangling link left by an earlier loopback run
+    if DEFAULT_CONF.exists() or DEFAULT_CONF.is_symlink():
+        if DEFAULT_CONF.resolve() != conf:
+            raise LoopbackError(f"{DEFAULT_CONF} exists (a real SLURM configuration?): not starting a loopback "
+                                "cluster next to it")
+    else:
+        DEFAULT_CONF.parent.mkdir(parents=True, exist_ok=True)
+        DEFAULT_CONF.symlink_to(conf)
+        state["linked_conf"] = str(DEFAULT_CONF)
+    (d / "loopback.json").write_text(json.dumps(state))
+    _start_munge(state)
     env = dict(os.environ, SLURM_CONF=str(conf))
     _run(["/usr/sbin/slurmctld", "-f", str(conf)], env=env)
     _run(["/usr/sbin/slurmd", "-f", str(conf)], env=env)
@@ -179,6 +194,9 @@ def stop(d) -> None:
             time.sleep(0.1)
         if _alive(pid):
             os.kill(pid, signal.SIGKILL)
+    link = state.get("linked_conf")
+    if link and Path(link).is_symlink() and Path(os.readlink(link)).resolve() == (d / "slurm.conf"):
+        Path(link).unlink()
 
 
 def main(argv=None) -> int:

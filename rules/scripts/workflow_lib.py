@@ -2,6 +2,7 @@
 
 All functions take the resolved, validated preset ``C`` (see configcheck.resolve).
 """
+import functools
 import os
 import re
 import shlex
@@ -20,19 +21,17 @@ DEFAULT_LAUNCHER = {
 DT_FRAC_LIMIT = 0.05
 DT_FRAC_HARD_LIMIT = 0.64
 PHYSICS_DECK_KEYS = ("kn_hat", "gn_hat", "mu", "dt_frac")
-# config key -> deck variable, where an engine's decks name a parameter differently
-# (config keys follow the LAMMPS decks; keys absent here are passed under their own name).
-DECK_NAMES = {
-    "lammps": {},
-    "liggghts": {
-        "n_particles": "natoms",
-        "steps_transient": "ntransient",
-        "steps_sample": "nsteps",
-        "steps_compress": "ncompress",
-        "amplitude": "shm_amplitude",
-        "period_tc": "shm_period_tc",
-        "gdot_hat": "shear_rate_hat",
-    },
+# Config keys follow the LAMMPS decks.  Where a deck declares a parameter under another name (the
+# LIGGGHTS decks did: natoms, ntransient, ...), the first name the deck declares is used, so config
+# and decks stay joined while the decks converge on one set of names.
+ALIASES = {
+    "n_particles": ("natoms",),
+    "steps_transient": ("ntransient",),
+    "steps_sample": ("nsteps",),
+    "steps_compress": ("ncompress",),
+    "amplitude": ("shm_amplitude",),
+    "period_tc": ("shm_period_tc",),
+    "gdot_hat": ("shear_rate_hat",),
 }
 _VARIABLE = re.compile(r"^\s*variable\s+([A-Za-z_][A-Za-z0-9_]*)\s+index\b", re.MULTILINE)
 _INCLUDE = re.compile(r"^\s*(?:if\s.*then\s+\")?include\s+(\S+?)\"?\s*$", re.MULTILINE)
@@ -60,49 +59,70 @@ def case_params(C, case):
     return {**C["scenes"][scene_of(C, case)], **(C["cases"][case].get("vars") or {})}
 
 
-def deck_vars(C, engine, case, seed):
-    """Every deck variable of one simulation, {deck name: value}, in a fixed order: physics,
-    timestep guard, scene + case parameters (renamed for the engine), engine-only extras, seed."""
+def deck_path(inputs_dir, engine, scene):
+    return Path(inputs_dir) / engine / f"in.{scene}"
+
+
+def deck_name(key, declared):
+    """The deck variable a config key goes to: the key itself or its first declared alias."""
+    if key in declared:
+        return key
+    return next((a for a in ALIASES.get(key, ()) if a in declared), key)
+
+
+def deck_vars(C, engine, case, seed, inputs_dir):
+    """Every deck variable of one simulation, {deck variable: value}, in a fixed order: physics,
+    timestep guard, scene + case parameters, engine-only extras, seed."""
+    declared = declared_variables(deck_path(inputs_dir, engine, scene_of(C, case)), inputs_dir)
     ph = C["physics"]
     out = {k: ph[k] for k in PHYSICS_DECK_KEYS}
     limit = DT_FRAC_HARD_LIMIT if ph["allow_large_timestep"] else DT_FRAC_LIMIT
-    if engine == "lammps":
+    if "dt_frac_max" in declared and "dt_max_frac" not in declared:
+        out["dt_frac_max"] = limit  # older LIGGGHTS guard: a limit only
+    else:
         out["allow_large_timestep"] = "true" if ph["allow_large_timestep"] else "false"
         out["dt_max_frac"] = limit
-    else:
-        out["dt_frac_max"] = limit
     params = case_params(C, case)
     extras = params.pop("engine_vars", {}) or {}
-    names = DECK_NAMES[engine]
-    out.update({names.get(k, k): v for k, v in params.items()})
+    out.update({deck_name(k, declared): v for k, v in params.items()})
     out.update(extras.get(engine) or {})
     out["seed"] = int(seed)
     return out
 
 
-def config_key_of(C, engine, case, deck_name):
+def config_key_of(C, engine, case, name):
     """The config key a deck variable came from (for error messages)."""
-    ph_keys = set(PHYSICS_DECK_KEYS)
-    if deck_name in ph_keys:
-        return f"physics.{deck_name}"
-    inverse = {v: k for k, v in DECK_NAMES[engine].items()}
-    key = inverse.get(deck_name, deck_name)
+    if name in PHYSICS_DECK_KEYS:
+        return f"physics.{name}"
+    if name in ("allow_large_timestep", "dt_max_frac", "dt_frac_max"):
+        return f"physics.allow_large_timestep (timestep guard -var {name})"
+    key = next((k for k, aliases in ALIASES.items() if name in aliases), name)
     scene = scene_of(C, case)
     if key in (C["cases"][case].get("vars") or {}):
         return f"cases.{case}.vars.{key}"
     if key in C["scenes"][scene]:
         return f"scenes.{scene}.{key}"
-    if deck_name in ((C["scenes"][scene].get("engine_vars") or {}).get(engine) or {}):
-        return f"scenes.{scene}.engine_vars.{engine}.{deck_name}"
-    return f"(workflow) {deck_name}"
+    if name in ((C["scenes"][scene].get("engine_vars") or {}).get(engine) or {}):
+        return f"scenes.{scene}.engine_vars.{engine}.{name}"
+    return f"(workflow) {name}"
 
 
 def declared_variables(deck, inputs_dir):
-    """Names of the `index` variables a deck declares, following its `include`s of repository files.
+    """Names of the `index` variables a deck declares, following its `include`s of repository files
+    (a frozenset; empty when the deck does not exist).
 
     Includes of files the deck writes at run time (e.g. `include geometry.in`) are skipped.
     """
-    inputs_dir = Path(inputs_dir).resolve()
+    return _declared(str(Path(deck).resolve()), str(Path(inputs_dir).resolve()), _mtimes(inputs_dir))
+
+
+def _mtimes(inputs_dir):
+    return tuple(p.stat().st_mtime_ns for p in sorted(Path(inputs_dir).rglob("*.in")))
+
+
+@functools.lru_cache(maxsize=64)
+def _declared(deck, inputs_dir, _stamp):
+    inputs_dir = Path(inputs_dir)
     seen, names, todo = set(), set(), [Path(deck).resolve()]
     while todo:
         path = todo.pop()
@@ -115,7 +135,7 @@ def declared_variables(deck, inputs_dir):
             target = target.replace("${inputs_dir}", str(inputs_dir))
             if os.path.isabs(target):
                 todo.append(Path(target))
-    return names
+    return frozenset(names)
 
 
 def check_deck_variables(C, inputs_dir):
@@ -123,11 +143,11 @@ def check_deck_variables(C, inputs_dir):
     run with its own default).  Returns a list of problems (empty when all is well)."""
     problems = []
     for engine, case, seed in runs(C):
-        deck = Path(inputs_dir) / engine / f"in.{scene_of(C, case)}"
+        deck = deck_path(inputs_dir, engine, scene_of(C, case))
         if not deck.is_file():
             continue  # reported by snakemake as a missing input of the simulate job
         declared = declared_variables(deck, inputs_dir)
-        for name in deck_vars(C, engine, case, seed):
+        for name in deck_vars(C, engine, case, seed, inputs_dir):
             if name not in declared:
                 problems.append(f"config key {config_key_of(C, engine, case, name)} reaches deck {deck} as "
                                 f"-var {name}, but the deck declares no `variable {name} index ...`")
@@ -139,10 +159,10 @@ def format_value(v):
     return repr(v) if isinstance(v, float) else str(v)
 
 
-def var_args(C, engine, case, seed):
+def var_args(C, engine, case, seed, inputs_dir):
     """`--var NAME VALUE ...` for inputs/run.py, which passes each as `-var NAME VALUE`."""
     return " ".join(f"--var {k} {shlex.quote(format_value(v))}"
-                    for k, v in deck_vars(C, engine, case, seed).items())
+                    for k, v in deck_vars(C, engine, case, seed, inputs_dir).items())
 
 
 def launcher(C, engine):
