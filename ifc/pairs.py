@@ -25,10 +25,12 @@ Two methods give the same histograms:
   classes (lower, upper) and the beta2 histogram of every class is a 2D suffix/prefix sum over
   (theta2', theta3') buckets.  alpha then follows exactly from cumulative sums over |beta| bins
   (identical integer counts to the brute force).  delta (``delta_method="exact"``, default):
-  delta < e iff beta1 + beta2 is within e of a multiple of 180, so for each class row the
-  allowed P2 are taken in beta order with prefix sums over theta3' buckets, and each P1 needs
-  2 x (#delta bins) binary searches: cost ~ (#P1) x (#bins) x log(#P2).  The result equals the
-  brute force exactly (beta is snapped to 2**-24 deg so all sums are exact in float64).
+  delta < e iff beta1 + beta2 is within e of a multiple of 180, so each P1 needs
+  2 x (#delta bins) binary searches in sorted beta arrays of its allowed P2 set: {theta2' >= L}
+  (RI), {theta3' <= U} (RIII), all P2 (RII), and for RIV the inclusion-exclusion
+  |A & B| = |A| + |B| - |all| + |D| with the corner D = {theta2' < L, theta3' > U} counted via a
+  prefix-sum table over theta3' buckets.  Cost ~ (#P1) x (#bins) x log(#P2).  The result equals
+  the brute force exactly (beta is snapped to 2**-24 deg so all sums are exact in float64).
   ``delta_method="fft"`` is a faster approximation: beta is spread cloud-in-cell onto a fine
   axis grid of width ``delta_resolution`` and the class-wise circular convolutions are summed
   with FFTs; its total-variation error against the exact histogram is measured in the README.
@@ -145,7 +147,8 @@ def pair_histograms_exact(samples: PairSamples, bin_width: float = 1.0,
     """Fast pair histograms via class prefix sums (see module docstring).
 
     Returns (delta_counts, alpha_counts) as arrays of shape (90/bin_width,) -- alpha int64 exact,
-    delta float64 counts (integers up to FFT round-off, then rounded).  With ``return_fine``
+    delta float64 (exact integer counts for delta_method="exact", cloud-in-cell weights for
+    "fft"); delta_resolution is used by "fft" only.  With ``return_fine`` (fft)
     also returns the fine delta weights of shape (M/2,) at delta = (k + 1/2) * delta_resolution.
     """
     nb = _n_bins(bin_width)
