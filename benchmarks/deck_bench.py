@@ -33,7 +33,6 @@ OUT = ROOT / "benchmarks" / "out" / "deck_bench"
 LOOP = re.compile(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms")
 # config.yaml name -> alternative deck variable names (an engine's decks may use either)
 ALIASES = {"n_particles": ("n_particles", "natoms"),
-           "steps_fill": ("nfill",),
            "steps_transient": ("steps_transient", "ntransient"),
            "steps_sample": ("steps_sample", "nsteps"),
            "dump_every": ("dump_every",)}
@@ -47,9 +46,9 @@ def deck_names(engine: str) -> dict[str, str]:
                      if p.is_file())
     names = {}
     for key, options in ALIASES.items():
-        found = next((o for o in options if re.search(rf"^variable\s+{o}\s+index", text, re.M)), None)
-        if found or key != "steps_fill":
-            names[key] = found or options[0]
+        names[key] = next((o for o in options if re.search(rf"^variable\s+{o}\s+index", text, re.M)),
+                          options[0])
+    names["declared"] = set(re.findall(r"^variable\s+(\w+)\s+index", text, re.M))
     return names
 
 
@@ -153,10 +152,11 @@ def run_scene(engine: str, scene: str, n: int, steps: int, ranks: int, dump_ever
     variables = {names["n_particles"]: n, names["steps_transient"]: transient,
                  names["steps_sample"]: steps - transient,
                  names["dump_every"]: dump_every if dump_every > 0 else 10 ** 9}
-    if "steps_fill" in names:  # a settling stage before the transient: keep it short
-        variables[names["steps_fill"]] = transient
-    if scene == "shear" and engine == "lammps":
-        variables.update(steps_compress=10000, steps_relax=2000)
+    # preparation stages (settling pour, compression), when a deck has them: keep them short
+    for name, value in (("steps_fill", transient), ("nfill", transient),
+                        ("steps_compress", 20000), ("steps_relax", 2000)):
+        if name in names["declared"]:
+            variables[name] = value
     tag = f"{engine}_{scene}_n{n}_np{ranks}_d{dump_every}"
     run_deck(engine, scene, OUT / tag, variables, ntasks=ranks, quiet=True)
     return loop_rate(OUT / tag / "log.engine", steps - transient)[0]

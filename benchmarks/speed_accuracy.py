@@ -463,6 +463,7 @@ class Context:
     n_boot: int
     dry: bool
     _cache: dict = field(default_factory=dict)
+    seed_scatter: dict = field(default_factory=dict)   # q -> KS(reference, same settings with seed 2)
 
     def samples(self, rec: dict) -> Samples:
         k = rec["key"]
@@ -508,6 +509,12 @@ def _row(ctx: Context, lever: str, label: str, value, st: Settings, rec: dict, s
                     f"{q}50": smp.quantile(q, 0.5)})
         inside = inside and k <= fl
     row["inside_band"] = bool(inside) if smp is not None else False
+    if ctx.seed_scatter and smp is not None and ref_smp is not None:
+        ok = True
+        for q in QUANTITIES:
+            row[f"seed_scatter_{q}"] = ctx.seed_scatter[q]
+            ok = ok and row[f"ks_{q}"] <= max(row[f"floor_{q}"], ctx.seed_scatter[q])
+        row["inside_seed_band"] = bool(ok)
     return row
 
 
@@ -528,6 +535,7 @@ def write_reference_json(ctx: Context, rec, smp: Samples, q95: dict) -> None:
             "pressure_2d": mean_pressure(rec), "inertial_number": inertial_number(ctx.ref.gdot, mean_pressure(rec)),
             "near_isotropic_fraction": isotropic_fraction(ctx.work / "analysis" / rec["key"]),
             "near_isotropic_rule": f"|A| <= {ISOTROPY_TOL} (speed_accuracy.near_isotropic; postproc has no flag)",
+            "seed_scatter_ks": ctx.seed_scatter or None,
             "quantities": {}}
     for q in QUANTITIES:
         summ["quantities"][q] = {"n": smp.n(q), "q95_boot_ks": q95[q],
@@ -546,7 +554,9 @@ def sweep_settings(ctx: Context, lever: str, args) -> list[tuple[str, float, Set
     if lever == "seed":
         return [(f"seed {k}", k, replace(r, seed=k)) for k in args.seeds]
     if lever == "engine":
-        return [("LAMMPS 2D (Lees-Edwards)", 0, r), ("LIGGGHTS monolayer (rough walls)", 1, replace(r, engine="liggghts"))]
+        base = replace(r, rate_factor=args.engine_rate)
+        return [(f"LAMMPS 2D (Lees-Edwards), rate x{args.engine_rate:g}", 0, base),
+                (f"LIGGGHTS monolayer (rough walls), rate x{args.engine_rate:g}", 1, replace(base, engine="liggghts"))]
     raise ValueError(lever)
 
 
@@ -568,8 +578,17 @@ def lever_runs(ctx: Context, lever: str, args, ref_rec, ref_smp, ref_q95) -> lis
             note = ("LIGGGHTS shear is driven by rough walls (its Lees-Edwards loses particles), LAMMPS by "
                     "Lees-Edwards; wall grains excluded")
         rows.append(_row(ctx, lever, label, value, st, rec, smp, ref_smp, ref_q95, note=note))
-    if lever == "engine" and len(rows) == 2 and rows[1]["status"] == "ok":
+    if lever == "engine" and len(rows) == 2 and rows[1]["status"] == "ok" and rows[0]["status"] == "ok":
         rows[1]["speed_ratio_vs_lammps"] = rows[1]["cpu_s"] / rows[0]["cpu_s"]
+        # LIGGGHTS against LAMMPS at the SAME settings (not against the x1 reference)
+        st_l, st_g = [x[2] for x in sweep_settings(ctx, lever, args)]
+        rec_l, rec_g = run_sim(st_l, ctx.work), run_sim(st_g, ctx.work)
+        smp_l, smp_g = ctx.samples(rec_l), ctx.samples(rec_g)
+        q95_l = {q: smp_l.boot_q95(q, ctx.n_boot, seed=0) for q in QUANTITIES}
+        pair = _row(ctx, "engine", "LIGGGHTS vs LAMMPS (same settings)", 2, st_g, rec_g, smp_g, smp_l, q95_l,
+                    note="KS between the two engines; floor = both runs' bootstrap q95 combined")
+        pair["speed_ratio_vs_lammps"] = rows[1]["speed_ratio_vs_lammps"]
+        rows.append(pair)
     return rows
 
 
@@ -868,8 +887,14 @@ def plot_lever(df: pd.DataFrame, lever: str, path: Path, ref_label: str) -> None
 
 def markdown_table(out: Path) -> str:
     """One markdown table of every lever CSV under ``out`` (the README's measured table)."""
-    lines = ["| lever | setting | CPU s | KS P(A) | KS P(delta) | KS P(alpha) | floor A/delta/alpha | inside | I | status |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| lever | setting | CPU s | KS P(A) | KS P(delta) | KS P(alpha) | floor A/delta/alpha | inside floor | inside seed band | I | status |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+
+    def yn(r, col, lv):
+        v = r.get(col)
+        if lv == "ifc" or r.get("status") != "ok" or v is None or (isinstance(v, float) and not np.isfinite(v)):
+            return ""
+        return "yes" if v is True or str(v) == "True" else "no"
 
     def f(x, fmt="{:.3f}"):
         try:
@@ -887,7 +912,7 @@ def markdown_table(out: Path) -> str:
             lines.append(f"| {r['lever']} | {r['label']} | {f(r.get('cpu_s'), '{:.1f}')}"
                          f"{'*' if r.get('cost_kind') == 'prorated' else ''} | {f(r.get('ks_A'))} | "
                          f"{f(r.get('ks_delta'))} | {f(r.get('ks_alpha'))} | {floors} | "
-                         f"{'yes' if r.get('inside_band') is True or r.get('inside_band') == 'True' else ('no' if r.get('status') == 'ok' and lv != 'ifc' else '')} | "
+                         f"{yn(r, 'inside_band', lv)} | {yn(r, 'inside_seed_band', lv)} | "
                          f"{f(r.get('inertial_number'), '{:.1e}')} | {r.get('status', '')}"
                          f"{(': ' + str(r['failure'])) if isinstance(r.get('failure'), str) and r.get('failure') else ''} |")
     return "\n".join(lines) + "\n\n(* prorated from the reference run's measured CPU by steps)\n"
@@ -908,6 +933,8 @@ def main(argv=None) -> int:
     ap.add_argument("--particles", default="200,400,1000")
     ap.add_argument("--rates", default="1,3,10,30")
     ap.add_argument("--seeds", default="1,2", help="seeds of the seed lever (1 = the reference)")
+    ap.add_argument("--engine-rate", type=float, default=10.0,
+                    help="rate factor of the engine lever (both engines at the same settings; x10 keeps it affordable)")
     ap.add_argument("--ifc-steps", default="5,2,1,0.5")
     ap.add_argument("--n-boot", type=int, default=200)
     ap.add_argument("--quick-n", type=int, default=400, help="quick preset: particles")
@@ -960,6 +987,11 @@ def main(argv=None) -> int:
     if any(lv not in ("ifc", "stability") for lv in levers):
         ref_rec, ref_smp, ref_q95 = reference(ctx)
         if not a.dry_run:
+            rec2_f = a.work / "runs" / f"{replace(ref, seed=2).key()}.record.json"
+            if rec2_f.exists() and json.loads(rec2_f.read_text())["status"] == "ok":
+                smp2 = ctx.samples(json.loads(rec2_f.read_text()))
+                ctx.seed_scatter = {q: ks(ref_smp, smp2, q) for q in QUANTITIES}
+                print(f"[speed_accuracy] run-to-run scatter (seed 1 vs 2): {ctx.seed_scatter}", flush=True)
             write_reference_json(ctx, ref_rec, ref_smp, ref_q95)
     for lv in levers:
         if lv == "ifc":

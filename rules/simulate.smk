@@ -26,8 +26,9 @@ rule simulate:
     conda:
         SOFTWARE
     shell:
-        # launched as `{resources.mpi} -n {resources.tasks} <engine>` by run.py; the engine's thermo
-        # lines stream to the terminal (progress) and to the log
-        "rm -rf {output.sim}.tmp-* {output.sim}.failed;"
+        # launched as `{resources.mpi} -n {resources.tasks} <engine>` by run.py, one thread per rank
+        # (snakemake would export OMP_NUM_THREADS={threads}); the engine's thermo lines stream to the
+        # terminal (progress) and to the log
+        "export OMP_NUM_THREADS=1; rm -rf {output.sim}.tmp-* {output.sim}.failed;"
         " python {input.launcher} --engine {wildcards.engine} --scene {params.scene} --out {output.sim}"
         " --launcher '{resources.mpi}' --np {resources.tasks} {params.deck_vars} 2>&1 | tee {log}"

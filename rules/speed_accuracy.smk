@@ -22,6 +22,7 @@ _SA_DEFAULTS = {
     "particles": [200, 400, 1000],  # particle counts of the particles lever [-]
     "rates": [1, 3, 10, 30],        # gdot / gdot_paper [-]
     "seeds": [1, 2],                # packings of the seed lever (1 = the reference) [-]
+    "engine_rate": 10,              # gdot / gdot_paper of the engine lever (both engines) [-]
     "ifc_steps": [5, 2, 1, 0.5],    # IFC grid steps [deg]
     "n_boot": 200,                  # bootstrap replicates of the noise floor [-]
     "out": "results/speed_accuracy",
@@ -45,7 +46,8 @@ def _sa_args(with_sweeps=True):
     if with_sweeps:
         args += (f" --levers {_sa_list(SA['levers'])} --dt-values {_sa_list(SA['dt_values'])}"
                  f" --particles {_sa_list(SA['particles'])} --rates {_sa_list(SA['rates'])}"
-                 f" --ifc-steps {_sa_list(SA['ifc_steps'])} --seeds {_sa_list(SA['seeds'])}")
+                 f" --ifc-steps {_sa_list(SA['ifc_steps'])} --seeds {_sa_list(SA['seeds'])}"
+                 f" --engine-rate {SA['engine_rate']}")
     return args
 
 

@@ -59,7 +59,8 @@ def read_dump(path: Path) -> tuple[dict, np.ndarray]:
 
 def pair_columns(meta: dict) -> dict[str, int]:
     """Column index of each named per-contact quantity, from the deck's DECK_META."""
-    names = meta["deck_meta"]["pair_columns"]
+    names = meta["deck_meta"]["pair_column_names"]
+    assert "pair_columns" not in meta["deck_meta"]        # that key marks the LAMMPS layout
     assert len(names) == 19 and meta["deck_meta"]["pair_keywords"][0] == "pos"
     return {n: k for k, n in enumerate(names)}
 
@@ -221,6 +222,7 @@ def test_scene_runs_and_dumps_parse(runs, scene, variables):
     assert len(atom_files) >= 2 and [p.name for p in pair_files] == [p.name.replace("atoms", "pairs")
                                                                         for p in atom_files]
     assert int(atom_files[0].name.split(".")[1]) == first
+    assert meta["deck_meta"]["dimension"] == 2 and meta["deck_meta"]["plane"] == "xy"
     for path in atom_files:
         check_atoms_dump(path, variables["n_particles"])
     col = pair_columns(meta)
@@ -281,6 +283,9 @@ def test_shear_contacts_across_periodic_boundary(runs):
     fn = pairs[:, [col["fnx"], col["fny"], col["fnz"]]]
     cross = np.cross(fn, b)
     assert np.abs(cross).max() <= 1e-6 * np.abs(fn).max() * np.abs(b).max()
+    # friction is back on after the frictionless compression (property/global re-defined)
+    ft = np.linalg.norm(pairs[:, [col["ftx"], col["fty"], col["ftz"]]], axis=1)
+    assert np.mean(ft > 1e-3 * np.linalg.norm(fn, axis=1)) > 0.5
     raw = pairs[:, col["x_j"]] - pairs[:, col["x_i"]]
     across_x = np.abs(raw) > 2.0
     assert across_x.sum() >= 3, "no contact across the x-periodic boundary"

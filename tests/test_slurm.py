@@ -2,8 +2,8 @@
 
 Starts munged, slurmctld and slurmd (profiles/slurm/loopback.py), runs a subset of the `tiny`
 preset with `--profile profiles/slurm` -- the IFC model and the shear case on both engines, each
-simulation on 2 MPI ranks (LAMMPS through `srun --mpi=pmi2`, LIGGGHTS through OpenMPI's mpirun inside
-the allocation) -- and stops the daemons by their PID files.  Skipped, with the reason, when not
+simulation on 2 MPI ranks (LAMMPS through `srun --mpi=pmi2`, LIGGGHTS through OpenMPI's mpirun on the
+job's node) -- and stops the daemons by their PID files.  Skipped, with the reason, when not
 root or when slurm-wlm / munge are not installed (`make test-deps` installs them).
 """
 import json
@@ -26,8 +26,15 @@ import loopback  # noqa: E402
 
 pytestmark = pytest.mark.slurm
 # the plugin polls with squeue (no accounting here) after 2 s instead of its 40 s default
-LOOPBACK_FLAGS = ["--slurm-status-command", "squeue", "--slurm-init-seconds-before-status-checks", "2",
-                  "--slurm-no-account"]
+LOOPBACK_FLAGS = ["--slurm-status-command", "squeue", "--slurm-init-seconds-before-status-checks", "2"]
+# Launchers inside a SLURM job step.  LAMMPS' MPICH: srun with PMI2.  LIGGGHTS' Debian OpenMPI: srun
+# cannot start it here (SLURM's PMIx plugin finds no libpmix), and the plugin's job step strips the
+# SLURM_* allocation variables, so OpenMPI's own SLURM support is switched off and mpirun starts the
+# ranks on the job's node.
+CLUSTER_RESOURCES = {
+    "lammps": {"tasks": 2, "mpi": "srun --mpi=pmi2"},
+    "liggghts": {"tasks": 2, "mpi": "/usr/bin/mpirun --allow-run-as-root --oversubscribe --mca ras ^slurm --mca plm ^slurm"},
+}
 
 
 @pytest.fixture
@@ -58,9 +65,7 @@ def test_tiny_subset_runs_through_the_slurm_executor(cluster, tmp_path):
     env, d = cluster
     workdir = tmp_path / "wd"
     override = tmp_path / "cluster.yaml"
-    override.write_text(yaml.safe_dump({"presets": {"tiny": {"resources": {
-        "lammps": {"tasks": 2, "mpi": "srun --mpi=pmi2"},
-        "liggghts": {"tasks": 2}}}}}))
+    override.write_text(yaml.safe_dump({"presets": {"tiny": {"resources": CLUSTER_RESOURCES}}}))
     res = "results/tiny"
     targets = [f"{res}/ifc/summary.json"] + [f"{res}/analysis/{e}/shear/seed1/summary.json"
                                              for e in ("lammps", "liggghts")]
@@ -81,8 +86,8 @@ def test_tiny_subset_runs_through_the_slurm_executor(cluster, tmp_path):
     print(f"SLURM subset: rc {proc.returncode} in {seconds:.1f} s")
     assert proc.returncode == 0, out[-8000:] + "\n" + (d / "slurmctld.log").read_text(errors="replace")[-2000:]
     # every job went through sbatch
-    submitted = re.findall(r"submitted with SLURM jobid (\d+)|SLURM run ID: \S+|Job \d+ has been submitted", out)
-    assert len(submitted) >= 5, out[-4000:]
+    submitted = re.findall(r"Job \d+ has been submitted with SLURM jobid (\d+)", out)
+    assert len(submitted) == 5, out[-4000:]  # ifc, 2 simulations, 2 analyses
     for target in targets:
         assert (workdir / target).is_file(), target
     for engine in ("lammps", "liggghts"):
