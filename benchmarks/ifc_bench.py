@@ -12,6 +12,7 @@ benchmarks/out/ifc_speed_accuracy.png.
 
 Each measurement runs in a fresh subprocess (one core: OMP/BLAS threads = 1) so peak RSS is
 per run.  Usage:  .venv/bin/python benchmarks/ifc_bench.py [--no-quarter] [--quick]
+                [--ab OLD_ROOT [--repeats 3]]   (side by side with an older `ifc` copy)
 """
 from __future__ import annotations
 
@@ -27,7 +28,9 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+# IFC_BENCH_ROOT: a directory holding another `ifc` package (e.g. a copy of an older version)
+# for the side-by-side comparison of --ab; default: this work tree
+sys.path.insert(0, os.environ.get("IFC_BENCH_ROOT", str(ROOT)))
 OUT = ROOT / "benchmarks" / "out"
 SETS = ("none", "angles", "forces", "both")
 
@@ -139,13 +142,53 @@ def monte_carlo(n_pairs, seed):
     return out
 
 
-def run(step, method, subset=0, seed=0, mc_pairs=0):
-    env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
+def run(step, method, subset=0, seed=0, mc_pairs=0, root=None):
+    env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1",
+               IFC_BENCH_ROOT=str(root or ROOT))
     cmd = [sys.executable, __file__, "--worker", str(step), method, str(subset), str(seed), str(mc_pairs)]
     r = subprocess.run(cmd, capture_output=True, text=True, env=env)
     if r.returncode != 0:
         raise RuntimeError(f"worker {step} {method} failed:\n{r.stderr}")
     return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+def ab_compare(old_root, steps=(2.0, 1.0, 0.5), repeats=3, brute_step=1.0):
+    """Side by side: the exact method of the `ifc` package under old_root vs this tree.
+
+    Runs are interleaved (old, new, old, new, ...) in fresh single-thread subprocesses; prints
+    the median CPU seconds per set, the old/new ratio, whether the delta and alpha counts are
+    identical, and the brute force (P1 subset, extrapolated) over the new median at brute_step.
+    """
+    rows = [f"{'step':>5} {'set':>7} {'old s (med)':>12} {'new s (med)':>12} {'old/new':>8} "
+            f"{'identical':>9}   runs old | new"]
+    for st in steps:
+        old, new = [], []
+        for _ in range(repeats):
+            old.append(run(st, "exact", root=old_root))
+            new.append(run(st, "exact"))
+        for name in SETS + ("ALL",):
+            def cpu(r):
+                return sum(r[x]["cpu"] for x in SETS) if name == "ALL" else r[name]["cpu"]
+            mo = float(np.median([cpu(r) for r in old]))
+            mn = float(np.median([cpu(r) for r in new]))
+            same = "-" if name == "ALL" else str(all(
+                old[0][name][q] == r[name][q] for r in new + old for q in ("delta", "alpha")))
+            rows.append(f"{st:5.2f} {name:>7} {mo:12.3f} {mn:12.3f} {mo / mn:8.1f} {same:>9}   "
+                        + " ".join(f"{cpu(r):.2f}" for r in old) + " | "
+                        + " ".join(f"{cpu(r):.2f}" for r in new))
+        rows.append(f"{st:5.2f} peak MB old {max(r['peak_mb'] for r in old):.0f}, "
+                    f"new {max(r['peak_mb'] for r in new):.0f}")
+        print("\n".join(rows[-6:]), flush=True)
+        if st == brute_step:
+            bf = run(st, "bruteforce", subset=int(3000 * st * st))
+            med_new = {name: float(np.median([r[name]["cpu"] for r in new])) for name in SETS}
+            for name in SETS:
+                rows.append(f"{st:5.2f} {name:>7} brute ~{bf[name]['cpu']:.1f} s (subset "
+                            f"{bf[name]['fraction']:.3f}), brute/new {bf[name]['cpu'] / med_new[name]:.0f}")
+            tb = sum(bf[x]["cpu"] for x in SETS)
+            rows.append(f"{st:5.2f}     ALL brute ~{tb:.1f} s, brute/new {tb / sum(med_new.values()):.0f}")
+            print("\n".join(rows[-5:]), flush=True)
+    return rows
 
 
 def tv(p, q):
@@ -226,7 +269,14 @@ def main():
     ap.add_argument("--quick", action="store_true", help="steps 2 and 1 only")
     ap.add_argument("--brute-budget", type=float, default=60.0,
                     help="run the brute force in full only if its estimate is below this (CPU s/set)")
+    ap.add_argument("--ab", metavar="OLD_ROOT",
+                    help="only compare the exact method of OLD_ROOT/ifc with this tree, side by side")
+    ap.add_argument("--repeats", type=int, default=3, help="runs per version for --ab (median)")
     a = ap.parse_args()
+    if a.ab:
+        ab_compare(Path(a.ab).resolve(), steps=[2.0, 1.0] if a.quick else [2.0, 1.0, 0.5],
+                   repeats=a.repeats)
+        return
     if a.convergence:
         convergence()
         return

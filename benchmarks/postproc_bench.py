@@ -1,6 +1,13 @@
 """Benchmark of postproc on large inputs made by tiling the peer's compression snapshot.
 
     .venv/bin/python benchmarks/postproc_bench.py [--n 50] [--chain-n 100] [--snapshot 2000]
+        [--reuse] [--repeats 3] [--baseline DIR]
+
+* ``--baseline DIR``: DIR holds an older copy of the ``postproc`` package (for example
+  ``mkdir -p /tmp/base && git archive <commit> postproc | tar -x -C /tmp/base``); the
+  end-to-end child is then run alternately on the baseline and on the current tree
+  (``--repeats`` times each, interleaved so both see the same machine load) and the medians
+  of the CPU times are printed side by side.
 
 * Tiler: the 415-sphere quasi-2D snapshot (periodic x, y) is copied into an N x N periodic
   supercell; a contact that crossed the original boundary is re-connected to the neighbouring
@@ -127,8 +134,8 @@ def one_core_env():
     return env
 
 
-def end_to_end(d: Path) -> dict:
-    cmd = [sys.executable, "-c", CHILD, str(ROOT), str(d)]
+def end_to_end(d: Path, root: Path = ROOT) -> dict:
+    cmd = [sys.executable, "-c", CHILD, str(root), str(d)]
     if shutil.which("taskset"):
         cmd = ["taskset", "-c", "0"] + cmd
     r = subprocess.run(cmd, capture_output=True, text=True, env=one_core_env())
@@ -161,6 +168,36 @@ def chain_only(T: int, N: int, repeats: int = 3) -> dict:
     return out
 
 
+def _median_run(rs: list[dict]) -> dict:
+    """Element-wise median of the numeric fields of several end-to-end results."""
+    out = dict(rs[-1])
+    for k in ("wall", "cpu", "parse_only", "parse_cpu", "maxrss_mb"):
+        out[k] = float(np.median([r[k] for r in rs]))
+    for k in ("seconds", "cpu_seconds"):
+        out[k] = {q: float(np.median([r[k][q] for r in rs])) for q in rs[0][k]}
+    return out
+
+
+def _side_by_side(med: dict, n_pairs: int, n_atoms: int, repeats: int):
+    b, c = med["baseline"], med["current"]
+    print(f"\nside by side, medians of {repeats} interleaved runs each (CPU seconds, 1 core):")
+    print(f"{'':34s} {'baseline':>10s} {'current':>10s} {'base/cur':>9s}")
+
+    def row(name, vb, vc, fmt="10.3f"):
+        print(f"{name:34s} {vb:{fmt}} {vc:{fmt}} {vb / vc if vc else float('nan'):9.2f}")
+    for q in ("parse", "compute", "write", "total"):
+        row(f"analyse CPU s: {q}", b["cpu_seconds"][q], c["cpu_seconds"][q])
+    row("parse-only CPU s (both files)", b["parse_cpu"], c["parse_cpu"])
+    row("end-to-end CPU s (child)", b["cpu"], c["cpu"])
+    row("end-to-end wall s (child)", b["wall"], c["wall"])
+    row("peak RSS MB", b["maxrss_mb"], c["maxrss_mb"], "10.0f")
+    for lab, e in (("baseline", b), ("current", c)):
+        s = e["cpu_seconds"]
+        print(f"  {lab:9s}: {n_pairs / e['cpu']:.3g} contacts/s end to end (CPU), "
+              f"non-parsing/parsing = {(s['total'] - s['parse']) / s['parse']:.2f}")
+    print(f"({n_pairs} contacts, {n_atoms} particles; base/cur > 1 means the current code is faster)")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=50, help="supercell N for the end-to-end run (50 -> 1.04 M particles)")
@@ -168,6 +205,9 @@ def main():
     ap.add_argument("--snapshot", type=int, default=2000)
     ap.add_argument("--reuse", action="store_true", help="reuse an existing supercell text dump")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "out" / "postproc"))
+    ap.add_argument("--repeats", type=int, default=1, help="end-to-end runs per code version (medians)")
+    ap.add_argument("--baseline", default=None,
+                    help="directory holding an older postproc package to time side by side")
     a = ap.parse_args()
     out = Path(a.out)
     d = out / f"supercell_{a.n}"
@@ -180,7 +220,15 @@ def main():
     t_write = time.perf_counter() - t
     print(f"tiled peer snapshot T={a.snapshot} into {a.n}x{a.n}: {n_atoms} particles, {n_pairs} contacts "
           f"({t_write:.1f} s to write/read the text)")
-    e = end_to_end(d)
+    versions = [("current", ROOT)] + ([("baseline", Path(a.baseline))] if a.baseline else [])
+    runs = {k: [] for k, _ in versions}
+    for _ in range(a.repeats):
+        for k, root in versions:           # interleaved: both versions see the same load
+            runs[k].append(end_to_end(d, root))
+    med = {k: _median_run(v) for k, v in runs.items()}
+    if a.baseline:
+        _side_by_side(med, n_pairs, n_atoms, a.repeats)
+    e = med["current"]
     s = e["cpu_seconds"]          # CPU time: the machine is shared, wall time is not reliable
     nonparse = s["total"] - s["parse"]                  # everything except reading + parsing
     c = chain_only(a.snapshot, a.chain_n)
@@ -210,7 +258,8 @@ def main():
           f"fraction in chains {e['counts']['fraction_in_chains']:.3f}; peak RSS {e['maxrss_mb']:.0f} MB")
     print(f"chain detection alone on {c['contacts']} contacts / {c['particles']} particles: "
           f"{c['alpha90']['seconds']:.3f} s (alpha 90), {c['alpha45']['seconds']:.3f} s (alpha 45) CPU, best of 3")
-    res = {"n": a.n, "particles": n_atoms, "contacts": n_pairs, "end_to_end": e, "chain_only": c}
+    res = {"n": a.n, "particles": n_atoms, "contacts": n_pairs, "end_to_end": e, "chain_only": c,
+           "runs": runs}
     (out / "results.json").write_text(json.dumps(res, indent=2))
     print(f"peak RSS of this driver (tiler + chain test): "
           f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")

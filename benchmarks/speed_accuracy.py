@@ -109,7 +109,7 @@ GDOT_HAT_PAPER = 8.23e-6
 GDOT_PAPER = GDOT_HAT_PAPER * math.sqrt(KN_HAT / (RHO_SPHERE * DP**3))          # 5.955e-3
 
 QUANTITIES = ("A", "delta", "alpha")
-LEVERS = ("timestep", "particles", "window", "rate", "engine", "seed", "ifc", "stability", "quick")
+LEVERS = ("timestep", "timestep_x10", "particles", "window", "rate", "engine", "seed", "ifc", "stability", "quick")
 
 # canonical (LAMMPS / config.yaml) deck variable -> the name an engine's deck uses
 DECK_NAMES_FALLBACK = {
@@ -205,8 +205,6 @@ class Settings:
         out, missing = {}, []
         for k, val in self.deck_vars().items():
             name = k if k in declared else names.get(k, k)
-            if name == "allow_large_timestep" and self.engine == "liggghts":
-                continue                       # LIGGGHTS has only the dt_frac_max guard
             if name not in declared:
                 missing.append(f"{k} (-> {name})")
                 continue
@@ -247,6 +245,7 @@ def _atomic_json(path: Path, obj) -> None:
     fd, tmp = tempfile.mkstemp(prefix=".tmp_", dir=path.parent)
     with os.fdopen(fd, "w") as fh:
         json.dump(obj, fh, indent=2, default=float)
+    os.chmod(tmp, 0o644)
     os.replace(tmp, path)
 
 
@@ -433,6 +432,33 @@ def ks(a: Samples, b: Samples, q: str) -> float:
     return float(np.abs(a.cdf(q) - b.cdf(q)).max())
 
 
+def sampled_pressures(rec: dict) -> np.ndarray:
+    """2D pressure rows of stress.txt inside the sampled window (see mean_pressure)."""
+    f = Path(rec["dir"]) / "stress.txt"
+    if not f.exists():
+        return np.zeros(0)
+    rows = [ln.split() for ln in f.read_text().splitlines() if ln.strip() and not ln.startswith("#")]
+    arr = np.array([[float(x) for x in r] for r in rows if len(r) >= 6]) if rows else np.zeros((0, 6))
+    if not len(arr):
+        return np.zeros(0)
+    st = Settings(**rec["settings"])
+    if st.engine == "lammps":
+        sel = arr[arr[:, 0] > st.steps()["steps_transient"]]
+        return 0.5 * (sel[:, 6] + sel[:, 7])
+    sel = arr[arr[:, 2] > st.strain_transient * 0.999]
+    return 0.5 * (sel[:, 3] + sel[:, 4])
+
+
+JAMMED_PRESSURE = 100.0   # [m g / d_p]: I < 1e-3 at the paper rate needs P > 41; flowing phases sit at P ~ 0.1-20
+
+
+def jammed_fraction(rec: dict) -> float:
+    """Fraction of the sampled window with 2D pressure above JAMMED_PRESSURE (the packing carries a
+    jammed network); the shear scene at N ~ 400 alternates between jammed and flowing phases."""
+    p = sampled_pressures(rec)
+    return float(np.mean(p > JAMMED_PRESSURE)) if len(p) else float("nan")
+
+
 def mean_pressure(rec: dict) -> float:
     """Mean 2D pressure (force per length, compression positive) over the sampled window, from
     stress.txt (LAMMPS: (P_xx+P_yy)/2 with kinetic part; LIGGGHTS: (pxx+pyy)/2)."""
@@ -464,6 +490,8 @@ class Context:
     dry: bool
     _cache: dict = field(default_factory=dict)
     seed_scatter: dict = field(default_factory=dict)   # q -> KS(reference, same settings with seed 2)
+    base: Settings | None = None     # lever base settings when they differ from the comparison target
+    pooled: bool = False             # the reference samples pool several seeds
 
     def samples(self, rec: dict) -> Samples:
         k = rec["key"]
@@ -497,6 +525,7 @@ def _row(ctx: Context, lever: str, label: str, value, st: Settings, rec: dict, s
         P = mean_pressure(rec)
         row["pressure_2d"] = P
         row["inertial_number"] = inertial_number(st.gdot, P)
+        row["jammed_fraction"] = jammed_fraction(rec)
     inside = smp is not None
     for q in QUANTITIES:
         if smp is None or ref_smp is None:
@@ -533,6 +562,7 @@ def write_reference_json(ctx: Context, rec, smp: Samples, q95: dict) -> None:
     summ = {"label": ctx.ref_label, "settings": asdict(ctx.ref), "deck_vars": rec["vars"],
             "cpu_s": rec["cpu_s"], "wall_s": rec["wall_s"], "snapshots": int(len(smp.snapshots)),
             "pressure_2d": mean_pressure(rec), "inertial_number": inertial_number(ctx.ref.gdot, mean_pressure(rec)),
+            "jammed_fraction": jammed_fraction(rec),
             "near_isotropic_fraction": isotropic_fraction(ctx.work / "analysis" / rec["key"]),
             "near_isotropic_rule": f"|A| <= {ISOTROPY_TOL} (speed_accuracy.near_isotropic; postproc has no flag)",
             "seed_scatter_ks": ctx.seed_scatter or None,
@@ -544,9 +574,12 @@ def write_reference_json(ctx: Context, rec, smp: Samples, q95: dict) -> None:
 
 
 def sweep_settings(ctx: Context, lever: str, args) -> list[tuple[str, float, Settings]]:
-    r = ctx.ref
+    r = ctx.base or ctx.ref
     if lever == "timestep":
         return [(f"dt={v:g} t_c", v, replace(r, dt_frac=v)) for v in args.dt_values]
+    if lever == "timestep_x10":
+        base = replace(r, rate_factor=args.engine_rate)
+        return [(f"dt={v:g} t_c (rate x{args.engine_rate:g})", v, replace(base, dt_frac=v)) for v in args.dt_values_fast]
     if lever == "particles":
         return [(f"N={n}", n, replace(r, n_particles=n)) for n in args.particles]
     if lever == "rate":
@@ -562,16 +595,28 @@ def sweep_settings(ctx: Context, lever: str, args) -> list[tuple[str, float, Set
 
 def lever_runs(ctx: Context, lever: str, args, ref_rec, ref_smp, ref_q95) -> list[dict]:
     rows = []
+    if lever == "timestep_x10":
+        # compared with the dt = 0.01 t_c run at the same (faster) rate, not with the x1 reference
+        base = replace(ctx.base or ctx.ref, rate_factor=args.engine_rate)
+        ref_rec = run_sim(base, ctx.work, ctx.dry)
+        if ctx.dry:
+            ref_smp, ref_q95 = None, {}
+        else:
+            ref_smp = ctx.samples(ref_rec)
+            ref_q95 = {q: ref_smp.boot_q95(q, ctx.n_boot, seed=0) for q in QUANTITIES}
     for label, value, st in sweep_settings(ctx, lever, args):
         if lever == "timestep" and sum(1 for x in rows if x["status"] == "failed" and x["value"] < value) >= 2:
             rows.append({"lever": lever, "label": label, "value": value, "status": "skipped",
                          "note": "two smaller timesteps already failed", "cpu_s": float("nan")})
             continue
-        rec = ref_rec if st == ctx.ref else run_sim(st, ctx.work, ctx.dry)
+        is_base = st == ctx.ref or (lever == "timestep_x10" and st.dt_frac == 0.01)
+        rec = ref_rec if (is_base and ctx.base is None) else run_sim(st, ctx.work, ctx.dry)
         if ctx.dry:
             continue
         smp = ctx.samples(rec) if rec["status"] == "ok" else None
-        note = "the reference itself" if st == ctx.ref else ""
+        note = ("seed 1 of the pooled reference" if ctx.pooled else "the reference itself") if is_base else ""
+        if lever == "timestep_x10" and not is_base:
+            note = f"compared with dt=0.01 t_c at rate x{args.engine_rate:g}"
         if lever == "seed" and st != ctx.ref:
             note = "same settings, another random packing: the run-to-run scatter the bootstrap floor should cover"
         if lever == "engine" and st.engine == "liggghts":
@@ -595,7 +640,8 @@ def lever_runs(ctx: Context, lever: str, args, ref_rec, ref_smp, ref_q95) -> lis
 def window_rows(ctx: Context, ref_rec, ref_smp: Samples, ref_q95) -> list[dict]:
     """Analysis window (first k snapshots) and number of snapshots (every m-th) from the reference run."""
     rows = []
-    S = len(ref_smp.snapshots)
+    own = ctx.samples(ref_rec)          # subsets of the (first) reference run itself
+    S = len(own.snapshots)
     st = ctx.ref
     s = st.steps()
     per_snap = s["dump_every"]
@@ -604,19 +650,19 @@ def window_rows(ctx: Context, ref_rec, ref_smp: Samples, ref_q95) -> list[dict]:
     for k in sorted({1, 2, 3, 5, 10, S // 2, S}):
         if k < 1 or k > S:
             continue
-        sub = ref_smp.subset(np.arange(k))
+        sub = own.subset(np.arange(k))
         steps = fixed + (k - 1) * per_snap
         cpu = ref_rec["cpu_s"] * steps / tot
         strain = (k - 1) * per_snap * st.gdot * st.dt
         stk = replace(st, strain_sample=strain, n_snapshots=k)
         rows.append(_row(ctx, "window", f"first {k} snapshots (strain {strain:.3g})", k, stk, ref_rec, sub,
                          ref_smp, ref_q95, cost_kind="prorated", cpu=cpu,
-                         note="subset of the reference run (overlaps it: KS biased low)"))
+                         note="subset of the (first) reference run, which is part of the reference: KS biased low"))
     for m in (2, 4, 5, 10):
         idx = np.arange(0, S, m)
         if len(idx) < 2 or m >= S:
             continue
-        sub = ref_smp.subset(idx)
+        sub = own.subset(idx)
         stm = replace(st, n_snapshots=len(idx))
         rows.append(_row(ctx, "snapshots", f"every {m}th snapshot ({len(idx)} of {S})", len(idx), stm, ref_rec,
                          sub, ref_smp, ref_q95, cost_kind="prorated", cpu=ref_rec["cpu_s"],
@@ -673,7 +719,7 @@ def ifc_rows(ctx: Context, steps=(5.0, 2.0, 1.0, 0.5), ref_step=0.5) -> list[dic
 
 
 STABILITY_DT = (0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6, 0.65, 0.7)
-COLLISION_DT = (0.01, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.62, 0.64, 0.66, 0.7, 0.8)
+COLLISION_DT = (0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.62, 0.64, 0.66, 0.7, 0.8)
 
 
 def collision_run(engine: str, dt_frac: float, work: Path) -> dict:
@@ -686,10 +732,7 @@ def collision_run(engine: str, dt_frac: float, work: Path) -> dict:
         return json.loads(rec_f.read_text())
     v = {"dt_frac": dt_frac}
     declared = declared_variables(engine, "collision")
-    if engine == "lammps":
-        v.update(allow_large_timestep="true", dt_max_frac=10.0)
-    else:
-        v.update(dt_frac_max=10.0)
+    v.update(allow_large_timestep="true", dt_max_frac=10.0, dt_frac_max=10.0)
     v = {k: x for k, x in v.items() if k in declared}
     rec = {"engine": engine, "dt_frac": dt_frac, "vars": v}
     c0 = _children_cpu()
@@ -797,13 +840,15 @@ def quick_rows(ctx: Context, a, ref_rec, ref_smp, ref_q95) -> tuple[list[dict], 
     if ctx.dry:
         return [], {}
     smp = ctx.samples(rec) if rec["status"] == "ok" else None
-    rows = [_row(ctx, "quick", "reference", 0, ctx.ref, ref_rec, ref_smp, ref_smp, ref_q95, note="the reference"),
+    rows = [_row(ctx, "quick", "reference" + (" (pooled seeds)" if ctx.pooled else ""), 0, ctx.ref, ref_rec, ref_smp,
+                 ref_smp, ref_q95, note="the reference"),
             _row(ctx, "quick", "quick", 1, st, rec, smp, ref_smp, ref_q95, note="the quick preset (shear)")]
     qrow = rows[1]
     probs = (0.1, 0.25, 0.5, 0.75, 0.9)
     fix = {
-        "command": "python benchmarks/speed_accuracy.py " + " ".join(sys.argv[1:]) if sys.argv[1:] else
+        "command": ("python benchmarks/speed_accuracy.py " + " ".join(sys.argv[1:])) if sys.argv[1:] else
                    "python benchmarks/speed_accuracy.py --levers quick --fixture tests/fixtures/speed_accuracy/quick_vs_reference.json",
+        "decks": {"inputs_hash": INPUTS_HASH, "note": "decks frozen under --work/inputs/<hash>/inputs for the sweep"},
         "workflow_target": "snakemake --cores 2 speed_accuracy_fixture",
         "generated_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "reference": {"label": ctx.ref_label, "settings": asdict(ctx.ref), "lammps_deck_vars": ref_rec["vars"],
@@ -813,12 +858,18 @@ def quick_rows(ctx: Context, a, ref_rec, ref_smp, ref_q95) -> tuple[list[dict], 
                                      for q in QUANTITIES}},
         "quick": {"settings": asdict(st), "lammps_deck_vars": rec["vars"], "cpu_s": rec.get("cpu_s"),
                   "status": rec["status"], "inside_band": qrow.get("inside_band"),
+                  "inside_seed_band": qrow.get("inside_seed_band"),
                   "quantities": {q: {"ks_to_reference": qrow.get(f"ks_{q}"), "floor": qrow.get(f"floor_{q}"),
+                                     "seed_scatter": ctx.seed_scatter.get(q),
+                                     "band": max(qrow.get(f"floor_{q}") or 0.0, ctx.seed_scatter.get(q) or 0.0),
                                      "q95_boot_ks": (smp.boot_q95(q, ctx.n_boot, seed=1) if smp else None),
                                      "quantiles": ({str(p): smp.quantile(q, p) for p in probs} if smp else None)}
                                  for q in QUANTITIES}},
-        "rule": ("the quick CDFs are accepted when KS(quick, reference) <= sqrt(q95_quick^2 + q95_ref^2) "
-                 "for A, delta and alpha (q95 = 95th percentile of the block-bootstrap KS of a run to itself)"),
+        "rule": ("the quick CDFs are accepted when KS(quick, reference) <= band = max(floor, seed_scatter) for A, "
+                 "delta and alpha; floor = sqrt(q95_quick^2 + q95_ref^2) (q95 = 95th percentile of the "
+                 "block-bootstrap KS of a run to itself), seed_scatter = KS between the reference and the same "
+                 "settings with another packing (seed 2): the run-to-run scatter the bootstrap misses"),
+        "jammed_fraction": {"reference": jammed_fraction(ref_rec), "quick": jammed_fraction(rec) if rec["status"] == "ok" else None},
     }
     return rows, fix
 
@@ -887,8 +938,8 @@ def plot_lever(df: pd.DataFrame, lever: str, path: Path, ref_label: str) -> None
 
 def markdown_table(out: Path) -> str:
     """One markdown table of every lever CSV under ``out`` (the README's measured table)."""
-    lines = ["| lever | setting | CPU s | KS P(A) | KS P(delta) | KS P(alpha) | floor A/delta/alpha | inside floor | inside seed band | I | status |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| lever | setting | CPU s | KS P(A) | KS P(delta) | KS P(alpha) | floor A/delta/alpha | inside floor | inside seed band | I | jammed | status |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
 
     def yn(r, col, lv):
         v = r.get(col)
@@ -913,7 +964,7 @@ def markdown_table(out: Path) -> str:
                          f"{'*' if r.get('cost_kind') == 'prorated' else ''} | {f(r.get('ks_A'))} | "
                          f"{f(r.get('ks_delta'))} | {f(r.get('ks_alpha'))} | {floors} | "
                          f"{yn(r, 'inside_band', lv)} | {yn(r, 'inside_seed_band', lv)} | "
-                         f"{f(r.get('inertial_number'), '{:.1e}')} | {r.get('status', '')}"
+                         f"{f(r.get('inertial_number'), '{:.1e}')} | {f(r.get('jammed_fraction'), '{:.2f}')} | {r.get('status', '')}"
                          f"{(': ' + str(r['failure'])) if isinstance(r.get('failure'), str) and r.get('failure') else ''} |")
     return "\n".join(lines) + "\n\n(* prorated from the reference run's measured CPU by steps)\n"
 
@@ -929,10 +980,17 @@ def main(argv=None) -> int:
     ap.add_argument("--strain-transient", type=float, default=0.25)
     ap.add_argument("--strain-sample", type=float, default=0.1)
     ap.add_argument("--snapshots", type=int, default=20)
-    ap.add_argument("--dt-values", default="0.005,0.01,0.02,0.05,0.1,0.2,0.3,0.4,0.5,0.6,0.7")
+    ap.add_argument("--dt-values", default="0.01,0.02,0.05,0.1,0.2,0.3,0.4,0.5,0.6,0.7")
+    ap.add_argument("--dt-values-fast", default="0.005,0.01,0.02,0.05",
+                    help="dt/t_c of the timestep_x10 lever (at --engine-rate; affordable 0.005 t_c)")
     ap.add_argument("--particles", default="200,400,1000")
     ap.add_argument("--rates", default="1,3,10,30")
     ap.add_argument("--seeds", default="1,2", help="seeds of the seed lever (1 = the reference)")
+    ap.add_argument("--reference-seeds", default="1,2",
+                    help="seeds pooled into the reference samples (the first is the lever base); '1' = one run")
+    ap.add_argument("--compare-seed", type=int, default=None,
+                    help="compare every run with the reference settings run at this seed (must exist; no new runs "
+                         "for it), e.g. 2 = the jammed packing; write to a separate --out")
     ap.add_argument("--engine-rate", type=float, default=10.0,
                     help="rate factor of the engine lever (both engines at the same settings; x10 keeps it affordable)")
     ap.add_argument("--ifc-steps", default="5,2,1,0.5")
@@ -959,9 +1017,11 @@ def main(argv=None) -> int:
         os.replace(tmp, a.out / "summary.md")
         return 0
     a.dt_values = [float(x) for x in a.dt_values.split(",")]
+    a.dt_values_fast = [float(x) for x in a.dt_values_fast.split(",")]
     a.particles = [int(x) for x in a.particles.split(",")]
     a.rates = [float(x) for x in a.rates.split(",")]
     a.seeds = [int(x) for x in a.seeds.split(",")]
+    a.reference_seeds = [int(x) for x in a.reference_seeds.split(",")]
     levers = [x.strip() for x in a.levers.split(",") if x.strip()]
     for lv in levers:
         if lv not in LEVERS:
@@ -992,6 +1052,29 @@ def main(argv=None) -> int:
                 smp2 = ctx.samples(json.loads(rec2_f.read_text()))
                 ctx.seed_scatter = {q: ks(ref_smp, smp2, q) for q in QUANTITIES}
                 print(f"[speed_accuracy] run-to-run scatter (seed 1 vs 2): {ctx.seed_scatter}", flush=True)
+            if len(a.reference_seeds) > 1:
+                pooled = [ref_smp]
+                for sd in a.reference_seeds[1:]:
+                    rec_s = run_sim(replace(ref, seed=sd), a.work)
+                    if rec_s["status"] != "ok":
+                        raise SystemExit(f"speed_accuracy: reference seed {sd} failed: {rec_s.get('failure')}")
+                    pooled.append(ctx.samples(rec_s))
+                ref_smp = Samples(np.concatenate([p.snapshots for p in pooled]),
+                                  {q: np.concatenate([p.counts[q] for p in pooled]) for q in QUANTITIES})
+                ref_q95 = {q: ref_smp.boot_q95(q, ctx.n_boot, seed=0) for q in QUANTITIES}
+                ctx.ref_label = ctx.ref_label.replace("affordable reference", "affordable reference, pooled seeds "
+                                                      + "+".join(str(x) for x in a.reference_seeds))
+                ctx.pooled = True
+            if a.compare_seed:
+                # compare every run with the same reference settings but another packing (e.g. the
+                # jammed seed 2): lever settings stay those of the reference, only the target changes
+                tgt = replace(ref, seed=a.compare_seed)
+                rec_t = json.loads((a.work / "runs" / f"{tgt.key()}.record.json").read_text())
+                ref_rec, ctx.ref = rec_t, tgt
+                ref_smp = ctx.samples(rec_t)
+                ref_q95 = {q: ref_smp.boot_q95(q, ctx.n_boot, seed=0) for q in QUANTITIES}
+                ctx.ref_label = label.replace("affordable reference", f"comparison target seed {a.compare_seed} of the affordable reference")
+                ctx.base = ref
             write_reference_json(ctx, ref_rec, ref_smp, ref_q95)
     for lv in levers:
         if lv == "ifc":
@@ -1017,7 +1100,8 @@ def main(argv=None) -> int:
         else:
             plot_lever(df, lv, a.out / f"{lv}.png", label if lv != "ifc" else "IFC finest grid")
         cols = [c for c in ("label", "status", "cpu_s", "ks_A", "ks_delta", "ks_alpha", "floor_A", "floor_delta",
-                            "floor_alpha", "inside_band", "inertial_number", "restitution", "failure") if c in df]
+                            "floor_alpha", "inside_band", "inside_seed_band", "inertial_number", "jammed_fraction",
+                            "restitution", "failure") if c in df]
         with pd.option_context("display.width", 200, "display.max_columns", 20, "display.precision", 4):
             print(f"\n== {lv} ==\n{df[cols].to_string(index=False)}", flush=True)
     return 0

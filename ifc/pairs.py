@@ -262,6 +262,13 @@ def _delta_counts_sorted(beta, ci, cj, bi, bj, nI, nJ, edges):
     nb = edges.size - 1
     e = edges[1:-1]
     out = np.zeros(nb)
+    bw = edges[1] - edges[0]
+    lat = _lattice(beta, bw) if np.array_equal(edges, np.arange(nb + 1) * bw) else None
+    if lat is not None:
+        acc = _LatticeAcc(nb)
+        r_order = np.argsort(lat[1], kind="stable")
+        _lattice_terms(acc, lat, r_order, ci, cj, bi, bj, nJ)
+        out += acc.delta_counts()
     order = np.argsort(beta, kind="stable")
     b_sorted, bi_s, bj_s = beta[order], bi[order], bj[order]
     full_i, full_j = ci == 0, cj == nJ - 1
@@ -276,19 +283,8 @@ def _delta_counts_sorted(beta, ci, cj, bi, bj, nI, nJ, edges):
         cuts = np.flatnonzero(np.diff(kk)) + 1
         return [(int(key[g[0]]), g) for g in np.split(idx, cuts) if g.size]
 
-    # 'all': P1 with no bound at all (+1) and RIV (-1)
-    for sgn, mask in ((1.0, full_i & full_j), (-1.0, ~full_i & ~full_j)):
-        p1 = by_beta[mask[by_beta]]
-        if p1.size:
-            out += sgn * _term_counts(b_sorted, beta[p1], e, None, np.full(p1.size, beta.size))
-    # A(ci): P1 with a theta2' bound only, and RIV
-    for c, p1 in groups(ci, ~full_i):
-        vals = b_sorted[bi_s >= c]
-        out += _term_counts(vals, beta[p1], e, None, np.full(p1.size, vals.size))
-    # B(cj): P1 with a theta3' bound only, and RIV
-    for c, p1 in groups(cj, ~full_j):
-        vals = b_sorted[bj_s <= c]
-        out += _term_counts(vals, beta[p1], e, None, np.full(p1.size, vals.size))
+    if lat is None:
+        out += _delta_all_A_B_sorted(beta, b_sorted, bi_s, bj_s, ci, cj, full_i, full_j, e, groups)
     # D(ci, cj) for RIV: candidates bi < ci (and bj > 0), table over bj thresholds
     for c, p1 in groups(ci, ~full_i & ~full_j):
         cand = (bi_s < c) & (bj_s > 0)
@@ -303,6 +299,181 @@ def _delta_counts_sorted(beta, ci, cj, bi, bj, nI, nJ, edges):
         out += _term_counts(vals, beta[p1], e,
                             lambda pos, sl=slice(None): table[pos, col[None, sl]], n_set)
     return out
+
+
+def _delta_all_A_B_sorted(beta, b_sorted, bi_s, bj_s, ci, cj, full_i, full_j, e, groups):
+    """The 'all', A(ci) and B(cj) terms of :func:`_delta_counts_sorted` by binary searches
+    (the fallback when beta is not on the 2**-24 deg lattice)."""
+    out = np.zeros(e.size + 1)
+    by_beta = np.argsort(-beta, kind="stable")
+    # 'all': P1 with no bound at all (+1) and RIV (-1)
+    for sgn, mask in ((1.0, full_i & full_j), (-1.0, ~full_i & ~full_j)):
+        p1 = by_beta[mask[by_beta]]
+        if p1.size:
+            out += sgn * _term_counts(b_sorted, beta[p1], e, None, np.full(p1.size, beta.size))
+    # A(ci): P1 with a theta2' bound only, and RIV
+    for c, p1 in groups(ci, ~full_i):
+        vals = b_sorted[bi_s >= c]
+        out += _term_counts(vals, beta[p1], e, None, np.full(p1.size, vals.size))
+    # B(cj): P1 with a theta3' bound only, and RIV
+    for c, p1 in groups(cj, ~full_j):
+        vals = b_sorted[bj_s <= c]
+        out += _term_counts(vals, beta[p1], e, None, np.full(p1.size, vals.size))
+    return out
+
+
+# ---- exact delta by the 2**-24 deg lattice: one binary search per P1 and term ---------------
+#: beta (degrees) times this is an integer for every snapped beta (ifc.equilibrium.snap_angle)
+LATTICE_PER_DEG = 2.0 ** 24
+
+
+def _lattice(beta, bin_width):
+    """Split beta exactly as beta * 2**24 = n * W + r with W = bin_width * 2**24.
+
+    Returns (n, r, W): n int64 (N,) in [-90/bin_width, 90/bin_width], r int64 (N,) in [0, W),
+    W int; or None when beta or bin_width is not on the 2**-24 deg lattice (then the binary
+    search fallback is used).  With this split beta1 + beta2 = (n1 + n2 + carry) W + rest where
+    carry = [r1 + r2 >= W], so the delta bin of a pair needs only n1 + n2, the carry and the
+    tie flags r1 + r2 in {0, W}.
+    """
+    B = np.asarray(beta, float) * LATTICE_PER_DEG
+    W = float(bin_width) * LATTICE_PER_DEG
+    if W != np.rint(W) or not np.array_equal(B, np.rint(B)) or np.abs(B).max(initial=0) > 2 ** 52:
+        return None
+    Bi, Wi = B.astype(np.int64), int(W)
+    n = np.floor_divide(Bi, Wi)
+    return n, Bi - n * Wi, Wi
+
+
+class _LatticeAcc:
+    """Pair counts by label1 + label2 (label = n + nb in [0, 2 nb]), float64 (2L - 1,).
+
+    tot : all pairs,  ge : pairs with carry (r1 + r2 >= W),  gt : carry without tie
+    (r1 + r2 > W),  zero : r1 = r2 = 0 (sum exactly on the lattice, no carry).
+    Terms are added with weight +1/-1 (inclusion-exclusion); all values are integers < 2**53.
+    """
+
+    def __init__(self, nb):
+        self.nb = nb
+        self.L = 2 * nb + 1
+        self.tot, self.ge, self.gt, self.zero = (np.zeros(2 * self.L - 1) for _ in range(4))
+
+    def delta_counts(self):
+        """Exact delta bin counts, float (nb,)."""
+        K = self.nb
+        size = 4 * K + 2
+        floor_cnt = np.zeros(size)          # pairs with floor(s / W) = m, s = beta1 + beta2
+        tie_cnt = np.zeros(size)            # pairs with s = m W exactly
+        floor_cnt[1:] += self.ge
+        floor_cnt[:-1] += self.tot - self.ge
+        tie_cnt[1:] += self.ge - self.gt
+        tie_cnt[:-1] += self.zero
+        m = np.arange(size) - 2 * K
+        # interior s in (mW, (m+1)W): delta = |s| folded to [0, 90]
+        b_int = np.where(m >= K, 2 * K - m - 1,
+                         np.where(m >= 0, m, np.where(m >= -K, -m - 1, 2 * K + m)))
+        am = np.abs(m)
+        b_tie = np.where(am <= K, np.minimum(am, K - 1), 2 * K - am)
+        interior = floor_cnt - tie_cnt
+        bad = (b_int < 0) | (b_int >= K)
+        if np.any(interior[bad] != 0) or np.any(tie_cnt[(b_tie < 0) | (b_tie >= K)] != 0):
+            raise AssertionError("beta1 + beta2 outside (-180, 180]: beta not normalised")
+        return (np.bincount(np.clip(b_int, 0, K - 1), interior, K)
+                + np.bincount(np.clip(b_tie, 0, K - 1), tie_cnt, K))
+
+
+#: enumerated band pairs per vectorised block
+BAND_CHUNK = 1 << 22
+#: range of the number Q of remainder buckets per term (powers of two)
+MIN_BUCKETS, MAX_BUCKETS = 4, 65536
+#: Q ~ Q_FACTOR sqrt(nG nS) balances the tables against the band (measured on this machine)
+Q_FACTOR = 0.18
+
+
+def _lattice_term(acc, w, rG, aG, rS, aS, W):
+    """Add w x (pair counts of P1 group G against P2 set S) to acc.
+
+    rG, aG : remainder r and label of the P1 group, int64 (nG,)
+    rS, aS : remainder r (ascending) and label of S, int64 (nS,)
+    The remainders are cut into Q buckets u = floor(Q r / W).  A pair with u1 + u2 <= Q - 2
+    has r1 + r2 < W (no carry) and one with u1 + u2 >= Q + 1 has r1 + r2 > W (carry, no tie);
+    those are counted per bucket from (bucket, label) histograms, summed over
+    label1 + label2.  The pairs of the band u1 + u2 in {Q-1, Q} (a fraction ~2/Q of all
+    pairs, a contiguous range of the r-sorted S for each P1) are enumerated and compared
+    exactly.  Q balances the O(Q L) tables against the O(nG nS / Q) band.
+    """
+    nS, nG, L = rS.size, rG.size, acc.L
+    if nS == 0 or nG == 0:
+        return
+    Q = int(np.clip(2 ** np.round(np.log2(Q_FACTOR * np.sqrt(float(nG) * nS))),
+                    MIN_BUCKETS, MAX_BUCKETS))
+    hS = np.bincount(aS, minlength=L).astype(float)
+    acc.tot += w * np.convolve(np.bincount(aG, minlength=L).astype(float), hS)
+    nzS = int(np.searchsorted(rS, 0, side="right"))   # rS sorted: r = 0 first
+    if nzS and np.any(rG == 0):
+        acc.zero += w * np.convolve(np.bincount(aG[rG == 0], minlength=L).astype(float),
+                                    np.bincount(aS[:nzS], minlength=L).astype(float))
+    uG, uS = (rG * Q) // W, (rS * Q) // W                # int64, r < W <= 90 * 2**24
+    start = np.searchsorted(uS, np.arange(Q + 2))        # first S index with bucket >= v
+    # certain carries: partners with bucket v >= Q + 1 - u, label histograms of S suffixes
+    HS = np.bincount(uS * L + aS, minlength=Q * L).reshape(Q, L).astype(float)
+    sufS = np.zeros((Q + 2, L))
+    sufS[:Q] = np.cumsum(HS[::-1], axis=0)[::-1]          # sufS[v] = #(bucket >= v)
+    if nG < 2 * Q:                                       # few P1: one shifted row each
+        rows = sufS[Q + 1 - uG]
+        certain = np.bincount((aG[:, None] + np.arange(L)).ravel(), rows.ravel(), 2 * L - 1)
+    else:                                                # many P1: bucket histogram product
+        HG = np.bincount(uG * L + aG, minlength=Q * L).reshape(Q, L).astype(float)
+        mat = HG.T @ sufS[Q + 1 - np.arange(Q)]
+        idx = (np.arange(L)[:, None] + np.arange(L)).ravel()
+        certain = np.bincount(idx, mat.ravel(), 2 * L - 1)
+    acc.ge += w * certain
+    acc.gt += w * certain
+    # band: v in {Q-1-u, Q-u}, a contiguous range [lo, hi) of the r-sorted S
+    lo, hi = start[Q - 1 - uG], start[Q + 1 - uG]
+    length = hi - lo
+    ends = np.cumsum(length)
+    first = 0
+    while first < nG:
+        last = int(np.searchsorted(ends, (ends[first] - length[first]) + BAND_CHUNK, "right"))
+        last = max(last, first + 1)
+        ln, l0 = length[first:last], lo[first:last]
+        P = int(ln.sum())
+        if P:
+            rep = np.repeat(np.arange(first, last), ln)
+            j = np.arange(P) - np.repeat(np.cumsum(ln) - ln - l0, ln)
+            ssum = rG[rep] + rS[j]
+            lab = aG[rep] + aS[j]
+            acc.ge += w * np.bincount(lab[ssum >= W], minlength=2 * L - 1)
+            acc.gt += w * np.bincount(lab[ssum > W], minlength=2 * L - 1)
+        first = last
+
+
+def _lattice_terms(acc, lat, r_order, ci, cj, bi, bj, nJ):
+    """The 'all', A(ci) and B(cj) terms of :func:`_delta_counts_sorted` on the lattice."""
+    n, r, W = lat
+    a = n + acc.nb
+    full_i, full_j = ci == 0, cj == nJ - 1
+    r_s, a_s, bi_s, bj_s = r[r_order], a[r_order], bi[r_order], bj[r_order]
+    by_label = np.argsort(a, kind="stable")
+
+    def groups(key, mask):
+        idx = by_label[mask[by_label]]
+        o = np.argsort(key[idx], kind="stable")       # by key, then label
+        idx = idx[o]
+        cuts = np.flatnonzero(np.diff(key[idx])) + 1
+        return [(int(key[g[0]]), g) for g in np.split(idx, cuts) if g.size]
+
+    for sgn, mask in ((1, full_i & full_j), (-1, ~full_i & ~full_j)):
+        p1 = by_label[mask[by_label]]
+        _lattice_term(acc, sgn, r[p1], a[p1], r_s, a_s, W)
+    # A(ci) = {bi >= ci} for P1 with a theta2' bound, B(cj) = {bj <= cj} for a theta3' bound
+    for c, p1 in groups(ci, ~full_i):
+        sel = bi_s >= c
+        _lattice_term(acc, 1, r[p1], a[p1], r_s[sel], a_s[sel], W)
+    for c, p1 in groups(cj, ~full_j):
+        sel = bj_s <= c
+        _lattice_term(acc, 1, r[p1], a[p1], r_s[sel], a_s[sel], W)
 
 
 def _cic(row, k_lo, k_hi, frac, n_rows, M):

@@ -9,9 +9,14 @@ Sub-commands
 ------------
 ``hopper``  two inclined plane walls (the paper's hopper) as ASCII STL, plus ``geometry.in``
             (box and zone variables) and ``particles.in`` (``create_atoms`` lines: a random,
-            non-overlapping, exactly equimolar packing inside the funnel).
+            non-overlapping, exactly equimolar packing inside the funnel, every grain then
+            dropped straight down onto the one below or a wall, see :func:`settle_down`).
 ``shear``   ``geometry.in`` (initial and target box) and ``particles.in`` for a dilute random
             packing in a periodic square that the deck then compresses to the target ``phi``.
+
+Arguments may come from a file, ``make_geometry.py hopper @geometry.args`` (the decks do
+this: LIGGGHTS aborts on long input lines).  On bad input ``geometry.in`` holds a
+``DECK_FAILED`` print and ``quit``, so the deck that includes it stops with the reason.
 
 Coordinates (all in d_p): x horizontal, y vertical (gravity along -y), z normal to the
 monolayer; every particle centre sits at z = 0.

@@ -27,9 +27,17 @@ def wrap_acute(angle_deg: np.ndarray) -> np.ndarray:
 def contact_angles_2d(normal: np.ndarray, axis_i: np.ndarray, axis_j: np.ndarray):
     """``normal``: (m, 2+) unit vector i->j; ``axis_i/axis_j``: (m, 2+) minor axes.
     Returns (beta_i, beta_j, delta, alpha), each (m,), degrees (NaN where undefined)."""
-    psi = np.degrees(np.arctan2(normal[:, 1], normal[:, 0]))
     phi_i = np.degrees(np.arctan2(axis_i[:, 1], axis_i[:, 0]))
     phi_j = np.degrees(np.arctan2(axis_j[:, 1], axis_j[:, 0]))
+    return contact_angles_2d_from_directions(normal[:, 0], normal[:, 1], phi_i, phi_j)
+
+
+def contact_angles_2d_from_directions(normal_x: np.ndarray, normal_y: np.ndarray,
+                                      phi_i: np.ndarray, phi_j: np.ndarray):
+    """Same as :func:`contact_angles_2d`, with the minor axes given by their direction
+    angles ``phi_i``/``phi_j`` (m,) in degrees (any branch: lines are taken modulo 180) and
+    the unit normal by its components (m,).  Saves the per-contact ``atan2`` of the axes."""
+    psi = np.degrees(np.arctan2(normal_y, normal_x))
     beta_i = wrap_acute(phi_i - psi)
     beta_j = -wrap_acute(phi_j - psi)
     s = np.abs(beta_i + beta_j)

@@ -71,9 +71,10 @@ def box_from_header(flags: list[str], rows: list[list[float]]) -> Box:
     return Box(lo, hi, xy, xz, yz, periodic)
 
 
-def minimum_image(d: np.ndarray, box: Box) -> np.ndarray:
-    """Minimum-image separations. ``d``: (n, 3) float (length units) -> (n, 3)."""
-    d = np.array(d, dtype=float, copy=True)
+def minimum_image(d: np.ndarray, box: Box, copy: bool = True) -> np.ndarray:
+    """Minimum-image separations. ``d``: (n, 3) float (length units) -> (n, 3).
+    ``copy=False`` wraps a float64 ``d`` in place (for a temporary the caller owns)."""
+    d = np.array(d, dtype=float, copy=True) if copy or d.dtype != np.float64 else d
     if not np.any(box.periodic):
         return d
     h = box.h
@@ -81,7 +82,8 @@ def minimum_image(d: np.ndarray, box: Box) -> np.ndarray:
         L = box.lengths
         for k in range(3):
             if box.periodic[k] and L[k] > 0:
-                d[:, k] -= L[k] * np.round(d[:, k] / L[k])
+                col = d[:, k]
+                col -= L[k] * np.round(col / L[k])
         return d
     # fractional coordinates; wrap z first, then y, then x (upper-triangular H)
     for k in (2, 1, 0):

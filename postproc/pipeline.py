@@ -92,6 +92,8 @@ class Atoms:
         """Indices of ``ids`` (m,), -1 where an id is absent."""
         ids = np.asarray(ids, np.int64)
         if self._lookup is not None:
+            if len(ids) and ids.min() >= 0 and ids.max() < len(self._lookup):
+                return self._lookup[ids]
             out = np.full(len(ids), -1, np.int64)
             ok = (ids >= 0) & (ids < len(self._lookup))
             out[ok] = self._lookup[ids[ok]]
@@ -133,12 +135,14 @@ def atoms_from_snapshot(snap: Snapshot) -> Atoms:
     bad = np.nonzero(~(rad > 0))[0]
     if len(bad):
         raise DumpFormatError(f"{snap.where(bad[0])}: particle id {ids[bad[0]]} has radius {rad[bad[0]]}")
-    uniq, first, cnt = np.unique(ids, return_index=True, return_counts=True)
-    if (cnt > 1).any():
-        dup = uniq[cnt > 1][0]
-        raise DumpFormatError(f"{snap.where(np.nonzero(ids == dup)[0][1])}: duplicate particle id {dup}")
+    dense = bool(len(ids)) and ids.min() >= 0 and ids.max() <= 10 * len(ids) + 1000
+    if not dense or np.bincount(ids).max() > 1:          # O(n) check when ids are dense
+        uniq, cnt = np.unique(ids, return_counts=True)
+        if (cnt > 1).any():
+            dup = uniq[cnt > 1][0]
+            raise DumpFormatError(f"{snap.where(np.nonzero(ids == dup)[0][1])}: duplicate particle id {dup}")
     a = Atoms(ids, pos, rad, snap)
-    if len(ids) and ids.min() >= 0 and ids.max() <= 10 * len(ids) + 1000:
+    if dense:
         lut = np.full(ids.max() + 1, -1, np.int64)
         lut[ids] = np.arange(len(ids))
         a._lookup = lut
@@ -158,6 +162,11 @@ class Contacts:
     branch: np.ndarray      # x_j - x_i (minimum image), i -> j
     lever_i: np.ndarray     # contact point - x_i
     lever_j: np.ndarray     # contact point - x_j
+    normal: np.ndarray | None = None   # (m, 3) unit branch vector (computed if None)
+
+    def __post_init__(self):
+        if self.normal is None:
+            self.normal = self.branch / np.linalg.norm(self.branch, axis=1)[:, None]
 
 
 def contacts_from_snapshot(snap: Snapshot, atoms: Atoms, opts: Options, columns: list[str]) -> Contacts:
@@ -190,7 +199,7 @@ def contacts_from_snapshot(snap: Snapshot, atoms: Atoms, opts: Options, columns:
     elif "fnx" in c:
         force = vec("fnx", "fny", "fnz")
         if "ftx" in c:
-            force = force + vec("ftx", "fty", "ftz")
+            force += vec("ftx", "fty", "ftz")
     else:
         raise DumpFormatError(f"{snap.where()}: pair layout carries no force columns")
 
@@ -199,16 +208,17 @@ def contacts_from_snapshot(snap: Snapshot, atoms: Atoms, opts: Options, columns:
     if "xi" in c:
         xi, xj = vec("xi", "yi", "zi"), vec("xj", "yj", "zj")
     else:
-        xi, xj = atoms.pos[ii], atoms.pos[jj]
+        xi, xj = np.take(atoms.pos, ii, axis=0), np.take(atoms.pos, jj, axis=0)
     if "dx" in c:
-        branch = -vec("dx", "dy", "dz")                 # LAMMPS: (dx,dy,dz) = x_i - x_j
+        branch = vec("dx", "dy", "dz")
+        np.negative(branch, out=branch)                 # LAMMPS: (dx,dy,dz) = x_i - x_j
     elif opts.layout == "fcf":
         branch = geometry.fcf_periodic_adjust(xi, xj, Ri, Rj, box) - xi
     else:
-        branch = geometry.minimum_image(xj - xi, box)
-    if opts.dim == 2:
-        force = force.copy(); force[:, 2] = 0.0
-        branch = branch.copy(); branch[:, 2] = 0.0
+        branch = geometry.minimum_image(xj - xi, box, copy=False)
+    if opts.dim == 2:                                   # both are fresh arrays here
+        force[:, 2] = 0.0
+        branch[:, 2] = 0.0
     dist = np.linalg.norm(branch, axis=1)
     bad = np.nonzero(~(dist > 0))[0]
     if len(bad):
@@ -237,14 +247,18 @@ def contacts_from_snapshot(snap: Snapshot, atoms: Atoms, opts: Options, columns:
             li[:, 2] = 0.0; lj[:, 2] = 0.0
     else:
         raise ValueError(f"unknown lever convention {lever!r}")
-    return Contacts(ii, jj, force, branch, li, lj)
+    return Contacts(ii, jj, force, branch, li, lj, n)
 
 
 # --------------------------------------------------------------------- snapshot ----
 @dataclass
 class SnapshotResult:
-    particles: pd.DataFrame
-    contacts: pd.DataFrame
+    """Per-snapshot result.  ``particle_columns`` / ``contact_columns``: dicts of (n,) / (m,)
+    numpy arrays named and typed as :data:`PARTICLE_SCHEMA` / :data:`CONTACT_SCHEMA`
+    (``particles`` / ``contacts`` give them as DataFrames, :meth:`tables` as pyarrow)."""
+
+    particle_columns: dict
+    contact_columns: dict
     A: np.ndarray
     delta: np.ndarray
     alpha: np.ndarray
@@ -254,68 +268,122 @@ class SnapshotResult:
     asym: np.ndarray
     axis_shift: np.ndarray
 
+    @property
+    def particles(self) -> pd.DataFrame:
+        return pd.DataFrame(self.particle_columns)
+
+    @property
+    def contacts(self) -> pd.DataFrame:
+        return pd.DataFrame(self.contact_columns)
+
+    @property
+    def n_particles(self) -> int:
+        return len(self.particle_columns["id"])
+
+    @property
+    def n_contacts(self) -> int:
+        return len(self.contact_columns["i"])
+
+    def tables(self) -> tuple[pa.Table, pa.Table]:
+        """(particles, contacts) as pyarrow tables, NaN stored as null (as pandas does)."""
+        return (_to_table(self.particle_columns, PARTICLE_SCHEMA),
+                _to_table(self.contact_columns, CONTACT_SCHEMA))
+
+
+def _to_table(cols: dict, schema: pa.Schema) -> pa.Table:
+    arrays = [pa.array(cols[f.name], type=f.type, from_pandas=pa.types.is_floating(f.type))
+              for f in schema]
+    return pa.Table.from_arrays(arrays, schema=schema)
+
+
+def _schema(dtypes: dict) -> pa.Schema:
+    """Arrow schema (with the pandas metadata ``Table.from_pandas`` would attach)."""
+    return pa.Schema.from_pandas(pd.DataFrame({k: np.empty(0, t) for k, t in dtypes.items()}),
+                                 preserve_index=False)
+
+
+_F8, _I8 = np.float64, np.int64
+PARTICLE_SCHEMA = _schema({"snapshot": _I8, "id": _I8, "x": _F8, "y": _F8, "z": _F8, "radius": _F8,
+                           "n_contacts": np.int32, "sigma1": _F8, "sigma2": _F8, "A": _F8,
+                           "minor_x": _F8, "minor_y": _F8, "minor_z": _F8, "minor_stress": _F8,
+                           "chain_id": _I8, "rattler": bool, "asym": _F8})
+CONTACT_SCHEMA = _schema({"snapshot": _I8, "i": _I8, "j": _I8, "fn": _F8, "ft": _F8, "beta_i": _F8,
+                          "beta_j": _F8, "delta": _F8, "alpha": _F8, "in_chain": bool})
+assert PARTICLE_SCHEMA.names == PARTICLE_COLUMNS and CONTACT_SCHEMA.names == CONTACT_COLUMNS
+
 
 def analyse_snapshot(atoms: Atoms, con: Contacts, opts: Options, timestep: int) -> SnapshotResult:
     npart = len(atoms.ids)
     dim = opts.dim
+    ci, cj = con.i, con.j
     vol = stress.volume(atoms.radius, opts.volume)
-    sig = stress.accumulate_stress(npart, con.i, con.j, con.force[:, :dim], con.lever_i[:, :dim],
+    sig = stress.accumulate_stress(npart, ci, cj, con.force[:, :dim], con.lever_i[:, :dim],
                                    con.lever_j[:, :dim], vol, dim)
-    loaded = np.linalg.norm(con.force, axis=1) > 0
-    n_contacts = (np.bincount(con.i[loaded], minlength=npart)
-                  + np.bincount(con.j[loaded], minlength=npart))
-    zero_stress = ~np.any(sig != 0, axis=(1, 2))
-    rattler = (n_contacts < 2) | zero_stress
+    loaded = (con.force != 0).any(axis=1)
+    n_contacts = np.bincount(np.concatenate([ci[loaded], cj[loaded]]), minlength=npart)
     if opts.layout == "fcf":
         pr = stress.principal_general(sig)
+        zero_stress = stress.all_zero_rows(sig.reshape(npart, -1))
+        rattler = (n_contacts < 2) | zero_stress
         eligible = pr.has_minor                       # the tool's only requirement
         with_axes = pr.has_minor
     else:
         pr = stress.principal_symmetric(sig)
+        rattler = (n_contacts < 2) | pr.zero          # pr.zero: all tensor components 0
         eligible = pr.has_minor & ~rattler
         with_axes = ~rattler
     A = pr.anisotropy
-    A_valid = np.where(~rattler, A, np.nan)
     axis = pr.minor_axis
-    nrm = np.linalg.norm(con.branch, axis=1)
-    normal = con.branch / nrm[:, None]
-    if dim == 2:
-        b_i, b_j, dlt, alp = angles.contact_angles_2d(normal, axis[con.i], axis[con.j])
+    normal = con.normal
+    if dim == 2 and pr.minor_angle is not None:
+        phi = pr.minor_angle                           # no per-contact atan2 of the axes
+        b_i, b_j, dlt, alp = angles.contact_angles_2d_from_directions(
+            normal[:, 0], normal[:, 1], phi[ci], phi[cj])
+    elif dim == 2:
+        b_i, b_j, dlt, alp = angles.contact_angles_2d(normal, axis[ci], axis[cj])
     else:
-        b_i, b_j, dlt, alp = angles.contact_angles_3d(normal, axis[con.i], axis[con.j])
-    both = with_axes[con.i] & with_axes[con.j]
-    b_i[~with_axes[con.i]] = np.nan          # beta of a particle needs only its own axis
-    b_j[~with_axes[con.j]] = np.nan
-    for arr in (dlt, alp):
-        arr[~both] = np.nan
-    q = chains.qualifying_contacts(con.i, con.j, alp, eligible, opts.alpha_max, pr.sigma2,
+        b_i, b_j, dlt, alp = angles.contact_angles_3d(normal, axis[ci], axis[cj])
+    wi, wj = with_axes[ci], with_axes[cj]
+    both = wi & wj
+    b_i[~wi] = np.nan                        # beta of a particle needs only its own axis
+    b_j[~wj] = np.nan
+    dlt[~both] = np.nan
+    alp[~both] = np.nan
+    q = chains.qualifying_contacts(ci, cj, alp, eligible, opts.alpha_max, pr.sigma2,
                                    opts.above_mean)
-    ch = chains.find_chains(npart, con.i, con.j, q, atoms.ids)
-    fn = -np.einsum("ij,ij->i", con.force, normal)
-    ft = np.linalg.norm(con.force + fn[:, None] * normal, axis=1)
-    part = pd.DataFrame({
+    ch = chains.find_chains(npart, ci, cj, q, atoms.ids)
+    f = con.force
+    fn = -np.einsum("ij,ij->i", f, normal)
+    ft2 = np.zeros(len(fn))
+    for k in range(3):
+        t = f[:, k] + fn * normal[:, k]
+        ft2 += t * t
+    ft = np.sqrt(ft2, out=ft2)
+    part = {
         "snapshot": np.full(npart, timestep, np.int64), "id": atoms.ids,
         "x": atoms.pos[:, 0], "y": atoms.pos[:, 1], "z": atoms.pos[:, 2], "radius": atoms.radius,
         "n_contacts": n_contacts.astype(np.int32), "sigma1": pr.sigma1, "sigma2": pr.sigma2,
         "A": A, "minor_x": axis[:, 0], "minor_y": axis[:, 1], "minor_z": axis[:, 2],
-        "minor_stress": pr.sigma2, "chain_id": ch.chain_id, "rattler": rattler, "asym": pr.asym})
-    cont = pd.DataFrame({
-        "snapshot": np.full(len(con.i), timestep, np.int64), "i": atoms.ids[con.i],
-        "j": atoms.ids[con.j], "fn": fn, "ft": ft, "beta_i": b_i, "beta_j": b_j,
-        "delta": dlt, "alpha": alp, "in_chain": q & (ch.chain_id[con.i] >= 0)})
-    ok = both & ~rattler[con.i] & ~rattler[con.j]
-    beta_abs = np.abs(np.concatenate([b_i[~rattler[con.i]], b_j[~rattler[con.j]]]))
+        "minor_stress": pr.sigma2, "chain_id": ch.chain_id, "rattler": rattler, "asym": pr.asym}
+    cont = {
+        "snapshot": np.full(len(ci), timestep, np.int64), "i": atoms.ids[ci],
+        "j": atoms.ids[cj], "fn": fn, "ft": ft, "beta_i": b_i, "beta_j": b_j,
+        "delta": dlt, "alpha": alp, "in_chain": q & (ch.chain_id[ci] >= 0)}
+    ri, rj = rattler[ci], rattler[cj]
+    ok = both & ~ri & ~rj
+    beta_abs = np.abs(np.concatenate([b_i[~ri], b_j[~rj]]))
     shift = np.full(npart, np.nan)
     if opts.layout != "fcf":
         sel = ~rattler
         if sel.any():
-            shift[sel] = stress.axis_shift_from_symmetrising(sig[sel], pr.minor_axis[sel])
+            shift[sel] = stress.axis_shift_from_symmetrising(sig[sel], axis[sel])
     else:
         sel = pr.has_minor
         if sel.any():
             sym = stress.principal_symmetric(sig[sel])
-            shift[sel] = 1.0 - np.abs(np.einsum("ij,ij->i", pr.minor_axis[sel], sym.minor_axis))
-    return SnapshotResult(part, cont, A_valid[~rattler], dlt[ok], alp[ok], beta_abs,
+            shift[sel] = 1.0 - np.abs(np.einsum("ij,ij->i", axis[sel], sym.minor_axis))
+    A_ok = A[~rattler]
+    return SnapshotResult(part, cont, A_ok, dlt[ok], alp[ok], beta_abs,
                           int(rattler.sum()), ch, pr.asym[~rattler], shift[np.isfinite(shift)])
 
 
@@ -387,11 +455,12 @@ def analyse(pairs: Sequence[str], atoms_paths: Sequence[str], out_dir: str | os.
             for q, vals in (("A", res.A), ("delta", res.delta), ("alpha", res.alpha), ("beta", res.beta)):
                 pooled[q].add(vals)
             if opts.write_parquet:
-                for name, df in (("particles.parquet", res.particles), ("contacts.parquet", res.contacts)):
-                    tbl = pa.Table.from_pandas(df, preserve_index=False)
+                for name, tbl in zip(("particles.parquet", "contacts.parquet"), res.tables()):
                     if name not in writers:
+                        # statistics only for the snapshot column (row-group pruning by snapshot)
                         writers[name] = pq.ParquetWriter(tmp[name], tbl.schema, compression="lz4",
-                                                         use_dictionary=False)
+                                                         use_dictionary=False,
+                                                         write_statistics=["snapshot"])
                     writers[name].write_table(tbl)
             td, cd = time.perf_counter(), time.process_time()
             c_parse += cb - ca
@@ -401,9 +470,9 @@ def analyse(pairs: Sequence[str], atoms_paths: Sequence[str], out_dir: str | os.
             t_compute += tc - tb
             t_write += td - tc
             tot["snapshots"] += 1
-            tot["contacts"] += len(res.contacts)
+            tot["contacts"] += res.n_contacts
             tot["contacts_with_angles"] += len(res.alpha)
-            tot["particles"] += len(res.particles)
+            tot["particles"] += res.n_particles
             tot["rattlers"] += res.n_rattlers
             tot["chains"] += res.chains.count
             tot["chain_members"] += res.chains.n_members
@@ -411,7 +480,7 @@ def analyse(pairs: Sequence[str], atoms_paths: Sequence[str], out_dir: str | os.
             asym_all.append(res.asym[np.isfinite(res.asym)])
             shift_all.append(res.axis_shift)
             per_snap.append({"snapshot": ps.timestep, "pairs_file": ps.path, "atoms_file": as_.path,
-                             "contacts": len(res.contacts), "particles": len(res.particles),
+                             "contacts": res.n_contacts, "particles": res.n_particles,
                              "rattlers": res.n_rattlers, "chains": res.chains.count,
                              "chain_members": res.chains.n_members})
         if tot["snapshots"] == 0:

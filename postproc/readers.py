@@ -2,8 +2,12 @@
 
 One snapshot at a time is held in memory: the file is memory-mapped, the end of each
 snapshot is found with a C-level search for the next ``ITEM: TIMESTEP`` and the block is
-parsed by pandas' C parser.  Every malformed input raises :class:`DumpFormatError`
-naming the file, the snapshot (index and timestep) and the 1-based line number.
+parsed in place (zero-copy) by pyarrow's C++ CSV reader, converting only the columns the
+caller uses.  Whenever that fast path is in any doubt (a wrong field count, an empty or
+non-numeric field, a NaN, a row count differing from the header) the block is re-read by a
+checking path (pandas' C parser, then a line-by-line scan) so that every malformed input
+raises :class:`DumpFormatError` naming the file, the snapshot (index and timestep) and the
+1-based line number.
 
 Pair layouts (per-contact rows), normalised to the column names used in ``pairs.py``:
 
@@ -28,6 +32,8 @@ from typing import Iterator, Sequence
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
+import pyarrow.csv as pa_csv
 
 from .geometry import Box, box_from_header
 
@@ -181,7 +187,8 @@ def iter_snapshots(path: str | os.PathLike, trust_count: bool = True,
     size = os.path.getsize(path)
     if size == 0:
         raise DumpFormatError(f"{path}: empty file")
-    with open(path, "rb") as fh, mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm:
+    with open(path, "rb") as fh, mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm, \
+            pa.memory_map(path) as amap:
         pos, line_no, index = 0, 1, 0
         n = len(mm)
 
@@ -250,6 +257,23 @@ def iter_snapshots(path: str | os.PathLike, trust_count: bool = True,
             first_line = line_no
             nxt = mm.find(b"\nITEM: TIMESTEP", pos - 1)
             end = n if nxt < 0 else nxt + 1
+            ncol = n_columns if n_columns is not None else len(header_cols)
+            cols = names if names is not None else (header_cols if len(header_cols) == ncol
+                                                    else [f"c{k}" for k in range(ncol)])
+            if use is None:
+                keep = list(range(ncol))
+            else:
+                want = set(use)
+                keep = [k for k, c in enumerate(cols) if c in want or k == ncol - 1]
+            fast = _parse_fast(mm, amap, pos, end, ncol, keep)
+            if fast is not None and (not trust_count or fast[1] == count):
+                data, _, n_newlines = fast
+                yield Snapshot(path, index, timestep, box, [cols[k] for k in keep], data, first_line)
+                pos = end
+                line_no = first_line + n_newlines
+                index += 1
+                continue
+            # checking path: exact line / field accounting and precise errors
             block = mm[pos:end] if end > pos else b""
             u8 = np.frombuffer(block, np.uint8)
             n_newlines = int(np.count_nonzero(u8 == 10))
@@ -265,20 +289,64 @@ def iter_snapshots(path: str | os.PathLike, trust_count: bool = True,
                 what = "truncated snapshot" if n_lines < count else "more data lines than declared"
                 raise DumpFormatError(f"{_where(path, index, timestep, last)}: {what}: header declares "
                                       f"{count} rows, found {n_lines}")
-            ncol = n_columns if n_columns is not None else len(header_cols)
-            cols = names if names is not None else (header_cols if len(header_cols) == ncol
-                                                    else [f"c{k}" for k in range(ncol)])
-            if use is None:
-                keep = list(range(ncol))
-            else:
-                want = set(use)
-                keep = [k for k, c in enumerate(cols) if c in want or k == ncol - 1]
             data = _parse_block(block, k_end, n_lines, n_spaces, ncol, keep, path, index, timestep,
                                 first_line)
             yield Snapshot(path, index, timestep, box, [cols[k] for k in keep], data, first_line)
             pos = end
             line_no = first_line + n_newlines
             index += 1
+
+
+_WS = b" \t\r\n"
+USE_THREADS = os.environ.get("POSTPROC_PARSE_THREADS", "1") != "0"   # pyarrow CSV thread pool
+
+
+def _parse_fast(mm, amap, pos: int, end: int, ncol: int, keep: list[int]):
+    """Zero-copy fast path for the data block ``[pos, end)`` of a snapshot: pyarrow's C++
+    CSV reader on single-space separated fields (a trailing space per row allowed),
+    converting only the columns ``keep``.  Returns ``(data, n_rows, n_newlines)`` with
+    ``data`` (n_rows, len(keep)) float64 (column-major, so each column is contiguous) and
+    ``n_newlines`` the number of newlines in the block, or ``None`` whenever the block is
+    not plainly well formed (the caller then runs the checking path, which finds the line).
+    Blank lines inside the block give an all-null row and so also return ``None``."""
+    k = end
+    while k > pos and mm[k - 1] in _WS:          # strip blank lines / whitespace at the end
+        k -= 1
+    if k == pos:
+        return None
+    nl = mm.find(b"\n", k, end)                  # keep the last row's trailing spaces
+    stop = end if nl < 0 else nl
+    nl1 = mm.find(b"\n", pos, stop)
+    first = mm[pos: stop if nl1 < 0 else nl1].rstrip(b"\r")
+    nfields = ncol + (1 if first.endswith(b" ") else 0)
+    names = [f"f{c}" for c in range(nfields)]
+    try:
+        table = pa_csv.read_csv(
+            pa.BufferReader(amap.read_at(stop - pos, pos)),
+            read_options=pa_csv.ReadOptions(column_names=names, block_size=1 << 22,
+                                            use_threads=USE_THREADS),
+            parse_options=pa_csv.ParseOptions(delimiter=" ", quote_char=False, double_quote=False,
+                                              escape_char=False, ignore_empty_lines=False),
+            convert_options=pa_csv.ConvertOptions(
+                include_columns=[names[c] for c in keep],
+                column_types={names[c]: pa.float64() for c in keep},
+                null_values=[""], strings_can_be_null=False, quoted_strings_can_be_null=False))
+    except (pa.ArrowInvalid, pa.ArrowException):
+        return None
+    n_rows = table.num_rows
+    data = np.empty((n_rows, len(keep)), np.float64, order="F")
+    for c, col in enumerate(table.columns):
+        if col.null_count:
+            return None
+        r = 0
+        for chunk in col.chunks:
+            m = len(chunk)
+            data[r: r + m, c] = chunk.to_numpy(zero_copy_only=True)
+            r += m
+    del table
+    if not np.isfinite(data).all():
+        return None
+    return data, n_rows, n_rows - 1 + mm[stop:end].count(b"\n")
 
 
 def _scan_bad_line(body: bytes, ncol: int) -> tuple[int, str]:

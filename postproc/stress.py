@@ -43,15 +43,20 @@ def accumulate_stress(n_particles: int, idx_i: np.ndarray, idx_j: np.ndarray,
     ``-force_i``); ``lever_i``/``lever_j``: (m, 3) contact point minus centre of i / j;
     ``vol``: (n,) volumes.  Returns (n, dim, dim) stress (force / length^(dim-1)).
     """
+    m = len(idx_i)
+    w_i = np.empty(m)
+    w_j = np.empty(m)
     sig = np.empty((n_particles, dim, dim))
-    for a in range(dim):
-        for b in range(dim):
-            w_i = force_i[:, a] * lever_i[:, b]
-            w_j = -force_i[:, a] * lever_j[:, b]
-            sig[:, a, b] = (np.bincount(idx_i, w_i, n_particles)
-                            + np.bincount(idx_j, w_j, n_particles))
     with np.errstate(invalid="ignore", divide="ignore"):
-        sig /= vol[:, None, None]
+        vol = np.asarray(vol, float)
+        for a in range(dim):
+            f_a = force_i[:, a]
+            for b in range(dim):
+                np.multiply(f_a, lever_i[:, b], out=w_i)
+                np.multiply(f_a, lever_j[:, b], out=w_j)
+                np.negative(w_j, out=w_j)
+                sig[:, a, b] = (np.bincount(idx_i, w_i, n_particles)
+                                + np.bincount(idx_j, w_j, n_particles)) / vol
     return sig
 
 
@@ -66,6 +71,8 @@ class Principal:
     minor_axis: np.ndarray
     asym: np.ndarray
     has_minor: np.ndarray
+    zero: np.ndarray | None = None      # (n,) bool: every tensor component is 0
+    minor_angle: np.ndarray | None = None   # 2D: (n,) direction of minor_axis, degrees in [0, 180]
 
     @property
     def anisotropy(self) -> np.ndarray:
@@ -85,27 +92,54 @@ def antisymmetric_ratio(sig: np.ndarray) -> np.ndarray:
         return np.where(den > 0, num / den, np.nan)
 
 
+def all_zero_rows(flat: np.ndarray) -> np.ndarray:
+    """(n,) bool: every entry of row k of ``flat`` (n, k) is 0 (fast for k = 4)."""
+    nonzero = np.ascontiguousarray(flat != 0)
+    if nonzero.shape[1] == 4:                    # four bools per row read as one uint32
+        return nonzero.view(np.uint32)[:, 0] == 0
+    return ~nonzero.any(axis=1)
+
+
 def principal_symmetric(sig: np.ndarray) -> Principal:
-    """Principal values/axes of the symmetric part.  ``sig``: (n, 2, 2) or (n, 3, 3)."""
+    """Principal values/axes of the symmetric part.  ``sig``: (n, 2, 2) or (n, 3, 3).
+
+    Zero tensors (particles without load) get sigma1 = sigma2 = 0 and NaN axis / asym;
+    the eigen-solution is only computed for the others (closed form in 2D, batched
+    ``eigh`` in 3D)."""
     n, dim, _ = sig.shape
-    axis = np.empty((n, 3))
+    flat = sig.reshape(n, dim * dim)
+    zero = all_zero_rows(flat)
+    nz = None if not zero.any() else np.flatnonzero(~zero)     # compress only if it pays
+    sub = flat if nz is None else flat[nz]
+    s1 = np.zeros(n)
+    s2 = np.zeros(n)
+    axis = np.full((n, 3), np.nan)
+    asym = np.full(n, np.nan)
+    minor_angle = None
+    rows = slice(None) if nz is None else nz
     if dim == 2:
-        sxx, syy = sig[:, 0, 0], sig[:, 1, 1]
-        sxy = 0.5 * (sig[:, 0, 1] + sig[:, 1, 0])
+        sxx, s01, s10, syy = sub[:, 0], sub[:, 1], sub[:, 2], sub[:, 3]
+        sxy = 0.5 * (s01 + s10)
         mean = 0.5 * (sxx + syy)
-        rad = np.hypot(0.5 * (sxx - syy), sxy)
-        s1, s2 = mean + rad, mean - rad
+        half_diff = 0.5 * (sxx - syy)
+        rad = np.hypot(half_diff, sxy)
+        s1[rows], s2[rows] = mean + rad, mean - rad
         # major axis at gamma = atan2(2 sxy, sxx - syy)/2; minor axis perpendicular
-        gamma = 0.5 * np.arctan2(2 * sxy, sxx - syy) + 0.5 * np.pi
-        axis[:, 0], axis[:, 1], axis[:, 2] = np.cos(gamma), np.sin(gamma), 0.0
-    else:
-        s = 0.5 * (sig + np.swapaxes(sig, 1, 2))
-        w, v = np.linalg.eigh(s)
-        s1, s2 = w[:, -1], w[:, 0]
-        axis = v[:, :, 0].copy()
-    zero = ~np.any(sig.reshape(n, -1) != 0, axis=1)
-    axis[zero] = np.nan
-    return Principal(s1, s2, axis, antisymmetric_ratio(sig), (s2 < 0) & ~zero)
+        gamma = 0.5 * np.arctan2(sxy, half_diff) + 0.5 * np.pi
+        ax = np.empty((len(gamma), 3))
+        ax[:, 0], ax[:, 1], ax[:, 2] = np.cos(gamma), np.sin(gamma), 0.0
+        axis[rows] = ax
+        minor_angle = np.full(n, np.nan)
+        minor_angle[rows] = np.degrees(gamma)
+        den = np.sqrt(sxx * sxx + syy * syy + s01 * s01 + s10 * s10)       # > 0 here
+        asym[rows] = np.abs(s01 - s10) * np.sqrt(0.5) / den
+    elif len(sub):
+        t = sub.reshape(-1, 3, 3)
+        w, v = np.linalg.eigh(0.5 * (t + np.swapaxes(t, 1, 2)))
+        s1[rows], s2[rows] = w[:, -1], w[:, 0]
+        axis[rows] = v[:, :, 0]
+        asym[rows] = antisymmetric_ratio(t)
+    return Principal(s1, s2, axis, asym, (s2 < 0) & ~zero, zero, minor_angle)
 
 
 def principal_general(sig: np.ndarray) -> Principal:

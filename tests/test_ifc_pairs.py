@@ -105,3 +105,39 @@ def test_exact_chunked_equals_unchunked(monkeypatch):
     ref = pair_histograms_exact(ps)[0]
     monkeypatch.setattr(pairs, "P1_CHUNK", 7)
     np.testing.assert_array_equal(pair_histograms_exact(ps)[0], ref)
+
+
+@pytest.mark.parametrize("n_buckets, band_chunk", [(4, 1 << 22), (1024, 5000)])
+def test_lattice_bucket_extremes_equal_bruteforce(monkeypatch, n_buckets, band_chunk):
+    """The lattice delta count with 4 remainder buckets (half of all pairs in the enumerated
+    band) and with 1024 buckets and small band blocks: still identical to the brute force
+    (node grids: on-lattice ties such as beta = 45, 90 and r = 0 remainders)."""
+    import ifc.pairs as pairs
+    monkeypatch.setattr(pairs, "MIN_BUCKETS", n_buckets)
+    monkeypatch.setattr(pairs, "MAX_BUCKETS", n_buckets)
+    monkeypatch.setattr(pairs, "BAND_CHUNK", band_chunk)
+    for name in ("none", "both"):
+        s = set_samples(cs.configurations(5.0 if name == "none" else 2.0, "nodes"),
+                        cs.standard_sets()[name])
+        ps = s.pair_samples(1)
+        np.testing.assert_array_equal(pairs.pair_histograms_exact(ps)[0],
+                                      pairs.pair_histograms_bruteforce(ps)[0])
+
+
+def test_lattice_split_is_exact_and_off_lattice_falls_back():
+    """beta * 2**24 = n W + r with 0 <= r < W exactly.  beta off the 2**-24 lattice (uniform
+    baseline with n = 3600, beta on multiples of 0.05) uses the binary-search path; there the
+    brute force's rounded float sums settle bin-edge ties differently (measured: up to 64 of
+    ~3000 per bin, before and after the lattice method), so only totals and TV are compared."""
+    from ifc.pairs import _lattice, uniform_beta_samples
+    beta = np.array([-89.5, -45.0, 0.0, 0.25, 44.999999940395355, 90.0])
+    n, r, W = _lattice(beta, 1.0)
+    assert W == 2 ** 24 and np.all((r >= 0) & (r < W))
+    np.testing.assert_array_equal(n * W + r, beta * 2 ** 24)
+    assert _lattice(np.array([0.05]), 1.0) is None
+    ps = uniform_beta_samples(360 * 10)
+    assert _lattice(ps.beta, 1.0) is None
+    sub = PairSamples(ps.theta2[::7], ps.theta3[::7], ps.beta[::7], ps.grid, False)
+    d_ex, d_bf = pair_histograms_exact(sub)[0], pair_histograms_bruteforce(sub)[0]
+    assert d_ex.sum() == d_bf.sum() == sub.beta.size ** 2
+    assert _tv(d_ex, d_bf) < 0.01

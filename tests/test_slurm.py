@@ -18,7 +18,6 @@ import time
 from pathlib import Path
 
 import pytest
-import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "profiles" / "slurm"))
@@ -27,14 +26,8 @@ import loopback  # noqa: E402
 pytestmark = pytest.mark.slurm
 # the plugin polls with squeue (no accounting here) after 2 s instead of its 40 s default
 LOOPBACK_FLAGS = ["--slurm-status-command", "squeue", "--slurm-init-seconds-before-status-checks", "2"]
-# Launchers inside a SLURM job step.  LAMMPS' MPICH: srun with PMI2.  LIGGGHTS' Debian OpenMPI: srun
-# cannot start it here (SLURM's PMIx plugin finds no libpmix), and the plugin's job step strips the
-# SLURM_* allocation variables, so OpenMPI's own SLURM support is switched off and mpirun starts the
-# ranks on the job's node.
-CLUSTER_RESOURCES = {
-    "lammps": {"tasks": 2, "mpi": "srun --mpi=pmi2"},
-    "liggghts": {"tasks": 2, "mpi": "/usr/bin/mpirun --allow-run-as-root --oversubscribe --mca ras ^slurm --mca plm ^slurm"},
-}
+# the shipped overlay: MPI launchers that work inside the plugin's job steps, 2 ranks per simulation
+CLUSTER_OVERLAY = ROOT / "profiles" / "slurm" / "resources.yaml"
 
 
 @pytest.fixture
@@ -64,14 +57,12 @@ def cluster():
 def test_tiny_subset_runs_through_the_slurm_executor(cluster, tmp_path):
     env, d = cluster
     workdir = tmp_path / "wd"
-    override = tmp_path / "cluster.yaml"
-    override.write_text(yaml.safe_dump({"presets": {"tiny": {"resources": CLUSTER_RESOURCES}}}))
     res = "results/tiny"
     targets = [f"{res}/ifc/summary.json"] + [f"{res}/analysis/{e}/shear/seed1/summary.json"
                                              for e in ("lammps", "liggghts")]
     cmd = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile"), "-d", str(workdir),
            "--profile", str(ROOT / "profiles" / "slurm"), "--jobs", "2", *LOOPBACK_FLAGS,
-           "--config", "preset=tiny", "--configfile", str(override), "--", *targets]
+           "--config", "preset=tiny", "--configfile", str(CLUSTER_OVERLAY), "--", *targets]
     t0 = time.time()
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             start_new_session=True)

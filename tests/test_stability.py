@@ -6,7 +6,9 @@
   stops with DECK_FAILED and leaves no output that looks complete, and the two-body collision,
   where no run-time check can fire, creates energy (restitution > 1) beyond ~0.5 t_c -- the reason
   the static guard exists.  Measured limits (benchmarks/speed_accuracy.py --levers stability):
-  LAMMPS N=100 packing runs at 0.40 t_c, stops at 0.45; LIGGGHTS runs at 0.25, stops at 0.30.
+  N=100 packings of both engines run at 0.40 t_c and are stopped at 0.45 (decks a821c6ea39; an
+  earlier LIGGGHTS deck already failed at 0.30); the two-body collision gains energy (e > 1) from
+  0.5 t_c in LAMMPS and 0.3 t_c in LIGGGHTS, and no run-time check catches that.
 * IFC near the singular lines: finite, documented results; histograms converge under refinement.
 * Principal axes near isotropic stress: beta is undefined there; the IFC model flags it
   (status 'isotropic'), postproc has no flag (reported; see near_isotropic_fraction).
@@ -112,7 +114,7 @@ needs_liggghts = pytest.mark.skipif(shutil.which("liggghts") is None, reason="LI
 
 @pytest.mark.parametrize("engine, name", [
     pytest.param("lammps", "dt_max_frac", marks=needs_lammps),
-    pytest.param("liggghts", "dt_frac_max", marks=needs_liggghts)])
+    pytest.param("liggghts", "dt_max_frac|dt_frac_max", marks=needs_liggghts)])
 def test_deck_refuses_large_timestep_without_override(tmp_path, engine, name):
     """dt = 0.06 t_c (above the 0.05 guard) without the override: refused, message names the limit."""
     from run import DeckError
@@ -123,7 +125,7 @@ def test_deck_refuses_large_timestep_without_override(tmp_path, engine, name):
 
 @pytest.mark.parametrize("engine, ok_dt, bad_dt, detector", [
     pytest.param("lammps", 0.3, 0.55, "unstable run halted", marks=needs_lammps),
-    pytest.param("liggghts", 0.2, 0.4, "overlap", marks=needs_liggghts)])
+    pytest.param("liggghts", 0.3, 0.55, "overlap", marks=needs_liggghts)])
 def test_packing_beyond_its_stability_limit_stops_with_clear_error(tmp_path, engine, ok_dt, bad_dt, detector):
     """Override on: below the measured limit the tiny packing runs; above it the deck's run-time
     check stops it (DECK_FAILED naming the check) and nothing is published under the output name."""

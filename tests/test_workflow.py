@@ -224,7 +224,8 @@ def tiny_run():
     (workdir / "snakemake.out").write_text(out)
     print(f"tiny workflow: rc {rc} in {seconds:.1f} s ({workdir})")
     yield workdir, rc, out
-    shutil.rmtree(workdir, ignore_errors=True)
+    if not os.environ.get("TEST_WORKFLOW_KEEP"):  # set it to inspect the tiny run's results
+        shutil.rmtree(workdir, ignore_errors=True)
 
 
 def test_tiny_end_to_end_produces_every_figure_and_the_report(tiny_run):
@@ -279,19 +280,21 @@ def test_one_changed_parameter_reruns_only_what_it_affects(tiny_run, tmp_path):
 
 
 def test_killed_run_resumes_with_rerun_incomplete_to_the_same_results(tiny_run):
-    """SIGKILL the whole snakemake process group while a simulation runs: no output that looks complete is
-    left; `--rerun-incomplete` then finishes and reproduces the uninterrupted run's contacts exactly."""
+    """Take one run (lammps/shear) back to "not done yet", start the workflow and SIGKILL its whole
+    process group while that simulation runs: nothing that looks complete is left; after the documented
+    `--unlock`, `--rerun-incomplete` finishes and reproduces the uninterrupted run's contacts exactly."""
     workdir, rc, _ = tiny_run
     assert rc == 0
     res = workdir / "results" / "tiny"
     sim = res / "sim" / "lammps" / "shear" / "seed1"
-    contacts = res / "analysis" / "lammps" / "shear" / "seed1" / "contacts.parquet"
-    reference = pd.read_parquet(contacts)
-    target = str(contacts.relative_to(workdir))
+    analysis = res / "analysis" / "lammps" / "shear" / "seed1"
+    reference = pd.read_parquet(analysis / "contacts.parquet")
+    t_start = time.time()
+    shutil.rmtree(sim)
+    shutil.rmtree(analysis)
     log = res / "logs" / "simulate" / "lammps" / "shear" / "seed1.log"
     log.unlink()
-    proc = subprocess.Popen(SNAKEMAKE + ["-d", str(workdir), "--cores", "1", "--config", "preset=tiny",
-                                         "--forcerun", "simulate", "--", target],
+    proc = subprocess.Popen(SNAKEMAKE + ["-d", str(workdir), "--cores", "1", "--config", "preset=tiny"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     deadline = time.time() + 120
     while time.time() < deadline and not (log.exists() and "Step" in log.read_text(errors="replace")):
@@ -300,10 +303,12 @@ def test_killed_run_resumes_with_rerun_incomplete_to_the_same_results(tiny_run):
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     assert not sim.exists(), "a killed simulation left an output directory that looks complete"
+    assert not (analysis / "contacts.parquet").exists()
     # a SIGKILL leaves snakemake's lock behind: release it (the documented step), then resume
     snakemake(["--unlock", "--config", "preset=tiny"], workdir, timeout=120, check=True)
-    rc, out = snakemake(["--cores", "1", "--config", "preset=tiny", "--rerun-incomplete", target], workdir,
-                        timeout=300)
+    rc, out = snakemake(["--cores", "1", "--config", "preset=tiny", "--rerun-incomplete"], workdir, timeout=300)
     assert rc == 0, out[-4000:]
     assert json.loads((sim / "meta.json").read_text())["ok"]
-    pd.testing.assert_frame_equal(pd.read_parquet(contacts), reference)
+    assert not list(sim.parent.glob("seed1.tmp-*")), "the killed run's scratch folder was not cleaned up"
+    pd.testing.assert_frame_equal(pd.read_parquet(analysis / "contacts.parquet"), reference)
+    assert (res / "report.md").stat().st_mtime > t_start, "the report was not rebuilt"
