@@ -52,6 +52,7 @@ presets:
         phi: 0.82          # area fraction [-]
         gdot_hat: 8.23e-6  # gdot / (k_n/(rho d_p^3))^(1/2) [-]
         steps_compress: 50000
+        steps_relax: 10000
         steps_transient: 2000000
         steps_sample: 2000000
         dump_every: 100000
@@ -85,9 +86,11 @@ presets:
     ifc: {step: 5.0}
     analysis: {n_boot: 50}
     scenes:
-      hopper: {n_particles: 300, wall_length: 30.0, opening: 10.0, steps_transient: 10000, steps_sample: 2000, dump_every: 1000}
-      shaken: {n_particles: 300, wall_length: 30.0, opening: 10.0, amplitude: 2.0, steps_transient: 10000, steps_sample: 2000, dump_every: 1000}
-      shear:  {n_particles: 300, gdot_hat: 8.23e-4, steps_compress: 20000, steps_transient: 2000, steps_sample: 2000, dump_every: 1000}
+      hopper: {n_particles: 300, wall_length: 30.0, opening: 10.0, steps_transient: 4000, steps_sample: 2000, dump_every: 1000,
+               engine_vars: {liggghts: {steps_fill: 4000}}}
+      shaken: {n_particles: 300, wall_length: 30.0, opening: 10.0, amplitude: 2.0, steps_transient: 4000, steps_sample: 2000, dump_every: 1000,
+               engine_vars: {liggghts: {steps_fill: 4000}}}
+      shear:  {n_particles: 300, gdot_hat: 8.23e-4, steps_compress: 20000, steps_relax: 1000, steps_transient: 2000, steps_sample: 2000, dump_every: 1000}
     resources:
       liggghts: {tasks: 1, runtime: 10}
       lammps: {tasks: 1, runtime: 10}

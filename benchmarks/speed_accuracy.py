@@ -2,46 +2,56 @@
 """Speed against accuracy: one sweep per lever, cost (CPU seconds, measured) against accuracy
 (KS distance of P(A), P(delta), P(alpha) to a reference run, with a block-bootstrap noise floor).
 
-    python benchmarks/speed_accuracy.py [--levers timestep,particles,window,rate,engine,ifc]
-        [--out results/speed_accuracy] [--work work/speed_accuracy] [--reference affordable|paper]
-        [--particles 200,400,1000] [--ref-n 400] [--strain-transient 0.06] [--strain-sample 0.06]
-        [--snapshots 20] [--n-boot 200] [--dry-run]
+    python benchmarks/speed_accuracy.py [--levers timestep,timestep_x10,particles,window,rate,engine,seed,
+                                                  ifc,stability]  [--reference affordable|paper] [--np 1]
+        [--ref-n 400] [--reference-seeds 1,2] [--strain-transient 0.25] [--strain-sample 0.1] [--snapshots 20]
+        [--out results/speed_accuracy] [--work work/speed_accuracy] [--n-boot 200] [--dry-run] [--table]
+    python benchmarks/speed_accuracy.py --levers quick --fixture tests/fixtures/speed_accuracy/quick_vs_reference.json
+        [--quick-n 400 --quick-dt 0.02 --quick-rate 3 ...]
 
 Writes, for each lever, ``<out>/<lever>.csv`` and ``<out>/<lever>.png`` (temp name + os.replace), and
-``<out>/reference.json`` (the reference run's summary numbers).  Every simulation goes through
-``inputs/run.py`` (``run_deck``) and every analysis through ``postproc.pipeline.analyse``; both are
-cached under ``--work`` (a run is keyed by engine, scene and its deck variables), so re-running the
-driver after adding a lever value only runs what is new.
+``<out>/reference.json`` (the reference's summary numbers); ``--table`` prints/writes ``<out>/summary.md``.
+Every simulation goes through ``inputs/run.py`` (``run_deck``) and every analysis through
+``postproc.pipeline.analyse``; both are cached under ``--work`` (a run is keyed by engine, deck variables
+and the hash of the frozen inputs), so a re-run only runs what is new.  The decks are FROZEN into
+``<work>/inputs/<hash>/inputs`` at the start of a sweep (they are edited while sweeps run, and an engine
+reads its main input lazily); ``--inputs-snapshot`` reuses a frozen copy, ``--live-inputs`` skips it.
 
-Scene.  Every DEM lever uses the simple-shear scene (no gravity, fully periodic in LAMMPS, the
-cheapest scene with a steady state).  Run lengths are set in STRAIN, not steps:
-``steps = strain / (gdot dt)``, with gdot = gdot_hat x rate_factor x (k_n/(rho d_p^3))^(1/2) and
-dt = dt_frac t_c, so a larger timestep or rate really is cheaper for the same sampled strain.
+Scene.  Every DEM lever uses the simple-shear scene (no gravity, Lees-Edwards in LAMMPS, the cheapest scene
+with a steady state).  Run lengths are set in STRAIN: ``steps = strain / (gdot dt)``, gdot = gdot_hat x
+rate_factor x (k_n/(rho d_p^3))^(1/2), dt = dt_frac t_c; compression and relaxation keep the decks' default
+physical durations -- so a larger timestep or rate really is cheaper for the same sampled strain.
 
-Reference.  ``--reference paper`` is the paper's scale (N = 5000, dt = 0.01 t_c, gdot_hat = 8.23e-6,
-2e6 + 2e6 steps = strain 0.266 + 0.266, 20 snapshots) -- one command for a machine that can afford
-it.  ``--reference affordable`` (default) keeps the paper's dt and rate but N = --ref-n and the
-strains given on the command line: it is labelled "affordable reference (NOT paper scale)" in every
-CSV row, figure title and reference.json.
+Reference.  ``--reference paper`` = the paper's scale (N = 5000, dt = 0.01 t_c, gdot_hat = 8.23e-6,
+2e6 + 2e6 steps = strain 0.266 + 0.266, 20 snapshots; ~2500 CPU s per packing here) -- one command for a
+machine that can afford it.  ``--reference affordable`` (default) keeps the paper's dt and rate with
+N = --ref-n and the given strains, labelled "affordable reference (NOT paper scale)" everywhere.  With
+``--reference-seeds 1,2`` the reference samples pool both packings (seed 1 is the base of every lever).
 
-Accuracy.  KS = sup_x |F_case(x) - F_ref(x)| on postproc's fine grids (0.005 in A, 0.05 deg in
-delta, alpha), pooled over snapshots (A over non-rattler particles, delta/alpha over contacts with
-both particles stressed).  Noise floor: for each run, q95 = 95th percentile of the KS distance
-between its pooled ECDF and block-bootstrap replicates (whole snapshots resampled with replacement,
---n-boot replicates).  A case is "inside the band" when KS <= sqrt(q95_case^2 + q95_ref^2) for all
-three quantities (the two-sample version of the band; for i.i.d. samples it is K_0.95 (1/n+1/m)^(1/2)).
-Snapshots of one run are correlated in time, so the bootstrap floor is a lower bound of the
-run-to-run scatter (stated in the CSV ``note``).
+Accuracy.  KS = sup_x |F_case(x) - F_ref(x)| on postproc's fine grids (0.005 in A, 0.05 deg in delta,
+alpha), pooled over snapshots (A over non-rattler particles, delta/alpha over contacts with both particles
+stressed).  Bootstrap floor: for a run, q95 = 95th percentile of KS(block-bootstrap replicate, pooled
+ECDF) (whole snapshots resampled, --n-boot replicates); a case is ``inside_band`` when KS <=
+sqrt(q95_case^2 + q95_ref^2) for all three quantities.  Snapshots of one run are correlated and, at
+N ~ 400, a run sits in one phase (jammed or flowing) for its whole window, so the bootstrap floor misses
+the run-to-run scatter: ``seed_scatter_q`` = KS(seed 1, seed 2) at the reference settings, and
+``inside_seed_band`` = KS <= max(floor, seed_scatter).  ``jammed_fraction`` = fraction of the sampled
+window with 2D pressure > 100 m g/d_p; ``inertial_number`` I = gdot d sqrt(rho_2D / P_2D), rho_2D = 4/pi
+m/d_p^2 (mass per area of a d_p disk), P_2D the mean (P_xx + P_yy)/2 of stress.txt over the window.
 
-Cost.  ``cpu_s`` = user + system CPU of the engine process (resource.getrusage of children around
-run_deck), ``wall_s`` = elapsed; ``analysis_cpu_s`` = CPU of postproc.  Window/snapshot rows are
-subsets of the reference run: their cost is PRORATED from its measured CPU by steps
-(``cost_kind = prorated``).  IFC rows are timed runs of ``python -m ifc`` (``--no-figures``).
+Cost.  ``cpu_s`` = user + system CPU of the engine processes (resource.getrusage of children around
+run_deck), ``wall_s`` = elapsed (the machine is shared); ``analysis_cpu_s`` = CPU of postproc.  Window /
+snapshot rows are subsets of the reference run: their cost is PRORATED from its measured CPU by steps
+(``cost_kind = prorated``).  IFC rows are timed runs of ``python -m ifc --no-figures`` against the finest
+grid (deterministic: no floor).
 
-Failure (timestep lever).  A run that the deck or run.py rejects is kept as a row with
-``status = failed`` and ``failure`` = the detector's message (deck guard: KE/overlap/lost atoms via
-``fix halt`` -> DECK_FAILED; LIGGGHTS run_checked.in: overlap/speed/lost; run.py: NaN thermo,
-engine ERROR, missing DECK_DONE).
+Failure (timestep, stability levers).  A run that the deck or run.py rejects is kept as a row with
+``status = failed`` and ``failure`` = which detector fired (LAMMPS guard.in ``fix halt``: KE per particle,
+overlap, lost atoms -> DECK_FAILED; LIGGGHTS run_checked.in: overlap, speed, lost atoms; the static
+dt_max_frac guard; run.py: NaN thermo, engine ERROR, missing DECK_DONE).  ``stability`` scans dt/t_c in
+tiny packings of both engines (same physical time at every dt) and the two-body collision (restitution).
+Near-isotropic stress: ``near_isotropic`` flags |A| <= 0.01 (postproc has no flag); reference.json
+reports the fraction.
 """
 from __future__ import annotations
 
@@ -70,6 +80,7 @@ sys.path.insert(0, str(ROOT / "inputs"))
 from postproc import cdfs  # noqa: E402
 
 INPUTS = ROOT / "inputs"        # replaced by a frozen copy (freeze_inputs) for a consistent sweep
+NTASKS = 1                      # MPI ranks per simulation (--np); CPU seconds count every rank
 INPUTS_HASH = "live"
 
 
@@ -303,10 +314,11 @@ def run_sim(st: Settings, work: Path, dry: bool = False) -> dict:
     print(f"[speed_accuracy] run {key}: N={st.n_particles} dt={st.dt_frac} t_c rate x{st.rate_factor} "
           f"{st.steps_total()} steps", flush=True)
     rec["inputs"] = str(INPUTS)
+    rec["ntasks"] = NTASKS
     rec["inputs_hash"] = INPUTS_HASH
     c0, t0 = _children_cpu(), time.time()
     try:
-        meta = run_deck(st.engine, "shear", out, rec["vars"], ntasks=1, quiet=True)
+        meta = run_deck(st.engine, "shear", out, rec["vars"], ntasks=NTASKS, quiet=True)
         rec.update(status="ok", deck_meta=meta.get("deck_meta", {}))
     except DeckError as exc:
         msg = str(exc)
@@ -910,6 +922,10 @@ def plot_lever(df: pd.DataFrame, lever: str, path: Path, ref_label: str) -> None
         rf = pd.to_numeric(df.get(f"ref_floor_{q}"), errors="coerce") if f"ref_floor_{q}" in df else None
         if rf is not None and np.isfinite(rf).any():
             ax.axhline(float(rf.dropna().iloc[0]), ls="--", c="k", lw=0.8, label="reference's own q95")
+        ss = pd.to_numeric(df.get(f"seed_scatter_{q}"), errors="coerce") if f"seed_scatter_{q}" in df else None
+        if ss is not None and np.isfinite(ss).any():
+            ax.axhline(float(ss.dropna().iloc[0]), ls=":", c="r", lw=1.0, label="run-to-run scatter (seed 1 vs 2)")
+            ymax = max(ymax, float(ss.dropna().iloc[0]))
         ref_rows = df[is_ref & np.isfinite(df["cpu_s"])]
         if len(ref_rows):
             ax.axvline(float(ref_rows["cpu_s"].iloc[0]), c="grey", lw=0.8, ls="-.", label="reference's cost")
@@ -1006,6 +1022,7 @@ def main(argv=None) -> int:
                     help="run from this frozen copy of inputs/ (default: freeze the current inputs/ under --work)")
     ap.add_argument("--live-inputs", action="store_true", help="run the live inputs/ (no frozen copy)")
     ap.add_argument("--dry-run", action="store_true", help="print the runs (steps x particles) and stop")
+    ap.add_argument("--np", type=int, default=1, help="MPI ranks per simulation (paper scale: 2)")
     ap.add_argument("--table", action="store_true", help="print the markdown table of the CSVs under --out and stop")
     a = ap.parse_args(argv)
     if a.table:
@@ -1016,6 +1033,8 @@ def main(argv=None) -> int:
             fh.write(text)
         os.replace(tmp, a.out / "summary.md")
         return 0
+    global NTASKS
+    NTASKS = a.np
     a.dt_values = [float(x) for x in a.dt_values.split(",")]
     a.dt_values_fast = [float(x) for x in a.dt_values_fast.split(",")]
     a.particles = [int(x) for x in a.particles.split(",")]
@@ -1098,7 +1117,7 @@ def main(argv=None) -> int:
         if lv == "stability":
             plot_stability(df, a.out / f"{lv}.png")
         else:
-            plot_lever(df, lv, a.out / f"{lv}.png", label if lv != "ifc" else "IFC finest grid")
+            plot_lever(df, lv, a.out / f"{lv}.png", ctx.ref_label if lv != "ifc" else "IFC finest grid")
         cols = [c for c in ("label", "status", "cpu_s", "ks_A", "ks_delta", "ks_alpha", "floor_A", "floor_delta",
                             "floor_alpha", "inside_band", "inside_seed_band", "inertial_number", "jammed_fraction",
                             "restitution", "failure") if c in df]

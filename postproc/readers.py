@@ -298,7 +298,22 @@ def iter_snapshots(path: str | os.PathLike, trust_count: bool = True,
 
 
 _WS = b" \t\r\n"
-USE_THREADS = os.environ.get("POSTPROC_PARSE_THREADS", "1") != "0"   # pyarrow CSV thread pool
+
+
+def _parse_threads() -> bool:
+    """Use pyarrow's CSV thread pool only when more than one CPU is available to this
+    process (on one core the pool only adds overhead); ``POSTPROC_PARSE_THREADS=0|1``
+    overrides."""
+    env = os.environ.get("POSTPROC_PARSE_THREADS")
+    if env is not None:
+        return env != "0"
+    try:
+        return len(os.sched_getaffinity(0)) > 1
+    except (AttributeError, OSError):
+        return (os.cpu_count() or 1) > 1
+
+
+USE_THREADS = _parse_threads()
 
 
 def _parse_fast(mm, amap, pos: int, end: int, ncol: int, keep: list[int]):

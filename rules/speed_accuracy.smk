@@ -3,7 +3,7 @@
 # it reads only the optional top-level `speed_accuracy:` section of config.yaml (defaults below).
 #
 #   snakemake --cores 2 speed_accuracy                # the affordable reference (NOT paper scale)
-#   snakemake --cores 2 speed_accuracy --config 'speed_accuracy={"reference": "paper"}'   # paper scale
+#   snakemake --cores 2 speed_accuracy --config 'speed_accuracy={"reference": "paper", "np": 2}'   # paper scale
 #   snakemake --cores 2 speed_accuracy_fixture        # regenerate tests/fixtures/speed_accuracy/*.json
 #
 # Every simulation runs through inputs/run.py and every analysis through postproc (cached under
@@ -27,6 +27,7 @@ _SA_DEFAULTS = {
     "engine_rate": 10,              # gdot / gdot_paper of the engine lever (both engines) [-]
     "ifc_steps": [5, 2, 1, 0.5],    # IFC grid steps [deg]
     "n_boot": 200,                  # bootstrap replicates of the noise floor [-]
+    "np": 1,                        # MPI ranks per simulation (2 for the paper-scale reference) [-]
     "quick": {                      # the validated quick setting (shear, LAMMPS) behind the fixture
         "n": 400, "dt": 0.02, "rate": 3, "strain_transient": 0.25, "strain_sample": 0.1, "snapshots": 20,
     },
@@ -48,7 +49,7 @@ def _sa_args(with_sweeps=True):
     args = (f"--out {_SA_OUT} --work {SA['work']} --reference {SA['reference']} --ref-n {SA['ref_n']}"
             f" --strain-transient {SA['strain_transient']} --strain-sample {SA['strain_sample']}"
             f" --snapshots {SA['snapshots']} --n-boot {SA['n_boot']}"
-            f" --reference-seeds {_sa_list(SA['reference_seeds'])}")
+            f" --reference-seeds {_sa_list(SA['reference_seeds'])} --np {SA['np']}")
     if with_sweeps:
         args += (f" --levers {_sa_list(SA['levers'])} --dt-values {_sa_list(SA['dt_values'])}"
                  f" --dt-values-fast {_sa_list(SA['dt_values_fast'])}"
@@ -73,7 +74,7 @@ rule speed_accuracy:
         f"{_SA_OUT}/logs/speed_accuracy.log",
     benchmark:
         f"{_SA_OUT}/logs/speed_accuracy.tsv"
-    threads: 1
+    threads: int(SA["np"])
     conda:
         "envs/pipeline.yaml"
     shell:

@@ -219,7 +219,7 @@ def test_large_timestep_needs_the_explicit_override(tmp_path):
 def tiny_run():
     workdir = Path(tempfile.mkdtemp(prefix="test_workflow_tiny-"))
     t0 = time.time()
-    rc, out = snakemake(["--cores", "2", "--config", "preset=tiny"], workdir, timeout=420)
+    rc, out = snakemake(["--cores", "2", "--config", "preset=tiny"], workdir, timeout=600)
     seconds = time.time() - t0
     (workdir / "snakemake.out").write_text(out)
     print(f"tiny workflow: rc {rc} in {seconds:.1f} s ({workdir})")

@@ -255,6 +255,12 @@ $defs:
         default: 50000
         minimum: 100
         maximum: 100000000
+      steps_relax:
+        type: integer
+        description: "Timesteps of damped relaxation at phi after the compression, before shearing [steps]; 0 <= n <= 1e8 (not in the paper)."
+        default: 10000
+        minimum: 0
+        maximum: 100000000
       steps_transient: {$ref: "#/$defs/steps_transient", default: 2000000}
       steps_sample: {$ref: "#/$defs/steps_sample", default: 2000000}
       dump_every: {$ref: "#/$defs/dump_every", default: 100000}
