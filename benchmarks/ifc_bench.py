@@ -191,6 +191,34 @@ def ab_compare(old_root, steps=(2.0, 1.0, 0.5), repeats=3, brute_step=1.0):
     return rows
 
 
+def plateau_check(steps=(1.0, 0.5, 0.25), angle_bin=1.0):
+    """p(alpha) under 'both' for alpha >= 30: deviation from its mean, per grid and sampling.
+
+    Separates the smooth trend (a linear fit over alpha >= 30) from the bin-to-bin scatter
+    about it (grid aliasing, which falls as the step shrinks); also 5 deg bins from the same
+    counts.  Prints one line per (step, sampling).
+    """
+    from ifc.model import run_model
+    for step in steps:
+        for sampling in ("nodes", "centred"):
+            r = run_model(step, sampling, sets=["both"], angle_bin=angle_bin)
+            a = r.table[r.table.quantity == "alpha"]
+            lo, p = a.bin_lo.to_numpy(), a.pdf.to_numpy()
+            sel = lo >= 30
+            x, pl = lo[sel] + 0.5 * angle_bin, p[sel]
+            dev = pl / pl.mean() - 1
+            fit = np.polyval(np.polyfit(x, pl, 1), x)
+            res = pl / fit - 1
+            per5 = int(round(5.0 / angle_bin))
+            c5 = pl[: pl.size // per5 * per5].reshape(-1, per5).mean(1)
+            d5 = c5 / c5.mean() - 1
+            print(f"{step:5.2f}° {sampling:8s} 1°-bin dev {dev.min():+.3f} (at {x[dev.argmin()]:.1f}) "
+                  f"/ {dev.max():+.3f} (at {x[dev.argmax()]:.1f}); linear trend end/start "
+                  f"{fit[-1] / fit[0]:.2f}; scatter about trend rms {res.std():.3f}, "
+                  f"max {np.abs(res).max():.3f}; 5°-bin dev {d5.min():+.3f} / {d5.max():+.3f}",
+                  flush=True)
+
+
 def tv(p, q):
     p, q = np.asarray(p, float), np.asarray(q, float)
     return float(0.5 * np.abs(p / p.sum() - q / q.sum()).sum())
@@ -272,7 +300,12 @@ def main():
     ap.add_argument("--ab", metavar="OLD_ROOT",
                     help="only compare the exact method of OLD_ROOT/ifc with this tree, side by side")
     ap.add_argument("--repeats", type=int, default=3, help="runs per version for --ab (median)")
+    ap.add_argument("--plateau", action="store_true",
+                    help="only print the p(alpha) plateau check under 'both' (1, 0.5, 0.25 deg)")
     a = ap.parse_args()
+    if a.plateau:
+        plateau_check()
+        return
     if a.ab:
         ab_compare(Path(a.ab).resolve(), steps=[2.0, 1.0] if a.quick else [2.0, 1.0, 0.5],
                    repeats=a.repeats)

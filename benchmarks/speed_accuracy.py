@@ -120,7 +120,7 @@ GDOT_HAT_PAPER = 8.23e-6
 GDOT_PAPER = GDOT_HAT_PAPER * math.sqrt(KN_HAT / (RHO_SPHERE * DP**3))          # 5.955e-3
 
 QUANTITIES = ("A", "delta", "alpha")
-LEVERS = ("timestep", "timestep_x10", "particles", "window", "rate", "engine", "seed", "ifc", "stability", "quick")
+LEVERS = ("timestep", "timestep_x10", "particles", "particles_x3", "window", "rate", "engine", "seed", "ifc", "stability", "quick")
 
 # canonical (LAMMPS / config.yaml) deck variable -> the name an engine's deck uses
 DECK_NAMES_FALLBACK = {
@@ -596,6 +596,9 @@ def sweep_settings(ctx: Context, lever: str, args) -> list[tuple[str, float, Set
         return [(f"N={n}", n, replace(r, n_particles=n)) for n in args.particles]
     if lever == "rate":
         return [(f"rate x{f:g}", f, replace(r, rate_factor=f)) for f in args.rates]
+    if lever == "particles_x3":
+        return [(f"N={n} (rate x{args.particles_rate:g})", n, replace(r, n_particles=n, rate_factor=args.particles_rate))
+                for n in args.particles_fast]
     if lever == "seed":
         return [(f"seed {k}", k, replace(r, seed=k)) for k in args.seeds]
     if lever == "engine":
@@ -635,6 +638,13 @@ def lever_runs(ctx: Context, lever: str, args, ref_rec, ref_smp, ref_q95) -> lis
             note = ("LIGGGHTS shear is driven by rough walls (its Lees-Edwards loses particles), LAMMPS by "
                     "Lees-Edwards; wall grains excluded")
         rows.append(_row(ctx, lever, label, value, st, rec, smp, ref_smp, ref_q95, note=note))
+    if lever == "particles_x3" and len(rows) >= 2 and all(x["status"] == "ok" for x in rows):
+        sts = [x[2] for x in sweep_settings(ctx, lever, args)]
+        base_rec, big_rec = run_sim(sts[0], ctx.work), run_sim(sts[-1], ctx.work)
+        smp_b, smp_g = ctx.samples(base_rec), ctx.samples(big_rec)
+        q95_b = {q: smp_b.boot_q95(q, ctx.n_boot, seed=0) for q in QUANTITIES}
+        rows.append(_row(ctx, lever, f"N={sts[-1].n_particles} vs N={sts[0].n_particles} (same rate)", -1, sts[-1],
+                         big_rec, smp_g, smp_b, q95_b, note="KS between the two particle counts at the same settings"))
     if lever == "engine" and len(rows) == 2 and rows[1]["status"] == "ok" and rows[0]["status"] == "ok":
         rows[1]["speed_ratio_vs_lammps"] = rows[1]["cpu_s"] / rows[0]["cpu_s"]
         # LIGGGHTS against LAMMPS at the SAME settings (not against the x1 reference)
@@ -725,6 +735,47 @@ def ifc_rows(ctx: Context, steps=(5.0, 2.0, 1.0, 0.5), ref_step=0.5) -> list[dic
             fa = np.interp(grid, a.bin_hi, a.cdf, left=0, right=1)
             fb = np.interp(grid, b.bin_hi, b.cdf, left=0, right=1)
             row[f"ks_{q}"] = float(np.abs(fa - fb).max())
+            row[f"floor_{q}"] = float("nan")
+        rows.append(row)
+    rows += ifc_bench_rows()
+    return rows
+
+
+def ifc_bench_rows(path: Path = ROOT / "benchmarks" / "out" / "ifc_bench.json", ref_key: str | None = None) -> list[dict]:
+    """Reuse benchmarks/ifc_bench.py's output (issue 2): set 'both', CPU s per method and grid (exact,
+    FFT, brute force -- extrapolated where marked -- and Monte Carlo sampling), KS of P(delta), P(alpha)
+    (1 deg bins) against its finest exact grid.  Empty when the benchmark has not been run."""
+    if not path.exists():
+        return []
+    try:
+        d = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError):
+        return []
+    exact = sorted((float(k.split("_")[0]), k) for k in d if k.endswith("_exact"))
+    if ref_key is None and exact:
+        ref_key = exact[0][1]
+    ref = d.get(ref_key, {}).get("both", {})
+    if "delta" not in ref:
+        return []
+    rows = []
+    for key, sets in d.items():
+        b = sets.get("both") if isinstance(sets, dict) else None
+        if not isinstance(b, dict) or "cpu" not in b:
+            continue
+        method = key.split("_", 1)[1] if not key.startswith("mc_") else "montecarlo"
+        row = {"lever": "ifc", "label": f"ifc_bench {key}", "value": key, "method": f"{method} (ifc_bench)",
+               "status": "ok", "cpu_s": float(b["cpu"]), "cost_kind": "measured (ifc_bench.py)" +
+               (", extrapolated" if b.get("extrapolated") else ""),
+               "reference": f"ifc_bench {ref_key}", "ks_A": float("nan"), "floor_A": float("nan"),
+               "note": "from benchmarks/out/ifc_bench.json (issue 2), set 'both', 1 deg bins"}
+        for q in ("delta", "alpha"):
+            if q in b and q in ref:
+                fa = np.cumsum(b[q]) / max(np.sum(b[q]), 1e-300)
+                fb = np.cumsum(ref[q]) / max(np.sum(ref[q]), 1e-300)
+                n = min(len(fa), len(fb))
+                row[f"ks_{q}"] = float(np.abs(fa[:n] - fb[:n]).max())
+            else:
+                row[f"ks_{q}"] = float("nan")
             row[f"floor_{q}"] = float("nan")
         rows.append(row)
     return rows
@@ -1000,6 +1051,8 @@ def main(argv=None) -> int:
     ap.add_argument("--dt-values-fast", default="0.005,0.01,0.02,0.05",
                     help="dt/t_c of the timestep_x10 lever (at --engine-rate; affordable 0.005 t_c)")
     ap.add_argument("--particles", default="200,400,1000")
+    ap.add_argument("--particles-fast", default="400,1000", help="particle counts of the particles_x3 lever")
+    ap.add_argument("--particles-rate", type=float, default=3.0, help="rate factor of the particles_x3 lever")
     ap.add_argument("--rates", default="1,3,10,30")
     ap.add_argument("--seeds", default="1,2", help="seeds of the seed lever (1 = the reference)")
     ap.add_argument("--reference-seeds", default="1,2",
@@ -1038,6 +1091,7 @@ def main(argv=None) -> int:
     a.dt_values = [float(x) for x in a.dt_values.split(",")]
     a.dt_values_fast = [float(x) for x in a.dt_values_fast.split(",")]
     a.particles = [int(x) for x in a.particles.split(",")]
+    a.particles_fast = [int(x) for x in a.particles_fast.split(",")]
     a.rates = [float(x) for x in a.rates.split(",")]
     a.seeds = [int(x) for x in a.seeds.split(",")]
     a.reference_seeds = [int(x) for x in a.reference_seeds.split(",")]

@@ -25,12 +25,17 @@ Two methods give the same histograms:
   classes (lower, upper) and the beta2 histogram of every class is a 2D suffix/prefix sum over
   (theta2', theta3') buckets.  alpha then follows exactly from cumulative sums over |beta| bins
   (identical integer counts to the brute force).  delta (``delta_method="exact"``, default):
-  delta < e iff beta1 + beta2 is within e of a multiple of 180, so each P1 needs
-  2 x (#delta bins) binary searches in sorted beta arrays of its allowed P2 set: {theta2' >= L}
-  (RI), {theta3' <= U} (RIII), all P2 (RII), and for RIV the inclusion-exclusion
-  |A & B| = |A| + |B| - |all| + |D| with the corner D = {theta2' < L, theta3' > U} counted via a
-  prefix-sum table over theta3' buckets.  Cost ~ (#P1) x (#bins) x log(#P2).  The result equals
-  the brute force exactly (beta is snapped to 2**-24 deg so all sums are exact in float64).
+  every P1 counts against its allowed P2 set: {theta2' >= L} (RI), {theta3' <= U} (RIII), all
+  P2 (RII), and for RIV the inclusion-exclusion |A & B| = |A| + |B| - |all| + |D| with the
+  corner D = {theta2' < L, theta3' > U}.  beta is snapped to 2**-24 deg, so with W = bin width
+  x 2**24 every beta * 2**24 = n W + r splits exactly into a bin label n and a remainder
+  0 <= r < W, and beta1 + beta2 = (n1 + n2 + carry) W + (r1 + r2 - carry W) with
+  carry = [r1 + r2 >= W]: the delta bin of a pair needs only n1 + n2, the carry and the ties
+  r1 + r2 in {0, W}.  The carry is settled per remainder bucket (Q buckets) from label
+  histograms, and only the pairs whose bucket sum is Q-1 or Q are enumerated and compared
+  (:func:`_lattice_term`, :func:`_lattice_prefix_term`).  The counts equal the brute force
+  exactly (tested).  beta off that lattice falls back to 2 x (#delta bins) binary searches per
+  P1 in sorted beta arrays (:func:`_delta_all_A_B_sorted` and the D table).
   ``delta_method="fft"`` is a faster approximation: beta is spread cloud-in-cell onto a fine
   axis grid of width ``delta_resolution`` and the class-wise circular convolutions are summed
   with FFTs; its total-variation error against the exact histogram is measured in the README.
@@ -255,8 +260,10 @@ def _delta_counts_sorted(beta, ci, cj, bi, bj, nI, nJ, edges):
     P1 with no theta3' bound (cj = nJ-1) count against A(ci) alone, P1 with no theta2' bound
     (ci = 0) against B(cj) alone, and the rest (region RIV) by inclusion-exclusion
     |A & B| = |A| + |B| - |all| + |D|, D = {bi < ci, bj > cj} (P2 in the RIV-like corner).
-    A, B and 'all' are sorted beta arrays (one binary search per threshold); D needs the
-    prefix-sum table C[pos, c] = #(first pos of D's candidates in beta order with bj > c).
+    With beta on the 2**-24 deg lattice and uniform bins (always, for the model's samples) the
+    four terms are counted by :func:`_lattice_terms`.  Otherwise (fallback) A, B and 'all' are
+    sorted beta arrays (one binary search per threshold) and D needs the prefix-sum table
+    C[pos, c] = #(first pos of D's candidates in beta order with bj > c).
     Shapes: per-sample int arrays (N,); edges (nb+1,).  Returns float counts (nb,).
     """
     nb = edges.size - 1
@@ -266,9 +273,8 @@ def _delta_counts_sorted(beta, ci, cj, bi, bj, nI, nJ, edges):
     lat = _lattice(beta, bw) if np.array_equal(edges, np.arange(nb + 1) * bw) else None
     if lat is not None:
         acc = _LatticeAcc(nb)
-        r_order = np.argsort(lat[1], kind="stable")
-        _lattice_terms(acc, lat, r_order, ci, cj, bi, bj, nJ)
-        out += acc.delta_counts()
+        _lattice_terms(acc, lat, np.argsort(lat[1], kind="stable"), ci, cj, bi, bj, nJ)
+        return acc.delta_counts()
     order = np.argsort(beta, kind="stable")
     b_sorted, bi_s, bj_s = beta[order], bi[order], bj[order]
     full_i, full_j = ci == 0, cj == nJ - 1
@@ -283,8 +289,7 @@ def _delta_counts_sorted(beta, ci, cj, bi, bj, nI, nJ, edges):
         cuts = np.flatnonzero(np.diff(kk)) + 1
         return [(int(key[g[0]]), g) for g in np.split(idx, cuts) if g.size]
 
-    if lat is None:
-        out += _delta_all_A_B_sorted(beta, b_sorted, bi_s, bj_s, ci, cj, full_i, full_j, e, groups)
+    out += _delta_all_A_B_sorted(beta, b_sorted, bi_s, bj_s, ci, cj, full_i, full_j, e, groups)
     # D(ci, cj) for RIV: candidates bi < ci (and bj > 0), table over bj thresholds
     for c, p1 in groups(ci, ~full_i & ~full_j):
         cand = (bi_s < c) & (bj_s > 0)
@@ -416,37 +421,100 @@ def _lattice_term(acc, w, rG, aG, rS, aS, W):
     uG, uS = (rG * Q) // W, (rS * Q) // W                # int64, r < W <= 90 * 2**24
     start = np.searchsorted(uS, np.arange(Q + 2))        # first S index with bucket >= v
     # certain carries: partners with bucket v >= Q + 1 - u, label histograms of S suffixes
-    HS = np.bincount(uS * L + aS, minlength=Q * L).reshape(Q, L).astype(float)
-    sufS = np.zeros((Q + 2, L))
-    sufS[:Q] = np.cumsum(HS[::-1], axis=0)[::-1]          # sufS[v] = #(bucket >= v)
+    # (exact: float64 holds these integer counts)
+    pre = np.cumsum(np.bincount(uS * L + aS, minlength=Q * L).reshape(Q, L), axis=0)
+    # #(bucket >= Q + 1 - u) = total - #(bucket <= Q - u)   (zero once Q - u >= Q - 1)
     if nG < 2 * Q:                                       # few P1: one shifted row each
-        rows = sufS[Q + 1 - uG]
+        rows = hS - pre[np.minimum(Q - uG, Q - 1)]
         certain = np.bincount((aG[:, None] + np.arange(L)).ravel(), rows.ravel(), 2 * L - 1)
     else:                                                # many P1: bucket histogram product
         HG = np.bincount(uG * L + aG, minlength=Q * L).reshape(Q, L).astype(float)
-        mat = HG.T @ sufS[Q + 1 - np.arange(Q)]
+        mat = HG.T @ (hS - pre[np.minimum(Q - np.arange(Q), Q - 1)])
         idx = (np.arange(L)[:, None] + np.arange(L)).ravel()
         certain = np.bincount(idx, mat.ravel(), 2 * L - 1)
     acc.ge += w * certain
     acc.gt += w * certain
     # band: v in {Q-1-u, Q-u}, a contiguous range [lo, hi) of the r-sorted S
     lo, hi = start[Q - 1 - uG], start[Q + 1 - uG]
-    length = hi - lo
+    _enumerate_band(acc, w, np.arange(nG), lo, hi - lo, rG, aG, rS, aS, W)
+
+
+def _enumerate_band(acc, w, owner, lo, length, r1, a1, r2, a2, W):
+    """Exact carry/tie counts of the pairs (owner[k], r2[lo[k] : lo[k] + length[k]]).
+
+    owner, lo, length : int arrays (n,) -- P1 index and a contiguous range of the P2 arrays
+    r1, a1 / r2, a2   : remainders and labels of P1 / P2
+    Pairs are expanded in blocks of about :data:`BAND_CHUNK`.
+    """
+    L = acc.L
+    keep = length > 0
+    owner, lo, length = owner[keep], lo[keep], length[keep]
     ends = np.cumsum(length)
     first = 0
-    while first < nG:
+    while first < owner.size:
         last = int(np.searchsorted(ends, (ends[first] - length[first]) + BAND_CHUNK, "right"))
         last = max(last, first + 1)
-        ln, l0 = length[first:last], lo[first:last]
-        P = int(ln.sum())
-        if P:
-            rep = np.repeat(np.arange(first, last), ln)
-            j = np.arange(P) - np.repeat(np.cumsum(ln) - ln - l0, ln)
-            ssum = rG[rep] + rS[j]
-            lab = aG[rep] + aS[j]
-            acc.ge += w * np.bincount(lab[ssum >= W], minlength=2 * L - 1)
-            acc.gt += w * np.bincount(lab[ssum > W], minlength=2 * L - 1)
+        ln = length[first:last]
+        rep = np.repeat(owner[first:last], ln)
+        j = np.arange(int(ln.sum())) - np.repeat(np.cumsum(ln) - ln - lo[first:last], ln)
+        ssum = r1[rep] + r2[j]
+        lab = a1[rep] + a2[j]
+        acc.ge += w * np.bincount(lab[ssum >= W], minlength=2 * L - 1)
+        acc.gt += w * np.bincount(lab[ssum > W], minlength=2 * L - 1)
         first = last
+
+
+def _lattice_prefix_term(acc, r1, a1, m1, r2, a2, W):
+    """Add the pair counts of each P1 k against the prefix S[:m1[k]] of a P2 sequence S.
+
+    r1, a1, m1 : remainder, label and prefix length of the P1, int64 (n1,)
+    r2, a2     : remainder and label of S in its given order, int64 (n2,)
+    Used for the RIV corner D = {bi < ci, bj > cj}: with S = {bi < ci} ordered by bj
+    descending, D of every P1 of the group is a prefix.  Prefix label histograms per remainder
+    bucket come from one (segment, bucket, label) table, cut at the sorted prefix lengths; the
+    band pairs (bucket sum in {Q-1, Q}) are contiguous ranges once S is stably ordered by
+    bucket, and are enumerated.
+    """
+    n1, n2, L = r1.size, r2.size, acc.L
+    if n1 == 0 or n2 == 0:
+        return
+    pairs = float(m1.sum())
+    if pairs == 0:
+        return
+    Q = int(np.clip(2 ** np.round(np.log2(max(np.sqrt(2.0 * pairs / ((n1 + 1) * L)), 1.0))),
+                    MIN_BUCKETS, MAX_BUCKETS))
+    u1, u2 = (r1 * Q) // W, (r2 * Q) // W
+    k1 = np.empty(n1, np.int64)
+    ms = np.sort(m1)
+    k1[np.argsort(m1, kind="stable")] = np.arange(n1)
+    seg = np.searchsorted(ms, np.arange(n2), side="right")       # S[p] in prefix k iff k >= seg
+    T = np.bincount((seg * Q + u2) * L + a2, minlength=(n1 + 1) * Q * L).reshape(n1 + 1, Q, L)
+    T = np.cumsum(T, axis=0)                                       # T[k] = prefix of length ms[k]
+    n_kv = T.sum(2)                                                # (n1 + 1, Q)
+    suf = np.zeros((n1 + 1, Q + 2, L))
+    suf[:, :Q] = np.cumsum(T[:, ::-1], axis=1)[:, ::-1]
+    del T
+    idx = (a1[:, None] + np.arange(L)).ravel()
+    acc.tot += np.bincount(idx, suf[k1, 0].ravel(), 2 * L - 1)
+    certain = np.bincount(idx, suf[k1, Q + 1 - u1].ravel(), 2 * L - 1)
+    acc.ge += certain
+    acc.gt += certain
+    del suf
+    z1, z2 = r1 == 0, r2 == 0
+    if z1.any() and z2.any():
+        Z = np.bincount(seg[z2] * L + a2[z2], minlength=(n1 + 1) * L).reshape(n1 + 1, L)
+        Z = np.cumsum(Z, axis=0)
+        acc.zero += np.bincount((a1[z1][:, None] + np.arange(L)).ravel(), Z[k1[z1]].ravel(),
+                                2 * L - 1)
+    o = np.argsort(u2, kind="stable")
+    r2s, a2s = r2[o], a2[o]
+    block = np.searchsorted(u2[o], np.arange(Q + 1))
+    v1 = Q - 1 - u1
+    v2 = np.minimum(Q - u1, Q - 1)
+    owner = np.concatenate([np.arange(n1), np.arange(n1)])
+    lo = np.concatenate([block[v1], block[v2]])
+    length = np.concatenate([n_kv[k1, v1], np.where(u1 >= 1, n_kv[k1, v2], 0)])
+    _enumerate_band(acc, 1, owner, lo, length, r1, a1, r2s, a2s, W)
 
 
 def _lattice_terms(acc, lat, r_order, ci, cj, bi, bj, nJ):
@@ -474,6 +542,14 @@ def _lattice_terms(acc, lat, r_order, ci, cj, bi, bj, nJ):
     for c, p1 in groups(cj, ~full_j):
         sel = bj_s <= c
         _lattice_term(acc, 1, r[p1], a[p1], r_s[sel], a_s[sel], W)
+    # D(ci, cj) = {bi < ci, bj > cj} for RIV: {bi < ci} ordered by bj descending, D a prefix
+    by_bj = np.argsort(-bj, kind="stable")
+    bi_d, bj_d, r_d, a_d = bi[by_bj], bj[by_bj], r[by_bj], a[by_bj]
+    for c, p1 in groups(ci, ~full_i & ~full_j):
+        sel = bi_d < c
+        neg_bj = -bj_d[sel]
+        m1 = np.searchsorted(neg_bj, -cj[p1], side="left")        # #(bj > cj)
+        _lattice_prefix_term(acc, r[p1], a[p1], m1, r_d[sel], a_d[sel], W)
 
 
 def _cic(row, k_lo, k_hi, frac, n_rows, M):

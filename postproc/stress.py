@@ -103,42 +103,64 @@ def all_zero_rows(flat: np.ndarray) -> np.ndarray:
 def principal_symmetric(sig: np.ndarray) -> Principal:
     """Principal values/axes of the symmetric part.  ``sig``: (n, 2, 2) or (n, 3, 3).
 
-    Zero tensors (particles without load) get sigma1 = sigma2 = 0 and NaN axis / asym;
-    the eigen-solution is only computed for the others (closed form in 2D, batched
-    ``eigh`` in 3D)."""
+    Zero tensors (particles without load) get sigma1 = sigma2 = 0 and NaN axis / asym.
+    When they are the majority the eigen-solution (closed form in 2D, batched ``eigh`` in
+    3D) is computed for the others only."""
     n, dim, _ = sig.shape
     flat = sig.reshape(n, dim * dim)
     zero = all_zero_rows(flat)
-    nz = None if not zero.any() else np.flatnonzero(~zero)     # compress only if it pays
-    sub = flat if nz is None else flat[nz]
-    s1 = np.zeros(n)
-    s2 = np.zeros(n)
-    axis = np.full((n, 3), np.nan)
-    asym = np.full(n, np.nan)
-    minor_angle = None
+    n_zero = int(np.count_nonzero(zero))
+    nz = np.flatnonzero(~zero) if 2 * n_zero > n else None     # compress only if it pays
     rows = slice(None) if nz is None else nz
+    minor_angle = None
     if dim == 2:
-        sxx, s01, s10, syy = sub[:, 0], sub[:, 1], sub[:, 2], sub[:, 3]
+        # contiguous components of the (kept) tensors
+        sxx, s01, s10, syy = (flat if nz is None else flat[nz]).T.copy()
         sxy = 0.5 * (s01 + s10)
         mean = 0.5 * (sxx + syy)
         half_diff = 0.5 * (sxx - syy)
         rad = np.hypot(half_diff, sxy)
-        s1[rows], s2[rows] = mean + rad, mean - rad
         # major axis at gamma = atan2(2 sxy, sxx - syy)/2; minor axis perpendicular
         gamma = 0.5 * np.arctan2(sxy, half_diff) + 0.5 * np.pi
-        ax = np.empty((len(gamma), 3))
-        ax[:, 0], ax[:, 1], ax[:, 2] = np.cos(gamma), np.sin(gamma), 0.0
-        axis[rows] = ax
-        minor_angle = np.full(n, np.nan)
-        minor_angle[rows] = np.degrees(gamma)
-        den = np.sqrt(sxx * sxx + syy * syy + s01 * s01 + s10 * s10)       # > 0 here
-        asym[rows] = np.abs(s01 - s10) * np.sqrt(0.5) / den
-    elif len(sub):
-        t = sub.reshape(-1, 3, 3)
-        w, v = np.linalg.eigh(0.5 * (t + np.swapaxes(t, 1, 2)))
-        s1[rows], s2[rows] = w[:, -1], w[:, 0]
-        axis[rows] = v[:, :, 0]
-        asym[rows] = antisymmetric_ratio(t)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            den = np.sqrt(sxx * sxx + syy * syy + s01 * s01 + s10 * s10)
+            asym_k = np.abs(s01 - s10) * np.sqrt(0.5) / den
+        if nz is None:
+            s1, s2 = mean + rad, mean - rad
+            axis = np.empty((n, 3))
+            axis[:, 0], axis[:, 1], axis[:, 2] = np.cos(gamma), np.sin(gamma), 0.0
+            minor_angle = np.degrees(gamma)
+            asym = asym_k
+            if n_zero:
+                axis[zero] = np.nan
+                minor_angle[zero] = np.nan
+                asym[zero] = np.nan
+        else:
+            s1, s2 = np.zeros(n), np.zeros(n)
+            s1[nz], s2[nz] = mean + rad, mean - rad
+            ax = np.empty((len(nz), 3))
+            ax[:, 0], ax[:, 1], ax[:, 2] = np.cos(gamma), np.sin(gamma), 0.0
+            axis = np.full((n, 3), np.nan)
+            axis[nz] = ax
+            minor_angle = np.full(n, np.nan)
+            minor_angle[nz] = np.degrees(gamma)
+            asym = np.full(n, np.nan)
+            asym[nz] = asym_k
+    else:
+        s1, s2 = np.zeros(n), np.zeros(n)
+        axis = np.full((n, 3), np.nan)
+        asym = np.full(n, np.nan)
+        t = (flat if nz is None else flat[nz]).reshape(-1, 3, 3)
+        if len(t):
+            w, v = np.linalg.eigh(0.5 * (t + np.swapaxes(t, 1, 2)))
+            s1[rows], s2[rows] = w[:, -1], w[:, 0]
+            axis[rows] = v[:, :, 0]
+            asym[rows] = antisymmetric_ratio(t)
+        if nz is None and n_zero:
+            s1[zero] = 0.0
+            s2[zero] = 0.0
+            axis[zero] = np.nan
+            asym[zero] = np.nan
     return Principal(s1, s2, axis, asym, (s2 < 0) & ~zero, zero, minor_angle)
 
 

@@ -12,7 +12,7 @@
 import os as _sa_os
 
 _SA_DEFAULTS = {
-    "levers": ["timestep", "timestep_x10", "particles", "window", "rate", "engine", "seed", "ifc", "stability"],
+    "levers": ["timestep", "timestep_x10", "particles", "particles_x3", "window", "rate", "engine", "seed", "ifc", "stability"],
     "reference": "affordable",      # affordable | paper (N=5000, 2e6+2e6 steps: hours on 2 cores)
     "ref_n": 400,                   # particles of the affordable reference [-]
     "reference_seeds": [1, 2],      # packings pooled into the reference (first = lever base) [-]
@@ -21,7 +21,9 @@ _SA_DEFAULTS = {
     "snapshots": 20,                # snapshots in the sampled window [-]
     "dt_values": [0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6],   # dt / t_c at the paper rate
     "dt_values_fast": [0.005, 0.01, 0.02, 0.05],   # dt / t_c at engine_rate (0.005 t_c affordable there)
-    "particles": [200, 400, 1000],  # particle counts of the particles lever [-]
+    "particles": [200, 400, 1000],  # particle counts of the particles lever (paper rate) [-]
+    "particles_fast": [400, 1000],  # particle counts of the particles_x3 lever [-]
+    "particles_rate": 3,            # gdot / gdot_paper of the particles_x3 lever [-]
     "rates": [1, 3, 10, 30],        # gdot / gdot_paper [-]
     "seeds": [1, 2],                # packings of the seed lever (1 = the reference) [-]
     "engine_rate": 10,              # gdot / gdot_paper of the engine lever (both engines) [-]
@@ -54,6 +56,7 @@ def _sa_args(with_sweeps=True):
         args += (f" --levers {_sa_list(SA['levers'])} --dt-values {_sa_list(SA['dt_values'])}"
                  f" --dt-values-fast {_sa_list(SA['dt_values_fast'])}"
                  f" --particles {_sa_list(SA['particles'])} --rates {_sa_list(SA['rates'])}"
+                 f" --particles-fast {_sa_list(SA['particles_fast'])} --particles-rate {SA['particles_rate']}"
                  f" --ifc-steps {_sa_list(SA['ifc_steps'])} --seeds {_sa_list(SA['seeds'])}"
                  f" --engine-rate {SA['engine_rate']}")
     return args

@@ -141,3 +141,13 @@ def test_lattice_split_is_exact_and_off_lattice_falls_back():
     d_ex, d_bf = pair_histograms_exact(sub)[0], pair_histograms_bruteforce(sub)[0]
     assert d_ex.sum() == d_bf.sum() == sub.beta.size ** 2
     assert _tv(d_ex, d_bf) < 0.01
+
+
+def test_fallback_chunked_equals_unchunked(monkeypatch):
+    """P1 blocking of the binary-search fallback (beta off the 2**-24 lattice): same counts."""
+    import ifc.pairs as pairs
+    ps = pairs.uniform_beta_samples(900)        # beta on multiples of 0.2: off the lattice
+    assert pairs._lattice(ps.beta, 1.0) is None
+    ref = pairs.pair_histograms_exact(ps)[0]
+    monkeypatch.setattr(pairs, "P1_CHUNK", 7)
+    np.testing.assert_array_equal(pairs.pair_histograms_exact(ps)[0], ref)

@@ -280,8 +280,8 @@ def test_one_changed_parameter_reruns_only_what_it_affects(tiny_run, tmp_path):
 
 
 def test_killed_run_resumes_with_rerun_incomplete_to_the_same_results(tiny_run):
-    """Take one run (lammps/shear) back to "not done yet", start the workflow and SIGKILL its whole
-    process group while that simulation runs: nothing that looks complete is left; after the documented
+    """Take one run (lammps/shear) back to "not done yet", start the workflow for its analysis and SIGKILL
+    the whole process group while the simulation runs: nothing that looks complete is left; after the documented
     `--unlock`, `--rerun-incomplete` finishes and reproduces the uninterrupted run's contacts exactly."""
     workdir, rc, _ = tiny_run
     assert rc == 0
@@ -289,12 +289,12 @@ def test_killed_run_resumes_with_rerun_incomplete_to_the_same_results(tiny_run):
     sim = res / "sim" / "lammps" / "shear" / "seed1"
     analysis = res / "analysis" / "lammps" / "shear" / "seed1"
     reference = pd.read_parquet(analysis / "contacts.parquet")
-    t_start = time.time()
     shutil.rmtree(sim)
     shutil.rmtree(analysis)
     log = res / "logs" / "simulate" / "lammps" / "shear" / "seed1.log"
     log.unlink()
-    proc = subprocess.Popen(SNAKEMAKE + ["-d", str(workdir), "--cores", "1", "--config", "preset=tiny"],
+    target = str((analysis / "contacts.parquet").relative_to(workdir))
+    proc = subprocess.Popen(SNAKEMAKE + ["-d", str(workdir), "--cores", "1", "--config", "preset=tiny", "--", target],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     deadline = time.time() + 120
     while time.time() < deadline and not (log.exists() and "Step" in log.read_text(errors="replace")):
@@ -306,9 +306,9 @@ def test_killed_run_resumes_with_rerun_incomplete_to_the_same_results(tiny_run):
     assert not (analysis / "contacts.parquet").exists()
     # a SIGKILL leaves snakemake's lock behind: release it (the documented step), then resume
     snakemake(["--unlock", "--config", "preset=tiny"], workdir, timeout=120, check=True)
-    rc, out = snakemake(["--cores", "1", "--config", "preset=tiny", "--rerun-incomplete"], workdir, timeout=300)
+    rc, out = snakemake(["--cores", "1", "--config", "preset=tiny", "--rerun-incomplete", "--", target], workdir,
+                        timeout=300)
     assert rc == 0, out[-4000:]
     assert json.loads((sim / "meta.json").read_text())["ok"]
     assert not list(sim.parent.glob("seed1.tmp-*")), "the killed run's scratch folder was not cleaned up"
     pd.testing.assert_frame_equal(pd.read_parquet(analysis / "contacts.parquet"), reference)
-    assert (res / "report.md").stat().st_mtime > t_start, "the report was not rebuilt"

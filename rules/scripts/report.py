@@ -38,6 +38,8 @@ A_WINDOW = 0.01                                 # |A + 1| <= A_WINDOW counts as 
 def crossing(x: np.ndarray, cdf: np.ndarray, level: float = 0.5) -> float:
     """First x where a non-decreasing ``cdf`` (same shape as x) reaches ``level``; linear interpolation."""
     cdf = np.asarray(cdf, float)
+    if len(cdf) == 0 or not np.all(np.isfinite(cdf)):
+        return float("nan")  # no data (e.g. a run without contacts)
     k = int(np.searchsorted(cdf, level, side="left"))
     if k >= len(x):
         return float("nan")
@@ -87,7 +89,9 @@ def cdf_of(hist: np.ndarray) -> np.ndarray:
 
 
 def ks_to(cdf: np.ndarray, reference: np.ndarray) -> float:
-    return float(np.nanmax(np.abs(cdf - reference)))
+    """Kolmogorov-Smirnov distance of two CDFs on the same grid (NaN when either has no data)."""
+    diff = np.abs(np.asarray(cdf, float) - np.asarray(reference, float))
+    return float(np.max(diff)) if np.all(np.isfinite(diff)) else float("nan")
 
 
 def ifc_cdf(dist: pd.DataFrame, constraint: str, quantity: str, x: np.ndarray) -> np.ndarray:
@@ -164,7 +168,9 @@ def fmt(v, digits=3) -> str:
 
 
 def band(t) -> str:
-    return f"[{fmt(t[1])}, {fmt(t[2])}]" if t is not None else "n/a"
+    if t is None or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in t[1:]):
+        return ""
+    return f"[{fmt(t[1])}, {fmt(t[2])}]"
 
 
 def md_table(header: list[str], rows: list[list[str]]) -> str:
@@ -260,9 +266,10 @@ def build_report(results: Path, out: Path, settings: dict | None = None, preset:
         add("Simulations: α where P(α) = 0.5, range over cases", "33–46°", f"{fmt(lo)}–{fmt(hi)}°",
             f"[{fmt(min(v[1] for _, v in a50))}, {fmt(max(v[2] for _, v in a50))}]°", "per case below")
     if len(stats) > 1:
-        cdfs = [s["delta_cdf"] for s in stats.values()]
-        worst = max(ks_to(a, b) for i, a in enumerate(cdfs) for b in cdfs[i + 1:])
-        add("p(δ) collapses across all cases", "collapse", f"max pairwise KS of P(δ) = {fmt(worst)}", "—")
+        cdfs = [s["delta_cdf"] for s in stats.values() if np.all(np.isfinite(s["delta_cdf"]))]
+        worst = max((ks_to(a, b) for i, a in enumerate(cdfs) for b in cdfs[i + 1:]), default=float("nan"))
+        add("p(δ) collapses across all cases", "collapse", f"max pairwise KS of P(δ) = {fmt(worst)}", "—",
+            f"over the {len(cdfs)} runs with contacts")
     # settings the paper states, next to the values this preset used
     for what, paper, key in [("k_n [mg/d_p]", "1e6", "kn_hat"), ("γ_n [m√(g/d_p)]", "317", "gn_hat"),
                              ("μ", "0.5", "mu"), ("timestep / t_c", "0.01", "dt_frac"),
@@ -281,7 +288,7 @@ def build_report(results: Path, out: Path, settings: dict | None = None, preset:
     crow = [["**paper**", "", "33–46°", f"≈ atan μ = {atan_mu:.1f}°", "low; ≈ 0 for shaken; larger for shear",
              "present", "≈ 10 (an order of magnitude above mg)"]]
     for (engine, case), s in sorted(stats.items()):
-        cell = lambda t, unit="": f"{fmt(t[0])}{unit} {band(t)}"  # noqa: E731
+        cell = lambda t, unit="": (f"{fmt(t[0])}{unit} {band(t)}" if math.isfinite(t[0]) else "n/a (no data)")  # noqa: E731
         crow.append([case, engine, cell(s["alpha50"], "°"), cell(s["alpha_peak"], "°"), cell(s["P_A_below_-1"]),
                      cell(s["jump_A_-1"]), cell(s["median_fn"])])
     L += ["## The paper's statements per case (value and 95 % band)", "",
