@@ -126,6 +126,9 @@ def read_meta(dump_path: str | os.PathLike) -> dict:
         meta = json.loads(p.read_text())
     except json.JSONDecodeError as e:
         raise DumpFormatError(f"{p}: invalid JSON ({e})") from e
+    # inputs/run.py nests the deck's own DECK_META facts under "deck_meta"
+    for key, value in (meta.get("deck_meta") or {}).items():
+        meta.setdefault(key, value)
     for key in ("pair_keywords", "pair_columns"):
         if isinstance(meta.get(key), str):  # DECK_META may deliver the JSON list as a string
             try:
