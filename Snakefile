@@ -21,6 +21,8 @@ include: "rules/ifc.smk"
 include: "rules/simulate.smk"
 include: "rules/analyse.smk"
 include: "rules/report.smk"
+include: "rules/speed_accuracy_lib.smk"
+include: "rules/speed_accuracy.smk"
 
 
 rule all:

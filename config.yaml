@@ -70,13 +70,16 @@ presets:
       liggghts: {tasks: 2, mpi: auto, runtime: 1440, mem_mb: 2000}
       lammps:   {tasks: 2, mpi: auto, runtime: 1440, mem_mb: 2000}
 
-  quick:                   # first guess; the speed-accuracy study (issue 6) refines it
-    results_dir: results/quick
-    ifc: {step: 2.0}
+  quick:                   # chosen by the speed-accuracy study (README "Speed against accuracy"):
+    results_dir: results/quick   # shear validated (tests/test_quick_preset.py); hopper/shaken a first guess
+    ifc: {step: 2.0}       # KS <= 0.008 against 0.5 deg
+    physics: {dt_frac: 0.02}     # the only dt lever inside the bootstrap floor; e within 1.1 % of theory
     scenes:
       hopper: {n_particles: 1000, steps_transient: 100000, steps_sample: 100000, dump_every: 10000}
       shaken: {n_particles: 1000, steps_transient: 100000, steps_sample: 100000, dump_every: 10000}
-      shear:  {n_particles: 1000, gdot_hat: 8.23e-5, steps_transient: 200000, steps_sample: 200000, dump_every: 20000}
+      # 3x the paper's rate (jammed-phase I = 3.6e-4 < 1e-3), strain 0.25 + 0.1, 20 snapshots
+      shear:  {n_particles: 400, gdot_hat: 2.469e-5, steps_compress: 25000, steps_relax: 5000,
+               steps_transient: 313000, steps_sample: 125200, dump_every: 6260}
     resources:
       liggghts: {runtime: 120}
       lammps: {runtime: 120}

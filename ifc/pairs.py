@@ -327,7 +327,7 @@ def _delta_all_A_B_sorted(beta, b_sorted, bi_s, bj_s, ci, cj, full_i, full_j, e,
     return out
 
 
-# ---- exact delta by the 2**-24 deg lattice: one binary search per P1 and term ---------------
+# ---- exact delta by the 2**-24 deg lattice: bucketed carry counts + enumerated band --------
 #: beta (degrees) times this is an integer for every snapped beta (ifc.equilibrium.snap_angle)
 LATTICE_PER_DEG = 2.0 ** 24
 

@@ -9,57 +9,7 @@
 # Every simulation runs through inputs/run.py and every analysis through postproc (cached under
 # speed_accuracy.work, so a re-run only runs what is new).  Outputs are written by the driver under
 # temporary names and renamed (os.replace), so a killed job leaves no complete-looking file.
-import os as _sa_os
-
-_SA_DEFAULTS = {
-    "levers": ["timestep", "timestep_x10", "particles", "particles_x3", "window", "rate", "engine", "seed", "ifc", "stability"],
-    "reference": "affordable",      # affordable | paper (N=5000, 2e6+2e6 steps: hours on 2 cores)
-    "ref_n": 400,                   # particles of the affordable reference [-]
-    "reference_seeds": [1, 2],      # packings pooled into the reference (first = lever base) [-]
-    "strain_transient": 0.25,       # shear strain before sampling [-] (paper: 0.266)
-    "strain_sample": 0.1,            # sampled shear strain [-] (paper: 0.266)
-    "snapshots": 20,                # snapshots in the sampled window [-]
-    "dt_values": [0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6],   # dt / t_c at the paper rate
-    "dt_values_fast": [0.005, 0.01, 0.02, 0.05],   # dt / t_c at engine_rate (0.005 t_c affordable there)
-    "particles": [200, 400, 1000],  # particle counts of the particles lever (paper rate) [-]
-    "particles_fast": [400, 1000],  # particle counts of the particles_x3 lever [-]
-    "particles_rate": 3,            # gdot / gdot_paper of the particles_x3 lever [-]
-    "rates": [1, 3, 10, 30],        # gdot / gdot_paper [-]
-    "seeds": [1, 2],                # packings of the seed lever (1 = the reference) [-]
-    "engine_rate": 10,              # gdot / gdot_paper of the engine lever (both engines) [-]
-    "ifc_steps": [5, 2, 1, 0.5],    # IFC grid steps [deg]
-    "n_boot": 200,                  # bootstrap replicates of the noise floor [-]
-    "np": 1,                        # MPI ranks per simulation (2 for the paper-scale reference) [-]
-    "quick": {                      # the validated quick setting (shear, LAMMPS) behind the fixture
-        "n": 400, "dt": 0.02, "rate": 3, "strain_transient": 0.25, "strain_sample": 0.1, "snapshots": 20,
-    },
-    "out": "results/speed_accuracy",
-    "work": "work/speed_accuracy",
-}
-SA = {**_SA_DEFAULTS, **(config.get("speed_accuracy") or {})}
-# the repository = the parent of this file's folder (rules/), whatever Snakefile includes it
-_SA_ROOT = _sa_os.path.dirname(_sa_os.path.abspath(str(workflow.current_basedir)))
-_SA_OUT = SA["out"].rstrip("/")
-
-
-def _sa_list(values):
-    return ",".join(str(v) for v in values)
-
-
-def _sa_args(with_sweeps=True):
-    """Command-line arguments of benchmarks/speed_accuracy.py from the speed_accuracy section."""
-    args = (f"--out {_SA_OUT} --work {SA['work']} --reference {SA['reference']} --ref-n {SA['ref_n']}"
-            f" --strain-transient {SA['strain_transient']} --strain-sample {SA['strain_sample']}"
-            f" --snapshots {SA['snapshots']} --n-boot {SA['n_boot']}"
-            f" --reference-seeds {_sa_list(SA['reference_seeds'])} --np {SA['np']}")
-    if with_sweeps:
-        args += (f" --levers {_sa_list(SA['levers'])} --dt-values {_sa_list(SA['dt_values'])}"
-                 f" --dt-values-fast {_sa_list(SA['dt_values_fast'])}"
-                 f" --particles {_sa_list(SA['particles'])} --rates {_sa_list(SA['rates'])}"
-                 f" --particles-fast {_sa_list(SA['particles_fast'])} --particles-rate {SA['particles_rate']}"
-                 f" --ifc-steps {_sa_list(SA['ifc_steps'])} --seeds {_sa_list(SA['seeds'])}"
-                 f" --engine-rate {SA['engine_rate']}")
-    return args
+# Parameters and helper functions: rules/speed_accuracy_lib.smk (included just before this file).
 
 
 rule speed_accuracy:

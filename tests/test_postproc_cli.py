@@ -101,4 +101,5 @@ def test_failed_run_leaves_no_outputs(tmp_path):
     r = _cli("analyse", "--pairs", str(bad), "--atoms", str(FIX / "atoms.dump"), "--out", str(tmp_path / "o"))
     assert r.returncode == 2
     assert "snapshot 1 (timestep 1)" in r.stderr and "truncated" in r.stderr
-    assert not any((tmp_path / "o").iterdir())
+    out = tmp_path / "o"
+    assert not out.exists() or not any(out.iterdir()), sorted(out.iterdir())
