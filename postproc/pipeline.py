@@ -27,7 +27,7 @@ from .readers import DumpFormatError, Snapshot
 
 PARTICLE_COLUMNS = ["snapshot", "id", "x", "y", "z", "radius", "n_contacts", "sigma1", "sigma2",
                     "A", "minor_x", "minor_y", "minor_z", "minor_stress", "chain_id",
-                    "rattler", "asym"]
+                    "rattler", "asym", "near_isotropic"]
 # columns the analysis reads (others are only counted by the reader)
 ATOM_USED = ["id", "x", "y", "z", "xu", "yu", "zu", "xs", "ys", "zs", "radius", "diameter"]
 # pair-file positions are read only for fcf (the tool uses them); otherwise the particle file's
@@ -59,6 +59,7 @@ class Options:
     use_ifc_model: bool = False     # import ifc and run its model (slow, ~40 s) when no CSV
     n_boot: int = 200
     seed: int = 0
+    isotropic_tol: float = 1e-2     # flag |sigma1 - sigma2| <= tol (|sigma1| + |sigma2|): axes ill-defined
     write_parquet: bool = True
 
     def resolved(self) -> "Options":
@@ -71,6 +72,8 @@ class Options:
             raise ValueError(f"--dim must be 2 or 3, got {o.dim}")
         if o.volume == "auto":
             o.volume = "sphere" if (o.layout == "fcf" or o.dim == 3) else "disk"
+        if not (0.0 <= o.isotropic_tol < 1.0):
+            raise ValueError(f"--isotropic-tol must be in [0, 1), got {o.isotropic_tol}")
         if not (0.0 < o.alpha_max <= 180.0):
             raise ValueError(f"--alpha-max must be in (0, 180] degrees, got {o.alpha_max}")
         return o
@@ -264,6 +267,7 @@ class SnapshotResult:
     alpha: np.ndarray
     beta: np.ndarray
     n_rattlers: int
+    n_near_isotropic: int
     chains: chains.Chains
     asym: np.ndarray
     axis_shift: np.ndarray
@@ -306,7 +310,8 @@ _F8, _I8 = np.float64, np.int64
 PARTICLE_SCHEMA = _schema({"snapshot": _I8, "id": _I8, "x": _F8, "y": _F8, "z": _F8, "radius": _F8,
                            "n_contacts": np.int32, "sigma1": _F8, "sigma2": _F8, "A": _F8,
                            "minor_x": _F8, "minor_y": _F8, "minor_z": _F8, "minor_stress": _F8,
-                           "chain_id": _I8, "rattler": bool, "asym": _F8})
+                           "chain_id": _I8, "rattler": bool, "asym": _F8,
+                           "near_isotropic": bool})
 CONTACT_SCHEMA = _schema({"snapshot": _I8, "i": _I8, "j": _I8, "fn": _F8, "ft": _F8, "beta_i": _F8,
                           "beta_j": _F8, "delta": _F8, "alpha": _F8, "in_chain": bool})
 assert PARTICLE_SCHEMA.names == PARTICLE_COLUMNS and CONTACT_SCHEMA.names == CONTACT_COLUMNS
@@ -334,6 +339,11 @@ def analyse_snapshot(atoms: Atoms, con: Contacts, opts: Options, timestep: int) 
         with_axes = ~rattler
     A = pr.anisotropy
     axis = pr.minor_axis
+    # principal axes are ill-defined when sigma1 ~ sigma2: flag (and count) such particles so that
+    # their beta is not mistaken for information; they stay in the statistics
+    spread = np.abs(pr.sigma1 - pr.sigma2)
+    scale = np.abs(pr.sigma1) + np.abs(pr.sigma2)
+    near_isotropic = ~rattler & (spread <= opts.isotropic_tol * scale)
     normal = con.normal
     if dim == 2 and pr.minor_angle is not None:
         phi = pr.minor_angle                           # no per-contact atan2 of the axes
@@ -364,7 +374,8 @@ def analyse_snapshot(atoms: Atoms, con: Contacts, opts: Options, timestep: int) 
         "x": atoms.pos[:, 0], "y": atoms.pos[:, 1], "z": atoms.pos[:, 2], "radius": atoms.radius,
         "n_contacts": n_contacts.astype(np.int32), "sigma1": pr.sigma1, "sigma2": pr.sigma2,
         "A": A, "minor_x": axis[:, 0], "minor_y": axis[:, 1], "minor_z": axis[:, 2],
-        "minor_stress": pr.sigma2, "chain_id": ch.chain_id, "rattler": rattler, "asym": pr.asym}
+        "minor_stress": pr.sigma2, "chain_id": ch.chain_id, "rattler": rattler, "asym": pr.asym,
+        "near_isotropic": near_isotropic}
     cont = {
         "snapshot": np.full(len(ci), timestep, np.int64), "i": atoms.ids[ci],
         "j": atoms.ids[cj], "fn": fn, "ft": ft, "beta_i": b_i, "beta_j": b_j,
@@ -384,7 +395,7 @@ def analyse_snapshot(atoms: Atoms, con: Contacts, opts: Options, timestep: int) 
             shift[sel] = 1.0 - np.abs(np.einsum("ij,ij->i", axis[sel], sym.minor_axis))
     A_ok = A[~rattler]
     return SnapshotResult(part, cont, A_ok, dlt[ok], alp[ok], beta_abs,
-                          int(rattler.sum()), ch, pr.asym[~rattler], shift[np.isfinite(shift)])
+                          int(rattler.sum()), int(near_isotropic.sum()), ch, pr.asym[~rattler], shift[np.isfinite(shift)])
 
 
 # ----------------------------------------------------------------------- driver ----
@@ -434,7 +445,7 @@ def analyse(pairs: Sequence[str], atoms_paths: Sequence[str], out_dir: str | os.
     pooled = {q: cdfs.PooledCDF(q) for q in cdfs.QUANTITIES}
     writers: dict[str, pq.ParquetWriter] = {}
     tot = dict(snapshots=0, contacts=0, contacts_with_angles=0, particles=0, rattlers=0, chains=0,
-               chain_members=0)
+               chain_members=0, near_isotropic=0)
     sizes_all, asym_all, shift_all, per_snap = [], [], [], []
     t_parse = t_compute = t_write = 0.0
     c_parse = c_compute = c_write = 0.0     # CPU time (process_time) of the same stages
@@ -474,6 +485,7 @@ def analyse(pairs: Sequence[str], atoms_paths: Sequence[str], out_dir: str | os.
             tot["contacts_with_angles"] += len(res.alpha)
             tot["particles"] += res.n_particles
             tot["rattlers"] += res.n_rattlers
+            tot["near_isotropic"] += res.n_near_isotropic
             tot["chains"] += res.chains.count
             tot["chain_members"] += res.chains.n_members
             sizes_all.append(res.chains.sizes)
@@ -570,7 +582,9 @@ def _summarise(pooled, tot, sizes_all, asym_all, shift_all, per_snap, opts, meta
                         if opts.layout == "fcf" else "symmetric part",
                         "angles": "degrees", "stress_sign": "tension positive",
                         "above_mean_filter": opts.above_mean},
-        "counts": {**tot, "fraction_in_chains": tot["chain_members"] / n_part},
+        "counts": {**tot, "fraction_in_chains": tot["chain_members"] / n_part,
+                   "fraction_near_isotropic": tot["near_isotropic"] / max(tot["particles"] - tot["rattlers"], 1),
+                   "isotropic_tol": opts.isotropic_tol},
         "chain_length_distribution": {str(int(k)): int(v) for k, v in zip(u, c)},
         "asymmetry": {"antisym_ratio_median": _nan_to_none(float(np.median(asym))) if len(asym) else None,
                       "antisym_ratio_p90": _nan_to_none(float(np.percentile(asym, 90))) if len(asym) else None,

@@ -211,3 +211,17 @@ def test_liggghts_split_forces_and_contact_point(tmp_path):
     np.testing.assert_allclose(p_split.loc[1, ["sigma1", "sigma2", "A"]].to_numpy(float),
                                p_tot.loc[1, ["sigma1", "sigma2", "A"]].to_numpy(float), rtol=1e-9)
     assert p_tot.loc[1, "asym"] > 1e-3          # tangential parts make the tensor asymmetric
+
+
+@pytest.mark.parametrize("t2,t3,flagged", [(120.0, 240.0, True), (125.0, 240.0, False)])
+def test_isotropic_cluster_is_flagged_not_random(tmp_path, t2, t3, flagged):
+    """Reason: at the IFC's maximally symmetric point (120, 240) sigma1 = sigma2, so P1's principal
+    axes are undefined; the particle must be flagged and counted, and a 5-degree perturbation
+    (|A| ~ 0.1, far above the 1e-2 tolerance) must not be."""
+    pos, R, pairs, f, _ = cases.ifc_cluster(t2, t3)
+    s, part, _ = run(tmp_path, pos, R, pairs, f, name=f"iso{int(t2)}")
+    p1 = part[part.id == 1].iloc[0]
+    assert bool(p1.near_isotropic) is flagged
+    assert s["counts"]["near_isotropic"] == int(flagged)
+    assert bool(abs(p1.A) < 1e-9) is flagged
+    assert not part.loc[part.rattler, "near_isotropic"].any()    # rattlers are never flagged
