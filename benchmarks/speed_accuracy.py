@@ -129,8 +129,6 @@ DECK_NAMES_FALLBACK = {
                  "steps_compress": "ncompress", "gdot_hat": "shear_rate_hat",
                  "dt_max_frac": "dt_frac_max"},
 }
-_VARIABLE = re.compile(r"^\s*variable\s+([A-Za-z_][A-Za-z0-9_]*)\s+index\b", re.MULTILINE)
-_INCLUDE = re.compile(r"include\s+\$\{inputs_dir\}/(\S+?)\"?\s*$", re.MULTILINE)
 
 
 def deck_names(engine: str) -> dict:
@@ -146,17 +144,12 @@ def deck_names(engine: str) -> dict:
 
 
 def declared_variables(engine: str, scene: str) -> set[str]:
-    """`index` variables declared by inputs/<engine>/in.<scene> and the repository files it includes."""
-    todo, seen, names = [INPUTS / engine / f"in.{scene}"], set(), set()
-    while todo:
-        p = todo.pop()
-        if p in seen or not p.is_file():
-            continue
-        seen.add(p)
-        text = p.read_text(errors="replace")
-        names.update(_VARIABLE.findall(text))
-        todo += [INPUTS / t for t in _INCLUDE.findall(text)]
-    return names
+    """`index` variables declared by inputs/<engine>/in.<scene> and the repository files it includes
+    (the workflow's own parser, applied to the frozen copy of inputs/)."""
+    sys.path.insert(0, str(ROOT / "rules" / "scripts"))
+    import workflow_lib  # type: ignore
+
+    return set(workflow_lib.declared_variables(INPUTS / engine / f"in.{scene}", INPUTS))
 
 
 # ----------------------------------------------------------------------------- settings ----
