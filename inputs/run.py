@@ -123,6 +123,11 @@ def run_deck(engine: str, scene: str, out: Path, variables: dict[str, str], ntas
     for name in variables:
         if not _VAR_NAME.match(name):
             raise DeckError(f"bad variable name {name!r} (must match {_VAR_NAME.pattern})")
+        if engine == "liggghts" and str(variables[name]).startswith("-"):
+            # LIGGGHTS reads an argument starting with '-' as a new switch and aborts silently;
+            # a leading blank would split equal-style expressions, so refuse clearly instead
+            raise DeckError(f"LIGGGHTS cannot take a -var value starting with '-': {name}={variables[name]} "
+                            f"(give the deck a positive parameter, e.g. an angle in [0, 360))")
     if ntasks < 1:
         raise DeckError(f"--np must be >= 1, got {ntasks}")
     out = Path(out).resolve()
