@@ -124,6 +124,10 @@ def run_statistics(contacts: pd.DataFrame, particles: pd.DataFrame, dist: pd.Dat
         out["ks_ifc_delta"] = stat_with_band(d_counts, lambda h: ks_to(cdf_of(h), ref_d), rng)
         out["ks_ifc_alpha"] = stat_with_band(a_counts, lambda h: ks_to(cdf_of(h), ref_a), rng)
     # anisotropy: mass below -1 and the jump at -1 (sigma1 = 0), per particle
+    # over stressed particles only, as postproc's P(A): a rattler's single frictional contact has one
+    # tensile and one compressive principal stress and would count as A < -1
+    if "rattler" in particles:
+        particles = particles[~particles.rattler.to_numpy(bool)]
     a_edges = np.array([-np.inf, -1.0 - A_WINDOW, -1.0 + A_WINDOW, np.inf])
     A_counts = snapshot_counts(np.clip(particles.A.to_numpy(float), -1e6, 1e6), particles.snapshot.to_numpy(),
                                a_edges)
@@ -219,7 +223,7 @@ def build_report(results: Path, out: Path, settings: dict | None = None, preset:
         cs, ps = [], []
         for seed, d in items:
             c = pd.read_parquet(d / "contacts.parquet", columns=["snapshot", "fn", "delta", "alpha"])
-            p = pd.read_parquet(d / "particles.parquet", columns=["snapshot", "A"])
+            p = pd.read_parquet(d / "particles.parquet", columns=["snapshot", "A", "rattler"])
             c["snapshot"] = c.snapshot.astype(str) + f"/s{seed}"
             p["snapshot"] = p.snapshot.astype(str) + f"/s{seed}"
             cs.append(c)
