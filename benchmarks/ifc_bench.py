@@ -393,9 +393,8 @@ def main():
     ax.set_title("IFC pair statistics: speed vs accuracy (~ = extrapolated brute force)")
     ax.legend()
     fig.tight_layout()
-    tmp = OUT / ".ifc_speed_accuracy.tmp.png"
-    fig.savefig(tmp, dpi=120)
-    os.replace(tmp, OUT / "ifc_speed_accuracy.png")
+    from ifc.figures import save_figure
+    save_figure(fig, OUT / "ifc_speed_accuracy.png", dpi=120)
     print(f"wrote {OUT / 'ifc_speed_accuracy.png'}")
 
 

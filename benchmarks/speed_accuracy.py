@@ -77,6 +77,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "inputs"))
 
+from ifc.figures import save_figure  # noqa: E402
 from postproc import cdfs  # noqa: E402
 
 INPUTS = ROOT / "inputs"        # replaced by a frozen copy (freeze_inputs) for a consistent sweep
@@ -112,12 +113,15 @@ def freeze_inputs(work: Path, snapshot: Path | None = None) -> Path:
     return snapshot
 
 # ----------------------------------------------------------------------------- physics ----
-KN_HAT, GN_HAT, MREF, DP = 1.0e6, 317.0, 1.0, 1.0
-RHO_SPHERE = 6.0 * MREF / (math.pi * DP**3)      # material density of the decks [m/d_p^3]
+from physics import contact_physics  # noqa: E402  (inputs/physics.py reads inputs/common/physics.in)
+
+_PHYS = contact_physics()
+KN_HAT, GN_HAT, MREF, DP = _PHYS.kn_hat, _PHYS.gn_hat, _PHYS.mref, _PHYS.dp
+RHO_SPHERE = _PHYS.rho                           # material density of the decks [m/d_p^3]
 RHO_AREAL = MREF / (math.pi * DP**2 / 4.0)       # mass per area of a d_p disk [m/d_p^2] (for 2D I)
-TC = math.pi / math.sqrt(2.0 * KN_HAT / MREF - GN_HAT**2 / (4.0 * MREF**2))   # 2.2355e-3
+TC = _PHYS.tc                                    # 2.2355e-3
 GDOT_HAT_PAPER = 8.23e-6
-GDOT_PAPER = GDOT_HAT_PAPER * math.sqrt(KN_HAT / (RHO_SPHERE * DP**3))          # 5.955e-3
+GDOT_PAPER = _PHYS.shear_rate(GDOT_HAT_PAPER)    # 5.955e-3
 
 QUANTITIES = ("A", "delta", "alpha")
 LEVERS = ("timestep", "timestep_x10", "particles", "particles_x3", "window", "rate", "engine", "seed", "ifc", "stability", "quick")
@@ -876,11 +880,7 @@ def plot_stability(df: pd.DataFrame, path: Path) -> None:
     a2.set_yscale("log")
     a2.legend(fontsize=7)
     fig.tight_layout()
-    fd, tmp = tempfile.mkstemp(prefix=".tmp_", suffix=".png", dir=path.parent)
-    os.close(fd)
-    fig.savefig(tmp, dpi=120)
-    plt.close(fig)
-    os.replace(tmp, path)
+    save_figure(fig, path, dpi=120)
 
 
 def quick_settings(a) -> Settings:
@@ -989,11 +989,7 @@ def plot_lever(df: pd.DataFrame, lever: str, path: Path, ref_label: str) -> None
     axes[0].legend(fontsize=6, loc="best")
     fig.suptitle(f"speed vs accuracy: {lever} -- reference: {ref_label}", fontsize=8)
     fig.tight_layout()
-    fd, tmp = tempfile.mkstemp(prefix=".tmp_", suffix=".png", dir=path.parent)
-    os.close(fd)
-    fig.savefig(tmp, dpi=120)
-    plt.close(fig)
-    os.replace(tmp, path)
+    save_figure(fig, path, dpi=120)
 
 
 def markdown_table(out: Path) -> str:

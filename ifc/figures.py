@@ -21,18 +21,22 @@ SET_STYLE = {"none": ("tab:blue", "none"), "angles": ("tab:green", "angles"),
 HEXAGON = np.array([(60, 180), (60, 240), (120, 300), (180, 300), (180, 240), (120, 180), (60, 180)])
 
 
-def _save(fig, path):
+def save_figure(fig, path, dpi=130):
+    """Write ``fig`` to ``path`` atomically (temporary file + os.replace) and close it."""
     d = os.path.dirname(os.path.abspath(path))
     fd, tmp = tempfile.mkstemp(prefix=".tmp_", suffix=".png", dir=d)
     os.close(fd)
     try:
-        fig.savefig(tmp, dpi=130)
+        fig.savefig(tmp, dpi=dpi)
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     finally:
         plt.close(fig)
         if os.path.exists(tmp):
             os.remove(tmp)
+
+
+_save = save_figure
 
 
 def _maps(step):

@@ -64,3 +64,15 @@ def test_bad_variable_name_is_refused_before_running(tmp_path):
     with pytest.raises(DeckError, match="bad variable name"):
         run_deck("lammps", "collision", tmp_path / "out", {"1psi": "3"}, deck=_deck(tmp_path, ""))
     assert not (tmp_path / "out").exists() and not list(tmp_path.glob("out.tmp-*"))
+
+
+def test_python_view_of_physics_in_matches_the_engines(tmp_path):
+    """Reason: inputs/physics.py reads physics.in's defaults; its t_c must equal the one LAMMPS evaluates."""
+    from physics import contact_physics
+
+    deck = _deck(tmp_path, 'print "DECK_META tc ${tc}"\nprint "DECK_META rho ${rho}"\nprint DECK_DONE\n')
+    meta = run_deck("lammps", "collision", tmp_path / "out", {"dt_frac": "0.02"}, deck=deck, quiet=True)
+    phys = contact_physics(dt_frac=0.02)
+    assert phys.tc == pytest.approx(meta["deck_meta"]["tc"], rel=1e-12)
+    assert phys.rho == pytest.approx(meta["deck_meta"]["rho"], rel=1e-12)
+    assert phys.shear_rate(8.23e-6) == pytest.approx(5.955e-3, rel=1e-3)

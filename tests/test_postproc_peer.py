@@ -4,6 +4,7 @@ Tolerances: the tool prints 6 significant digits, so minor stress is compared to
 relative and minor axes to 1 - |cos| <= 1e-5; chain membership by the Jaccard index of
 chain-member ids per snapshot (exactly 1 here: with the tool's conventions its recursive
 search and our connected components select the same particles)."""
+import os
 from pathlib import Path
 
 import numpy as np
@@ -11,9 +12,9 @@ import pytest
 
 from postproc.peer import compare_with_fcf
 
-PEER = Path("/work/shared/peer/force-chain-finder")
-if not PEER.is_dir():
-    PEER = Path(__file__).resolve().parents[2] / "shared" / "peer" / "force-chain-finder"
+# shared/ sits beside the repository (as in development and CI); POSTPROC_PEER_DIR overrides
+PEER = Path(os.environ.get("POSTPROC_PEER_DIR",
+                           Path(__file__).resolve().parents[2] / "shared" / "peer" / "force-chain-finder"))
 pytestmark = pytest.mark.skipif(not PEER.is_dir(), reason="peer data not present")
 
 

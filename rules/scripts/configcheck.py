@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import copy
-import math
 import sys
 from pathlib import Path
 
@@ -24,6 +23,9 @@ import jsonschema
 import yaml
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parents[1] / "inputs"))
+from physics import critical_gamma, index_defaults  # noqa: E402  (reads inputs/common/physics.in)
+
 SCHEMA_PATH = HERE.parent / "schemas" / "config.schema.yaml"
 BASE_PRESET = "paper"
 
@@ -109,11 +111,12 @@ def _cross_checks(cfg: dict) -> list[tuple[str, str]]:
     """Checks across keys: (key, message) pairs."""
     problems = []
     ph = cfg.get("physics", {})
-    kn, gn = ph.get("kn_hat", 1e6), ph.get("gn_hat", 317.0)
-    if isinstance(kn, (int, float)) and isinstance(gn, (int, float)) and gn >= 2 * math.sqrt(2 * kn):
+    defaults = index_defaults()
+    kn, gn = ph.get("kn_hat", defaults["kn_hat"]), ph.get("gn_hat", defaults["gn_hat"])
+    if isinstance(kn, (int, float)) and isinstance(gn, (int, float)) and gn >= critical_gamma(kn):
         problems.append(("physics.gn_hat", f"= {gn}: at or above critical damping 2 sqrt(2 k_n m) = "
-                         f"{2 * math.sqrt(2 * kn):.4g} for kn_hat = {kn} (t_c undefined); allowed: "
-                         f"0 <= gn_hat < {2 * math.sqrt(2 * kn):.4g}"))
+                         f"{critical_gamma(kn):.4g} for kn_hat = {kn} (t_c undefined); allowed: "
+                         f"0 <= gn_hat < {critical_gamma(kn):.4g}"))
     scenes = cfg.get("scenes", {})
     for name, case in (cfg.get("cases") or {}).items():
         if not isinstance(case, dict) or case.get("scene") not in scenes:

@@ -1,0 +1,83 @@
+"""Python view of ``inputs/common/physics.in`` -- the decks' one definition of the contact physics.
+
+The defaults are *read* from physics.in (its ``variable NAME index VALUE`` lines), so Python code
+(benchmarks, config checks) never restates k_n, gamma_n, mu or dt/t_c.  Units: d_p = m = g = 1.
+
+    >>> from physics import contact_physics
+    >>> round(contact_physics().tc, 7)
+    0.0022355
+"""
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+PHYSICS_IN = Path(__file__).resolve().parent / "common" / "physics.in"
+_INDEX = re.compile(r"^\s*variable\s+([A-Za-z_]\w*)\s+index\s+(\S+)", re.MULTILINE)
+
+
+@lru_cache(maxsize=None)
+def index_defaults(path: str = str(PHYSICS_IN)) -> dict[str, float]:
+    """``{name: value}`` of every numeric ``index`` variable of physics.in."""
+    out = {}
+    for name, value in _INDEX.findall(Path(path).read_text()):
+        try:
+            out[name] = float(value)
+        except ValueError as exc:
+            raise ValueError(f"{path}: index variable {name} = {value!r} is not a number") from exc
+    return out
+
+
+def critical_gamma(kn_hat: float, mref: float = 1.0) -> float:
+    """gamma_n at which two m-particles are critically damped, 2 sqrt(2 k_n m) [m sqrt(g/d_p)]."""
+    return 2.0 * math.sqrt(2.0 * kn_hat * mref)
+
+
+@dataclass(frozen=True)
+class ContactPhysics:
+    """Derived values, named and computed as in physics.in (two m-particles for t_c)."""
+
+    kn_hat: float
+    gn_hat: float
+    mu: float
+    dt_frac: float
+    dp: float = 1.0
+    mref: float = 1.0
+    gacc: float = 1.0
+
+    @property
+    def rho(self) -> float:
+        """Material density of the spheres [m/d_p^3]."""
+        return 6.0 * self.mref / (math.pi * self.dp**3)
+
+    @property
+    def kn(self) -> float:
+        return self.kn_hat * self.mref * self.gacc / self.dp
+
+    @property
+    def gamman(self) -> float:
+        return self.gn_hat * self.mref * math.sqrt(self.gacc / self.dp)
+
+    @property
+    def tc(self) -> float:
+        """Collision time pi (2 k_n/m - gamma_n^2/4m^2)^(-1/2) [sqrt(d_p/g)]."""
+        return math.pi / math.sqrt(2.0 * self.kn / self.mref - self.gamman**2 / (4.0 * self.mref**2))
+
+    @property
+    def dt(self) -> float:
+        return self.dt_frac * self.tc
+
+    def shear_rate(self, gdot_hat: float) -> float:
+        """gdot from the paper's gdot / (k_n / (rho d_p^3))^(1/2) [sqrt(g/d_p)]."""
+        return gdot_hat * math.sqrt(self.kn / (self.rho * self.dp**3))
+
+
+def contact_physics(**overrides: float) -> ContactPhysics:
+    """physics.in's defaults, with optional overrides (e.g. ``dt_frac=0.02``)."""
+    d = index_defaults()
+    values = {k: d[k] for k in ("kn_hat", "gn_hat", "mu", "dt_frac", "dp", "mref", "gacc")}
+    values.update(overrides)
+    return ContactPhysics(**values)
