@@ -18,7 +18,7 @@ def _analyse(a) -> int:
                    pair_columns=json.loads(a.pair_columns) if a.pair_columns else None,
                    history_size=a.history_size, ifc_csv=a.ifc,
                    use_ifc_model=a.ifc_model, n_boot=a.n_boot, seed=a.seed,
-                   isotropic_tol=a.isotropic_tol)
+                   isotropic_tol=a.isotropic_tol, parquet_compression=a.parquet_compression)
     s = analyse(a.pairs, a.atoms, a.out, opts)
     q = s["quantities"]
     print(f"[postproc] {s['case']}: {s['counts']['snapshots']} snapshots, {s['counts']['contacts']} contacts, "
@@ -63,6 +63,8 @@ def main(argv=None) -> int:
                     help="without --ifc: import the ifc package and run its model (slow)")
     an.add_argument("--n-boot", type=int, default=200)
     an.add_argument("--seed", type=int, default=0)
+    an.add_argument("--parquet-compression", choices=["none", "lz4", "snappy", "zstd"], default="none",
+                    help="parquet codec (none is fastest: lz4 costs ~0.3 s per 1e6 particle rows, ~4x smaller)")
     an.set_defaults(func=_analyse)
     cp = sub.add_parser("compare", help="Fig. 4(b)-(f) from several analysis dirs + IFC + uniform-beta")
     cp.add_argument("--analyses", nargs="+", required=True, help="analysis dirs (one per case)")

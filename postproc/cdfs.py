@@ -34,13 +34,28 @@ def uniform_beta_cdf(quantity: str, x: np.ndarray) -> np.ndarray | None:
     return None
 
 
+def _edge_index(v: np.ndarray, e: np.ndarray) -> np.ndarray:
+    """``np.searchsorted(e, v, side='left')`` for an (almost) uniform grid ``e``, in O(1) per
+    value: the index from the grid step, then one comparison with each neighbouring edge
+    fixes any rounding (exactly equal to searchsorted, tested)."""
+    n = len(e)
+    h = (e[-1] - e[0]) / (n - 1)
+    k = np.ceil((v - e[0]) * (1.0 / h))
+    np.clip(k, 0, n, out=k)
+    k = k.astype(np.intp)
+    ext = np.concatenate([[-np.inf], e, [np.inf]])     # ext[k] = e[k-1], ext[k+1] = e[k]
+    k -= ext[k] >= v                                   # e[k-1] >= v: one step left
+    k += ext[k + 1] < v                                # e[k] < v: one step right
+    return k
+
+
 def fine_counts(values: np.ndarray, quantity: str) -> np.ndarray:
     """Histogram of finite ``values`` on FINE_EDGES[quantity]: counts[k] = #{e_{k-1} < v <=
     e_k} (k = 0 underflow, k = len(edges) overflow).  Returns (len(edges)+1,) int64."""
     e = FINE_EDGES[quantity]
     v = np.asarray(values, float)
     v = v[np.isfinite(v)]
-    idx = np.searchsorted(e, v, side="left")
+    idx = _edge_index(v, e)
     return np.bincount(idx, minlength=len(e) + 1).astype(np.int64)
 
 

@@ -61,6 +61,7 @@ class Options:
     seed: int = 0
     isotropic_tol: float = 1e-2     # flag |sigma1 - sigma2| <= tol (|sigma1| + |sigma2|): axes ill-defined
     write_parquet: bool = True
+    parquet_compression: str = "none"   # none | lz4 | snappy | zstd (none: fastest; lz4 ~4x smaller files)
 
     def resolved(self) -> "Options":
         o = Options(**asdict(self))
@@ -76,6 +77,8 @@ class Options:
             raise ValueError(f"--isotropic-tol must be in [0, 1), got {o.isotropic_tol}")
         if not (0.0 < o.alpha_max <= 180.0):
             raise ValueError(f"--alpha-max must be in (0, 180] degrees, got {o.alpha_max}")
+        if o.parquet_compression not in ("none", "lz4", "snappy", "zstd"):
+            raise ValueError(f"--parquet-compression must be none, lz4, snappy or zstd, got {o.parquet_compression!r}")
         return o
 
 
@@ -289,14 +292,14 @@ class SnapshotResult:
         return len(self.contact_columns["i"])
 
     def tables(self) -> tuple[pa.Table, pa.Table]:
-        """(particles, contacts) as pyarrow tables, NaN stored as null (as pandas does)."""
+        """(particles, contacts) as pyarrow tables.  Undefined values are stored as NaN (not as
+        parquet nulls): pandas reads them back as NaN either way, and no validity bitmap is built."""
         return (_to_table(self.particle_columns, PARTICLE_SCHEMA),
                 _to_table(self.contact_columns, CONTACT_SCHEMA))
 
 
 def _to_table(cols: dict, schema: pa.Schema) -> pa.Table:
-    arrays = [pa.array(cols[f.name], type=f.type, from_pandas=pa.types.is_floating(f.type))
-              for f in schema]
+    arrays = [pa.array(cols[f.name], type=f.type) for f in schema]
     return pa.Table.from_arrays(arrays, schema=schema)
 
 
@@ -384,7 +387,9 @@ def analyse_snapshot(atoms: Atoms, con: Contacts, opts: Options, timestep: int) 
     ok = both & ~ri & ~rj
     beta_abs = np.abs(np.concatenate([b_i[~ri], b_j[~rj]]))
     shift = np.full(npart, np.nan)
-    if opts.layout != "fcf":
+    if opts.layout != "fcf" and pr.axis_shift is not None:      # 2D: computed with the axes
+        shift = np.where(rattler, np.nan, pr.axis_shift)
+    elif opts.layout != "fcf":
         sel = ~rattler
         if sel.any():
             shift[sel] = stress.axis_shift_from_symmetrising(sig[sel], axis[sel])
@@ -469,7 +474,7 @@ def analyse(pairs: Sequence[str], atoms_paths: Sequence[str], out_dir: str | os.
                 for name, tbl in zip(("particles.parquet", "contacts.parquet"), res.tables()):
                     if name not in writers:
                         # statistics only for the snapshot column (row-group pruning by snapshot)
-                        writers[name] = pq.ParquetWriter(tmp[name], tbl.schema, compression="lz4",
+                        writers[name] = pq.ParquetWriter(tmp[name], tbl.schema, compression=opts.parquet_compression,
                                                          use_dictionary=False,
                                                          write_statistics=["snapshot"])
                     writers[name].write_table(tbl)

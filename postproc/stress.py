@@ -44,8 +44,11 @@ def accumulate_stress(n_particles: int, idx_i: np.ndarray, idx_j: np.ndarray,
     ``vol``: (n,) volumes.  Returns (n, dim, dim) stress (force / length^(dim-1)).
     """
     m = len(idx_i)
-    w_i = np.empty(m)
-    w_j = np.empty(m)
+    # one bincount per component over the 2m (particle, contribution) pairs: f on i with i's
+    # lever, -f on j with j's lever
+    idx = np.concatenate([idx_i, idx_j])
+    w = np.empty(2 * m)
+    w_i, w_j = w[:m], w[m:]
     sig = np.empty((n_particles, dim, dim))
     with np.errstate(invalid="ignore", divide="ignore"):
         vol = np.asarray(vol, float)
@@ -55,8 +58,7 @@ def accumulate_stress(n_particles: int, idx_i: np.ndarray, idx_j: np.ndarray,
                 np.multiply(f_a, lever_i[:, b], out=w_i)
                 np.multiply(f_a, lever_j[:, b], out=w_j)
                 np.negative(w_j, out=w_j)
-                sig[:, a, b] = (np.bincount(idx_i, w_i, n_particles)
-                                + np.bincount(idx_j, w_j, n_particles)) / vol
+                np.divide(np.bincount(idx, w, n_particles), vol, out=sig[:, a, b])
     return sig
 
 
@@ -73,6 +75,7 @@ class Principal:
     has_minor: np.ndarray
     zero: np.ndarray | None = None      # (n,) bool: every tensor component is 0
     minor_angle: np.ndarray | None = None   # 2D: (n,) direction of minor_axis, degrees in [0, 180]
+    axis_shift: np.ndarray | None = None    # 2D: (n,) 1-|cos| to the unsymmetrised tensor's minor axis
 
     @property
     def anisotropy(self) -> np.ndarray:
@@ -115,37 +118,37 @@ def principal_symmetric(sig: np.ndarray) -> Principal:
     minor_angle = None
     if dim == 2:
         # contiguous components of the (kept) tensors
-        sxx, s01, s10, syy = (flat if nz is None else flat[nz]).T.copy()
+        sxx, s01, s10, syy = (flat if nz is None else np.take(flat, nz, axis=0)).T.copy()
         sxy = 0.5 * (s01 + s10)
         mean = 0.5 * (sxx + syy)
         half_diff = 0.5 * (sxx - syy)
-        rad = np.hypot(half_diff, sxy)
+        rad = np.sqrt(half_diff * half_diff + sxy * sxy)     # stresses are far from overflow
         # major axis at gamma = atan2(2 sxy, sxx - syy)/2; minor axis perpendicular
         gamma = 0.5 * np.arctan2(sxy, half_diff) + 0.5 * np.pi
+        ux, uy = np.cos(gamma), np.sin(gamma)
         with np.errstate(invalid="ignore", divide="ignore"):
             den = np.sqrt(sxx * sxx + syy * syy + s01 * s01 + s10 * s10)
             asym_k = np.abs(s01 - s10) * np.sqrt(0.5) / den
+        shift_k = _axis_shift_2d(sxx, s01, s10, syy, ux, uy)
+        np.degrees(gamma, out=gamma)
         if nz is None:
             s1, s2 = mean + rad, mean - rad
             axis = np.empty((n, 3))
-            axis[:, 0], axis[:, 1], axis[:, 2] = np.cos(gamma), np.sin(gamma), 0.0
-            minor_angle = np.degrees(gamma)
-            asym = asym_k
+            axis[:, 0], axis[:, 1], axis[:, 2] = ux, uy, 0.0
+            minor_angle, asym, shift = gamma, asym_k, shift_k
             if n_zero:
                 axis[zero] = np.nan
                 minor_angle[zero] = np.nan
                 asym[zero] = np.nan
+                shift[zero] = np.nan
         else:
             s1, s2 = np.zeros(n), np.zeros(n)
             s1[nz], s2[nz] = mean + rad, mean - rad
-            ax = np.empty((len(nz), 3))
-            ax[:, 0], ax[:, 1], ax[:, 2] = np.cos(gamma), np.sin(gamma), 0.0
             axis = np.full((n, 3), np.nan)
-            axis[nz] = ax
-            minor_angle = np.full(n, np.nan)
-            minor_angle[nz] = np.degrees(gamma)
-            asym = np.full(n, np.nan)
-            asym[nz] = asym_k
+            flat_axis, i3 = axis.reshape(-1), 3 * nz          # 1D scatters beat a row scatter
+            flat_axis[i3], flat_axis[i3 + 1], flat_axis[i3 + 2] = ux, uy, 0.0
+            minor_angle, asym, shift = np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan)
+            minor_angle[nz], asym[nz], shift[nz] = gamma, asym_k, shift_k
     else:
         s1, s2 = np.zeros(n), np.zeros(n)
         axis = np.full((n, 3), np.nan)
@@ -161,7 +164,8 @@ def principal_symmetric(sig: np.ndarray) -> Principal:
             s2[zero] = 0.0
             axis[zero] = np.nan
             asym[zero] = np.nan
-    return Principal(s1, s2, axis, asym, (s2 < 0) & ~zero, zero, minor_angle)
+    return Principal(s1, s2, axis, asym, (s2 < 0) & ~zero, zero, minor_angle,
+                     shift if dim == 2 else None)
 
 
 def principal_general(sig: np.ndarray) -> Principal:
@@ -192,20 +196,30 @@ def axis_shift_from_symmetrising(sig: np.ndarray, sym_axis: np.ndarray | None = 
     s_axis = principal_symmetric(sig).minor_axis if sym_axis is None else sym_axis
     if d == 3:
         g = principal_general(sig).minor_axis
-    else:  # closed form for 2x2: lower real eigenvalue and its right eigenvector
-        a, b, c, e = sig[:, 0, 0], sig[:, 0, 1], sig[:, 1, 0], sig[:, 1, 1]
-        disc = (0.5 * (a - e)) ** 2 + b * c
-        with np.errstate(invalid="ignore"):
-            lam = 0.5 * (a + e) - np.sqrt(disc)           # NaN when complex
-        n1 = np.hypot(b, lam - a)                         # eigenvector (b, lam - a) ...
-        n2 = np.hypot(lam - e, c)                         # ... or (lam - e, c), whichever is longer
-        first = n1 >= n2
-        vx = np.where(first, b, lam - e)
-        vy = np.where(first, lam - a, c)
-        nv = np.maximum(n1, n2)
-        diag = (nv == 0) & np.isfinite(lam)                # already diagonal: axis along lower entry
-        with np.errstate(invalid="ignore", divide="ignore"):
-            dot = np.abs(vx * s_axis[:, 0] + vy * s_axis[:, 1]) / nv
-        dot[diag] = np.where(a[diag] <= e[diag], np.abs(s_axis[diag, 0]), np.abs(s_axis[diag, 1]))
-        return 1.0 - dot
+    else:
+        return _axis_shift_2d(sig[:, 0, 0], sig[:, 0, 1], sig[:, 1, 0], sig[:, 1, 1],
+                              s_axis[:, 0], s_axis[:, 1])
     return 1.0 - np.abs(np.einsum("ij,ij->i", g, s_axis))
+
+
+def _axis_shift_2d(a, b, c, e, ux, uy):
+    """1 - |cos| between the minor axis (ux, uy) of the symmetric part of [[a, b], [c, e]]
+    (arrays (n,)) and the right eigenvector of the lower real eigenvalue of the tensor itself
+    (closed form); NaN where that eigenvalue is complex."""
+    half = 0.5 * (a - e)
+    disc = half * half + b * c
+    with np.errstate(invalid="ignore"):
+        lam = 0.5 * (a + e) - np.sqrt(disc)           # NaN when complex
+    p, q = lam - a, lam - e
+    n1 = b * b + p * p                                # |eigenvector (b, lam - a)|^2 ...
+    n2 = q * q + c * c                                # ... or |(lam - e, c)|^2, whichever is longer
+    first = n1 >= n2
+    vx = np.where(first, b, q)
+    vy = np.where(first, p, c)
+    nv = np.sqrt(np.maximum(n1, n2))                  # stresses are far from over/underflow
+    diag = (nv == 0) & np.isfinite(lam)                # already diagonal: axis along lower entry
+    with np.errstate(invalid="ignore", divide="ignore"):
+        dot = np.abs(vx * ux + vy * uy) / nv
+    if diag.any():
+        dot[diag] = np.where(a[diag] <= e[diag], np.abs(ux[diag]), np.abs(uy[diag]))
+    return 1.0 - dot

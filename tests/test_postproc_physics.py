@@ -225,3 +225,45 @@ def test_isotropic_cluster_is_flagged_not_random(tmp_path, t2, t3, flagged):
     assert s["counts"]["near_isotropic"] == int(flagged)
     assert bool(abs(p1.A) < 1e-9) is flagged
     assert not part.loc[part.rattler, "near_isotropic"].any()    # rattlers are never flagged
+
+
+def test_fast_binning_and_wrapping_equal_numpy_reference():
+    """Reason: the O(1) histogram index and the floor-based angle wrap replace searchsorted and
+    np.mod on the hot path; they must agree exactly, edges and their float neighbours included."""
+    from postproc.cdfs import FINE_EDGES, _edge_index
+    rng = np.random.default_rng(7)
+    for e in FINE_EDGES.values():
+        v = np.concatenate([rng.uniform(e[0] - 10, e[-1] + 10, 200_000), e,
+                            np.nextafter(e, np.inf), np.nextafter(e, -np.inf), [-1e300, 1e300, -0.0]])
+        assert np.array_equal(_edge_index(v, e), np.searchsorted(e, v, side="left"))
+    x = np.concatenate([rng.uniform(-1e3, 1e3, 200_000), [-90.0, 90.0, 270.0, -270.0, -90 - 1e-15,
+                                                         np.nextafter(90.0, 0), 1e-300, -1e-300]])
+    w = wrap_acute(x)
+    assert np.array_equal(w, np.mod(x + 90.0, 180.0) - 90.0)
+    assert w.min() >= -90.0 and w.max() < 90.0
+    # a tiny negative y = angle + 90: np.mod(y, 180) rounds to 180 (angle 90, outside the range);
+    # wrap_acute folds it to -90, inside [-90, 90)
+    y = -1e-15
+    assert np.mod(y, 180.0) == 180.0
+    assert wrap_acute(y - 90.0) == -90.0 and wrap_acute(np.array([y - 90.0]))[0] == -90.0
+
+
+def test_axis_shift_2d_closed_form_matches_general_eigensolver():
+    """Reason: the 2D symmetrising shift (closed form, computed with the principal axes) must
+    equal the general eigen-solution of the unsymmetrised tensor (seeded compressive tensors)."""
+    from postproc import stress
+    rng = np.random.default_rng(11)
+    n = 2000
+    sym = rng.normal(size=(n, 2, 2))
+    sym = -(np.einsum("nij,nkj->nik", sym, sym) + 0.1 * np.eye(2))      # compressive, symmetric
+    sig = sym + 0.3 * rng.normal(size=(n, 1, 1)) * np.array([[0.0, 1.0], [-1.0, 0.0]])
+    pr = stress.principal_symmetric(sig)
+    emb = np.zeros((n, 3, 3))
+    emb[:, :2, :2] = sig
+    emb[:, 2, 2] = 1.0                         # tensile out of plane: never the minor axis
+    g = stress.principal_general(emb).minor_axis
+    expected = 1.0 - np.abs(np.einsum("ij,ij->i", g, pr.minor_axis))
+    ok = np.isfinite(expected)
+    assert ok.mean() > 0.9
+    np.testing.assert_allclose(pr.axis_shift[ok], expected[ok], atol=1e-9)
+    np.testing.assert_allclose(stress.axis_shift_from_symmetrising(sig)[ok], expected[ok], atol=1e-9)
