@@ -101,7 +101,8 @@ def _format(err: jsonschema.ValidationError, preset: str, raw_preset: dict) -> s
     if isinstance(err.instance, str) and err.validator == "type":
         try:
             float(err.instance)
-            msg += " (YAML reads 1e6 as text: write 1.0e+6)"
+            msg += (" (YAML reads 1e6 as text: write 1.0e+6; snakemake --config passes nested values"
+                    " as text: put nested overrides in a file and use --configfile FILE)")
         except ValueError:
             pass
     return msg
