@@ -9,8 +9,10 @@ CORES    ?= 2
 PRESET   ?= paper
 APT_PKGS := liggghts openmpi-bin
 APT_TEST := slurm-wlm munge
+comma    := ,
+space    := $(empty) $(empty)
 
-.PHONY: setup system-deps test-deps reproduce test clean-venv
+.PHONY: setup system-deps test-deps reproduce test preset-check clean-venv
 
 $(VENV)/.installed: requirements.txt
 	python3 -m venv $(VENV)
@@ -36,6 +38,16 @@ reproduce: setup
 
 test: setup test-deps
 	$(PY) -m pytest -q -ra tests
+
+# Is `quick` inside the noise band of the paper-scale run?  Builds (if needed) the paper-scale and
+# quick analyses of CHECK_CASES with LAMMPS, then compares them: results/speed_accuracy/presets.{csv,png}.
+CHECK_CASES ?= hopper60 shaken
+preset-check: setup
+	$(VENV)/bin/snakemake --cores $(CORES) --config preset=paper --rerun-incomplete \
+	  $(foreach c,$(CHECK_CASES),results/analysis/lammps/$(c)/seed1/summary.json)
+	$(VENV)/bin/snakemake --cores $(CORES) --config preset=quick --rerun-incomplete \
+	  $(foreach c,$(CHECK_CASES),results/quick/analysis/lammps/$(c)/seed1/summary.json)
+	$(PY) benchmarks/preset_check.py --cases $(subst $(space),$(comma),$(strip $(CHECK_CASES))) --engines lammps
 
 clean-venv:
 	rm -rf $(VENV)
