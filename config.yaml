@@ -71,15 +71,25 @@ presets:
       lammps:   {tasks: 2, mpi: auto, runtime: 1440, mem_mb: 2000}
 
   quick:                   # chosen by the speed-accuracy study (README "Speed against accuracy"):
-    results_dir: results/quick   # shear validated (tests/test_quick_preset.py); hopper/shaken a first guess
+    results_dir: results/quick   # shear checked at paper scale (tests/test_quick_preset.py); hoppers: fill measured, below
     ifc: {step: 2.0}       # KS <= 0.008 against 0.5 deg
     physics: {dt_frac: 0.02}     # the only dt lever inside the bootstrap floor; e within 1.1 % of theory
     scenes:
-      hopper: {n_particles: 1000, steps_transient: 100000, steps_sample: 100000, dump_every: 10000}
-      shaken: {n_particles: 1000, steps_transient: 100000, steps_sample: 100000, dump_every: 10000}
-      # 3x the paper's rate (jammed-phase I = 3.6e-4 < 1e-3), strain 0.25 + 0.1, 20 snapshots
-      shear:  {n_particles: 400, gdot_hat: 2.469e-5, steps_compress: 25000, steps_relax: 5000,
-               steps_transient: 313000, steps_sample: 125200, dump_every: 6260}
+      # hoppers: the paper's geometry scaled by sqrt(1000/5000) = 0.447 (walls 40.2, opening 13.4,
+      # shaking amplitude 3.6; period kept at 640 t_c), so 1000 grains fill the funnel as 5000 fill
+      # the paper's.  Measured (psi 60, README "What the quick preset measured"): grains in the
+      # funnel level off ~2.2e5 steps (LAMMPS, from the seeding) / ~1.3e5 steps (LIGGGHTS, after
+      # its 1e5-step fill) into the transient, hence 3e5; LAMMPS still drifts by ~-1 %/1e5 steps
+      hopper: {n_particles: 1000, wall_length: 40.2, opening: 13.4,
+               steps_transient: 300000, steps_sample: 100000, dump_every: 10000}
+      shaken: {n_particles: 1000, wall_length: 40.2, opening: 13.4, amplitude: 3.6,
+               steps_transient: 300000, steps_sample: 100000, dump_every: 10000}
+      # shear: checked against the PAPER-SCALE run (N 5000, dt 0.01 t_c, strain 0.266 + 0.266, 2321 CPU s):
+      # N 1000 at the paper's rate, dt 0.02 t_c, strain 0.266 + 0.1, 20 snapshots, 143 CPU s (16x cheaper);
+      # KS 0.063 / 0.052 / 0.048 in P(A) / P(delta) / P(alpha) against floors 0.075 / 0.029 / 0.058:
+      # A and alpha inside, delta 1.8x outside (README "Speed against accuracy"; tests/test_quick_preset.py)
+      shear:  {n_particles: 1000, steps_compress: 25000, steps_relax: 5000,
+               steps_transient: 1014120, steps_sample: 375600, dump_every: 18780}
     resources:
       liggghts: {runtime: 120}
       lammps: {runtime: 120}

@@ -42,7 +42,7 @@ rule speed_accuracy_fixture:
     output:
         _sa_os.path.join(_SA_ROOT, "tests", "fixtures", "speed_accuracy", "quick_vs_reference.json"),
     params:
-        args=_sa_args(with_sweeps=False)
+        args=_sa_args(with_sweeps=False, reference=SA["fixture_reference"])
         + " --quick-n {n} --quick-dt {dt} --quick-rate {rate} --quick-strain-transient {strain_transient}"
         " --quick-strain-sample {strain_sample} --quick-snapshots {snapshots}".format(**SA["quick"]),
     log:

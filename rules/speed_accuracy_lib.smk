@@ -21,9 +21,10 @@ _SA_DEFAULTS = {
     "ifc_steps": [5, 2, 1, 0.5],    # IFC grid steps [deg]
     "n_boot": 200,                  # bootstrap replicates of the noise floor [-]
     "np": 1,                        # MPI ranks per simulation (2 for the paper-scale reference) [-]
-    "quick": {                      # the validated quick setting (shear, LAMMPS) behind the fixture
-        "n": 400, "dt": 0.02, "rate": 3, "strain_transient": 0.25, "strain_sample": 0.1, "snapshots": 20,
+    "quick": {                      # the quick setting (shear, LAMMPS) behind the fixture, checked at paper scale
+        "n": 1000, "dt": 0.02, "rate": 1, "strain_transient": 0.266, "strain_sample": 0.1, "snapshots": 20,
     },
+    "fixture_reference": "paper",   # the fixture compares quick with the paper-scale reference (one packing)
     "out": "results/speed_accuracy",
     "work": "work/speed_accuracy",
 }
@@ -37,12 +38,14 @@ def _sa_list(values):
     return ",".join(str(v) for v in values)
 
 
-def _sa_args(with_sweeps=True):
+def _sa_args(with_sweeps=True, reference=None):
     """Command-line arguments of benchmarks/speed_accuracy.py from the speed_accuracy section."""
-    args = (f"--out {_SA_OUT} --work {SA['work']} --reference {SA['reference']} --ref-n {SA['ref_n']}"
+    reference = reference or SA["reference"]
+    seeds = SA["reference_seeds"] if reference == "affordable" else SA["reference_seeds"][:1]
+    args = (f"--out {_SA_OUT} --work {SA['work']} --reference {reference} --ref-n {SA['ref_n']}"
             f" --strain-transient {SA['strain_transient']} --strain-sample {SA['strain_sample']}"
             f" --snapshots {SA['snapshots']} --n-boot {SA['n_boot']}"
-            f" --reference-seeds {_sa_list(SA['reference_seeds'])} --np {SA['np']}")
+            f" --reference-seeds {_sa_list(seeds)} --np {SA['np']}")
     if with_sweeps:
         args += (f" --levers {_sa_list(SA['levers'])} --dt-values {_sa_list(SA['dt_values'])}"
                  f" --dt-values-fast {_sa_list(SA['dt_values_fast'])}"

@@ -4,15 +4,19 @@ tests/fixtures/speed_accuracy/quick_vs_reference.json stores the reference run's
 (quantiles of P(A), P(delta), P(alpha) and its bootstrap noise floor) and the validated quick
 settings with their measured KS distances; it records the command that regenerated it
 (``snakemake --cores 2 speed_accuracy_fixture`` = ``python benchmarks/speed_accuracy.py --levers quick
---fixture ...``).  The reference is the AFFORDABLE one unless its label says "paper scale".
+--fixture ...``).  The reference is the PAPER-SCALE shear run (N = 5000, dt = 0.01 t_c, the paper's rate,
+strain 0.266 + 0.266, one packing: 2321 CPU s here); the label says so.
 
-Band = max(bootstrap floor, seed scatter): at the affordable scale (N = 400) the shear packing
-alternates between jammed and flowing phases, and two packings (seeds 1, 2) differ by KS 0.36 in
-P(A) -- far more than the within-run bootstrap floor (~0.06) -- so that scatter is the honest band.
+Band = max(bootstrap floor, seed scatter); at paper scale only one packing was run, so the band is the
+two-sample block-bootstrap floor.  Measured: the quick setting (N = 1000, paper rate, dt = 0.02 t_c,
+strain 0.266 + 0.1) is inside it for P(A) and P(alpha) and 1.8x outside for P(delta); no cheaper setting
+tried was inside for all three (README "Speed against accuracy").  That shortfall is a strict xfail: it
+turns into a failure the day a regenerated fixture is inside for delta too, so the preset text is revised.
 
-The tests: the fixture is complete; its stored quick run lies inside the band; config.yaml's quick
-preset (shear scene, LAMMPS) is exactly the validated setting; and a fresh quick run (LAMMPS shear,
-~10 s of CPU) reproduces the reference's CDFs at the stored quantiles within the stored floor.
+The tests: the fixture is complete; its stored quick run lies inside the band for A and alpha (delta:
+strict xfail); config.yaml's quick preset (shear scene, LAMMPS) is exactly the checked setting; and a
+fresh quick run (LAMMPS shear, ~2 min of CPU) reproduces the stored quick run's CDFs at the reference's
+quantiles within the bootstrap floor, and the reference's within the band for A and alpha.
 """
 from __future__ import annotations
 
@@ -29,6 +33,7 @@ FIXTURE = ROOT / "tests" / "fixtures" / "speed_accuracy" / "quick_vs_reference.j
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "inputs"))
 QUANTITIES = ("A", "delta", "alpha")
+INSIDE = ("A", "alpha")          # quantities the quick preset is claimed to reproduce at paper scale
 
 
 @pytest.fixture(scope="module")
@@ -51,15 +56,23 @@ def test_fixture_records_how_it_was_made(fix):
             assert 0 < fix[part]["quantities"][q]["q95_boot_ks"] < 0.5
 
 
-def test_stored_quick_run_is_inside_the_band(fix):
-    """The validated quick run: KS to the reference <= band = max(bootstrap floor, seed scatter), for
-    A, delta, alpha; and it is cheaper than the reference."""
+@pytest.mark.parametrize("q", INSIDE)
+def test_stored_quick_run_is_inside_the_band(fix, q):
+    """The checked quick run: KS to the reference <= band = max(bootstrap floor, seed scatter) for
+    A and alpha; and it is at least 10x cheaper than the reference."""
     assert fix["quick"]["status"] == "ok"
-    for q in QUANTITIES:
-        d = fix["quick"]["quantities"][q]
-        assert d["band"] >= d["floor"]
-        assert d["ks_to_reference"] <= d["band"], (q, d)
-    assert fix["quick"]["cpu_s"] < fix["reference"]["cpu_s"]
+    d = fix["quick"]["quantities"][q]
+    assert d["band"] >= d["floor"]
+    assert d["ks_to_reference"] <= d["band"], (q, d)
+    assert fix["quick"]["cpu_s"] * 10 < fix["reference"]["cpu_s"]
+
+
+@pytest.mark.xfail(strict=True, reason="measured: quick P(delta) is 1.8x outside the paper-scale floor "
+                                       "(KS 0.052 vs 0.029); README 'Speed against accuracy'")
+def test_stored_quick_run_delta_inside_the_band(fix):
+    """Known shortfall, recorded: P(delta) of the quick run against the paper-scale reference."""
+    d = fix["quick"]["quantities"]["delta"]
+    assert d["ks_to_reference"] <= d["band"], d
 
 
 def _merged_quick(cfg: dict) -> dict:
@@ -115,11 +128,17 @@ def test_fresh_quick_run_reproduces_reference_cdfs(fix, tmp_path):
     for q in QUANTITIES:
         x = values[q][np.isfinite(values[q])]
         assert len(x) > 100, q
-        floor = fix["quick"]["quantities"][q]["band"]
+        band = fix["quick"]["quantities"][q]["band"]
+        floor_self = fix["quick"]["quantities"][q]["q95_boot_ks"]
         for p, xp in fix["reference"]["quantities"][q]["quantiles"].items():
             F = float(np.mean(x <= xp))
             report.append((q, float(p), xp, F))
-            assert abs(F - float(p)) <= floor, (q, p, xp, F, floor)
+            if q in INSIDE:              # the accuracy claim: the reference's CDF within the band
+                assert abs(F - float(p)) <= band, (q, p, xp, F, band)
+        # reproducibility of the preset itself: the fresh run at the stored quick quantiles
+        for p, xq in fix["quick"]["quantities"][q]["quantiles"].items():
+            F = float(np.mean(x <= xq))
+            assert abs(F - float(p)) <= np.sqrt(2.0) * floor_self, (q, p, xq, F, floor_self)  # two-sample floor
     print("\nquantity  p     x_ref      F_quick(x_ref)")
     for q, p, xp, F in report:
         print(f"{q:8s} {p:.2f}  {xp:9.4f}  {F:.4f}")
