@@ -77,13 +77,15 @@ presets:
     scenes:
       # hoppers: the paper's geometry scaled by sqrt(1000/5000) = 0.447 (walls 40.2, opening 13.4,
       # shaking amplitude 3.6; period kept at 640 t_c), so 1000 grains fill the funnel as 5000 fill
-      # the paper's.  Measured (psi 60, README "What the quick preset measured"): grains in the
-      # funnel level off ~2.2e5 steps (LAMMPS, from the seeding) / ~1.3e5 steps (LIGGGHTS, after
-      # its 1e5-step fill) into the transient, hence 3e5; LAMMPS still drifts by ~-1 %/1e5 steps
+      # the paper's.  Measured (README "What the quick preset measured"): grains in the funnel
+      # level off ~2.2-2.4e5 steps (LAMMPS, from the seeding) / ~1.0-1.2e5 steps (LIGGGHTS, after
+      # its 1e5-step fill) into the transient, hence 3e5; LAMMPS still drifts by ~-1 %/1e5 steps.
+      # Shaken: no level in either engine (n_in swings ~570-850 between 1e5-step windows); the
+      # LIGGGHTS pile is blown out when the shaking starts and refills only by ~4.5e5, hence 5e5
       hopper: {n_particles: 1000, wall_length: 40.2, opening: 13.4,
                steps_transient: 300000, steps_sample: 100000, dump_every: 10000}
       shaken: {n_particles: 1000, wall_length: 40.2, opening: 13.4, amplitude: 3.6,
-               steps_transient: 300000, steps_sample: 100000, dump_every: 10000}
+               steps_transient: 500000, steps_sample: 100000, dump_every: 10000}
       # shear: checked against the PAPER-SCALE run (N 5000, dt 0.01 t_c, strain 0.266 + 0.266, 2321 CPU s):
       # N 1000 at the paper's rate, dt 0.02 t_c, strain 0.266 + 0.1, 20 snapshots, 143 CPU s (16x cheaper);
       # KS 0.063 / 0.052 / 0.048 in P(A) / P(delta) / P(alpha) against floors 0.075 / 0.029 / 0.058:

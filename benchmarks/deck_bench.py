@@ -1,24 +1,38 @@
 #!/usr/bin/env python3
-"""Speed of the DEM decks: particle-steps per second per scene, engine and MPI rank count,
+"""Speed of the DEM decks: particle-steps per CPU second per scene, engine and MPI rank count,
 side by side with a bare dense packing of the same N in the same engine, and the cost of
 output (the same deck with and without dumps).
 
     .venv/bin/python benchmarks/deck_bench.py [--n 1000] [--steps 6000] [--ranks 1 2]
         [--engines lammps liggghts] [--scenes hopper shaken shear] [--dump-every 1000]
+        [--transient STEPS] [--fill STEPS] [--repeat K] [--var NAME VALUE ...]
 
-Every scene that has a deck (inputs/<engine>/in.<scene>) is run through inputs/run.py;
-rates come from the engine's last "Loop time of T on P procs for S steps with N atoms"
-line (the production run), rate = N*S/T.  Outputs go to benchmarks/out/ (git-ignored).
+Every scene that has a deck (inputs/<engine>/in.<scene>) is run through inputs/run.py.
+Rates are CPU rates, measured by difference: each configuration runs twice, with S and 2S
+production steps (S = --steps minus the transient) and otherwise identical, and
+rate = N * S / (CPU(2S run) - CPU(S run)), CPU = user + system time of the engine
+processes (all ranks).  The difference removes start-up, seeding and fill, and CPU time
+does not grow when other jobs share the cores (the engines' "Loop time" is wall time: on a
+loaded machine it measures the load).  Outputs go to benchmarks/out/ (git-ignored).
 
-Columns: rate [particle-steps/s], vs_bare = rate / bare-packing rate (goal >= 0.70),
-out_cost = 1 - rate(dumps every --dump-every) / rate(no dumps) (goal <= 0.10), and
-out_cost@paper = the same cost per snapshot scaled to dump_every = 20000 (config.yaml).
-Paper scale: hours = steps_total * 5000 / rate(N=5000 if run with --n 5000).
+The bare packing has the same N, contact model, timestep and neighbour settings (skin
+0.2 d_p in LIGGGHTS, as the hopper decks; the LAMMPS decks' skin) and nothing else: no
+walls, gravity, fixes, checks or output.  It is a hexagonal packing of spacing 1 d_p in a
+periodic box (pairs with a 1.05 d_p grain start overlapped by up to 0.05 d_p, so it rings
+and every grain keeps up to six contacts), denser than a hopper pile: per grain it has more
+contacts (column neigh = the engine's neighbours per atom: ~3.1 against 1.7-2.4 for the
+LIGGGHTS hoppers at N = 1000), so vs_bare flatters a scene.
+
+Columns: rate [particle-steps per CPU second], vs_bare = rate / bare-packing rate (goal
+>= 0.70), neigh = neighbours per atom at the end, out_cost = 1 - rate(dumps every
+--dump-every) / rate(no dumps) (goal <= 0.10), out@20000 = the same cost per snapshot
+scaled to dump_every = 20000 (config.yaml), paper_h* = CPU hours of the paper-scale run.
 """
 from __future__ import annotations
 
 import argparse
 import re
+import resource
 import sys
 import time
 from pathlib import Path
@@ -30,7 +44,7 @@ sys.path.insert(0, str(ROOT / "inputs"))
 from run import DeckError, run_deck  # noqa: E402
 
 OUT = ROOT / "benchmarks" / "out" / "deck_bench"
-LOOP = re.compile(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms")
+NEIGHS = re.compile(r"Ave neighs/atom = ([0-9.eE+-]+)")
 # config.yaml name -> alternative deck variable names (an engine's decks may use either)
 ALIASES = {"n_particles": ("n_particles", "natoms"),
            "steps_transient": ("steps_transient", "ntransient"),
@@ -52,20 +66,35 @@ def deck_names(engine: str) -> dict[str, str]:
     return names
 
 
-def loop_rate(log: Path, sample_steps: int = 0) -> tuple[float, int]:
-    """(particle-steps/s, ranks) over the trailing runs of an engine log that cover
-    `sample_steps` (a deck may run its sampling phase as one run or in chunks)."""
-    hits = LOOP.findall(log.read_text(errors="replace"))
-    if not hits:
-        raise DeckError(f"no 'Loop time' line in {log}")
-    seconds = work = steps_seen = 0.0
-    for t, procs, steps, atoms in reversed(hits):
-        seconds += float(t)
-        work += int(atoms) * int(steps)
-        steps_seen += int(steps)
-        if steps_seen >= sample_steps:
-            break
-    return work / seconds, int(hits[-1][1])
+def child_cpu() -> float:
+    """User + system CPU seconds of all finished child processes so far (engines, mpirun ranks)."""
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def timed(fn, *args, **kwargs) -> float:
+    """CPU seconds the child processes of one call used."""
+    c0 = child_cpu()
+    fn(*args, **kwargs)
+    return child_cpu() - c0
+
+
+def neighbours(log: Path) -> float:
+    """Neighbours per atom of the engine's last run (nan if not reported)."""
+    hits = NEIGHS.findall(log.read_text(errors="replace"))
+    return float(hits[-1]) if hits else float("nan")
+
+
+def median(rates: list[float]) -> float:
+    """Median of the finite rates (nan if none)."""
+    good = [r for r in rates if np.isfinite(r)]
+    return float(np.median(good)) if good else float("nan")
+
+
+def cpu_rate(n: int, steps: int, cpu_short: float, cpu_long: float) -> float:
+    """particle-steps per CPU second from two runs that differ by `steps` production steps."""
+    extra = cpu_long - cpu_short
+    return n * steps / extra if extra > 0 else float("nan")
 
 
 def hex_packing(n: int, seed: int = 1) -> tuple[np.ndarray, np.ndarray, float, float]:
@@ -106,7 +135,7 @@ include ${{inputs_dir}}/liggghts/engine.in
 boundary p p f
 region box block -0.25 {lx} -0.25 {ly} -0.6 0.6 units box
 create_box 3 box
-neighbor 0.1 bin
+neighbor 0.2 bin
 neigh_modify delay 0
 include ${{inputs_dir}}/liggghts/contact.in
 include atoms.in
@@ -135,42 +164,73 @@ def bare_deck(engine: str, n: int, steps: int, where: Path) -> Path:
     return deck
 
 
-def run_bare(engine: str, n: int, steps: int, ranks: int) -> float:
-    """Rate of the bare packing (runs in its own directory so `include atoms.in` resolves)."""
-    where = OUT / f"bare_{engine}_n{n}"
-    deck = bare_deck(engine, n, steps, where)
-    out = OUT / f"bare_{engine}_n{n}_np{ranks}"
-    # run.py runs in a scratch dir: point the include at the absolute atoms file
-    deck.write_text(deck.read_text().replace("include atoms.in", f"include {where / 'atoms.in'}"))
-    run_deck(engine, "bare", out, {}, ntasks=ranks, deck=deck, quiet=True)
-    return loop_rate(out / "log.engine", steps)[0]
+def run_bare(engine: str, n: int, steps: int, ranks: int, repeat: int = 1) -> tuple[float, float]:
+    """(CPU rate, neighbours per atom) of the bare packing: `repeat` pairs of runs of `steps` and
+    2 `steps` steps (each in its own directory so `include atoms.in` resolves); median rate."""
+    rates = []
+    for _ in range(repeat):
+        cpu = []
+        for k in (1, 2):
+            where = OUT / f"bare_{engine}_n{n}_s{k * steps}"
+            deck = bare_deck(engine, n, k * steps, where)
+            out = OUT / f"bare_{engine}_n{n}_np{ranks}_s{k * steps}"
+            # run.py runs in a scratch dir: point the include at the absolute atoms file
+            deck.write_text(deck.read_text().replace("include atoms.in", f"include {where / 'atoms.in'}"))
+            cpu.append(timed(run_deck, engine, "bare", out, {}, ntasks=ranks, deck=deck, quiet=True))
+        rates.append(cpu_rate(n, steps, *cpu))
+    return median(rates), neighbours(out / "log.engine")
 
 
-def run_scene(engine: str, scene: str, n: int, steps: int, ranks: int, dump_every: int) -> float:
+def run_scene(engine: str, scene: str, n: int, steps: int, ranks: int, dump_every: int,
+              transient: int, fill: int, extra: dict[str, str] | None = None,
+              repeat: int = 1) -> tuple[float, float]:
+    """(CPU rate, neighbours per atom) of one scene: `repeat` pairs of runs with steps - transient
+    and twice as many sampled steps, otherwise identical (same seed, fill and transient); median."""
     names = deck_names(engine)
-    transient = steps // 3
-    variables = {names["n_particles"]: n, names["steps_transient"]: transient,
-                 names["steps_sample"]: steps - transient,
-                 names["dump_every"]: dump_every if dump_every > 0 else 10 ** 9}
-    # preparation stages (settling pour, compression), when a deck has them: keep them short
-    for name, value in (("steps_fill", transient), ("nfill", transient),
-                        ("steps_compress", 20000), ("steps_relax", 2000)):
-        if name in names["declared"]:
-            variables[name] = value
-    tag = f"{engine}_{scene}_n{n}_np{ranks}_d{dump_every}"
-    run_deck(engine, scene, OUT / tag, variables, ntasks=ranks, quiet=True)
-    return loop_rate(OUT / tag / "log.engine", steps - transient)[0]
+    sample = steps - transient
+    rates = []
+    for k in [1, 2] * repeat:
+        if k == 1:
+            cpu = []
+        variables = {names["n_particles"]: n, names["steps_transient"]: transient,
+                     names["steps_sample"]: k * sample,
+                     names["dump_every"]: dump_every if dump_every > 0 else 10 ** 9}
+        # preparation stages (settling pour, compression), when a deck has them: keep them short
+        for name, value in (("steps_fill", fill), ("nfill", fill),
+                            ("steps_compress", 20000), ("steps_relax", 2000)):
+            if name in names["declared"]:
+                variables[name] = value
+        variables.update({k_: v_ for k_, v_ in (extra or {}).items() if k_ in names["declared"]})
+        tag = f"{engine}_{scene}_n{n}_np{ranks}_d{dump_every}_s{k * sample}"
+        cpu.append(timed(run_deck, engine, scene, OUT / tag, variables, ntasks=ranks, quiet=True))
+        if k == 2:
+            rates.append(cpu_rate(n, sample, *cpu))
+    return median(rates), neighbours(OUT / tag / "log.engine")
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--n", type=int, default=1000, help="particles per scene")
-    ap.add_argument("--steps", type=int, default=6000, help="steps per timed run (1/3 transient)")
+    ap.add_argument("--steps", type=int, default=6000,
+                    help="transient + sampled steps of the shorter run of each pair")
+    ap.add_argument("--transient", type=int, default=None, help="transient steps (default: steps/3)")
+    ap.add_argument("--fill", type=int, default=None,
+                    help="settling steps of decks with a fill stage (default: the transient)")
     ap.add_argument("--ranks", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--engines", nargs="+", default=["lammps", "liggghts"])
     ap.add_argument("--scenes", nargs="+", default=["hopper", "shaken", "shear"])
     ap.add_argument("--dump-every", type=int, default=1000, help="dump interval of the 'with output' run")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="pairs of runs per configuration (median rate; CPU time is noisy on shared cores)")
+    ap.add_argument("--var", nargs=2, action="append", default=[], metavar=("NAME", "VALUE"),
+                    help="scene deck variable (e.g. --var wall_length 40.2), passed where a deck declares it")
     args = ap.parse_args(argv)
+    extra = dict(args.var)
+    transient = args.steps // 3 if args.transient is None else args.transient
+    fill = transient if args.fill is None else args.fill
+    sample = args.steps - transient
+    if sample <= 0:
+        ap.error("--steps must exceed --transient")
     OUT.mkdir(parents=True, exist_ok=True)
     rows = []
     t0 = time.time()
@@ -181,31 +241,35 @@ def main(argv=None) -> int:
             continue
         for ranks in args.ranks:
             try:
-                bare = run_bare(engine, args.n, args.steps, ranks)
+                bare, bare_nb = run_bare(engine, args.n, sample, ranks, args.repeat)
             except DeckError as exc:
                 print(f"# {engine} bare packing failed: {exc}")
-                bare = float("nan")
-            rows.append((engine, "bare", ranks, bare, 1.0, float("nan"), float("nan"), float("nan")))
+                bare, bare_nb = float("nan"), float("nan")
+            rows.append((engine, "bare", ranks, bare, 1.0, bare_nb, float("nan"), float("nan"), float("nan")))
             for scene in scenes:
                 try:
-                    quiet_rate = run_scene(engine, scene, args.n, args.steps, ranks, 0)
-                    dump_rate = run_scene(engine, scene, args.n, args.steps, ranks, args.dump_every)
+                    quiet_rate, nb = run_scene(engine, scene, args.n, args.steps, ranks, 0, transient, fill,
+                                               extra, args.repeat)
+                    dump_rate, _ = run_scene(engine, scene, args.n, args.steps, ranks, args.dump_every,
+                                             transient, fill, extra, args.repeat)
                 except DeckError as exc:
                     print(f"# {engine} {scene} np{ranks} failed: {exc}")
                     continue
                 cost = 1.0 - dump_rate / quiet_rate
                 cost_paper = cost * args.dump_every / PAPER_DUMP_EVERY
                 hours = PAPER_STEPS[scene] * 5000 / quiet_rate / 3600.0
-                rows.append((engine, scene, ranks, quiet_rate, quiet_rate / bare, cost, cost_paper, hours))
-    print(f"\n# N = {args.n}, {args.steps} steps per run, dumps every {args.dump_every} steps "
-          f"in the 'with output' run; wall time {time.time() - t0:.0f} s")
-    print(f"{'engine':9s} {'scene':7s} {'np':>2s} {'rate[p-steps/s]':>16s} {'vs_bare':>8s} "
+                rows.append((engine, scene, ranks, quiet_rate, quiet_rate / bare, nb, cost, cost_paper, hours))
+    print(f"\n# N = {args.n}; {args.repeat} pair(s) of runs of {transient} + {sample} and {transient} + {2 * sample} steps "
+          f"(fill {fill} where a deck has one), dumps every {args.dump_every} steps in the "
+          f"'with output' runs; {' '.join(f'{k}={v}' for k, v in extra.items()) or 'deck geometry'}; "
+          f"wall time {time.time() - t0:.0f} s")
+    print(f"{'engine':9s} {'scene':7s} {'np':>2s} {'rate[p-steps/cpu-s]':>19s} {'vs_bare':>8s} {'neigh':>6s} "
           f"{'out_cost':>9s} {'out@20000':>9s} {'paper_h*':>9s}")
-    for engine, scene, ranks, rate, ratio, cost, cost_paper, hours in rows:
-        print(f"{engine:9s} {scene:7s} {ranks:2d} {rate:16.4g} {ratio:8.2f} {cost:9.1%} "
+    for engine, scene, ranks, rate, ratio, nb, cost, cost_paper, hours in rows:
+        print(f"{engine:9s} {scene:7s} {ranks:2d} {rate:19.4g} {ratio:8.2f} {nb:6.2f} {cost:9.1%} "
               f"{cost_paper:9.2%} {hours:9.2f}")
-    print("# paper_h*: hours for the paper-scale run (N=5000; hopper/shaken 8e5 steps, shear 4e6 "
-          "steps) at this run's rate -- meaningful when --n 5000")
+    print("# paper_h*: CPU hours (all ranks) of the paper-scale run (N=5000; hopper/shaken 8e5 steps, "
+          "shear 4e6 steps) at this rate -- meaningful when --n 5000")
     return 0
 
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import shutil
 import sys
 from pathlib import Path
@@ -261,6 +262,24 @@ def test_shaken_walls_move(runs):
             static = dm["outlet_y"] + (np.abs(walls[:, 0]) - 0.5 * dm["opening"]) * tan_psi
             np.testing.assert_allclose(walls[:, 1] - static, shift, atol=1e-4)   # << wall speed * dt
     assert len(shifts) >= 2 and max(shifts) - min(shifts) > 0.1, "snapshots do not sample the motion"
+
+
+def test_hopper_speed_cap_group_is_exact(runs):
+    """The speed caps act only on a group of grains near their zones, re-drawn before every chunk
+    (hopper_scene.in, hop_cap_refresh.in).  Over a discharge that carries grains through the drop
+    zone, the run is digit for digit the one whose group holds every grain (cap_vbound huge).
+    Caps at 2 sqrt(g d_p) so that they act (the grains leave the outlet at ~3-5)."""
+    flow = dict(TINY_HOPPER, dt_frac=0.02, steps_transient=40000, steps_sample=0, dump_every=0,
+                drop_vcap=2.0, head_vcap=2.0)
+    out_a, meta_a = runs("hopper_flow", "hopper", flow)
+    out_b, _ = runs("hopper_flow_all", "hopper", dict(flow, cap_vbound=1.0e9))
+    series = np.loadtxt(out_a / "discharge.txt")
+    assert series[-1, 2] >= 10, "too few grains discharged to exercise the caps"
+    assert (out_a / "discharge.txt").read_text() == (out_b / "discharge.txt").read_text()
+    sizes = [int(s) for s in re.findall(r"^(\d+) atoms in group hop_cap", (out_a / "log.engine").read_text(), re.M)]
+    sizes_all = re.findall(r"^(\d+) atoms in group hop_cap", (out_b / "log.engine").read_text(), re.M)
+    assert set(sizes_all) == {str(flow["n_particles"])}
+    assert max(sizes[-5:]) < 0.5 * flow["n_particles"]
 
 
 # --------------------------------------------------------------------------------------------
