@@ -102,9 +102,9 @@ presets:
     analysis: {n_boot: 50}
     scenes:
       hopper: {n_particles: 300, wall_length: 30.0, opening: 10.0, steps_transient: 4000, steps_sample: 2000, dump_every: 1000,
-               engine_vars: {liggghts: {steps_fill: 4000}}}
+               engine_vars: {liggghts: {steps_fill: 4000}, lammps: {steps_grow: 8000, steps_settle: 4000}}}
       shaken: {n_particles: 300, wall_length: 30.0, opening: 10.0, amplitude: 2.0, steps_transient: 4000, steps_sample: 2000, dump_every: 1000,
-               engine_vars: {liggghts: {steps_fill: 4000}}}
+               engine_vars: {liggghts: {steps_fill: 4000}, lammps: {steps_grow: 8000, steps_settle: 4000}}}
       shear:  {n_particles: 300, gdot_hat: 8.23e-4, steps_compress: 20000, steps_relax: 1000, steps_transient: 2000, steps_sample: 2000, dump_every: 1000}
     resources:
       liggghts: {tasks: 1, runtime: 10}
