@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import shutil
 import sys
 from pathlib import Path
@@ -249,6 +250,24 @@ def test_hopper_scenes_run_and_dump(runs, scene):
         assert n_wall > 0
     series = np.loadtxt(out / "discharge.txt")
     assert series.shape[1] == 7 and series[-1, 0] == end and np.all(series[:, 4] <= v["n_particles"])
+
+
+def test_hopper_near_wall_group_is_exact(runs):
+    """The inclined-wall fixes act only on the grains within near_margin of a wall, a group redrawn
+    every near_every steps (run_chunked.in).  Over a discharge that carries grains along the walls and
+    out, the run is digit for digit the one whose group holds every grain (near_margin huge), and the
+    group really is a minority of the grains (else the test would prove nothing)."""
+    flow = dict(TINY_HOPPER, dt_frac=0.02, steps_transient=40000, steps_sample=0, dump_every=0)
+    out_a, _ = runs("hopper", **flow)
+    out_b, _ = runs("hopper", **flow, near_margin=1.0e6)
+    series = np.loadtxt(out_a / "discharge.txt")
+    assert series[-1, 2] >= 10, "too few grains discharged to exercise the walls"
+    assert (out_a / "discharge.txt").read_text() == (out_b / "discharge.txt").read_text()
+    pattern = r"^(\d+) atoms in group hop_near"
+    sizes = [int(n) for n in re.findall(pattern, (out_a / "log.engine").read_text(), re.M)]
+    sizes_all = {int(n) for n in re.findall(pattern, (out_b / "log.engine").read_text(), re.M)}
+    assert sizes_all == {flow["n_particles"]}
+    assert len(sizes) >= flow["steps_transient"] // 500 and max(sizes[-5:]) < 0.5 * flow["n_particles"]
 
 
 # ---------------------------------------------------------------- shear
