@@ -44,6 +44,7 @@ presets:
         opening: 30.0
         amplitude: 8.0     # [d_p]
         period_tc: 640.0   # [t_c]
+        overlap_max: 0.1   # [d_p] guard limit (decks: 0.05): the walls reach 2 pi A/T = 35 sqrt(g d_p)
         steps_transient: 400000
         steps_sample: 400000
         dump_every: 20000
@@ -71,21 +72,23 @@ presets:
       lammps:   {tasks: 2, mpi: auto, runtime: 1440, mem_mb: 2000}
 
   quick:                   # chosen by the speed-accuracy study (README "Speed against accuracy"):
-    results_dir: results/quick   # shear checked at paper scale (tests/test_quick_preset.py); hoppers: fill measured, below
+    results_dir: results/quick   # shear and hopper psi 60 checked at paper scale (tests/test_quick_preset*.py)
     ifc: {step: 2.0}       # KS <= 0.008 against 0.5 deg
     physics: {dt_frac: 0.02}     # the only dt lever inside the bootstrap floor; e within 1.1 % of theory
     scenes:
-      # hoppers: the paper's geometry scaled by sqrt(1000/5000) = 0.447 (walls 40.2, opening 13.4,
-      # shaking amplitude 3.6; period kept at 640 t_c), so 1000 grains fill the funnel as 5000 fill
-      # the paper's.  Measured (README "What the quick preset measured"): grains in the funnel
-      # level off ~2.2-2.4e5 steps (LAMMPS, from the seeding) / ~1.0-1.2e5 steps (LIGGGHTS, after
-      # its 1e5-step fill) into the transient, hence 3e5; LAMMPS still drifts by ~-1 %/1e5 steps.
-      # Shaken: no level in either engine (n_in swings ~570-850 between 1e5-step windows); the
-      # LIGGGHTS pile is blown out when the shaking starts and refills only by ~4.5e5, hence 5e5
-      hopper: {n_particles: 1000, wall_length: 40.2, opening: 13.4,
-               steps_transient: 300000, steps_sample: 100000, dump_every: 10000}
-      shaken: {n_particles: 1000, wall_length: 40.2, opening: 13.4, amplitude: 3.6,
-               steps_transient: 500000, steps_sample: 100000, dump_every: 10000}
+      # hoppers: checked against the PAPER-SCALE LAMMPS hopper psi 60 (N 5000, dt 0.01 t_c, 4e5 + 4e5 steps,
+      # 680 CPU s): the paper's N and geometry at dt 0.02 t_c, 1.2e5 + 2e5 steps, 21 snapshots, 325 CPU s
+      # (2.1x cheaper); KS 0.020 / 0.015 / 0.014 in P(A) / P(delta) / P(alpha) against floors 0.022 / 0.016 /
+      # 0.018: inside (tests/test_quick_preset_hopper.py).  Cheaper candidates were outside: 6e4 + 1e5 steps
+      # (186 CPU s) KS 0.026 / 0.023 / 0.026; N 1000 in the geometry scaled by sqrt(1000/5000) (56 CPU s,
+      # more collisional: Z 0.6 in the pile against 1.2) KS 0.049 / 0.052 / 0.057 against floors 0.049 /
+      # 0.048 / 0.051 (README "Speed against accuracy").  psi 30 / 45 and both engines use the same
+      # settings, unchecked.  Shaken: the same settings, amplitude 8 (6.25 periods sampled, as the paper
+      # preset's 4e5 steps at dt 0.01 t_c).
+      hopper: {n_particles: 5000, wall_length: 90.0, opening: 30.0,
+               steps_transient: 120000, steps_sample: 200000, dump_every: 10000}
+      shaken: {n_particles: 5000, wall_length: 90.0, opening: 30.0, amplitude: 8.0,
+               steps_transient: 120000, steps_sample: 200000, dump_every: 10000}
       # shear: checked against the PAPER-SCALE run (N 5000, dt 0.01 t_c, strain 0.266 + 0.266, 2321 CPU s):
       # N 1000 at the paper's rate, dt 0.02 t_c, strain 0.266 + 0.1, 20 snapshots, 143 CPU s (16x cheaper);
       # KS 0.063 / 0.052 / 0.048 in P(A) / P(delta) / P(alpha) against floors 0.075 / 0.029 / 0.058:

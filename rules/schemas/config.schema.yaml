@@ -225,6 +225,14 @@ $defs:
         default: 640.0
         minimum: 10.0
         maximum: 1.0e+7
+      overlap_max:
+        type: number
+        description: "Guard limit on the largest overlap |f_n|/k_n [d_p]; above it the run stops as unstable
+          (decks' default 0.05). The shaken walls move at up to 2 pi amplitude/period (35 sqrt(g d_p) at the
+          paper's settings), and one grain hit at speed v overlaps v sqrt(m/k_n) = 0.035 d_p."
+        default: 0.1
+        exclusiveMinimum: 0.0
+        maximum: 0.5
       steps_transient: {$ref: "#/$defs/steps_transient"}
       steps_sample: {$ref: "#/$defs/steps_sample"}
       dump_every: {$ref: "#/$defs/dump_every"}
