@@ -15,13 +15,28 @@ own run), whether KS <= floor, the medians, the contacts per grain and the fract
 scene is not the paper's), and the CPU cost of both runs.  Writes ``<out>.csv`` and ``<out>.png``
 (one panel per quantity: KS against the cost ratio, floor as an error bar).  A missing analysis is an
 error naming the file; nothing is written then.
+
+``--fixture PATH`` also writes a test fixture (JSON, a few kB; temp file + rename, only after every
+comparison succeeded): the command that made it, and per compared ``<engine>/<case>`` for ``paper`` and
+``quick`` the results dir, CPU seconds, snapshot count, the run's deck variables (``<engine>_deck_vars``,
+as in ``<dir>/sim/<engine>/<case>/seed<k>/meta.json``) and per quantity the quantiles at
+p = 0.05 ... 0.95, the bootstrap q95 and n; under ``quick`` also KS to the paper run, floor and inside.
+tests/test_quick_preset_hopper.py reads tests/fixtures/speed_accuracy/hopper_quick_vs_paper.json, made by
+
+    python benchmarks/preset_check.py --paper results --quick results/quick_full --cases hopper60 \
+        --engines lammps --out /tmp/preset_fixture_check \
+        --fixture tests/fixtures/speed_accuracy/hopper_quick_vs_paper.json
 """
 from __future__ import annotations
 
 import argparse
 import json
 import math
+import os
+import shlex
 import sys
+import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -32,6 +47,11 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 import speed_accuracy as sa  # noqa: E402  (Samples, load_samples, ks: one implementation of the statistics)
 
 QUANTITIES = sa.QUANTITIES
+FIXTURE_P = (0.05, 0.25, 0.5, 0.75, 0.95)       # quantiles stored in a --fixture
+FIXTURE_RULE = ("quick is inside for a quantity when KS(quick, paper) <= floor = sqrt(q95_quick^2 + q95_paper^2), "
+                "q95 = 95th percentile of the KS of a snapshot-block bootstrap replicate to its own run "
+                "({n_boot} replicates, seeds 0 paper / 1 quick); A over non-rattler particles, delta and alpha over every contact "
+                "(benchmarks/speed_accuracy.py load_samples), fine-grid ECDFs of postproc.cdfs")
 
 
 def _cpu_seconds(preset_dir: Path, engine: str, case: str, seed: int) -> float:
@@ -58,6 +78,20 @@ def _samples(preset_dir: Path, engine: str, case: str, seed: int) -> tuple[sa.Sa
 
 
 def compare(paper: Path, quick: Path, engine: str, case: str, seed: int = 1, n_boot: int = 200) -> dict:
+    """One CSV row: KS, floor, inside, medians, counts and costs of the quick run against the paper run."""
+    return _compare(paper, quick, engine, case, seed, n_boot)[0]
+
+
+def _deck_vars(preset_dir: Path, engine: str, case: str, seed: int) -> dict:
+    f = preset_dir / "sim" / engine / case / f"seed{seed}" / "meta.json"
+    if not f.exists():
+        raise SystemExit(f"preset_check: {f} is missing: --fixture records the run's deck variables from it")
+    return json.loads(f.read_text())["variables"]
+
+
+def _compare(paper: Path, quick: Path, engine: str, case: str, seed: int = 1, n_boot: int = 200
+             ) -> tuple[dict, dict]:
+    """(CSV row, per-run statistics for a fixture) of one (engine, case)."""
     sp, summ_p = _samples(paper, engine, case, seed)
     sq, summ_q = _samples(quick, engine, case, seed)
     cost_p, cost_q = _cpu_seconds(paper, engine, case, seed), _cpu_seconds(quick, engine, case, seed)
@@ -68,6 +102,8 @@ def compare(paper: Path, quick: Path, engine: str, case: str, seed: int = 1, n_b
         c = s["counts"]
         row[f"contacts_per_grain_{tag}"] = c["contacts"] / max(c["particles"], 1)
         row[f"rattler_fraction_{tag}"] = c["rattlers"] / max(c["particles"], 1)
+    stats = {tag: {"cpu_s": cost, "snapshots": len(s.snapshots), "quantities": {}}
+             for tag, cost, s in (("paper", cost_p, sp), ("quick", cost_q, sq))}
     inside = True
     for q in QUANTITIES:
         qp, qq = sp.boot_q95(q, n_boot, seed=0), sq.boot_q95(q, n_boot, seed=1)
@@ -77,8 +113,87 @@ def compare(paper: Path, quick: Path, engine: str, case: str, seed: int = 1, n_b
                     f"n_{q}_paper": sp.n(q), f"n_{q}_quick": sq.n(q),
                     f"{q}50_paper": sp.quantile(q, 0.5), f"{q}50_quick": sq.quantile(q, 0.5)})
         inside = inside and k <= floor
+        for tag, s, q95 in (("paper", sp, qp), ("quick", sq, qq)):
+            stats[tag]["quantities"][q] = {"n": s.n(q), "q95_boot_ks": q95,
+                                           "quantiles": {f"{p:g}": s.quantile(q, p) for p in FIXTURE_P}}
+        stats["quick"]["quantities"][q].update({"ks_to_reference": k, "floor": floor, "inside": bool(k <= floor)})
     row["inside_band"] = bool(inside)
-    return row
+    return row, stats
+
+
+def _rel(path) -> str:
+    """``path`` relative to the repository when it lies inside it, else as given."""
+    p = Path(path).resolve()
+    return str(p.relative_to(ROOT)) if p.is_relative_to(ROOT) else str(path)
+
+
+PATH_OPTIONS = ("--paper", "--quick", "--out", "--fixture")
+
+
+def _command(argv: list[str]) -> str:
+    """The invocation as given, with the path options made repository-relative."""
+    out, expect_path = [], False
+    for arg in argv:
+        if expect_path:
+            out.append(_rel(arg))
+        elif arg.startswith("--") and "=" in arg and arg.split("=", 1)[0] in PATH_OPTIONS:
+            key, val = arg.split("=", 1)
+            out.append(f"{key}={_rel(val)}")
+        else:
+            out.append(arg)
+        expect_path = arg in PATH_OPTIONS
+    return " ".join(["python", "benchmarks/preset_check.py", *map(shlex.quote, out)])
+
+
+def _workflow_target(a, pairs) -> str:
+    """The commands that build both result dirs (Makefile `preset-check`)."""
+    cases = sorted({c for _, c in pairs})
+    engines = sorted({e for e, _ in pairs})
+    snake = "; ".join(
+        f".venv/bin/snakemake --cores 2 --config preset={preset} --rerun-incomplete "
+        + " ".join(f"{d}/analysis/{e}/{c}/seed{a.seed}/summary.json" for e in engines for c in cases)
+        for preset, d in (("paper", "results"), ("quick", "results/quick")))
+    text = f"make preset-check CHECK_CASES='{' '.join(cases)}'  (= {snake})"
+    if _rel(a.paper) != "results" or _rel(a.quick) != "results/quick":
+        text += (f"; this fixture read --paper {_rel(a.paper)} --quick {_rel(a.quick)}: the workflow writes those "
+                 "runs to results/ and results/quick/ once config.yaml's paper/quick presets equal the recorded "
+                 "deck variables")
+    return text
+
+
+def _fixture(a, argv: list[str], pairs, stats: list[dict]) -> dict:
+    cases = {}
+    for (engine, case), st in zip(pairs, stats):
+        entry = {}
+        for tag, d in (("paper", a.paper), ("quick", a.quick)):
+            if not math.isfinite(st[tag]["cpu_s"]):
+                raise SystemExit(f"preset_check: no CPU time for {tag} {engine}/{case}: "
+                                 f"{d}/benchmarks/simulate/{engine}/{case}/seed{a.seed}.tsv is missing")
+            entry[tag] = {"results_dir": _rel(d), **{k: st[tag][k] for k in ("cpu_s", "snapshots")},
+                          f"{engine}_deck_vars": _deck_vars(d, engine, case, a.seed),
+                          "quantities": st[tag]["quantities"]}
+        cases[f"{engine}/{case}"] = entry
+    return {"command": _command(argv),
+            "generated_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+            "rule": FIXTURE_RULE.format(n_boot=a.n_boot),
+            "workflow_target": _workflow_target(a, pairs),
+            "cases": cases}
+
+
+def _atomic_json(path: Path, obj) -> None:
+    """Write ``obj`` as JSON to ``path`` through a temp file in the same folder and a rename."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".tmp_", suffix=".json", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            json.dump(obj, fh, indent=2, default=float)
+            fh.write("\n")
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
 
 
 def plot(df: pd.DataFrame, path: Path) -> None:
@@ -116,9 +231,15 @@ def main(argv=None) -> int:
     ap.add_argument("--n-boot", type=int, default=200)
     ap.add_argument("--out", type=Path, default=ROOT / "results" / "speed_accuracy" / "presets",
                     help="output stem: <out>.csv and <out>.png")
+    ap.add_argument("--fixture", type=Path, default=None,
+                    help="also write a test fixture JSON here (e.g. tests/fixtures/speed_accuracy/hopper_quick_vs_paper.json)")
     a = ap.parse_args(argv)
     pairs = [(e.strip(), c.strip()) for e in a.engines.split(",") for c in a.cases.split(",") if e.strip() and c.strip()]
-    rows = [compare(a.paper, a.quick, e, c, a.seed, a.n_boot) for e, c in pairs]   # all inputs checked first
+    done = [_compare(a.paper, a.quick, e, c, a.seed, a.n_boot) for e, c in pairs]   # all inputs checked first
+    rows = [r for r, _ in done]
+    fixture = None
+    if a.fixture:                        # every input it records is read before anything is written
+        fixture = _fixture(a, sys.argv[1:] if argv is None else list(argv), pairs, [st for _, st in done])
     df = pd.DataFrame(rows)
     a.out.parent.mkdir(parents=True, exist_ok=True)
     sa.write_csv(df, a.out.with_suffix(".csv"))
@@ -127,6 +248,9 @@ def main(argv=None) -> int:
            [f"{p}_{q}" for q in QUANTITIES for p in ("ks", "floor")] + ["inside_band"]
     with pd.option_context("display.width", 220, "display.max_columns", 30, "display.precision", 3):
         print(df[cols].to_string(index=False))
+    if fixture is not None:
+        _atomic_json(a.fixture, fixture)
+        print(f"[preset_check] wrote {_rel(a.fixture)}")
     return 0
 
 

@@ -1,0 +1,146 @@
+"""Hold the `quick` preset's HOPPER honest against the paper-scale hopper run.
+
+tests/fixtures/speed_accuracy/hopper_quick_vs_paper.json stores, for LAMMPS hopper60, the paper-scale
+run's and the quick run's summary numbers (quantiles of P(A), P(delta), P(alpha) at p = 0.05 ... 0.95,
+their block-bootstrap q95, n, CPU seconds, deck variables) and per quantity the quick run's KS distance
+to the paper run with its two-sample floor sqrt(q95_quick^2 + q95_paper^2).  It records the command that
+made it from the workflow's own outputs (``python benchmarks/preset_check.py --paper results --quick
+results/quick_full --cases hopper60 --engines lammps ... --fixture ...``; its 'workflow_target' names the
+make/snakemake commands that build both result dirs).  The reference is the PAPER-SCALE hopper (N = 5000,
+paper geometry, dt = 0.01 t_c, 4e5 + 4e5 steps, 21 snapshots: 680 CPU s here); the quick setting keeps
+N = 5000 and the paper's geometry, with dt = 0.02 t_c and 1.2e5 + 2e5 steps (21 snapshots, 325 CPU s).
+
+Measured: KS 0.020 / 0.015 / 0.014 in P(A) / P(delta) / P(alpha) against floors 0.022 / 0.016 / 0.018,
+i.e. inside for all three, at ~2.1x less CPU.
+
+The tests: the fixture is complete; its stored quick run lies inside the floor for every quantity and is
+cheaper than the paper run; config.yaml's quick preset (hopper scene, LAMMPS) is exactly the checked
+setting; and a fresh quick run (LAMMPS hopper60, ~5 min of CPU) reproduces the stored quick run's CDFs at
+its own quantiles within the two-sample floor, and the paper run's within the floor.
+"""
+from __future__ import annotations
+
+import json
+import shutil
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+FIXTURE = ROOT / "tests" / "fixtures" / "speed_accuracy" / "hopper_quick_vs_paper.json"
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "inputs"))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+QUANTITIES = ("A", "delta", "alpha")
+CASE = "lammps/hopper60"
+CHECKED_KEYS = ("n_particles", "wall_length", "opening", "steps_transient", "steps_sample", "dump_every")
+
+
+@pytest.fixture(scope="module")
+def fix():
+    return json.loads(FIXTURE.read_text())
+
+
+@pytest.fixture(scope="module")
+def case(fix):
+    return fix["cases"][CASE]
+
+
+def test_fixture_records_how_it_was_made(fix, case):
+    """The fixture names its command and workflow target, its reference is paper scale (N >= 5000,
+    dt = 0.01 t_c), and every quantity has monotone quantiles and a finite floor."""
+    assert "preset_check.py" in fix["command"] and "--fixture" in fix["command"]
+    assert "preset-check" in fix["workflow_target"] and fix["rule"] and fix["generated_utc"]
+    paper = case["paper"]["lammps_deck_vars"]
+    assert float(paper["n_particles"]) >= 5000
+    assert np.isclose(float(paper["dt_frac"]), 0.01)
+    for part in ("paper", "quick"):
+        assert case[part]["snapshots"] >= 2 and case[part]["cpu_s"] > 0
+        for q in QUANTITIES:
+            d = case[part]["quantities"][q]
+            qs = d["quantiles"]
+            vals = [qs[k] for k in sorted(qs, key=float)]
+            assert len(vals) == 5 and np.all(np.diff(vals) >= 0), (part, q, vals)
+            assert 0 < d["q95_boot_ks"] < 0.5 and d["n"] > 100, (part, q, d)
+
+
+@pytest.mark.parametrize("q", QUANTITIES)
+def test_stored_quick_run_is_inside_the_floor(case, q):
+    """The checked quick run: KS to the paper run <= floor = sqrt(q95_quick^2 + q95_paper^2), and it
+    costs less than 1/1.5 of the paper run's CPU."""
+    d = case["quick"]["quantities"][q]
+    floor = np.hypot(d["q95_boot_ks"], case["paper"]["quantities"][q]["q95_boot_ks"])
+    assert np.isclose(d["floor"], floor, rtol=1e-9)
+    assert d["inside"] and d["ks_to_reference"] <= d["floor"], (q, d)
+    assert case["paper"]["cpu_s"] / case["quick"]["cpu_s"] > 1.5
+
+
+def _merged_quick(cfg: dict) -> dict:
+    """config.yaml's quick preset deep-merged on the paper preset (the workflow's rule)."""
+    def merge(a, b):
+        out = dict(a)
+        for k, v in (b or {}).items():
+            out[k] = merge(a[k], v) if isinstance(v, dict) and isinstance(a.get(k), dict) else v
+        return out
+    return merge(cfg["presets"]["paper"], cfg["presets"]["quick"])
+
+
+def test_config_quick_preset_is_the_validated_one(fix, case):
+    """config.yaml presets.quick (hopper scene with the hopper60 case's overrides, and physics.dt_frac)
+    equals the settings the fixture validated; otherwise regenerate the fixture (its 'command', after
+    building both runs with its 'workflow_target') after changing the preset."""
+    yaml = pytest.importorskip("yaml")
+    quick = _merged_quick(yaml.safe_load((ROOT / "config.yaml").read_text()))
+    c = quick["cases"]["hopper60"]
+    scene = {**quick["scenes"][c["scene"]], **(c.get("vars") or {})}
+    missing = [k for k in CHECKED_KEYS if k not in scene]
+    assert not missing, f"config.yaml scenes.hopper lacks {missing}: the deck default would differ from the validated run"
+    got = {"dt_frac": float(quick["physics"]["dt_frac"]), **{k: float(scene[k]) for k in CHECKED_KEYS}}
+    v = case["quick"]["lammps_deck_vars"]
+    want = {k: float(v[k]) for k in got}
+    bad = {k: (got[k], want[k]) for k in got if not np.isclose(got[k], want[k], rtol=1e-9)}
+    assert not bad, (f"config.yaml quick preset differs from the validated settings in {FIXTURE.name} "
+                     f"(key: (config, validated)) {bad}; regenerate it with `{fix['command']}` after changing it")
+
+
+@pytest.mark.skipif(shutil.which("lmp", path=str(Path(sys.executable).parent)) is None and shutil.which("lmp") is None,
+                    reason="LAMMPS (lmp) not installed")
+def test_fresh_quick_run_reproduces_reference_cdfs(case, tmp_path):
+    """Run the validated quick setting now (LAMMPS hopper60) and compare its ECDFs (the samples
+    preset_check compares: speed_accuracy.load_samples) at the paper run's stored quantiles:
+    |F_fresh(x_p) - p| <= floor (a KS-type bound at 5 points; a run inside the floor satisfies it);
+    and at the stored quick run's quantiles within the two-sample floor sqrt(2) q95_quick."""
+    from run import run_deck
+    from postproc.pipeline import Options, analyse
+    import speed_accuracy as sa
+    from postproc import cdfs
+    out = tmp_path / "quick"
+    v = {k: str(x) for k, x in case["quick"]["lammps_deck_vars"].items()}
+    meta = run_deck("lammps", "hopper", out, v, ntasks=1, quiet=True)
+    key = lambda f: int(f.name.split(".")[1])  # noqa: E731
+    pairs = [str(f) for f in sorted(out.glob("pairs.*.dump"), key=key)]
+    atoms = [str(f) for f in sorted(out.glob("atoms.*.dump"), key=key)]
+    analyse(pairs, atoms, str(tmp_path / "an"), Options(layout="lammps", dim=2, n_boot=10,
+                                                         pair_columns=meta["deck_meta"].get("pair_columns")))
+    smp = sa.load_samples(tmp_path / "an")      # non-rattler A, every contact's delta and alpha
+    assert len(smp.snapshots) == case["quick"]["snapshots"]
+    report, bad = [], []
+    for q in QUANTITIES:
+        assert smp.n(q) > 100, q
+        F_at = lambda x: float(np.interp(x, cdfs.FINE_EDGES[q], smp.cdf(q)))  # noqa: E731  (inverse of Samples.quantile)
+        d = case["quick"]["quantities"][q]
+        floor, floor_self = d["floor"], np.sqrt(2.0) * d["q95_boot_ks"]
+        for (p, xp), (p2, xq) in zip(case["paper"]["quantities"][q]["quantiles"].items(), d["quantiles"].items()):
+            assert p == p2
+            Fp, Fq = F_at(xp), F_at(xq)
+            report.append((q, float(p), xp, Fp, floor, xq, Fq, floor_self))
+            if abs(Fp - float(p)) > floor:      # the accuracy claim: the paper run's CDF within the floor
+                bad.append(("paper", q, p, xp, Fp, floor))
+            if abs(Fq - float(p)) > floor_self:  # reproducibility of the preset itself (two-sample floor)
+                bad.append(("quick", q, p, xq, Fq, floor_self))
+    print("\nquantity  p     x_paper    F_fresh  floor    x_quick    F_fresh  sqrt2*q95")
+    for q, p, xp, Fp, fl, xq, Fq, fs in report:
+        print(f"{q:8s} {p:.2f}  {xp:9.4f}  {Fp:.4f}   {fl:.4f}  {xq:9.4f}  {Fq:.4f}   {fs:.4f}")
+    assert not bad, bad
