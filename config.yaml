@@ -82,8 +82,9 @@ presets:
       # 0.018: inside (tests/test_quick_preset_hopper.py).  Cheaper candidates were outside: 6e4 + 1e5 steps
       # (186 CPU s) KS 0.026 / 0.023 / 0.026; N 1000 in the geometry scaled by sqrt(1000/5000) (56 CPU s,
       # more collisional: Z 0.6 in the pile against 1.2) KS 0.049 / 0.052 / 0.057 against floors 0.049 /
-      # 0.048 / 0.051 (README "Speed against accuracy").  psi 30 / 45 and the LIGGGHTS hoppers use the
-      # same settings, unchecked.  Shaken: the same settings, amplitude 8 (6.25 periods sampled, as the
+      # 0.048 / 0.051 (README "Speed against accuracy").  LIGGGHTS hopper psi 60 against its paper-scale
+      # run (1003 CPU s): 464 CPU s, KS 0.010 / 0.003 / 0.004 against 0.021 / 0.015 / 0.017 (inside).
+      # psi 30 / 45 use the same settings, unchecked.  Shaken: the same settings, amplitude 8 (6.25 periods sampled, as the
       # paper preset's 4e5 steps at dt 0.01 t_c); LAMMPS against its paper-scale run (658 CPU s): 271 CPU s,
       # KS 0.008 / 0.011 / 0.017 against floors 0.044 / 0.040 / 0.043 (README: neither shaken deck is the
       # paper's agitated scene).
