@@ -70,9 +70,9 @@ def snapshot_steps(run: Path) -> list[int]:
     return steps
 
 
-def one_snapshot(run: Path, step: int, geo: dict, edges: np.ndarray) -> pd.DataFrame:
-    """Per-bin table of one snapshot: n, area, vy (median), contacts, stressed."""
-    at = next(readers.iter_snapshots(run / f"atoms.{step}.dump"))
+def one_snapshot(run: Path, step: int, at: readers.Snapshot, geo: dict, edges: np.ndarray) -> pd.DataFrame:
+    """Per-bin table of one snapshot (``at``: its parsed atoms dump): n, area, vy (median), contacts,
+    stressed."""
     cols = _as_list(geo["pair_columns"])
     pairs = next(readers.iter_snapshots(run / f"pairs.{step}.dump", names=cols, n_columns=len(cols)))
     ids = at.col("id").astype(np.int64)
@@ -103,11 +103,11 @@ def profile(run: Path, bin_width: float, last: int, phi_pile: float) -> tuple[pd
     meta = json.loads((run / "meta.json").read_text())
     geo = geometry(meta)
     steps = snapshot_steps(run)[-last:]
-    first = next(readers.iter_snapshots(run / f"atoms.{steps[0]}.dump"))
-    y_lo, y_hi = float(first.box.lo[1]), float(first.box.hi[1])
+    atoms = {s: next(readers.iter_snapshots(run / f"atoms.{s}.dump")) for s in steps}
+    y_lo, y_hi = float(atoms[steps[0]].box.lo[1]), float(atoms[steps[0]].box.hi[1])
     h_lo, h_hi = y_lo - geo["outlet_y"], y_hi - geo["outlet_y"]
     edges = np.arange(math.floor(h_lo / bin_width) * bin_width, h_hi + bin_width, bin_width)
-    tables = [one_snapshot(run, s, geo, edges) for s in steps]
+    tables = [one_snapshot(run, s, atoms[s], geo, edges) for s in steps]
     width_box = tables[0].attrs["box_width"]
     mid = 0.5 * (edges[:-1] + edges[1:])
     width = np.where((mid > 0) & (mid < geo["wall_top"]),

@@ -32,14 +32,11 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import shlex
 import sys
-import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -180,22 +177,6 @@ def _fixture(a, argv: list[str], pairs, stats: list[dict]) -> dict:
             "cases": cases}
 
 
-def _atomic_json(path: Path, obj) -> None:
-    """Write ``obj`` as JSON to ``path`` through a temp file in the same folder and a rename."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".tmp_", suffix=".json", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(obj, fh, indent=2, default=float)
-            fh.write("\n")
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def plot(df: pd.DataFrame, path: Path) -> None:
     import matplotlib
     matplotlib.use("Agg")
@@ -249,7 +230,7 @@ def main(argv=None) -> int:
     with pd.option_context("display.width", 220, "display.max_columns", 30, "display.precision", 3):
         print(df[cols].to_string(index=False))
     if fixture is not None:
-        _atomic_json(a.fixture, fixture)
+        sa._atomic_json(Path(a.fixture), fixture)
         print(f"[preset_check] wrote {_rel(a.fixture)}")
     return 0
 

@@ -249,12 +249,19 @@ def inertial_number(gdot: float, pressure_2d: float) -> float:
 
 # ------------------------------------------------------------------------------- runs ----
 def _atomic_json(path: Path, obj) -> None:
+    """Write ``obj`` as JSON to ``path`` through a temp file in the same folder and a rename (the temp
+    file is removed if writing fails)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".tmp_", dir=path.parent)
-    with os.fdopen(fd, "w") as fh:
-        json.dump(obj, fh, indent=2, default=float)
-    os.chmod(tmp, 0o644)
-    os.replace(tmp, path)
+    fd, tmp = tempfile.mkstemp(prefix=".tmp_", suffix=".json", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            json.dump(obj, fh, indent=2, default=float)
+            fh.write("\n")
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
 
 
 def _children_cpu() -> float:

@@ -32,6 +32,8 @@ ROOT = Path(__file__).resolve().parent.parent
 FIXTURE = ROOT / "tests" / "fixtures" / "speed_accuracy" / "quick_vs_reference.json"
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "inputs"))
+from preset_support import resolved_preset, run_and_analyse, settings_mismatch  # noqa: E402
+
 QUANTITIES = ("A", "delta", "alpha")
 INSIDE = ("A", "alpha")          # quantities the quick preset is claimed to reproduce at paper scale
 
@@ -75,21 +77,10 @@ def test_stored_quick_run_delta_inside_the_band(fix):
     assert d["ks_to_reference"] <= d["band"], d
 
 
-def _merged_quick(cfg: dict) -> dict:
-    """config.yaml's quick preset deep-merged on the paper preset (the workflow's rule)."""
-    def merge(a, b):
-        out = dict(a)
-        for k, v in (b or {}).items():
-            out[k] = merge(a[k], v) if isinstance(v, dict) and isinstance(a.get(k), dict) else v
-        return out
-    return merge(cfg["presets"]["paper"], cfg["presets"]["quick"])
-
-
 def test_config_quick_preset_is_the_validated_one(fix):
     """config.yaml presets.quick (shear scene and physics.dt_frac) equals the settings the fixture
     validated; otherwise regenerate the fixture (its 'workflow_target') after changing the preset."""
-    yaml = pytest.importorskip("yaml")
-    quick = _merged_quick(yaml.safe_load((ROOT / "config.yaml").read_text()))
+    quick = resolved_preset("quick")
     v = fix["quick"]["lammps_deck_vars"]
     got = {"dt_frac": float(quick["physics"]["dt_frac"]),
            **{k: float(quick["scenes"]["shear"][k]) for k in
@@ -97,8 +88,7 @@ def test_config_quick_preset_is_the_validated_one(fix):
                "dump_every") if k in quick["scenes"]["shear"]}}
     missing = [k for k in ("steps_relax",) if k not in got]
     assert not missing, f"config.yaml scenes.shear lacks {missing}: the deck default would differ from the validated run"
-    want = {k: float(v[k]) for k in got}
-    bad = {k: (got[k], want[k]) for k in got if not np.isclose(got[k], want[k], rtol=1e-9)}
+    bad = settings_mismatch(got, v)
     assert not bad, (f"config.yaml quick preset differs from the validated settings in {FIXTURE.name} "
                      f"(key: (config, validated)) {bad}; run `{fix['workflow_target']}` after changing it")
 
@@ -109,19 +99,10 @@ def test_fresh_quick_run_reproduces_reference_cdfs(fix, tmp_path):
     """Run the validated quick setting now (LAMMPS shear) and compare its ECDFs at the reference's
     stored quantiles: |F_quick(x_p) - p| <= the stored band (a KS-type bound at 5 points; a run
     inside the band satisfies it)."""
-    from run import run_deck
-    from postproc.pipeline import Options, analyse
-    out = tmp_path / "quick"
-    v = {k: str(x) for k, x in fix["quick"]["lammps_deck_vars"].items()}
-    meta = run_deck("lammps", "shear", out, v, ntasks=1, quiet=True)
-    key = lambda f: int(f.name.split(".")[1])  # noqa: E731
-    pairs = [str(f) for f in sorted(out.glob("pairs.*.dump"), key=key)]
-    atoms = [str(f) for f in sorted(out.glob("atoms.*.dump"), key=key)]
-    analyse(pairs, atoms, str(tmp_path / "an"), Options(layout="lammps", dim=2, n_boot=10,
-                                                         pair_columns=meta["deck_meta"].get("pair_columns")))
+    an = run_and_analyse("shear", fix["quick"]["lammps_deck_vars"], tmp_path)
     import pandas as pd
-    P = pd.read_parquet(tmp_path / "an" / "particles.parquet", columns=["A", "rattler"])
-    C = pd.read_parquet(tmp_path / "an" / "contacts.parquet", columns=["delta", "alpha"])
+    P = pd.read_parquet(an / "particles.parquet", columns=["A", "rattler"])
+    C = pd.read_parquet(an / "contacts.parquet", columns=["delta", "alpha"])
     values = {"A": P.loc[~P["rattler"].astype(bool), "A"].to_numpy(),
               "delta": C["delta"].to_numpy(), "alpha": C["alpha"].to_numpy()}
     report = []

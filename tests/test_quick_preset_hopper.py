@@ -33,6 +33,8 @@ FIXTURE = ROOT / "tests" / "fixtures" / "speed_accuracy" / "hopper_quick_vs_pape
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "inputs"))
 sys.path.insert(0, str(ROOT / "benchmarks"))
+from preset_support import resolved_preset, run_and_analyse, settings_mismatch  # noqa: E402
+
 QUANTITIES = ("A", "delta", "alpha")
 CASE = "lammps/hopper60"
 CHECKED_KEYS = ("n_particles", "wall_length", "opening", "steps_transient", "steps_sample", "dump_every")
@@ -77,30 +79,17 @@ def test_stored_quick_run_is_inside_the_floor(case, q):
     assert case["paper"]["cpu_s"] / case["quick"]["cpu_s"] > 1.5
 
 
-def _merged_quick(cfg: dict) -> dict:
-    """config.yaml's quick preset deep-merged on the paper preset (the workflow's rule)."""
-    def merge(a, b):
-        out = dict(a)
-        for k, v in (b or {}).items():
-            out[k] = merge(a[k], v) if isinstance(v, dict) and isinstance(a.get(k), dict) else v
-        return out
-    return merge(cfg["presets"]["paper"], cfg["presets"]["quick"])
-
-
 def test_config_quick_preset_is_the_validated_one(fix, case):
     """config.yaml presets.quick (hopper scene with the hopper60 case's overrides, and physics.dt_frac)
     equals the settings the fixture validated; otherwise regenerate the fixture (its 'command', after
     building both runs with its 'workflow_target') after changing the preset."""
-    yaml = pytest.importorskip("yaml")
-    quick = _merged_quick(yaml.safe_load((ROOT / "config.yaml").read_text()))
+    quick = resolved_preset("quick")
     c = quick["cases"]["hopper60"]
     scene = {**quick["scenes"][c["scene"]], **(c.get("vars") or {})}
     missing = [k for k in CHECKED_KEYS if k not in scene]
     assert not missing, f"config.yaml scenes.hopper lacks {missing}: the deck default would differ from the validated run"
     got = {"dt_frac": float(quick["physics"]["dt_frac"]), **{k: float(scene[k]) for k in CHECKED_KEYS}}
-    v = case["quick"]["lammps_deck_vars"]
-    want = {k: float(v[k]) for k in got}
-    bad = {k: (got[k], want[k]) for k in got if not np.isclose(got[k], want[k], rtol=1e-9)}
+    bad = settings_mismatch(got, case["quick"]["lammps_deck_vars"])
     assert not bad, (f"config.yaml quick preset differs from the validated settings in {FIXTURE.name} "
                      f"(key: (config, validated)) {bad}; regenerate it with `{fix['command']}` after changing it")
 
@@ -112,19 +101,10 @@ def test_fresh_quick_run_reproduces_reference_cdfs(case, tmp_path):
     preset_check compares: speed_accuracy.load_samples) at the paper run's stored quantiles:
     |F_fresh(x_p) - p| <= floor (a KS-type bound at 5 points; a run inside the floor satisfies it);
     and at the stored quick run's quantiles within the two-sample floor sqrt(2) q95_quick."""
-    from run import run_deck
-    from postproc.pipeline import Options, analyse
     import speed_accuracy as sa
     from postproc import cdfs
-    out = tmp_path / "quick"
-    v = {k: str(x) for k, x in case["quick"]["lammps_deck_vars"].items()}
-    meta = run_deck("lammps", "hopper", out, v, ntasks=1, quiet=True)
-    key = lambda f: int(f.name.split(".")[1])  # noqa: E731
-    pairs = [str(f) for f in sorted(out.glob("pairs.*.dump"), key=key)]
-    atoms = [str(f) for f in sorted(out.glob("atoms.*.dump"), key=key)]
-    analyse(pairs, atoms, str(tmp_path / "an"), Options(layout="lammps", dim=2, n_boot=10,
-                                                         pair_columns=meta["deck_meta"].get("pair_columns")))
-    smp = sa.load_samples(tmp_path / "an")      # non-rattler A, every contact's delta and alpha
+    smp = sa.load_samples(run_and_analyse("hopper", case["quick"]["lammps_deck_vars"], tmp_path))
+    # (non-rattler A, every contact's delta and alpha)
     assert len(smp.snapshots) == case["quick"]["snapshots"]
     report, bad = [], []
     for q in QUANTITIES:
