@@ -252,6 +252,49 @@ def test_hopper_scenes_run_and_dump(runs, scene):
     assert series.shape[1] == 7 and series[-1, 0] == end and np.all(series[:, 4] <= v["n_particles"])
 
 
+def test_shaken_calm_zone_lies_above_the_walls_and_lets_launches_rise(runs):
+    """in.shaken (calm_above_walls 1): the calm zone starts calm_gap above the highest wall top, so
+    grains thrown by the walls rise above the wall tops unbraked (with the static hopper's zone above the
+    pile, none did in the same run), and the zone is a lid: no grain crosses the periodic top upwards."""
+    out, meta = runs("shaken")
+    dm = meta["deck_meta"]
+    geometry = dm["scene_geometry"]
+    wall_top, amplitude = geometry["wall_top_y"], dm["shaking"]["amplitude"]
+    assert geometry["calm_zone"][0] == pytest.approx(wall_top + amplitude + 2.0, abs=1e-9)
+    rising, upward_wraps, previous_iy = 0, 0, None
+    for path in snapshots(out, "atoms"):
+        head, atoms = read_dump(path)
+        atoms = atoms.sort_values("id")
+        rising += int(np.sum((atoms["y"] > wall_top) & (atoms["vy"] > 1.0)))
+        assert atoms["y"].max() <= head["hi"][1]
+        iy = atoms["iy"].to_numpy()
+        if previous_iy is not None:
+            upward_wraps += int(np.sum(iy > previous_iy))
+        previous_iy = iy
+    assert rising > 0, "no grain was launched above the wall tops: the test exercises nothing"
+    assert upward_wraps == 0
+
+
+def test_spreader_keeps_the_stream_clear_of_the_top_corners(runs):
+    """Below the outlet the spreader holds grains within X_fan = inner wall face at the box top -
+    keep_gap (their image above the box top stays clear of grains resting on the inclined walls).
+    A discharging hopper carries grains to the box bottom; none is beyond X_fan + 0.25 d_p."""
+    flow = dict(TINY_HOPPER, dt_frac=0.02, steps_transient=40000, steps_sample=10000, dump_every=2000)
+    out, meta = runs("hopper", **flow)
+    dm = meta["deck_meta"]
+    fan_x = dm["stream_half_width"]
+    psi = math.radians(dm["scene_geometry"]["psi_deg"])
+    assert fan_x == pytest.approx(dm["side_walls"]["x"] - (1.5 * 1.05 + 0.5) / math.sin(psi), abs=1e-6) \
+        or dm["side_walls"]["full_geometry"] == 1
+    below = []
+    for path in snapshots(out, "atoms"):
+        _, atoms = read_dump(path)
+        below.append(atoms.loc[atoms["y"] < -2.0, "x"].abs().to_numpy())
+    below = np.concatenate(below)
+    assert len(below) >= 20, "too few grains below the outlet to test the spreader"
+    assert below.max() <= fan_x + 0.25
+
+
 def test_hopper_near_wall_group_is_exact(runs):
     """The inclined-wall fixes act only on the grains within near_margin of a wall, a group redrawn
     every near_every steps (run_chunked.in).  Over a discharge that carries grains along the walls and

@@ -264,6 +264,36 @@ def test_shaken_walls_move(runs):
     assert len(shifts) >= 2 and max(shifts) - min(shifts) > 0.1, "snapshots do not sample the motion"
 
 
+# shaken long enough for the walls (2 d_p at the paper's period: 8.8 sqrt(g d_p), 38 g) to throw grains
+# above the wall tops; the in.shaken defaults for drop_len and head_height
+TINY_SHAKEN_LAUNCH = dict(TINY_HOPPER, amplitude=2.0, period_tc=640.0, steps_fill=4000, steps_transient=80000,
+                          steps_sample=20000, dump_every=2000, series_every=2000)
+
+
+def test_shaken_lid_stops_launched_grains_below_the_top(runs):
+    """in.shaken's lid (head_lid 1): grains thrown above the wall tops rise there freely (not braked
+    below the head zone) but are stopped within the head zone, several d_p below the periodic top, and
+    none crosses the top upwards.  Without the lid the same run reached 0.4 d_p below the top."""
+    out, meta = runs("shaken_launch", "shaken", TINY_SHAKEN_LAUNCH)
+    dm = meta["deck_meta"]
+    wall_top = dm["wall_top_y"]
+    rising, y_max, upward_wraps, previous_iy = 0, -np.inf, 0, None
+    for path in snapshots(out, "atoms"):
+        head, atoms = read_dump(path)
+        box_top = head["bounds"][1, 1]
+        y, iy, vy = atoms[:, 3], atoms[:, 6], atoms[:, 9]
+        rising += int(np.sum((y > wall_top) & (vy > 1.0)))
+        y_max = max(y_max, y.max())
+        if previous_iy is not None:
+            upward_wraps += int(np.sum(iy > previous_iy))
+        previous_iy = iy
+    assert rising > 0, "no grain was launched above the wall tops: the test exercises nothing"
+    # stopping distance at the wall speed 8.8 / cap_rate 10 = 0.9 d_p above the head zone's bottom
+    # (wall top + amplitude + 1); 3 d_p is a third of the zone depth
+    assert y_max < box_top - 3.0, (y_max, box_top)
+    assert upward_wraps == 0
+
+
 def test_hopper_speed_cap_group_is_exact(runs):
     """The speed caps act only on a group of grains near their zones, re-drawn before every chunk
     (hopper_scene.in, hop_cap_refresh.in).  Over a discharge that carries grains through the drop
