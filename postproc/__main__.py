@@ -18,7 +18,8 @@ def _analyse(a) -> int:
                    pair_columns=json.loads(a.pair_columns) if a.pair_columns else None,
                    history_size=a.history_size, ifc_csv=a.ifc,
                    use_ifc_model=a.ifc_model, n_boot=a.n_boot, seed=a.seed,
-                   isotropic_tol=a.isotropic_tol, parquet_compression=a.parquet_compression)
+                   isotropic_tol=a.isotropic_tol, parquet_compression=a.parquet_compression,
+                   y_window=tuple(a.y_window) if a.y_window else None)
     s = analyse(a.pairs, a.atoms, a.out, opts)
     q = s["quantities"]
     print(f"[postproc] {s['case']}: {s['counts']['snapshots']} snapshots, {s['counts']['contacts']} contacts, "
@@ -53,6 +54,9 @@ def main(argv=None) -> int:
     an.add_argument("--isotropic-tol", type=float, default=1e-2,
                     help="flag particles with |sigma1-sigma2| <= TOL (|sigma1|+|sigma2|) as near-isotropic "
                          "(principal axes ill-defined); counted in summary.json [-]")
+    an.add_argument("--y-window", nargs=2, type=float, default=None, metavar=("LO", "HI"),
+                    help="analyse only particles with LO <= y <= HI [dump length units] and contacts between two "
+                         "of them; stresses still sum all contacts (rules/scripts/analyse_sim.py sets it per scene)")
     an.add_argument("--above-mean", action="store_true", help="chains only through particles with |sigma2| above the mean")
     an.add_argument("--mu", type=float, default=0.5, help="friction coefficient for atan(mu) (meta.json 'mu' wins)")
     an.add_argument("--pair-keywords", default=None, help='LIGGGHTS keywords as JSON list, e.g. \'["pos","id","force"]\'')

@@ -62,6 +62,10 @@ class Options:
     isotropic_tol: float = 1e-2     # flag |sigma1 - sigma2| <= tol (|sigma1| + |sigma2|): axes ill-defined
     write_parquet: bool = True
     parquet_compression: str = "none"   # none | lz4 | snappy | zstd (none: fastest; lz4 ~4x smaller files)
+    # (lo, hi) [dump length units]: analyse only particles with lo <= y <= hi and contacts between two of
+    # them (the region of a scene where no artificial force acts, e.g. a hopper's funnel without its
+    # outlet stream and re-entry zone).  Stresses still sum every contact of a particle.  None: all.
+    y_window: tuple | None = None
 
     def resolved(self) -> "Options":
         o = Options(**asdict(self))
@@ -77,6 +81,11 @@ class Options:
             raise ValueError(f"--isotropic-tol must be in [0, 1), got {o.isotropic_tol}")
         if not (0.0 < o.alpha_max <= 180.0):
             raise ValueError(f"--alpha-max must be in (0, 180] degrees, got {o.alpha_max}")
+        if o.y_window is not None:
+            lo, hi = (float(v) for v in o.y_window)
+            if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+                raise ValueError(f"--y-window needs two finite numbers LO < HI, got {o.y_window}")
+            o.y_window = (lo, hi)
         if o.parquet_compression not in ("none", "lz4", "snappy", "zstd"):
             raise ValueError(f"--parquet-compression must be none, lz4, snappy or zstd, got {o.parquet_compression!r}")
         return o
@@ -274,6 +283,7 @@ class SnapshotResult:
     chains: chains.Chains
     asym: np.ndarray
     axis_shift: np.ndarray
+    n_outside: tuple = (0, 0)        # (particles, contacts) dropped by Options.y_window
 
     @property
     def particles(self) -> pd.DataFrame:
@@ -347,6 +357,11 @@ def analyse_snapshot(atoms: Atoms, con: Contacts, opts: Options, timestep: int) 
     spread = np.abs(pr.sigma1 - pr.sigma2)
     scale = np.abs(pr.sigma1) + np.abs(pr.sigma2)
     near_isotropic = ~rattler & (spread <= opts.isotropic_tol * scale)
+    if opts.y_window is None:
+        inside = np.ones(npart, bool)
+    else:
+        y = atoms.pos[:, 1]
+        inside = (y >= opts.y_window[0]) & (y <= opts.y_window[1])
     normal = con.normal
     if dim == 2 and pr.minor_angle is not None:
         phi = pr.minor_angle                           # no per-contact atan2 of the axes
@@ -362,7 +377,7 @@ def analyse_snapshot(atoms: Atoms, con: Contacts, opts: Options, timestep: int) 
     b_j[~wj] = np.nan
     dlt[~both] = np.nan
     alp[~both] = np.nan
-    q = chains.qualifying_contacts(ci, cj, alp, eligible, opts.alpha_max, pr.sigma2,
+    q = chains.qualifying_contacts(ci, cj, alp, eligible & inside, opts.alpha_max, pr.sigma2,
                                    opts.above_mean)
     ch = chains.find_chains(npart, ci, cj, q, atoms.ids)
     f = con.force
@@ -383,7 +398,12 @@ def analyse_snapshot(atoms: Atoms, con: Contacts, opts: Options, timestep: int) 
         "snapshot": np.full(len(ci), timestep, np.int64), "i": atoms.ids[ci],
         "j": atoms.ids[cj], "fn": fn, "ft": ft, "beta_i": b_i, "beta_j": b_j,
         "delta": dlt, "alpha": alp, "in_chain": q & (ch.chain_id[ci] >= 0)}
-    ri, rj = rattler[ci], rattler[cj]
+    in_c = inside[ci] & inside[cj]
+    n_outside = (int(npart - inside.sum()), int(len(ci) - in_c.sum()))
+    if opts.y_window is not None:          # keep the window's particles and the contacts between them
+        part = {k: v[inside] for k, v in part.items()}
+        cont = {k: v[in_c] for k, v in cont.items()}
+    ri, rj = rattler[ci] | ~in_c, rattler[cj] | ~in_c
     ok = both & ~ri & ~rj
     beta_abs = np.abs(np.concatenate([b_i[~ri], b_j[~rj]]))
     shift = np.full(npart, np.nan)
@@ -398,9 +418,11 @@ def analyse_snapshot(atoms: Atoms, con: Contacts, opts: Options, timestep: int) 
         if sel.any():
             sym = stress.principal_symmetric(sig[sel])
             shift[sel] = 1.0 - np.abs(np.einsum("ij,ij->i", axis[sel], sym.minor_axis))
-    A_ok = A[~rattler]
-    return SnapshotResult(part, cont, A_ok, dlt[ok], alp[ok], beta_abs,
-                          int(rattler.sum()), int(near_isotropic.sum()), ch, pr.asym[~rattler], shift[np.isfinite(shift)])
+    stressed = ~rattler & inside
+    shift[~inside] = np.nan
+    return SnapshotResult(part, cont, A[stressed], dlt[ok], alp[ok], beta_abs,
+                          int((rattler & inside).sum()), int((near_isotropic & inside).sum()), ch,
+                          pr.asym[stressed], shift[np.isfinite(shift)], n_outside)
 
 
 # ----------------------------------------------------------------------- driver ----
@@ -450,7 +472,7 @@ def analyse(pairs: Sequence[str], atoms_paths: Sequence[str], out_dir: str | os.
     pooled = {q: cdfs.PooledCDF(q) for q in cdfs.QUANTITIES}
     writers: dict[str, pq.ParquetWriter] = {}
     tot = dict(snapshots=0, contacts=0, contacts_with_angles=0, particles=0, rattlers=0, chains=0,
-               chain_members=0, near_isotropic=0)
+               chain_members=0, near_isotropic=0, particles_outside_window=0, contacts_outside_window=0)
     sizes_all, asym_all, shift_all, per_snap = [], [], [], []
     t_parse = t_compute = t_write = 0.0
     c_parse = c_compute = c_write = 0.0     # CPU time (process_time) of the same stages
@@ -491,6 +513,8 @@ def analyse(pairs: Sequence[str], atoms_paths: Sequence[str], out_dir: str | os.
             tot["particles"] += res.n_particles
             tot["rattlers"] += res.n_rattlers
             tot["near_isotropic"] += res.n_near_isotropic
+            tot["particles_outside_window"] += res.n_outside[0]
+            tot["contacts_outside_window"] += res.n_outside[1]
             tot["chains"] += res.chains.count
             tot["chain_members"] += res.chains.n_members
             sizes_all.append(res.chains.sizes)
@@ -586,7 +610,8 @@ def _summarise(pooled, tot, sizes_all, asym_all, shift_all, per_snap, opts, meta
                         "principal": "general eigen-solution of unsymmetrised 3x3 (FCF)"
                         if opts.layout == "fcf" else "symmetric part",
                         "angles": "degrees", "stress_sign": "tension positive",
-                        "above_mean_filter": opts.above_mean},
+                        "above_mean_filter": opts.above_mean,
+                        "y_window": list(opts.y_window) if opts.y_window is not None else None},
         "counts": {**tot, "fraction_in_chains": tot["chain_members"] / n_part,
                    "fraction_near_isotropic": tot["near_isotropic"] / max(tot["particles"] - tot["rattlers"], 1),
                    "isotropic_tol": opts.isotropic_tol},

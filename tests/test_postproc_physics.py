@@ -17,9 +17,11 @@ from postproc.pipeline import Options, analyse  # noqa: E402
 def run(tmp_path, *case, name="c", **kw):
     layout = kw.pop("layout", "liggghts")
     alpha = kw.pop("alpha_max", 90.0)
+    window = kw.pop("y_window", None)
     p, a = cases.write_case(tmp_path / name, *case, layout=layout, **kw)
     out = tmp_path / (name + "_out")
-    s = analyse([p], [a], out, Options(layout=layout, dim=2, alpha_max=alpha, case=name, n_boot=20))
+    s = analyse([p], [a], out, Options(layout=layout, dim=2, alpha_max=alpha, case=name, n_boot=20,
+                                       y_window=window))
     return (s, pd.read_parquet(out / "particles.parquet"), pd.read_parquet(out / "contacts.parquet"))
 
 
@@ -111,6 +113,23 @@ def test_minimum_image_triclinic_exact():
     np.testing.assert_allclose(d, [[0.5 - 3.0, -0.2, 0.0], [-0.1, 0.0, 0.0]], atol=1e-12)
     b = box_from_header(["xy", "xz", "yz", "pp", "pp", "pp"], [[0.0, 13.0, 3.0], [0.0, 10.0, 0.0], [0.0, 1.0, 0.0]])
     np.testing.assert_allclose([b.lo[0], b.hi[0], b.xy], [0.0, 10.0, 3.0])
+
+
+def test_y_window_keeps_inside_particles_with_their_full_stress(tmp_path):
+    """Reason: a hopper is analysed in its funnel only (--y-window); a particle at the window's edge keeps
+    the stress of ALL its contacts, while particles outside and contacts touching them are dropped."""
+    case = cases.straight_chain(7, angle_deg=90.0)           # y = 0, 0.999, ..., 5.994
+    s_all, part_all, _ = run(tmp_path, *case, name="all")
+    s, part, con = run(tmp_path, *case, name="win", y_window=(1.5, 4.5))
+    assert list(part["id"]) == [3, 4, 5] and not part["rattler"].any()
+    merged = part.merge(part_all, on="id", suffixes=("", "_all"))
+    np.testing.assert_allclose(merged["sigma2"], merged["sigma2_all"], rtol=1e-12)   # edge particles too
+    np.testing.assert_allclose(merged["A"], -1.0, atol=1e-12)
+    assert sorted(map(tuple, con[["i", "j"]].to_numpy())) == [(3, 4), (4, 5)]
+    c = s["counts"]
+    assert (c["particles"], c["contacts"], c["particles_outside_window"], c["contacts_outside_window"]) == (3, 2, 4, 4)
+    assert c["chains"] == 1 and c["chain_members"] == 3 and s["quantities"]["alpha"]["n"] == 2
+    assert s["conventions"]["y_window"] == [1.5, 4.5] and s_all["conventions"]["y_window"] is None
 
 
 def test_rattlers_counted(tmp_path):

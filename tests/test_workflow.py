@@ -244,6 +244,8 @@ def test_tiny_end_to_end_produces_every_figure_and_the_report(tiny_run):
             ana = res / "analysis" / engine / case / "seed1"
             for name in ("particles.parquet", "contacts.parquet", "cdfs.csv", "summary.json"):
                 assert (ana / name).is_file(), ana / name
+            window = json.loads((ana / "summary.json").read_text())["conventions"]["y_window"]
+            assert (window is None) == (case == "shear"), (engine, case, window)   # hoppers: funnel only
             assert (res / "logs" / "simulate" / engine / case / "seed1.log").stat().st_size > 0
             assert (res / "benchmarks" / "simulate" / engine / case / "seed1.tsv").is_file()
     report = (res / "report.md").read_text()
@@ -256,6 +258,21 @@ def test_tiny_end_to_end_produces_every_figure_and_the_report(tiny_run):
     table = pd.read_csv(res / "compare" / "table.csv")
     assert len(table) == len(CASES) * len(ENGINES)
     assert not list(res.rglob("*.tmp")) and not list(res.rglob(".scratch")), "scratch files left behind"
+
+
+def test_hopper_analysis_window_is_the_funnel_of_each_deck():
+    """analyse_sim.analysis_window from DECK_META facts (as in meta.json of real runs): LAMMPS from the
+    lowest outlet position to the calm zone's bottom, LIGGGHTS from the lowest outlet to 1 d_p above the
+    highest wall top (its head zone), shear: no window."""
+    import analyse_sim
+    lammps = {"scene_geometry": {"outlet_y": 0.0, "calm_zone": [87.94, 90.94]},
+              "shaking": {"amplitude": 8, "angle_deg": 90.0}}
+    assert analyse_sim.analysis_window(lammps) == pytest.approx((-8.0, 87.94))
+    lammps["shaking"] = {"amplitude": 0, "angle_deg": 90.0}
+    assert analyse_sim.analysis_window(lammps) == pytest.approx((0.0, 87.94))
+    liggghts = {"outlet_y": 16, "wall_top_y": 41.98, "amplitude": 2, "shake_angle": 90.0}
+    assert analyse_sim.analysis_window(liggghts) == pytest.approx((14.0, 44.98))
+    assert analyse_sim.analysis_window({"gdot": 0.006, "box_side": 69.3}) is None
 
 
 def test_second_run_has_nothing_to_do(tiny_run):

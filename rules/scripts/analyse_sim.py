@@ -3,12 +3,14 @@
     python rules/scripts/analyse_sim.py SIM_DIR [postproc analyse options...]
 
 Adds what the folder itself says: ``--pairs``/``--atoms`` (every ``pairs.<step>.dump`` and
-``atoms.<step>.dump``, in step order) and the pair-dump layout the deck declared through
+``atoms.<step>.dump``, in step order), the pair-dump layout the deck declared through
 ``DECK_META`` (``pair_keywords`` for LIGGGHTS, ``pair_columns`` for LAMMPS; run.py stores them under
-``deck_meta`` in ``meta.json``).  Fails with a clear message when the folder has no dumps or the
-pair and atom snapshots do not match.
+``deck_meta`` in ``meta.json``) and, for the hopper scenes, ``--y-window`` (``analysis_window``):
+the funnel, where no artificial force acts.  Fails with a clear message when the folder has no dumps
+or the pair and atom snapshots do not match.
 """
 import json
+import math
 import re
 import subprocess
 import sys
@@ -37,6 +39,24 @@ def layout_args(sim: Path) -> list[str]:
     return args
 
 
+def analysis_window(deck: dict) -> tuple[float, float] | None:
+    """(lo, hi) in y of a hopper run's funnel, from its DECK_META facts; None for other scenes.
+
+    Below lo (the outlet at its lowest, y_out - |u_y|max) is the outlet stream with the spreader or
+    speed cap; above hi is the re-entry zone: LAMMPS' calm zone (from calm_lo up, which brakes), or
+    LIGGGHTS' head zone (from the highest wall top + 1 d_p up, speed caps and in.shaken's lid).
+    Only particles in [lo, hi] and contacts between two of them are analysed."""
+    geometry = deck.get("scene_geometry")
+    if isinstance(geometry, dict) and "calm_zone" in geometry:                     # LAMMPS hoppers
+        shaking = deck.get("shaking") or {}
+        uy = abs(float(shaking.get("amplitude", 0.0)) * math.sin(math.radians(float(shaking.get("angle_deg", 90.0)))))
+        return float(geometry["outlet_y"]) - uy, float(geometry["calm_zone"][0])
+    if "wall_top_y" in deck and "outlet_y" in deck:                                 # LIGGGHTS hoppers
+        amplitude = abs(float(deck.get("amplitude", 0.0)))         # the deck's zones use the full amplitude
+        return float(deck["outlet_y"]) - amplitude, float(deck["wall_top_y"]) + amplitude + 1.0
+    return None
+
+
 def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv:
@@ -52,8 +72,12 @@ def main(argv=None) -> int:
         print(f"analyse_sim.py: {sim}: pair dumps at steps {steps(pairs)} but atom dumps at {steps(atoms)}",
               file=sys.stderr)
         return 1
+    meta_path = sim / "meta.json"
+    deck = (json.loads(meta_path.read_text()).get("deck_meta") or {}) if meta_path.exists() else {}
+    window = analysis_window(deck)
+    window_args = [] if window is None or "--y-window" in rest else ["--y-window", repr(window[0]), repr(window[1])]
     cmd = [sys.executable, "-m", "postproc", "analyse", "--pairs", *map(str, pairs), "--atoms", *map(str, atoms),
-           *layout_args(sim), *rest]
+           *layout_args(sim), *window_args, *rest]
     return subprocess.call(cmd)
 
 
