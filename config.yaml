@@ -72,22 +72,22 @@ presets:
       lammps:   {tasks: 2, mpi: auto, runtime: 1440, mem_mb: 2000}
 
   quick:                   # chosen by the speed-accuracy study (README "Speed against accuracy"):
-    results_dir: results/quick   # shear and hopper psi 60 checked at paper scale (tests/test_quick_preset*.py)
+    results_dir: results/quick   # every LAMMPS case checked at paper scale (tests/test_quick_preset*.py)
     ifc: {step: 2.0}       # KS <= 0.008 against 0.5 deg
     physics: {dt_frac: 0.02}     # the only dt lever inside the bootstrap floor; e within 1.1 % of theory
     scenes:
-      # hoppers: checked against the PAPER-SCALE LAMMPS hopper psi 60 (N 5000, dt 0.01 t_c, 4e5 + 4e5 steps,
-      # 680 CPU s): the paper's N and geometry at dt 0.02 t_c, 1.2e5 + 2e5 steps, 21 snapshots, 325 CPU s
-      # (2.1x cheaper); KS 0.020 / 0.015 / 0.014 in P(A) / P(delta) / P(alpha) against floors 0.022 / 0.016 /
-      # 0.018: inside (tests/test_quick_preset_hopper.py).  Cheaper candidates were outside: 6e4 + 1e5 steps
-      # (186 CPU s) KS 0.026 / 0.023 / 0.026; N 1000 in the geometry scaled by sqrt(1000/5000) (56 CPU s,
-      # more collisional: Z 0.6 in the pile against 1.2) KS 0.049 / 0.052 / 0.057 against floors 0.049 /
-      # 0.048 / 0.051 (README "Speed against accuracy").  LIGGGHTS hopper psi 60 against its paper-scale
-      # run (1003 CPU s): 464 CPU s, KS 0.010 / 0.003 / 0.004 against 0.021 / 0.015 / 0.017 (inside).
-      # psi 30 / 45 use the same settings, unchecked.  Shaken: the same settings, amplitude 8 (6.25 periods sampled, as the
-      # paper preset's 4e5 steps at dt 0.01 t_c); LAMMPS against its paper-scale run (658 CPU s): 271 CPU s,
-      # KS 0.008 / 0.011 / 0.017 against floors 0.044 / 0.040 / 0.043 (README: neither shaken deck is the
-      # paper's agitated scene).
+      # hoppers and shaken hopper: the paper's N and geometry at dt 0.02 t_c, 1.2e5 + 2e5 steps (21 snapshots),
+      # each LAMMPS case checked against its PAPER-SCALE run (N 5000, dt 0.01 t_c, 4e5 + 4e5 steps; funnel-only
+      # analysis) by benchmarks/preset_check.py, two-sample block-bootstrap floors; KS in P(A) / P(delta) / P(alpha):
+      #   psi 60: 361 against 694 CPU s, 0.018 / 0.010 / 0.015, floors 0.019 / 0.016 / 0.017 (inside)
+      #   psi 45: 310 against 714 CPU s, 0.012 / 0.005 / 0.006, floors 0.020 / 0.013 / 0.015 (inside)
+      #   psi 30: 340 against 740 CPU s, 0.018 / 0.009 / 0.016, floors 0.014 / 0.014 / 0.014: A and alpha 1.3x and
+      #   1.1x outside (delta inside); a 2e5-step transient (428 CPU s) was no better (0.020 / 0.009 / 0.014
+      #   against 0.013 / 0.014 / 0.014), so psi 30 keeps these settings and the shortfall is recorded
+      #   shaken (amplitude 8, psi 60; 6.25 periods sampled as at paper scale): 256 against 556 CPU s,
+      #   0.016 / 0.013 / 0.012, floors 0.053 / 0.042 / 0.050 (inside)
+      # (tests/test_quick_preset_hopper.py; README "Speed against accuracy").  Cheaper candidates for psi 60 were
+      # outside: 6e4 + 1e5 steps; N 1000 in the geometry scaled by sqrt(1000/5000) (more collisional).
       hopper: {n_particles: 5000, wall_length: 90.0, opening: 30.0,
                steps_transient: 120000, steps_sample: 200000, dump_every: 10000}
       shaken: {n_particles: 5000, wall_length: 90.0, opening: 30.0, amplitude: 8.0,

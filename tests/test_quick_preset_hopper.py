@@ -1,20 +1,22 @@
 """Hold the `quick` preset's HOPPER honest against the paper-scale hopper run.
 
-tests/fixtures/speed_accuracy/hopper_quick_vs_paper.json stores, for LAMMPS hopper60, the paper-scale
-run's and the quick run's summary numbers (quantiles of P(A), P(delta), P(alpha) at p = 0.05 ... 0.95,
-their block-bootstrap q95, n, CPU seconds, deck variables) and per quantity the quick run's KS distance
-to the paper run with its two-sample floor sqrt(q95_quick^2 + q95_paper^2).  It records the command that
-made it from the workflow's own outputs (``python benchmarks/preset_check.py --paper results --quick
-results/quick_full --cases hopper60 --engines lammps ... --fixture ...``; its 'workflow_target' names the
-make/snakemake commands that build both result dirs).  The reference is the PAPER-SCALE hopper (N = 5000,
-paper geometry, dt = 0.01 t_c, 4e5 + 4e5 steps, 21 snapshots: 680 CPU s here); the quick setting keeps
-N = 5000 and the paper's geometry, with dt = 0.02 t_c and 1.2e5 + 2e5 steps (21 snapshots, 325 CPU s).
+tests/fixtures/speed_accuracy/hopper_quick_vs_paper.json stores, for the LAMMPS hopper30/45/60 and shaken
+cases, the paper-scale run's and the quick run's summary numbers (quantiles of P(A), P(delta), P(alpha) at
+p = 0.05 ... 0.95, their block-bootstrap q95, n, CPU seconds, deck variables) and per quantity the quick run's
+KS distance to the paper run with its two-sample floor sqrt(q95_quick^2 + q95_paper^2).  It records the
+command that made it from the workflow's own outputs (``python benchmarks/preset_check.py --paper results
+--quick results/quick --cases hopper60,hopper45,hopper30,shaken --engines lammps ... --fixture ...``; its
+'workflow_target' names the make/snakemake commands that build both result dirs).  The references are the
+PAPER-SCALE runs (N = 5000, paper geometry, dt = 0.01 t_c, 4e5 + 4e5 steps, 21 snapshots, funnel-only
+analysis); the quick setting keeps N = 5000 and the paper's geometry, with dt = 0.02 t_c and 1.2e5 + 2e5
+steps (21 snapshots).
 
-Measured: KS 0.020 / 0.015 / 0.014 in P(A) / P(delta) / P(alpha) against floors 0.022 / 0.016 / 0.018,
-i.e. inside for all three, at ~2.1x less CPU.
+Measured (KS in P(A) / P(delta) / P(alpha) against the floors): psi 60 0.018 / 0.010 / 0.015 against
+0.019 / 0.016 / 0.017; psi 45 and the shaken hopper inside with margin; psi 30 0.018 / 0.009 / 0.016 against
+0.014 / 0.014 / 0.014, i.e. A and alpha outside (strict xfail below), at ~2-2.4x less CPU.
 
-The tests: the fixture is complete; its stored quick run lies inside the floor for every quantity and is
-cheaper than the paper run; config.yaml's quick preset (hopper scene, LAMMPS) is exactly the checked
+The tests: the fixture is complete and covers every hopper scene; each stored quick run is cheaper than its
+paper run and lies inside the floor for every quantity but the recorded shortfalls; config.yaml's quick preset (hopper scene, LAMMPS) is exactly the checked
 setting; and a fresh quick run (LAMMPS hopper60, ~5 min of CPU) reproduces the stored quick run's CDFs at
 its own quantiles within the two-sample floor, and the paper run's within the floor.
 """
@@ -36,8 +38,15 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from preset_support import resolved_preset, run_and_analyse, settings_mismatch  # noqa: E402
 
 QUANTITIES = ("A", "delta", "alpha")
-CASE = "lammps/hopper60"
+CASE = "lammps/hopper60"            # the case a fresh run re-checks (~5 min of CPU)
+CASES = sorted(json.loads(FIXTURE.read_text())["cases"])   # every checked hopper case (lammps/<case>)
 CHECKED_KEYS = ("n_particles", "wall_length", "opening", "steps_transient", "steps_sample", "dump_every")
+SCENE_KEYS = {"shaken": ("amplitude", "period_tc")}      # further keys checked per scene
+# measured shortfalls of the quick preset (README "Speed against accuracy"): psi 30 is 1.3x / 1.1x outside the
+# floor in P(A) / P(alpha); a strict xfail turns into a failure the day a regenerated fixture is inside
+SHORTFALLS = {("lammps/hopper30", "A"), ("lammps/hopper30", "alpha")}
+INSIDE_CASES = [pytest.param(n, q, marks=pytest.mark.xfail(strict=True, reason="measured shortfall, see README"))
+                if (n, q) in SHORTFALLS else (n, q) for n in CASES for q in QUANTITIES]
 
 
 @pytest.fixture(scope="module")
@@ -50,9 +59,16 @@ def case(fix):
     return fix["cases"][CASE]
 
 
-def test_fixture_records_how_it_was_made(fix, case):
+def test_fixture_covers_every_hopper_scene(fix):
+    """The stored check covers the three hopper angles and the shaken hopper of the quick preset."""
+    assert set(CASES) >= {"lammps/hopper60", "lammps/hopper45", "lammps/hopper30", "lammps/shaken"}, CASES
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_fixture_records_how_it_was_made(fix, name):
     """The fixture names its command and workflow target, its reference is paper scale (N >= 5000,
     dt = 0.01 t_c), and every quantity has monotone quantiles and a finite floor."""
+    case = fix["cases"][name]
     assert "preset_check.py" in fix["command"] and "--fixture" in fix["command"]
     assert "preset-check" in fix["workflow_target"] and fix["rule"] and fix["generated_utc"]
     paper = case["paper"]["lammps_deck_vars"]
@@ -68,27 +84,31 @@ def test_fixture_records_how_it_was_made(fix, case):
             assert 0 < d["q95_boot_ks"] < 0.5 and d["n"] > 100, (part, q, d)
 
 
-@pytest.mark.parametrize("q", QUANTITIES)
-def test_stored_quick_run_is_inside_the_floor(case, q):
+@pytest.mark.parametrize("name,q", INSIDE_CASES)
+def test_stored_quick_run_is_inside_the_floor(fix, name, q):
     """The checked quick run: KS to the paper run <= floor = sqrt(q95_quick^2 + q95_paper^2), and it
     costs less than 1/1.5 of the paper run's CPU."""
+    case = fix["cases"][name]
     d = case["quick"]["quantities"][q]
     floor = np.hypot(d["q95_boot_ks"], case["paper"]["quantities"][q]["q95_boot_ks"])
     assert np.isclose(d["floor"], floor, rtol=1e-9)
-    assert d["inside"] and d["ks_to_reference"] <= d["floor"], (q, d)
     assert case["paper"]["cpu_s"] / case["quick"]["cpu_s"] > 1.5
+    assert d["inside"] and d["ks_to_reference"] <= d["floor"], (q, d)
 
 
-def test_config_quick_preset_is_the_validated_one(fix, case):
-    """config.yaml presets.quick (hopper scene with the hopper60 case's overrides, and physics.dt_frac)
-    equals the settings the fixture validated; otherwise regenerate the fixture (its 'command', after
-    building both runs with its 'workflow_target') after changing the preset."""
+@pytest.mark.parametrize("name", CASES)
+def test_config_quick_preset_is_the_validated_one(fix, name):
+    """config.yaml presets.quick (the case's scene with its overrides, and physics.dt_frac) equals the
+    settings the fixture validated; otherwise regenerate the fixture (its 'command', after building both
+    runs with its 'workflow_target') after changing the preset."""
+    case = fix["cases"][name]
     quick = resolved_preset("quick")
-    c = quick["cases"]["hopper60"]
+    c = quick["cases"][name.split("/", 1)[1]]
     scene = {**quick["scenes"][c["scene"]], **(c.get("vars") or {})}
-    missing = [k for k in CHECKED_KEYS if k not in scene]
-    assert not missing, f"config.yaml scenes.hopper lacks {missing}: the deck default would differ from the validated run"
-    got = {"dt_frac": float(quick["physics"]["dt_frac"]), **{k: float(scene[k]) for k in CHECKED_KEYS}}
+    keys = CHECKED_KEYS + ("psi",) + SCENE_KEYS.get(c["scene"], ())
+    missing = [k for k in keys if k not in scene]
+    assert not missing, f"config.yaml scenes.{c['scene']} lacks {missing}: the deck default would differ from the validated run"
+    got = {"dt_frac": float(quick["physics"]["dt_frac"]), **{k: float(scene[k]) for k in keys}}
     bad = settings_mismatch(got, case["quick"]["lammps_deck_vars"])
     assert not bad, (f"config.yaml quick preset differs from the validated settings in {FIXTURE.name} "
                      f"(key: (config, validated)) {bad}; regenerate it with `{fix['command']}` after changing it")
