@@ -7,8 +7,9 @@ settings with their measured KS distances; it records the command that regenerat
 --fixture ...``).  The reference is the PAPER-SCALE shear run (N = 5000, dt = 0.01 t_c, the paper's rate,
 strain 0.266 + 0.266, one packing: 2321 CPU s here); the label says so.
 
-Band = max(bootstrap floor, seed scatter); at paper scale only one packing was run, so the band is the
-two-sample block-bootstrap floor.  Measured: the quick setting (N = 1000, paper rate, dt = 0.02 t_c,
+Band = max(bootstrap floor, seed scatter).  Two packings were run at paper scale (seeds 1 and 2, 2321 and
+2452 CPU s): their KS distances (seed scatter) are 0.006 / 0.008 / 0.008 in P(A) / P(delta) / P(alpha), far
+below the floors, so the band is the two-sample block-bootstrap floor.  Measured: the quick setting (N = 1000, paper rate, dt = 0.02 t_c,
 strain 0.266 + 0.1) is inside it for P(A) and P(alpha) and 1.8x outside for P(delta); no cheaper setting
 tried was inside for all three (README "Speed against accuracy").  That shortfall is a strict xfail: it
 turns into a failure the day a regenerated fixture is inside for delta too, so the preset text is revised.
@@ -67,6 +68,15 @@ def test_stored_quick_run_is_inside_the_band(fix, q):
     assert d["band"] >= d["floor"]
     assert d["ks_to_reference"] <= d["band"], (q, d)
     assert fix["quick"]["cpu_s"] * 10 < fix["reference"]["cpu_s"]
+
+
+@pytest.mark.parametrize("q", QUANTITIES)
+def test_paper_scale_packings_agree_within_the_floor(fix, q):
+    """Seed scatter at paper scale (KS between the runs from two random packings) is recorded and smaller
+    than the bootstrap floor: the floor, not the choice of packing, bounds what the preset can resolve."""
+    d = fix["quick"]["quantities"][q]
+    assert d["seed_scatter"] is not None and 0 < d["seed_scatter"] < d["floor"], d
+    assert d["band"] == pytest.approx(max(d["floor"], d["seed_scatter"]))
 
 
 @pytest.mark.xfail(strict=True, reason="measured: quick P(delta) is 1.8x outside the paper-scale floor "
