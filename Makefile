@@ -41,7 +41,7 @@ test: setup test-deps
 
 # Is `quick` inside the noise band of the paper-scale run?  Builds (if needed) the paper-scale and
 # quick analyses of CHECK_CASES with LAMMPS, then compares them: results/speed_accuracy/presets.{csv,png}.
-CHECK_CASES ?= hopper60 shaken
+CHECK_CASES ?= hopper60 hopper45 hopper30 shaken
 preset-check: setup
 	$(VENV)/bin/snakemake --cores $(CORES) --config preset=paper --rerun-incomplete \
 	  $(foreach c,$(CHECK_CASES),results/analysis/lammps/$(c)/seed1/summary.json)

@@ -23,8 +23,8 @@ as in ``<dir>/sim/<engine>/<case>/seed<k>/meta.json``) and per quantity the quan
 p = 0.05 ... 0.95, the bootstrap q95 and n; under ``quick`` also KS to the paper run, floor and inside.
 tests/test_quick_preset_hopper.py reads tests/fixtures/speed_accuracy/hopper_quick_vs_paper.json, made by
 
-    python benchmarks/preset_check.py --paper results --quick results/quick_full --cases hopper60 \
-        --engines lammps --out /tmp/preset_fixture_check \
+    python benchmarks/preset_check.py --paper results --quick results/quick \
+        --cases hopper60,hopper45,hopper30,shaken --engines lammps --out results/speed_accuracy/presets_hoppers \
         --fixture tests/fixtures/speed_accuracy/hopper_quick_vs_paper.json
 """
 from __future__ import annotations
