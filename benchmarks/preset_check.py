@@ -65,13 +65,9 @@ def _samples(preset_dir: Path, engine: str, case: str, seed: int) -> tuple[sa.Sa
             raise SystemExit(f"preset_check: {adir / name} is missing: run the workflow for this preset and case "
                              f"first (e.g. .venv/bin/snakemake --cores 2 {adir / 'summary.json'} with that preset)")
     meta_f = preset_dir / "sim" / engine / case / f"seed{seed}" / "meta.json"
-    excl = None
-    if meta_f.exists():
-        wy = json.loads(meta_f.read_text()).get("deck_meta", {}).get("wall_inner_y")
-        if engine == "liggghts" and wy is not None and case == "shear":
-            excl = float(wy)                  # rough-wall grains of the LIGGGHTS shear are not sampled
+    deck = (json.loads(meta_f.read_text()).get("deck_meta") or {}) if meta_f.exists() else {}
     summ = json.loads((adir / "summary.json").read_text())
-    return sa.load_samples(adir, excl), summ
+    return sa.load_samples(adir, sa.analysis_window(deck)), summ
 
 
 def compare(paper: Path, quick: Path, engine: str, case: str, seed: int = 1, n_boot: int = 200) -> dict:

@@ -76,7 +76,9 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "inputs"))
+sys.path.insert(0, str(ROOT / "rules" / "scripts"))
 
+from analyse_sim import analysis_window  # noqa: E402  (the workflow's rule: which grains a scene analyses)
 from ifc.figures import save_figure  # noqa: E402
 from postproc import cdfs  # noqa: E402
 
@@ -404,14 +406,17 @@ class Samples:
         return float(e[k - 1] + (p - F[k - 1]) / max(F[k] - F[k - 1], 1e-300) * (e[k] - e[k - 1]))
 
 
-def load_samples(adir: Path, exclude_y: float | None = None) -> Samples:
-    """Fine-grid counts per snapshot from particles/contacts.parquet.  ``exclude_y``: drop particles
-    with |y| > exclude_y (LIGGGHTS rough-wall grains) and every contact touching one."""
+def load_samples(adir: Path, window: tuple[float, float] | None = None) -> Samples:
+    """Fine-grid counts per snapshot from particles/contacts.parquet.  ``window`` (lo, hi), from
+    analyse_sim.analysis_window: drop particles with y outside it (e.g. the LIGGGHTS shear's rough-wall
+    grains) and every contact touching one -- what postproc's --y-window does, applied here too so that
+    analyses made without it (cached ones) give the same samples."""
     P = pd.read_parquet(adir / "particles.parquet", columns=["snapshot", "id", "y", "A", "rattler"])
     Cn = pd.read_parquet(adir / "contacts.parquet", columns=["snapshot", "i", "j", "delta", "alpha"])
-    if exclude_y is not None:
-        wall = P.loc[P["y"].abs() > exclude_y, ["snapshot", "id"]]
-        P = P[P["y"].abs() <= exclude_y]
+    if window is not None:
+        out_of = (P["y"] < window[0]) | (P["y"] > window[1])
+        wall = P.loc[out_of, ["snapshot", "id"]]
+        P = P[~out_of]
         for col in ("i", "j"):
             m = Cn.merge(wall, left_on=["snapshot", col], right_on=["snapshot", "id"], how="left",
                          indicator=True)["_merge"].to_numpy() == "both"
@@ -513,11 +518,7 @@ class Context:
         k = rec["key"]
         if k not in self._cache:
             adir = analyse_run(rec, self.work)
-            excl = None
-            wy = rec.get("deck_meta", {}).get("wall_inner_y")
-            if rec["settings"]["engine"] == "liggghts" and wy is not None:
-                excl = float(wy)
-            self._cache[k] = load_samples(adir, excl)
+            self._cache[k] = load_samples(adir, analysis_window(rec.get("deck_meta") or {}))
         return self._cache[k]
 
     def analysis_cpu(self, rec: dict) -> float:

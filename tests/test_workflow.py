@@ -245,7 +245,8 @@ def test_tiny_end_to_end_produces_every_figure_and_the_report(tiny_run):
             for name in ("particles.parquet", "contacts.parquet", "cdfs.csv", "summary.json"):
                 assert (ana / name).is_file(), ana / name
             window = json.loads((ana / "summary.json").read_text())["conventions"]["y_window"]
-            assert (window is None) == (case == "shear"), (engine, case, window)   # hoppers: funnel only
+            # hoppers: funnel only; LIGGGHTS shear: without its rough-wall grains; LAMMPS shear: everything
+            assert (window is None) == (case == "shear" and engine == "lammps"), (engine, case, window)
             assert (res / "logs" / "simulate" / engine / case / "seed1.log").stat().st_size > 0
             assert (res / "benchmarks" / "simulate" / engine / case / "seed1.tsv").is_file()
     report = (res / "report.md").read_text()
@@ -261,9 +262,9 @@ def test_tiny_end_to_end_produces_every_figure_and_the_report(tiny_run):
 
 
 def test_hopper_analysis_window_is_the_funnel_of_each_deck():
-    """analyse_sim.analysis_window from DECK_META facts (as in meta.json of real runs): LAMMPS from the
-    lowest outlet position to the calm zone's bottom, LIGGGHTS from the lowest outlet to 1 d_p above the
-    highest wall top (its head zone), shear: no window."""
+    """analyse_sim.analysis_window from DECK_META facts (as in meta.json of real runs): LAMMPS hoppers from
+    the lowest outlet position to the calm zone's bottom, LIGGGHTS hoppers from the lowest outlet to 1 d_p
+    above the highest wall top (its head zone), LIGGGHTS shear |y| <= wall_inner_y, LAMMPS shear none."""
     import analyse_sim
     lammps = {"scene_geometry": {"outlet_y": 0.0, "calm_zone": [87.94, 90.94]},
               "shaking": {"amplitude": 8, "angle_deg": 90.0}}
@@ -272,7 +273,8 @@ def test_hopper_analysis_window_is_the_funnel_of_each_deck():
     assert analyse_sim.analysis_window(lammps) == pytest.approx((0.0, 87.94))
     liggghts = {"outlet_y": 16, "wall_top_y": 41.98, "amplitude": 2, "shake_angle": 90.0}
     assert analyse_sim.analysis_window(liggghts) == pytest.approx((14.0, 44.98))
-    assert analyse_sim.analysis_window({"gdot": 0.006, "box_side": 69.3}) is None
+    assert analyse_sim.analysis_window({"gdot": 0.006, "box_side": 69.3}) is None            # LAMMPS shear
+    assert analyse_sim.analysis_window({"wall_inner_y": 6.48, "wall_speed": 3.86}) == pytest.approx((-6.48, 6.48))
 
 
 def test_second_run_has_nothing_to_do(tiny_run):

@@ -5,8 +5,8 @@
 Adds what the folder itself says: ``--pairs``/``--atoms`` (every ``pairs.<step>.dump`` and
 ``atoms.<step>.dump``, in step order), the pair-dump layout the deck declared through
 ``DECK_META`` (``pair_keywords`` for LIGGGHTS, ``pair_columns`` for LAMMPS; run.py stores them under
-``deck_meta`` in ``meta.json``) and, for the hopper scenes, ``--y-window`` (``analysis_window``):
-the funnel, where no artificial force acts.  Fails with a clear message when the folder has no dumps
+``deck_meta`` in ``meta.json``) and ``--y-window`` (``analysis_window``): the region where no
+artificial force acts (a hopper's funnel; the LIGGGHTS shear without its rough-wall grains).  Fails with a clear message when the folder has no dumps
 or the pair and atom snapshots do not match.
 """
 import json
@@ -25,9 +25,13 @@ def dumps(sim: Path, kind: str) -> list[Path]:
     return sorted(files, key=lambda p: int(_STEP.search(p.name).group(1)))
 
 
-def layout_args(sim: Path) -> list[str]:
+def read_meta(sim: Path) -> dict:
+    """The run's meta.json (written by inputs/run.py), {} when absent."""
     meta_path = sim / "meta.json"
-    meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
+    return json.loads(meta_path.read_text()) if meta_path.exists() else {}
+
+
+def layout_args(meta: dict) -> list[str]:
     deck = meta.get("deck_meta", {}) or {}
     args = []
     for key, flag in (("pair_keywords", "--pair-keywords"), ("pair_columns", "--pair-columns")):
@@ -40,7 +44,9 @@ def layout_args(sim: Path) -> list[str]:
 
 
 def analysis_window(deck: dict) -> tuple[float, float] | None:
-    """(lo, hi) in y of a hopper run's funnel, from its DECK_META facts; None for other scenes.
+    """(lo, hi) in y of the region a run is analysed in, from its DECK_META facts: a hopper's funnel,
+    the bulk between the rough walls of the LIGGGHTS shear (|y| <= wall_inner_y); None for the LAMMPS
+    (Lees-Edwards) shear.
 
     Below lo (the outlet at its lowest, y_out - |u_y|max) is the outlet stream with the spreader or
     speed cap; above hi is the re-entry zone: LAMMPS' calm zone (from calm_lo up, which brakes), or
@@ -51,6 +57,9 @@ def analysis_window(deck: dict) -> tuple[float, float] | None:
         shaking = deck.get("shaking") or {}
         uy = abs(float(shaking.get("amplitude", 0.0)) * math.sin(math.radians(float(shaking.get("angle_deg", 90.0)))))
         return float(geometry["outlet_y"]) - uy, float(geometry["calm_zone"][0])
+    if "wall_inner_y" in deck:                                                      # LIGGGHTS shear
+        wall = float(deck["wall_inner_y"])            # grains beyond are the two rigid rough walls
+        return -wall, wall
     if "wall_top_y" in deck and "outlet_y" in deck:                                 # LIGGGHTS hoppers
         amplitude = abs(float(deck.get("amplitude", 0.0)))         # the deck's zones use the full amplitude
         return float(deck["outlet_y"]) - amplitude, float(deck["wall_top_y"]) + amplitude + 1.0
@@ -72,12 +81,11 @@ def main(argv=None) -> int:
         print(f"analyse_sim.py: {sim}: pair dumps at steps {steps(pairs)} but atom dumps at {steps(atoms)}",
               file=sys.stderr)
         return 1
-    meta_path = sim / "meta.json"
-    deck = (json.loads(meta_path.read_text()).get("deck_meta") or {}) if meta_path.exists() else {}
-    window = analysis_window(deck)
+    meta = read_meta(sim)
+    window = analysis_window(meta.get("deck_meta") or {})
     window_args = [] if window is None or "--y-window" in rest else ["--y-window", repr(window[0]), repr(window[1])]
     cmd = [sys.executable, "-m", "postproc", "analyse", "--pairs", *map(str, pairs), "--atoms", *map(str, atoms),
-           *layout_args(sim), *window_args, *rest]
+           *layout_args(meta), *window_args, *rest]
     return subprocess.call(cmd)
 
 
