@@ -26,7 +26,13 @@ system-deps:
 test-deps:
 	@bash .ci/apt-install.sh $(APT_TEST)
 
-setup: system-deps $(VENV)/.installed
+# The compiled dump parser (postproc/readers.py loads it with ctypes; without it the readers use
+# pyarrow's CSV reader, same numbers, ~3x slower).  Temp file + rename: no half-written library.
+postproc/_fastparse.so: postproc/_fastparse.c
+	$(CC) -O2 -Wall -Wextra -shared -fPIC -o $@.tmp $< -lm
+	mv $@.tmp $@
+
+setup: system-deps $(VENV)/.installed postproc/_fastparse.so
 
 # The whole paper: IFC Figs. 2-3, every simulation and analysis, Fig. 4, results/report.md
 # (PRESET=quick -> results/quick/report.md, PRESET=tiny -> results/tiny/report.md).  A killed run

@@ -1,7 +1,11 @@
 """Benchmark of postproc on large inputs made by tiling the peer's compression snapshot.
 
     .venv/bin/python benchmarks/postproc_bench.py [--n 50] [--chain-n 100] [--snapshot 2000]
-        [--reuse] [--repeats 3] [--baseline DIR]
+        [--reuse] [--repeats 3] [--baseline DIR | --compare-parsers]
+
+* ``--compare-parsers``: the same tree run alternately with ``POSTPROC_PARSER=pyarrow`` (pyarrow's
+  CSV reader as the fast path) and ``POSTPROC_PARSER=c`` (the compiled parser, postproc/_fastparse.c);
+  medians side by side.
 
 * ``--baseline DIR``: DIR holds an older copy of the ``postproc`` package (for example
   ``mkdir -p /tmp/base && git archive <commit> postproc | tar -x -C /tmp/base``); the
@@ -124,7 +128,7 @@ cols = readers.pair_columns('liggghts', ['pos','id','force','delta'])
 for _ in readers.iter_snapshots(d + '/pairs.dump', names=cols, use=PAIR_USED): pass  # as analyse (liggghts)
 for _ in readers.iter_snapshots(d + '/atoms.dump', use=ATOM_USED): pass
 parse_only = time.perf_counter() - t; parse_cpu = time.process_time() - c0
-print(json.dumps({'wall': wall, 'cpu': cpu, 'parse_only': parse_only, 'parse_cpu': parse_cpu, 'seconds': s['seconds'], 'cpu_seconds': s['cpu_seconds'], 'counts': s['counts'],
+print(json.dumps({'parser': readers.PARSER, 'wall': wall, 'cpu': cpu, 'parse_only': parse_only, 'parse_cpu': parse_cpu, 'seconds': s['seconds'], 'cpu_seconds': s['cpu_seconds'], 'counts': s['counts'],
                   'maxrss_mb': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
 """
 
@@ -136,11 +140,14 @@ def one_core_env():
     return env
 
 
-def end_to_end(d: Path, root: Path = ROOT) -> dict:
+def end_to_end(d: Path, root: Path = ROOT, parser: str = "auto") -> dict:
+    """One end-to-end child run; ``parser``: POSTPROC_PARSER for it (auto | c | pyarrow)."""
     cmd = [sys.executable, "-c", CHILD, str(root), str(d)]
     if shutil.which("taskset"):
         cmd = ["taskset", "-c", "0"] + cmd
-    r = subprocess.run(cmd, capture_output=True, text=True, env=one_core_env())
+    env = one_core_env()
+    env["POSTPROC_PARSER"] = parser
+    r = subprocess.run(cmd, capture_output=True, text=True, env=env)
     if r.returncode:
         raise RuntimeError(f"end-to-end child failed (rc {r.returncode}):\n{r.stderr[-3000:]}")
     return json.loads(r.stdout.strip().splitlines()[-1])
@@ -180,9 +187,9 @@ def _median_run(rs: list[dict]) -> dict:
     return out
 
 
-def _side_by_side(med: dict, n_pairs: int, n_atoms: int, repeats: int):
+def _side_by_side(med: dict, n_pairs: int, n_atoms: int, repeats: int, what: str):
     b, c = med["baseline"], med["current"]
-    print(f"\nside by side, medians of {repeats} interleaved runs each (CPU seconds, 1 core):")
+    print(f"\nside by side ({what}), medians of {repeats} interleaved runs each (CPU seconds, 1 core):")
     print(f"{'':34s} {'baseline':>10s} {'current':>10s} {'base/cur':>9s}")
 
     def row(name, vb, vc, fmt="10.3f"):
@@ -195,7 +202,7 @@ def _side_by_side(med: dict, n_pairs: int, n_atoms: int, repeats: int):
     row("peak RSS MB", b["maxrss_mb"], c["maxrss_mb"], "10.0f")
     for lab, e in (("baseline", b), ("current", c)):
         s = e["cpu_seconds"]
-        print(f"  {lab:9s}: {n_pairs / e['cpu']:.3g} contacts/s end to end (CPU), "
+        print(f"  {lab:9s} (parser {e.get('parser', '?')}): {n_pairs / e['cpu']:.3g} contacts/s end to end (CPU), "
               f"non-parsing/parsing = {(s['total'] - s['parse']) / s['parse']:.2f}")
     print(f"({n_pairs} contacts, {n_atoms} particles; base/cur > 1 means the current code is faster)")
 
@@ -210,6 +217,8 @@ def main():
     ap.add_argument("--repeats", type=int, default=1, help="end-to-end runs per code version (medians)")
     ap.add_argument("--baseline", default=None,
                     help="directory holding an older postproc package to time side by side")
+    ap.add_argument("--compare-parsers", action="store_true",
+                    help="time the pyarrow fast path (baseline) against the compiled parser (current), same code")
     a = ap.parse_args()
     out = Path(a.out)
     d = out / f"supercell_{a.n}"
@@ -222,14 +231,21 @@ def main():
     t_write = time.perf_counter() - t
     print(f"tiled peer snapshot T={a.snapshot} into {a.n}x{a.n}: {n_atoms} particles, {n_pairs} contacts "
           f"({t_write:.1f} s to write/read the text)")
-    versions = [("current", ROOT)] + ([("baseline", Path(a.baseline))] if a.baseline else [])
-    runs = {k: [] for k, _ in versions}
+    if a.baseline and a.compare_parsers:
+        ap.error("--baseline and --compare-parsers are exclusive")
+    if a.compare_parsers:
+        versions = [("current", ROOT, "c"), ("baseline", ROOT, "pyarrow")]
+        what = "baseline = pyarrow CSV fast path, current = compiled parser"
+    else:
+        versions = [("current", ROOT, "auto")] + ([("baseline", Path(a.baseline), "auto")] if a.baseline else [])
+        what = f"baseline = {a.baseline}, current = this tree"
+    runs = {k: [] for k, _, _ in versions}
     for _ in range(a.repeats):
-        for k, root in versions:           # interleaved: both versions see the same load
-            runs[k].append(end_to_end(d, root))
+        for k, root, parser in versions:   # interleaved: both versions see the same load
+            runs[k].append(end_to_end(d, root, parser))
     med = {k: _median_run(v) for k, v in runs.items()}
-    if a.baseline:
-        _side_by_side(med, n_pairs, n_atoms, a.repeats)
+    if len(versions) > 1:
+        _side_by_side(med, n_pairs, n_atoms, a.repeats, what)
     e = med["current"]
     s = e["cpu_seconds"]          # CPU time: the machine is shared, wall time is not reliable
     nonparse = s["total"] - s["parse"]                  # everything except reading + parsing

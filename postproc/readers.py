@@ -2,8 +2,11 @@
 
 One snapshot at a time is held in memory: the file is memory-mapped, the end of each
 snapshot is found with a C-level search for the next ``ITEM: TIMESTEP`` and the block is
-parsed in place (zero-copy) by pyarrow's C++ CSV reader, converting only the columns the
-caller uses.  Whenever that fast path is in any doubt (a wrong field count, an empty or
+parsed in place (zero-copy), converting only the columns the caller uses, by the project's
+compiled parser (``_fastparse.c``, built by ``make setup``; :data:`PARSER` says which is in use)
+or, when that library is not built or ``POSTPROC_PARSER=pyarrow``, by pyarrow's C++ CSV
+reader.  Both give the correctly rounded double of every field, so the same bits.  Whenever
+that fast path is in any doubt (a wrong field count, an empty or
 non-numeric field, a NaN, a row count differing from the header) the block is re-read by a
 checking path (pandas' C parser, then a line-by-line scan) so that every malformed input
 raises :class:`DumpFormatError` naming the file, the snapshot (index and timestep) and the
@@ -21,6 +24,7 @@ Pair layouts (per-contact rows), normalised to the column names used in ``pairs.
 """
 from __future__ import annotations
 
+import ctypes
 import io
 import json
 import mmap
@@ -258,8 +262,6 @@ def iter_snapshots(path: str | os.PathLike, trust_count: bool = True,
                                       f"'ITEM: ATOMS' or 'ITEM: ENTRIES', found {l9[:60]!r}")
             header_cols = l9.decode().split()[2:]
             first_line = line_no
-            nxt = mm.find(b"\nITEM: TIMESTEP", pos - 1)
-            end = n if nxt < 0 else nxt + 1
             ncol = n_columns if n_columns is not None else len(header_cols)
             cols = names if names is not None else (header_cols if len(header_cols) == ncol
                                                     else [f"c{k}" for k in range(ncol)])
@@ -268,7 +270,19 @@ def iter_snapshots(path: str | os.PathLike, trust_count: bool = True,
             else:
                 want = set(use)
                 keep = [k for k, c in enumerate(cols) if c in want or k == ncol - 1]
-            fast = _parse_fast(mm, amap, pos, end, ncol, keep)
+            if _COMPILED is not None and trust_count and count > 0:
+                # the declared rows, then only blank lines before the next snapshot or the end:
+                # no separate search for the snapshot's end
+                fast = _parse_counted(mm, pos, ncol, keep, count)
+                if fast is not None:
+                    data, stop = fast
+                    yield Snapshot(path, index, timestep, box, [cols[k] for k in keep], data, first_line)
+                    pos, line_no = stop, first_line + count
+                    index += 1
+                    continue
+            nxt = mm.find(b"\nITEM: TIMESTEP", pos - 1)
+            end = n if nxt < 0 else nxt + 1
+            fast = _parse_fast(mm, amap, pos, end, ncol, keep, count if trust_count else None)
             if fast is not None and (not trust_count or fast[1] == count):
                 data, _, n_newlines = fast
                 yield Snapshot(path, index, timestep, box, [cols[k] for k in keep], data, first_line)
@@ -319,7 +333,106 @@ def _parse_threads() -> bool:
 USE_THREADS = _parse_threads()
 
 
-def _parse_fast(mm, amap, pos: int, end: int, ncol: int, keep: list[int]):
+def _load_compiled():
+    """The compiled parser (``postproc/_fastparse.so``) or None when it is not built or
+    ``POSTPROC_PARSER=pyarrow`` asks for the pyarrow path.  ``POSTPROC_PARSER=c`` makes a
+    missing library an error instead of a silent fallback."""
+    want = os.environ.get("POSTPROC_PARSER", "auto")
+    if want not in ("auto", "c", "pyarrow"):
+        raise ValueError(f"POSTPROC_PARSER={want!r}: expected auto, c or pyarrow")
+    if want == "pyarrow":
+        return None
+    lib_path = Path(__file__).with_name("_fastparse.so")
+    try:
+        lib = ctypes.CDLL(str(lib_path))
+    except OSError as exc:
+        if want == "c":
+            raise RuntimeError(f"POSTPROC_PARSER=c but {lib_path} does not load ({exc}); "
+                               "build it with `make setup`") from None
+        return None
+    i64, p = ctypes.c_int64, ctypes.c_void_p
+    lib.fp_count_rows.argtypes = [p, i64]
+    lib.fp_count_rows.restype = i64
+    lib.fp_parse_rows.argtypes = [p, i64, ctypes.c_int32, p, i64, ctypes.c_int32, p, p, p, p]
+    lib.fp_parse_rows.restype = ctypes.c_int
+    return lib
+
+
+_COMPILED = _load_compiled()
+PARSER = "c" if _COMPILED is not None else "pyarrow"   # which fast path this process uses
+
+
+def _parse_fast(mm, amap, pos: int, end: int, ncol: int, keep: list[int], count: int | None = None):
+    """Fast path for the data block ``[pos, end)`` of a snapshot (see the module docstring):
+    ``(data, n_rows, n_newlines)`` with ``data`` (n_rows, len(keep)) float64, column-major,
+    or ``None`` when the block is not plainly well formed.  ``count``: the row count the
+    header declares, when it is to be trusted (a block with more rows is then not well formed;
+    one with fewer comes back with its own row count, for the caller's truncation check)."""
+    if _COMPILED is None:
+        return _parse_fast_pyarrow(mm, amap, pos, end, ncol, keep)
+    return _parse_fast_compiled(mm, pos, end, ncol, keep, count)
+
+
+def _slots(ncol: int, keep: list[int]) -> np.ndarray:
+    slot = np.full(ncol, -1, np.int32)
+    slot[keep] = np.arange(len(keep), dtype=np.int32)
+    return slot
+
+
+def _parse_counted(mm, pos: int, ncol: int, keep: list[int], count: int):
+    """Compiled parse of exactly ``count`` rows from ``pos``: ``(data, stop)``, ``stop`` the offset
+    past the last row's newline, or None unless those rows are well formed AND what follows them
+    is only blank lines up to ``ITEM: TIMESTEP`` or the end of the file (anything else, e.g. more
+    data rows than declared, goes to the checking path)."""
+    n = len(mm)
+    raw = np.frombuffer(mm, np.uint8, count=n - pos, offset=pos)
+    data = np.empty((count, len(keep)), np.float64, order="F")
+    got, bad_row, consumed = ctypes.c_int64(0), ctypes.c_int64(0), ctypes.c_int64(0)
+    rc = _COMPILED.fp_parse_rows(raw.ctypes.data, n - pos, ncol, _slots(ncol, keep).ctypes.data, count, 1,
+                                 data.ctypes.data, ctypes.byref(got), ctypes.byref(bad_row),
+                                 ctypes.byref(consumed))
+    del raw
+    if rc != 0 or got.value != count:
+        return None
+    stop = pos + consumed.value
+    k = stop
+    while k < n and mm[k] in _WS:
+        k += 1
+    if k < n and mm[k: k + 14] != b"ITEM: TIMESTEP":
+        return None
+    if k > stop and mm[k - 1] != 10 and k < n:       # blanks, not a newline, before ITEM
+        return None
+    return data, stop
+
+
+def _parse_fast_compiled(mm, pos: int, end: int, ncol: int, keep: list[int], count: int | None):
+    """The compiled parser on the mmap'd block, zero-copy; None on any doubt."""
+    if end <= pos:
+        return None
+    raw = np.frombuffer(mm, np.uint8, count=end - pos, offset=pos)
+    ptr = raw.ctypes.data
+    n_rows = int(_COMPILED.fp_count_rows(ptr, end - pos)) if count is None else count
+    if n_rows <= 0:
+        return None
+    data = np.empty((n_rows, len(keep)), np.float64, order="F")
+    got, bad_row, consumed = ctypes.c_int64(0), ctypes.c_int64(0), ctypes.c_int64(0)
+    rc = _COMPILED.fp_parse_rows(ptr, end - pos, ncol, _slots(ncol, keep).ctypes.data, n_rows, 0,
+                                 data.ctypes.data, ctypes.byref(got), ctypes.byref(bad_row),
+                                 ctypes.byref(consumed))
+    del raw
+    if rc != 0 or got.value == 0:
+        return None
+    if got.value < n_rows:
+        data = np.asfortranarray(data[: got.value])
+        n_rows = got.value
+    # newlines in the block = rows - 1 + those after the last row (blank lines at the end)
+    k = end
+    while k > pos and mm[k - 1] in _WS:
+        k -= 1
+    return data, n_rows, n_rows - 1 + mm[k:end].count(b"\n")
+
+
+def _parse_fast_pyarrow(mm, amap, pos: int, end: int, ncol: int, keep: list[int]):
     """Zero-copy fast path for the data block ``[pos, end)`` of a snapshot: pyarrow's C++
     CSV reader on single-space separated fields (a trailing space per row allowed),
     converting only the columns ``keep``.  Returns ``(data, n_rows, n_newlines)`` with

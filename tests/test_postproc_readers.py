@@ -17,6 +17,18 @@ from postproc.readers import DumpFormatError  # noqa: E402
 FIX = Path(__file__).parent / "fixtures" / "postproc"
 
 
+@pytest.fixture(params=["c", "pyarrow"], autouse=True)
+def parser(request, monkeypatch):
+    """Every reader test runs with both fast paths: the compiled parser (built by `make setup`)
+    and pyarrow's CSV reader; both hand doubtful blocks to the same checking path."""
+    if request.param == "c":
+        assert readers._COMPILED is not None, (
+            "postproc/_fastparse.so is not built (run `make setup`); the readers would fall back to pyarrow")
+    else:
+        monkeypatch.setattr(readers, "_COMPILED", None)
+    return request.param
+
+
 def _case(tmp_path, snapshots=3, **kw):
     return cases.write_case(tmp_path / "d", *cases.straight_chain(6), snapshots=snapshots, **kw)
 
@@ -144,3 +156,75 @@ def test_checked_in_fixture_reads(tmp_path):
     s = analyse([str(FIX / "lammps_chain" / "pairs.dump")], [str(FIX / "lammps_chain" / "atoms.dump")],
                 tmp_path / "o", Options(layout="lammps", n_boot=10))
     assert s["counts"]["snapshots"] == 2 and s["counts"]["chains"] == 4   # 2 chains per snapshot
+
+
+def _token_zoo(rng, n):
+    """Numbers in every spelling a dump (or a hand-edited file) may carry: %.6g as the engines
+    write, 17 significant digits, exponents near the double limits, more than 19 digits (the
+    compiled parser's strtod path), signs, '-0', '.5', '5.', integers."""
+    v = rng.standard_normal(n) * 10.0 ** rng.integers(-12, 12, n)
+    spell = [lambda x: f"{x:.6g}", lambda x: f"{x:.17g}", lambda x: f"{x:.3e}", lambda x: f"{x:+.10f}",
+             lambda x: f"{x * 1e290:.8e}", lambda x: f"{x * 1e-300:.8e}", lambda x: f"{x:.30f}",
+             lambda x: f"{int(x * 1e6)}", lambda x: "-0", lambda x: ".5", lambda x: "5.", lambda x: "1E+05",
+             lambda x: "123456789012345678901234567890", lambda x: "4.9406564584124654e-324"]
+    return [spell[k](x) for k, x in zip(rng.integers(0, len(spell), n), v)]
+
+
+@pytest.mark.parametrize("sep,eol,final_newline", [(" ", "\n", True), (" ", "\r\n", False), ("\t", "\n", True)])
+def test_compiled_parser_gives_the_same_bits_as_pyarrow(tmp_path, monkeypatch, parser, sep, eol, final_newline):
+    """Reason: the compiled parser claims correctly rounded doubles, like pyarrow's; compare the
+    bits on 3 snapshots x 400 rows x 7 columns of every spelling, with tabs / CRLF / no final newline,
+    trailing blanks and a column left out."""
+    if parser != "c":
+        pytest.skip("compares the two parsers; runs once")
+    rng = np.random.default_rng(7)
+    ncol, rows = 7, 400
+    blocks = []
+    for t in range(3):
+        toks = np.array(_token_zoo(rng, rows * ncol), dtype=object).reshape(rows, ncol)
+        lines = [sep.join(r) + (" " if k % 5 == 0 else "") for k, r in enumerate(toks)]
+        blocks.append(eol.join([f"ITEM: TIMESTEP", str(t), "ITEM: NUMBER OF ATOMS", str(rows),
+                                "ITEM: BOX BOUNDS pp pp pp", "0 1", "0 1", "0 1",
+                                "ITEM: ATOMS " + " ".join(f"c{k}" for k in range(ncol))] + lines))
+    p = tmp_path / "zoo.dump"
+    p.write_bytes((eol.join(blocks) + (eol if final_newline else "")).encode())
+    use = ["c0", "c2", "c3", "c4", "c5", "c6"]
+    got = {}
+    for which in ("c", "pyarrow"):
+        with monkeypatch.context() as m:
+            if which == "c":        # the compiled fast path must take every block itself
+                m.setattr(readers, "_parse_block", lambda *a, **k: pytest.fail("checking path used"))
+                m.setattr(readers, "_parse_fast_pyarrow", lambda *a, **k: pytest.fail("pyarrow used"))
+            else:                   # pyarrow, or pandas' checking path for what it refuses
+                m.setattr(readers, "_COMPILED", None)
+            got[which] = [s.data for s in readers.iter_snapshots(p, use=use)]
+    assert len(got["c"]) == len(got["pyarrow"]) == 3
+    for a, b in zip(got["c"], got["pyarrow"]):
+        assert a.shape == b.shape == (rows, len(use))
+        assert np.array_equal(a.view(np.int64), b.view(np.int64))     # bit for bit, -0.0 included
+    assert np.signbit(got["c"][0]).any() and (got["c"][0] == 0).any()
+
+
+def test_compiled_parser_refuses_what_is_not_a_plain_number(tmp_path, parser):
+    """Reason: inf, hex, '1e', '--1', '1.2.3', '1e5x' in a kept column must reach the checking path
+    (and its error with the line), never be read as a number."""
+    for bad in ("inf", "0x1p3", "1e", "--1", "1.2.3", "1e5x", "+", "."):
+        p, a = _case(tmp_path / bad.replace(".", "d").replace("+", "p"))
+        txt = Path(p).read_text().splitlines(keepends=True)
+        toks = txt[11].split()
+        toks[9] = bad
+        txt[11] = " ".join(toks) + "\n"
+        Path(p).write_text("".join(txt))
+        with pytest.raises(DumpFormatError, match=r"snapshot 0 \(timestep 0\), line 12"):
+            list(readers.iter_snapshots(p, names=readers.pair_columns("liggghts", cases.LIGGGHTS_KW)))
+
+
+def test_more_rows_than_declared_is_named(tmp_path, parser):
+    """Reason: the compiled path reads exactly the declared rows; an extra row must still be an
+    error naming the snapshot, not the start of a bogus next snapshot."""
+    p, a = _case(tmp_path)
+    txt = Path(p).read_text().splitlines(keepends=True)
+    txt.insert(9 + 5, txt[9 + 4])            # duplicate the last row of snapshot 0
+    Path(p).write_text("".join(txt))
+    with pytest.raises(DumpFormatError, match=r"snapshot 0 \(timestep 0\).*more data lines than declared"):
+        list(readers.iter_snapshots(p))
