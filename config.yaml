@@ -81,9 +81,11 @@ presets:
       # analysis) by benchmarks/preset_check.py, two-sample block-bootstrap floors; KS in P(A) / P(delta) / P(alpha):
       #   psi 60: 361 against 694 CPU s, 0.018 / 0.010 / 0.015, floors 0.019 / 0.016 / 0.017 (inside)
       #   psi 45: 310 against 714 CPU s, 0.012 / 0.005 / 0.006, floors 0.020 / 0.013 / 0.015 (inside)
-      #   psi 30: 340 against 740 CPU s, 0.018 / 0.009 / 0.016, floors 0.014 / 0.014 / 0.014: A and alpha 1.3x and
-      #   1.1x outside (delta inside); a 2e5-step transient (428 CPU s) was no better (0.020 / 0.009 / 0.014
-      #   against 0.013 / 0.014 / 0.014), so psi 30 keeps these settings and the shortfall is recorded
+      #   psi 30 needs a longer sample (cases.hopper30 below): 1.2e5 + 4e5 steps, dump_every 20000 (21 snapshots):
+      #   466 against 740 CPU s, 0.013 / 0.005 / 0.008, floors 0.014 / 0.013 / 0.014 (inside; A with little margin).
+      #   With the psi 60 settings (340 CPU s) A and alpha were outside (0.018 / 0.009 / 0.016 against 0.014 /
+      #   0.014 / 0.014); a 2e5-step transient (428 CPU s) was no better; dt 0.01 t_c over the quick's physical
+      #   time (2.4e5 + 4e5 steps, 506 CPU s) was inside too (0.009 / 0.006 / 0.010), but dearer
       #   shaken (amplitude 8, psi 60; 6.25 periods sampled as at paper scale): 256 against 556 CPU s,
       #   0.016 / 0.013 / 0.012, floors 0.053 / 0.042 / 0.050 (inside)
       # (tests/test_quick_preset_hopper.py; README "Speed against accuracy").  Cheaper candidates for psi 60 were
@@ -98,6 +100,8 @@ presets:
       # A and alpha inside, delta 1.8x outside (README "Speed against accuracy"; tests/test_quick_preset.py)
       shear:  {n_particles: 1000, steps_compress: 25000, steps_relax: 5000,
                steps_transient: 1014120, steps_sample: 375600, dump_every: 18780}
+    cases:
+      hopper30: {vars: {steps_sample: 400000, dump_every: 20000}}   # see the psi 30 line above
     resources:
       liggghts: {runtime: 120}
       lammps: {runtime: 120}

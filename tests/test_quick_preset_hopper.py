@@ -9,14 +9,15 @@ command that made it from the workflow's own outputs (``python benchmarks/preset
 'workflow_target' names the make/snakemake commands that build both result dirs).  The references are the
 PAPER-SCALE runs (N = 5000, paper geometry, dt = 0.01 t_c, 4e5 + 4e5 steps, 21 snapshots, funnel-only
 analysis); the quick setting keeps N = 5000 and the paper's geometry, with dt = 0.02 t_c and 1.2e5 + 2e5
-steps (21 snapshots).
+steps (21 snapshots; psi 30: 1.2e5 + 4e5 steps, dump_every 20000, 21 snapshots).
 
 Measured (KS in P(A) / P(delta) / P(alpha) against the floors): psi 60 0.018 / 0.010 / 0.015 against
-0.019 / 0.016 / 0.017; psi 45 and the shaken hopper inside with margin; psi 30 0.018 / 0.009 / 0.016 against
-0.014 / 0.014 / 0.014, i.e. A and alpha outside (strict xfail below), at ~2-2.4x less CPU.
+0.019 / 0.016 / 0.017; psi 45 and the shaken hopper inside with margin; psi 30 0.013 / 0.005 / 0.008 against
+0.014 / 0.013 / 0.014 (with the psi 60 sample length it was 0.018 / 0.009 / 0.016, A and alpha outside), at
+1.6-2.3x less CPU.
 
 The tests: the fixture is complete and covers every hopper scene; each stored quick run is cheaper than its
-paper run and lies inside the floor for every quantity but the recorded shortfalls; config.yaml's quick preset (hopper scene, LAMMPS) is exactly the checked
+paper run and lies inside the floor for every quantity; config.yaml's quick preset (hopper scene + case overrides, LAMMPS) is exactly the checked
 setting; and a fresh quick run (LAMMPS hopper60, ~5 min of CPU) reproduces the stored quick run's CDFs at
 its own quantiles within the two-sample floor, and the paper run's within the floor.
 """
@@ -42,9 +43,9 @@ CASE = "lammps/hopper60"            # the case a fresh run re-checks (~5 min of 
 CASES = sorted(json.loads(FIXTURE.read_text())["cases"])   # every checked hopper case (lammps/<case>)
 CHECKED_KEYS = ("n_particles", "wall_length", "opening", "steps_transient", "steps_sample", "dump_every")
 SCENE_KEYS = {"shaken": ("amplitude", "period_tc")}      # further keys checked per scene
-# measured shortfalls of the quick preset (README "Speed against accuracy"): psi 30 is 1.3x / 1.1x outside the
-# floor in P(A) / P(alpha); a strict xfail turns into a failure the day a regenerated fixture is inside
-SHORTFALLS = {("lammps/hopper30", "A"), ("lammps/hopper30", "alpha")}
+# measured shortfalls of the quick preset (README "Speed against accuracy"), each a strict xfail; none since
+# psi 30 samples 4e5 steps (with 2e5 it was 1.3x / 1.1x outside in P(A) / P(alpha))
+SHORTFALLS: set[tuple[str, str]] = set()
 INSIDE_CASES = [pytest.param(n, q, marks=pytest.mark.xfail(strict=True, reason="measured shortfall, see README"))
                 if (n, q) in SHORTFALLS else (n, q) for n in CASES for q in QUANTITIES]
 
