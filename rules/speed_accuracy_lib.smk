@@ -22,7 +22,7 @@ _SA_DEFAULTS = {
     "n_boot": 200,                  # bootstrap replicates of the noise floor [-]
     "np": 1,                        # MPI ranks per simulation (2 for the paper-scale reference) [-]
     "quick": {                      # the quick setting (shear, LAMMPS) behind the fixture, checked at paper scale
-        "n": 1000, "dt": 0.02, "rate": 1, "strain_transient": 0.266, "strain_sample": 0.1, "snapshots": 20,
+        "n": 5000, "dt": 0.02, "rate": 1, "strain_transient": 0.266, "strain_sample": 0.1, "snapshots": 20,
     },
     "fixture_reference": "paper",   # the fixture compares quick with the paper-scale reference (one packing)
     "out": "results/speed_accuracy",

@@ -9,15 +9,16 @@ strain 0.266 + 0.266, one packing: 2321 CPU s here); the label says so.
 
 Band = max(bootstrap floor, seed scatter).  Two packings were run at paper scale (seeds 1 and 2, 2321 and
 2452 CPU s): their KS distances (seed scatter) are 0.006 / 0.008 / 0.008 in P(A) / P(delta) / P(alpha), far
-below the floors, so the band is the two-sample block-bootstrap floor.  Measured: the quick setting (N = 1000, paper rate, dt = 0.02 t_c,
-strain 0.266 + 0.1) is inside it for P(A) and P(alpha) and 1.8x outside for P(delta); no cheaper setting
-tried was inside for all three (README "Speed against accuracy").  That shortfall is a strict xfail: it
-turns into a failure the day a regenerated fixture is inside for delta too, so the preset text is revised.
+below the floors, so the band is the two-sample block-bootstrap floor.  Measured: the quick setting (N = 5000,
+paper rate, dt = 0.02 t_c, strain 0.266 + 0.1; 818 CPU s, 2.8x cheaper) is inside it for all three
+(KS 0.014 / 0.012 / 0.012 against 0.036 / 0.019 / 0.027).  The cheaper settings tried were not: N = 1000 with the
+same strains (143 CPU s) was 1.8x outside in P(delta), N = 2000 (329 CPU s) outside in all three, and smaller or
+shorter runs landed in the jammed or the fast-flowing phase (README "Speed against accuracy").
 
-The tests: the fixture is complete; its stored quick run lies inside the band for A and alpha (delta:
-strict xfail); config.yaml's quick preset (shear scene, LAMMPS) is exactly the checked setting; and a
-fresh quick run (LAMMPS shear, ~2 min of CPU) reproduces the stored quick run's CDFs at the reference's
-quantiles within the bootstrap floor, and the reference's within the band for A and alpha.
+The tests: the fixture is complete; its stored quick run lies inside the band for every quantity;
+config.yaml's quick preset (shear scene, LAMMPS) is exactly the checked setting; and a fresh quick run
+(LAMMPS shear, one rank, ~12 min of CPU) reproduces the stored quick run's CDFs at the reference's quantiles
+within the bootstrap floor, and the reference's within the band.
 """
 from __future__ import annotations
 
@@ -36,7 +37,7 @@ sys.path.insert(0, str(ROOT / "inputs"))
 from preset_support import resolved_preset, run_and_analyse, settings_mismatch  # noqa: E402
 
 QUANTITIES = ("A", "delta", "alpha")
-INSIDE = ("A", "alpha")          # quantities the quick preset is claimed to reproduce at paper scale
+INSIDE = QUANTITIES              # quantities the quick preset is claimed to reproduce at paper scale
 
 
 @pytest.fixture(scope="module")
@@ -61,13 +62,13 @@ def test_fixture_records_how_it_was_made(fix):
 
 @pytest.mark.parametrize("q", INSIDE)
 def test_stored_quick_run_is_inside_the_band(fix, q):
-    """The checked quick run: KS to the reference <= band = max(bootstrap floor, seed scatter) for
-    A and alpha; and it is at least 10x cheaper than the reference."""
+    """The checked quick run: KS to the reference <= band = max(bootstrap floor, seed scatter); and it
+    costs less than 1/1.5 of the reference's CPU (as the hopper quick runs)."""
     assert fix["quick"]["status"] == "ok"
     d = fix["quick"]["quantities"][q]
     assert d["band"] >= d["floor"]
     assert d["ks_to_reference"] <= d["band"], (q, d)
-    assert fix["quick"]["cpu_s"] * 10 < fix["reference"]["cpu_s"]
+    assert fix["quick"]["cpu_s"] * 1.5 < fix["reference"]["cpu_s"]
 
 
 @pytest.mark.parametrize("q", QUANTITIES)
@@ -77,14 +78,6 @@ def test_paper_scale_packings_agree_within_the_floor(fix, q):
     d = fix["quick"]["quantities"][q]
     assert d["seed_scatter"] is not None and 0 < d["seed_scatter"] < d["floor"], d
     assert d["band"] == pytest.approx(max(d["floor"], d["seed_scatter"]))
-
-
-@pytest.mark.xfail(strict=True, reason="measured: quick P(delta) is 1.8x outside the paper-scale floor "
-                                       "(KS 0.052 vs 0.029); README 'Speed against accuracy'")
-def test_stored_quick_run_delta_inside_the_band(fix):
-    """Known shortfall, recorded: P(delta) of the quick run against the paper-scale reference."""
-    d = fix["quick"]["quantities"]["delta"]
-    assert d["ks_to_reference"] <= d["band"], d
 
 
 def test_config_quick_preset_is_the_validated_one(fix):
