@@ -1,11 +1,12 @@
 """Streamed readers for LAMMPS / LIGGGHTS text dumps (``dump custom`` and ``dump local``).
 
-One snapshot at a time is held in memory: the file is memory-mapped, the end of each
-snapshot is found with a C-level search for the next ``ITEM: TIMESTEP`` and the block is
-parsed in place (zero-copy), converting only the columns the caller uses, by the project's
+One snapshot at a time is held in memory: the file is memory-mapped and each snapshot's
+block is parsed in place (zero-copy), converting only the columns the caller uses, by the project's
 compiled parser (``_fastparse.c``, built by ``make setup``; :data:`PARSER` says which is in use)
 or, when that library is not built or ``POSTPROC_PARSER=pyarrow``, by pyarrow's C++ CSV
-reader.  Both give the correctly rounded double of every field, so the same bits.  Whenever
+reader.  Both give the correctly rounded double of every field, so the same bits.  The
+compiled path reads exactly the header's row count; the other paths find the block's end
+with a C-level search for the next ``ITEM: TIMESTEP``.  Whenever
 that fast path is in any doubt (a wrong field count, an empty or
 non-numeric field, a NaN, a row count differing from the header) the block is re-read by a
 checking path (pandas' C parser, then a line-by-line scan) so that every malformed input
