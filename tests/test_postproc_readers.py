@@ -228,3 +228,49 @@ def test_more_rows_than_declared_is_named(tmp_path, parser):
     Path(p).write_text("".join(txt))
     with pytest.raises(DumpFormatError, match=r"snapshot 0 \(timestep 0\).*more data lines than declared"):
         list(readers.iter_snapshots(p))
+
+
+def test_compiled_parser_agrees_with_float_on_random_spellings(parser):
+    """Reason: seeded fuzz of the compiled grammar: 5000 random blocks of number-like tokens (0-22 integer
+    and fraction digits, signs, exponents up to 330, blanks, tabs, CR, blank tail lines, 2 % garbage).
+    Whatever it accepts must be bit-equal to Python's float(); whatever float() reads as finite it must accept."""
+    if parser != "c":
+        pytest.skip("tests the compiled parser itself; runs once")
+    import ctypes
+    import random
+    lib = readers._COMPILED
+    rng = random.Random(5)
+
+    def token():
+        if rng.random() < 0.02:
+            return rng.choice(["nan", "inf", "1e", "--1", "1..2", "+", ".", "e5", "0x10", "1e+", "1.5e-3x"])
+        t = rng.choice(["", "-", "+"]) + "".join(rng.choice("0123456789") for _ in range(rng.randint(0, 22)))
+        if rng.random() < 0.7:
+            t += "." + "".join(rng.choice("0123456789") for _ in range(rng.randint(0, 22)))
+        if rng.random() < 0.4:
+            t += rng.choice("eE") + rng.choice(["", "-", "+"]) + str(rng.randint(0, 330))
+        return t
+
+    accepted = 0
+    for _ in range(5000):
+        ncol, nrow = rng.randint(1, 4), rng.randint(1, 4)
+        text = "\n".join(rng.choice([" ", "\t", "  "]).join(token() for _ in range(ncol)) + rng.choice(["", " ", "\r"])
+                         for _ in range(nrow)) + rng.choice(["", "\n", "\n\n  "])
+        buf = np.frombuffer(text.encode(), np.uint8).copy()
+        rows = lib.fp_count_rows(buf.ctypes.data, len(buf))
+        if rows == 0:
+            continue
+        out = np.empty((rows, ncol), order="F")
+        got, bad, used = ctypes.c_int64(), ctypes.c_int64(), ctypes.c_int64()
+        rc = lib.fp_parse_rows(buf.ctypes.data, len(buf), ncol, np.arange(ncol, dtype=np.int32).ctypes.data, rows, 0,
+                               out.ctypes.data, ctypes.byref(got), ctypes.byref(bad), ctypes.byref(used))
+        try:
+            ref = np.array([[float(t) for t in ln.split()] for ln in text.rstrip(" \t\r\n").split("\n")], dtype=float)
+            ok = ref.shape == (rows, ncol) and np.isfinite(ref).all() and not any(x in text for x in ("nan", "inf", "x"))
+        except ValueError:
+            ok = False
+        assert (rc == 0) == ok, (text, rc)
+        if ok:
+            assert np.array_equal(ref.view(np.int64), out.view(np.int64)), text
+            accepted += 1
+    assert accepted > 2000
