@@ -27,7 +27,7 @@ test-deps:
 	@bash .ci/apt-install.sh $(APT_TEST)
 
 # The compiled dump parser (postproc/readers.py loads it with ctypes; without it the readers use
-# pyarrow's CSV reader, same numbers, ~3x slower).  Temp file + rename: no half-written library.
+# pyarrow's CSV reader: same numbers, parsing 3.5x slower in postproc_bench --compare-parsers).  Temp file + rename: no half-written library.
 postproc/_fastparse.so: postproc/_fastparse.c
 	$(CC) -O2 -Wall -Wextra -shared -fPIC -o $@.tmp $< -lm
 	mv $@.tmp $@

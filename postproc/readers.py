@@ -283,7 +283,9 @@ def iter_snapshots(path: str | os.PathLike, trust_count: bool = True,
                     continue
             nxt = mm.find(b"\nITEM: TIMESTEP", pos - 1)
             end = n if nxt < 0 else nxt + 1
-            fast = _parse_fast(mm, amap, pos, end, ncol, keep, count if trust_count else None)
+            # a counted block the compiled parser doubted goes straight to the checking path
+            doubted = _COMPILED is not None and trust_count and count > 0
+            fast = None if doubted else _parse_fast(mm, amap, pos, end, ncol, keep)
             if fast is not None and (not trust_count or fast[1] == count):
                 data, _, n_newlines = fast
                 yield Snapshot(path, index, timestep, box, [cols[k] for k in keep], data, first_line)
@@ -363,15 +365,15 @@ _COMPILED = _load_compiled()
 PARSER = "c" if _COMPILED is not None else "pyarrow"   # which fast path this process uses
 
 
-def _parse_fast(mm, amap, pos: int, end: int, ncol: int, keep: list[int], count: int | None = None):
+def _parse_fast(mm, amap, pos: int, end: int, ncol: int, keep: list[int]):
     """Fast path for the data block ``[pos, end)`` of a snapshot (see the module docstring):
     ``(data, n_rows, n_newlines)`` with ``data`` (n_rows, len(keep)) float64, column-major,
-    or ``None`` when the block is not plainly well formed.  ``count``: the row count the
-    header declares, when it is to be trusted (a block with more rows is then not well formed;
-    one with fewer comes back with its own row count, for the caller's truncation check)."""
+    or ``None`` when the block is not plainly well formed.  With the compiled parser this
+    serves blocks whose header count is not trusted (fcf) or is 0; others go through
+    :func:`_parse_counted`."""
     if _COMPILED is None:
         return _parse_fast_pyarrow(mm, amap, pos, end, ncol, keep)
-    return _parse_fast_compiled(mm, pos, end, ncol, keep, count)
+    return _parse_fast_compiled(mm, pos, end, ncol, keep)
 
 
 def _slots(ncol: int, keep: list[int]) -> np.ndarray:
@@ -399,21 +401,19 @@ def _parse_counted(mm, pos: int, ncol: int, keep: list[int], count: int):
     k = stop
     while k < n and mm[k] in _WS:
         k += 1
-    if k < n and mm[k: k + 14] != b"ITEM: TIMESTEP":
-        return None
-    if k > stop and mm[k - 1] != 10 and k < n:       # blanks, not a newline, before ITEM
+    if k < n and (mm[k: k + 14] != b"ITEM: TIMESTEP" or mm[k - 1] != 10):   # ITEM must start a line
         return None
     return data, stop
 
 
-def _parse_fast_compiled(mm, pos: int, end: int, ncol: int, keep: list[int], count: int | None):
-    """The compiled parser on the mmap'd block, zero-copy; None on any doubt."""
+def _parse_fast_compiled(mm, pos: int, end: int, ncol: int, keep: list[int]):
+    """The compiled parser on the mmap'd block [pos, end), zero-copy; None on any doubt."""
     if end <= pos:
         return None
     raw = np.frombuffer(mm, np.uint8, count=end - pos, offset=pos)
     ptr = raw.ctypes.data
-    n_rows = int(_COMPILED.fp_count_rows(ptr, end - pos)) if count is None else count
-    if n_rows <= 0:
+    n_rows = int(_COMPILED.fp_count_rows(ptr, end - pos))
+    if n_rows == 0:
         return None
     data = np.empty((n_rows, len(keep)), np.float64, order="F")
     got, bad_row, consumed = ctypes.c_int64(0), ctypes.c_int64(0), ctypes.c_int64(0)
@@ -421,11 +421,8 @@ def _parse_fast_compiled(mm, pos: int, end: int, ncol: int, keep: list[int], cou
                                  data.ctypes.data, ctypes.byref(got), ctypes.byref(bad_row),
                                  ctypes.byref(consumed))
     del raw
-    if rc != 0 or got.value == 0:
+    if rc != 0 or got.value != n_rows:
         return None
-    if got.value < n_rows:
-        data = np.asfortranarray(data[: got.value])
-        n_rows = got.value
     # newlines in the block = rows - 1 + those after the last row (blank lines at the end)
     k = end
     while k > pos and mm[k - 1] in _WS:

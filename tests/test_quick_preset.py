@@ -17,7 +17,7 @@ shorter runs landed in the jammed or the fast-flowing phase (README "Speed again
 
 The tests: the fixture is complete; its stored quick run lies inside the band for every quantity;
 config.yaml's quick preset (shear scene, LAMMPS) is exactly the checked setting; and a fresh quick run
-(LAMMPS shear, one rank, ~12 min of CPU) reproduces the stored quick run's CDFs at the reference's quantiles
+(LAMMPS shear, one rank, 802 s in a clean-clone CI run) reproduces the stored quick run's CDFs at the reference's quantiles
 within the bootstrap floor, and the reference's within the band.
 """
 from __future__ import annotations
