@@ -27,12 +27,17 @@ test-deps:
 	@bash .ci/apt-install.sh $(APT_TEST)
 
 # The compiled dump parser (postproc/readers.py loads it with ctypes; without it the readers use
-# pyarrow's CSV reader: same numbers, parsing 3.5x slower in postproc_bench --compare-parsers).  Temp file + rename: no half-written library.
-postproc/_fastparse.so: postproc/_fastparse.c
-	$(CC) -O2 -Wall -Wextra -shared -fPIC -o $@.tmp $< -lm
+# pyarrow's CSV reader: same numbers, parsing 3.5x slower in postproc_bench --compare-parsers).
+# Temp file + rename: no half-written library.
+# The compiled analysis loops (postproc/kernels.py; without them the numpy reference runs: same
+# numbers, see tests/test_postproc_kernels.py).  -ffp-contract=off: no fused multiply-adds, so the
+# loops round as numpy does on every architecture; -fno-math-errno: sqrt is one instruction
+# (errno is never read; results are unchanged).
+postproc/%.so: postproc/%.c
+	$(CC) -O2 -ffp-contract=off -fno-math-errno -Wall -Wextra -shared -fPIC -o $@.tmp $< -lm
 	mv $@.tmp $@
 
-setup: system-deps $(VENV)/.installed postproc/_fastparse.so
+setup: system-deps $(VENV)/.installed postproc/_fastparse.so postproc/_kernels.so
 
 # The whole paper: IFC Figs. 2-3, every simulation and analysis, Fig. 4, results/report.md
 # (PRESET=quick -> results/quick/report.md, PRESET=tiny -> results/tiny/report.md).  A killed run

@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import kernels
+
 
 def wrap_acute(angle_deg: np.ndarray) -> np.ndarray:
     """Map an angle between two *lines* to the signed acute range [-90, 90).
@@ -36,26 +38,51 @@ def wrap_acute(angle_deg: np.ndarray) -> np.ndarray:
     return r
 
 
+def line_angle_2d(normal_x, normal_y, axis_x, axis_y) -> np.ndarray:
+    """Signed acute angle (deg, [-90, 90)) from the unit normal to the line along the unit
+    axis, counter-clockwise positive.  tan has period 180 deg, so atan(n x u / n . u) is the
+    line angle already, in [-90, 90] (n . u = 0 gives +-90); +90 is folded to -90.  Arrays (m,)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ang = np.arctan((normal_x * axis_y - normal_y * axis_x) / (normal_x * axis_x + normal_y * axis_y))
+    np.multiply(ang, 180.0 / np.pi, out=ang)
+    ang[ang >= 90.0] -= 180.0
+    return ang
+
+
 def contact_angles_2d(normal: np.ndarray, axis_i: np.ndarray, axis_j: np.ndarray):
-    """``normal``: (m, 2+) unit vector i->j; ``axis_i/axis_j``: (m, 2+) minor axes.
-    Returns (beta_i, beta_j, delta, alpha), each (m,), degrees (NaN where undefined)."""
-    phi_i = np.degrees(np.arctan2(axis_i[:, 1], axis_i[:, 0]))
-    phi_j = np.degrees(np.arctan2(axis_j[:, 1], axis_j[:, 0]))
-    return contact_angles_2d_from_directions(normal[:, 0], normal[:, 1], phi_i, phi_j)
-
-
-def contact_angles_2d_from_directions(normal_x: np.ndarray, normal_y: np.ndarray,
-                                      phi_i: np.ndarray, phi_j: np.ndarray):
-    """Same as :func:`contact_angles_2d`, with the minor axes given by their direction
-    angles ``phi_i``/``phi_j`` (m,) in degrees (any branch: lines are taken modulo 180) and
-    the unit normal by its components (m,).  Saves the per-contact ``atan2`` of the axes."""
-    psi = np.degrees(np.arctan2(normal_y, normal_x))
-    beta_i = wrap_acute(phi_i - psi)
-    beta_j = -wrap_acute(phi_j - psi)
+    """``normal``: (m, 2+) unit vector i->j; ``axis_i/axis_j``: (m, 2+) unit minor axes.
+    Returns (beta_i, beta_j, delta, alpha), each (m,), degrees (NaN where an axis is NaN)."""
+    nx, ny = normal[:, 0], normal[:, 1]
+    beta_i = line_angle_2d(nx, ny, axis_i[:, 0], axis_i[:, 1])
+    beta_j = -line_angle_2d(nx, ny, axis_j[:, 0], axis_j[:, 1])
     s = np.abs(beta_i + beta_j)
     delta = np.where(s > 90.0, 180.0 - s, s)
     alpha = np.maximum(np.abs(beta_i), np.abs(beta_j))
     return beta_i, beta_j, delta, alpha
+
+
+def contact_angles_2d_indexed(idx_i: np.ndarray, idx_j: np.ndarray, normal: np.ndarray,
+                              axis: np.ndarray, has_axes: np.ndarray, force: np.ndarray | None = None):
+    """:func:`contact_angles_2d` for contacts given by particle indices ``idx_i/idx_j`` (m,)
+    into per-particle minor axes ``axis`` (n, 3); ``has_axes`` (n,) bool: beta of a particle
+    without axes is NaN, delta and alpha are NaN unless both have axes.  With ``force`` (m, 3,
+    on i) also returns fn = -f . n (compressive positive) and ft = |f + fn n| (force units).
+    Runs the compiled loop of :mod:`postproc.kernels` when it is built (same formulas)."""
+    if kernels.available():
+        return kernels.contact_angles_2d(idx_i, idx_j, normal, axis, has_axes, force)
+    b_i, b_j, dlt, alp = contact_angles_2d(normal, np.take(axis, idx_i, axis=0),
+                                           np.take(axis, idx_j, axis=0))
+    wi, wj = has_axes[idx_i], has_axes[idx_j]
+    b_i[~wi] = np.nan
+    b_j[~wj] = np.nan
+    both = wi & wj
+    dlt[~both] = np.nan
+    alp[~both] = np.nan
+    if force is None:
+        return b_i, b_j, dlt, alp
+    fn = -np.einsum("ij,ij->i", force, normal)
+    ft = np.sqrt(((force + fn[:, None] * normal) ** 2).sum(axis=1))
+    return b_i, b_j, dlt, alp, fn, ft
 
 
 def _acute_line_angle(u: np.ndarray, v: np.ndarray) -> np.ndarray:

@@ -51,6 +51,19 @@ def qualifying_contacts(idx_i, idx_j, alpha_deg, stressed, alpha_max_deg: float,
     return ok
 
 
+def _increasing(a: np.ndarray) -> bool:
+    a = np.asarray(a)
+    return bool(len(a) < 2 or (a[1:] > a[:-1]).all())
+
+
+def _first_occurrence_order(label: np.ndarray) -> bool:
+    """True when component labels first appear in the order 0, 1, 2, ... along the nodes."""
+    if not len(label):
+        return True
+    running_max = np.maximum.accumulate(label)
+    return bool(label[0] == 0 and (label[1:] <= running_max[:-1] + 1).all())
+
+
 def find_chains(n_particles: int, idx_i: np.ndarray, idx_j: np.ndarray,
                 qualifies: np.ndarray, particle_ids: np.ndarray | None = None,
                 min_size: int = 3) -> Chains:
@@ -58,17 +71,23 @@ def find_chains(n_particles: int, idx_i: np.ndarray, idx_j: np.ndarray,
     indices; ``particle_ids``: (n,) ids used to order chain labels (default: index)."""
     qi, qj = idx_i[qualifies], idx_j[qualifies]
     g = coo_matrix((np.ones(len(qi), np.int8), (qi, qj)), shape=(n_particles, n_particles)).tocsr()
-    _, label = connected_components(g, directed=True, connection="weak")
-    size = np.bincount(label)
+    n_comp, label = connected_components(g, directed=True, connection="weak")
+    size = np.bincount(label, minlength=n_comp)
     keep = size >= min_size
-    member = keep[label]
-    order_key = np.arange(n_particles) if particle_ids is None else np.asarray(particle_ids)
-    # smallest id per kept component -> deterministic chain numbering
-    comp_min = np.full(len(size), np.iinfo(np.int64).max)
-    np.minimum.at(comp_min, label[member], order_key[member]) if member.any() else None
-    kept = np.nonzero(keep)[0]
-    kept = kept[np.argsort(comp_min[kept], kind="stable")]
     new = np.full(len(size), -1, np.int64)
+    if _first_occurrence_order(label) and (particle_ids is None or _increasing(particle_ids)):
+        # each component's smallest index is its first occurrence, so label order is the order of
+        # the smallest index, and (ids increasing with index) of the smallest id
+        kept = np.flatnonzero(keep)
+    else:
+        member = keep[label]
+        order_key = np.arange(n_particles) if particle_ids is None else np.asarray(particle_ids)
+        # smallest id per kept component -> deterministic chain numbering
+        comp_min = np.full(len(size), np.iinfo(np.int64).max)
+        if member.any():
+            np.minimum.at(comp_min, label[member], order_key[member])
+        kept = np.nonzero(keep)[0]
+        kept = kept[np.argsort(comp_min[kept], kind="stable")]
     new[kept] = np.arange(len(kept))
     chain_id = new[label]
     return Chains(chain_id, size[kept], qualifies)

@@ -22,7 +22,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from . import angles, cdfs, chains, geometry, readers, stress
+from . import angles, cdfs, chains, geometry, kernels, readers, stress
 from .readers import DumpFormatError, Snapshot
 
 PARTICLE_COLUMNS = ["snapshot", "id", "x", "y", "z", "radius", "n_contacts", "sigma1", "sigma2",
@@ -219,36 +219,52 @@ def contacts_from_snapshot(snap: Snapshot, atoms: Atoms, opts: Options, columns:
         raise DumpFormatError(f"{snap.where()}: pair layout carries no force columns")
 
     box = snap.box if snap.box is not None else atoms.snap.box
-    Ri, Rj = atoms.radius[ii], atoms.radius[jj]
+    lever = opts.lever
+    if lever == "auto":
+        lever = "overlap" if opts.layout == "fcf" else ("contact" if "cpx" in c else "radius")
+    xi = xj = li = None
     if "xi" in c:
         xi, xj = vec("xi", "yi", "zi"), vec("xj", "yj", "zj")
+    if "dx" not in c and xi is None and kernels.available():
+        # minimum image of pos[j] - pos[i], normal, length (and radius levers) in one compiled loop
+        out = kernels.branch_vectors(ii, jj, atoms.pos, box.h, box.periodic, box.triclinic, opts.dim,
+                                     atoms.radius if lever == "radius" else None)
+        branch, n, dist = out[:3]
+        if lever == "radius":
+            li, lj = out[3:]
     else:
-        xi, xj = np.take(atoms.pos, ii, axis=0), np.take(atoms.pos, jj, axis=0)
-    if "dx" in c:
-        branch = vec("dx", "dy", "dz")
-        np.negative(branch, out=branch)                 # LAMMPS: (dx,dy,dz) = x_i - x_j
-    elif opts.layout == "fcf":
-        branch = geometry.fcf_periodic_adjust(xi, xj, Ri, Rj, box) - xi
-    else:
-        branch = geometry.minimum_image(xj - xi, box, copy=False)
-    if opts.dim == 2:                                   # both are fresh arrays here
-        force[:, 2] = 0.0
-        branch[:, 2] = 0.0
-    dist = np.linalg.norm(branch, axis=1)
+        if xi is None:
+            xi, xj = np.take(atoms.pos, ii, axis=0), np.take(atoms.pos, jj, axis=0)
+        if "dx" in c:
+            branch = vec("dx", "dy", "dz")
+            np.negative(branch, out=branch)             # LAMMPS: (dx,dy,dz) = x_i - x_j
+        elif opts.layout == "fcf":
+            branch = geometry.fcf_periodic_adjust(xi, xj, atoms.radius[ii], atoms.radius[jj], box) - xi
+        else:
+            branch = geometry.minimum_image(xj - xi, box, copy=False)
+        if opts.dim == 2:                               # a fresh array here
+            branch[:, 2] = 0.0
+        dist = np.linalg.norm(branch, axis=1)
+        n = None
+    if opts.dim == 2:
+        force[:, 2] = 0.0                               # a fresh array
     bad = np.nonzero(~(dist > 0))[0]
     if len(bad):
         raise DumpFormatError(f"{snap.where(bad[0])}: coincident centres for contact "
                               f"{int(c['id_i'][bad[0]])}-{int(c['id_j'][bad[0]])}")
-    n = branch / dist[:, None]
-    lever = opts.lever
-    if lever == "auto":
-        lever = "overlap" if opts.layout == "fcf" else ("contact" if "cpx" in c else "radius")
-    if lever == "radius":
+    if n is None:
+        n = branch / dist[:, None]
+    if li is not None:
+        pass                                            # radius levers from the compiled loop
+    elif lever == "radius":
+        Ri, Rj = atoms.radius[ii], atoms.radius[jj]
         li, lj = Ri[:, None] * n, -Rj[:, None] * n
     elif lever == "split":
+        Ri, Rj = atoms.radius[ii], atoms.radius[jj]
         w = (Ri / (Ri + Rj))[:, None]
         li, lj = w * branch, -(1 - w) * branch
     elif lever == "overlap":
+        Ri, Rj = atoms.radius[ii], atoms.radius[jj]
         delta = c["delta"] if "delta" in c else (Ri + Rj - dist)
         li = (Ri - delta / 2)[:, None] * n
         lj = -(Rj - delta / 2)[:, None] * n
@@ -256,6 +272,8 @@ def contacts_from_snapshot(snap: Snapshot, atoms: Atoms, opts: Options, columns:
         if "cpx" not in c:
             raise DumpFormatError(f"{snap.where()}: --lever contact needs the contactPoint keyword")
         cp = vec("cpx", "cpy", "cpz")
+        if xi is None:
+            xi, xj = np.take(atoms.pos, ii, axis=0), np.take(atoms.pos, jj, axis=0)
         li = geometry.minimum_image(cp - xi, box)
         lj = geometry.minimum_image(cp - xj, box)
         if opts.dim == 2:
@@ -335,58 +353,49 @@ def analyse_snapshot(atoms: Atoms, con: Contacts, opts: Options, timestep: int) 
     dim = opts.dim
     ci, cj = con.i, con.j
     vol = stress.volume(atoms.radius, opts.volume)
-    sig = stress.accumulate_stress(npart, ci, cj, con.force[:, :dim], con.lever_i[:, :dim],
-                                   con.lever_j[:, :dim], vol, dim)
-    loaded = (con.force != 0).any(axis=1)
-    n_contacts = np.bincount(np.concatenate([ci[loaded], cj[loaded]]), minlength=npart)
+    # n_contacts counts the contacts with a nonzero force
+    sig, n_contacts = stress.accumulate_stress(npart, ci, cj, con.force, con.lever_i, con.lever_j,
+                                               vol, dim, count_loaded=True)
     if opts.layout == "fcf":
         pr = stress.principal_general(sig)
         zero_stress = stress.all_zero_rows(sig.reshape(npart, -1))
         rattler = (n_contacts < 2) | zero_stress
         eligible = pr.has_minor                       # the tool's only requirement
         with_axes = pr.has_minor
+        near_raw = pr.isotropic(opts.isotropic_tol)
     else:
-        pr = stress.principal_symmetric(sig)
+        pr = stress.principal_symmetric(sig, opts.isotropic_tol)
         rattler = (n_contacts < 2) | pr.zero          # pr.zero: all tensor components 0
         eligible = pr.has_minor & ~rattler
         with_axes = ~rattler
+        near_raw = pr.near_isotropic
     A = pr.anisotropy
     axis = pr.minor_axis
     # principal axes are ill-defined when sigma1 ~ sigma2: flag (and count) such particles so that
     # their beta is not mistaken for information; they stay in the statistics
-    spread = np.abs(pr.sigma1 - pr.sigma2)
-    scale = np.abs(pr.sigma1) + np.abs(pr.sigma2)
-    near_isotropic = ~rattler & (spread <= opts.isotropic_tol * scale)
+    near_isotropic = near_raw & ~rattler
     if opts.y_window is None:
-        inside = np.ones(npart, bool)
+        inside = None
     else:
         y = atoms.pos[:, 1]
         inside = (y >= opts.y_window[0]) & (y <= opts.y_window[1])
     normal = con.normal
-    if dim == 2 and pr.minor_angle is not None:
-        phi = pr.minor_angle                           # no per-contact atan2 of the axes
-        b_i, b_j, dlt, alp = angles.contact_angles_2d_from_directions(
-            normal[:, 0], normal[:, 1], phi[ci], phi[cj])
-    elif dim == 2:
-        b_i, b_j, dlt, alp = angles.contact_angles_2d(normal, axis[ci], axis[cj])
+    f = con.force
+    if dim == 2:
+        b_i, b_j, dlt, alp, fn, ft = angles.contact_angles_2d_indexed(ci, cj, normal, axis, with_axes, f)
+        wi, wj = with_axes[ci], with_axes[cj]
     else:
         b_i, b_j, dlt, alp = angles.contact_angles_3d(normal, axis[ci], axis[cj])
-    wi, wj = with_axes[ci], with_axes[cj]
-    both = wi & wj
-    b_i[~wi] = np.nan                        # beta of a particle needs only its own axis
-    b_j[~wj] = np.nan
-    dlt[~both] = np.nan
-    alp[~both] = np.nan
-    q = chains.qualifying_contacts(ci, cj, alp, eligible & inside, opts.alpha_max, pr.sigma2,
-                                   opts.above_mean)
+        wi, wj = with_axes[ci], with_axes[cj]
+        b_i[~wi] = np.nan                        # beta of a particle needs only its own axis
+        b_j[~wj] = np.nan
+        dlt[~(wi & wj)] = np.nan
+        alp[~(wi & wj)] = np.nan
+        fn = -np.einsum("ij,ij->i", f, normal)
+        ft = np.sqrt(((f + fn[:, None] * normal) ** 2).sum(axis=1))
+    q = chains.qualifying_contacts(ci, cj, alp, eligible if inside is None else eligible & inside,
+                                   opts.alpha_max, pr.sigma2, opts.above_mean)
     ch = chains.find_chains(npart, ci, cj, q, atoms.ids)
-    f = con.force
-    fn = -np.einsum("ij,ij->i", f, normal)
-    ft2 = np.zeros(len(fn))
-    for k in range(3):
-        t = f[:, k] + fn * normal[:, k]
-        ft2 += t * t
-    ft = np.sqrt(ft2, out=ft2)
     part = {
         "snapshot": np.full(npart, timestep, np.int64), "id": atoms.ids,
         "x": atoms.pos[:, 0], "y": atoms.pos[:, 1], "z": atoms.pos[:, 2], "radius": atoms.radius,
@@ -398,31 +407,34 @@ def analyse_snapshot(atoms: Atoms, con: Contacts, opts: Options, timestep: int) 
         "snapshot": np.full(len(ci), timestep, np.int64), "i": atoms.ids[ci],
         "j": atoms.ids[cj], "fn": fn, "ft": ft, "beta_i": b_i, "beta_j": b_j,
         "delta": dlt, "alpha": alp, "in_chain": q & (ch.chain_id[ci] >= 0)}
-    in_c = inside[ci] & inside[cj]
-    n_outside = (int(npart - inside.sum()), int(len(ci) - in_c.sum()))
-    if opts.y_window is not None:          # keep the window's particles and the contacts between them
-        part = {k: v[inside] for k, v in part.items()}
-        cont = {k: v[in_c] for k, v in cont.items()}
-    ri, rj = rattler[ci] | ~in_c, rattler[cj] | ~in_c
-    ok = both & ~ri & ~rj
-    beta_abs = np.abs(np.concatenate([b_i[~ri], b_j[~rj]]))
-    shift = np.full(npart, np.nan)
-    if opts.layout != "fcf" and pr.axis_shift is not None:      # 2D: computed with the axes
-        shift = np.where(rattler, np.nan, pr.axis_shift)
-    elif opts.layout != "fcf":
-        sel = ~rattler
-        if sel.any():
-            shift[sel] = stress.axis_shift_from_symmetrising(sig[sel], axis[sel])
+    # statistics: particles that are not rattlers (and inside the window), contacts between two
+    # such particles; beta of every contact side whose particle counts
+    if inside is None:
+        n_outside = (0, 0)
+        stressed = ~rattler
+        # without a window: a contact side counts iff its particle has axes (= is not a rattler)
+        ri, rj = (~wi, ~wj) if opts.layout != "fcf" else (rattler[ci], rattler[cj])
     else:
-        sel = pr.has_minor
-        if sel.any():
-            sym = stress.principal_symmetric(sig[sel])
-            shift[sel] = 1.0 - np.abs(np.einsum("ij,ij->i", axis[sel], sym.minor_axis))
-    stressed = ~rattler & inside
-    shift[~inside] = np.nan
+        in_c = inside[ci] & inside[cj]
+        n_outside = (int(npart - inside.sum()), int(len(ci) - in_c.sum()))
+        part = {k: v[inside] for k, v in part.items()}     # the window's particles ...
+        cont = {k: v[in_c] for k, v in cont.items()}        # ... and the contacts between them
+        stressed = ~rattler & inside
+        ri, rj = rattler[ci] | ~in_c, rattler[cj] | ~in_c
+    ok = wi & wj & ~ri & ~rj
+    beta_abs = np.abs(np.concatenate([b_i[~ri], b_j[~rj]]))
+    if opts.layout != "fcf" and pr.axis_shift is not None:      # 2D: computed with the axes
+        shift = pr.axis_shift[stressed]
+    elif opts.layout != "fcf":
+        shift = stress.axis_shift_from_symmetrising(sig[stressed], axis[stressed])
+    else:
+        sel = pr.has_minor if inside is None else pr.has_minor & inside
+        sym = stress.principal_symmetric(sig[sel])
+        shift = 1.0 - np.abs(np.einsum("ij,ij->i", axis[sel], sym.minor_axis))
     return SnapshotResult(part, cont, A[stressed], dlt[ok], alp[ok], beta_abs,
-                          int((rattler & inside).sum()), int((near_isotropic & inside).sum()), ch,
-                          pr.asym[stressed], shift[np.isfinite(shift)], n_outside)
+                          int(npart - stressed.sum()) if inside is None else int((rattler & inside).sum()),
+                          int(np.count_nonzero(near_isotropic if inside is None else near_isotropic & inside)),
+                          ch, pr.asym[stressed], shift[np.isfinite(shift)], n_outside)
 
 
 # ----------------------------------------------------------------------- driver ----

@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import kernels
+
 FCF_IMAG_EPS = 1e-15      # the tool's threshold for a real eigenvalue
 FCF_MINOR_MAX = -1e-14    # the tool keeps a minor stress only below this
 
@@ -36,13 +38,18 @@ def volume(radius: np.ndarray, convention: str) -> np.ndarray:
 
 def accumulate_stress(n_particles: int, idx_i: np.ndarray, idx_j: np.ndarray,
                       force_i: np.ndarray, lever_i: np.ndarray, lever_j: np.ndarray,
-                      vol: np.ndarray, dim: int) -> np.ndarray:
+                      vol: np.ndarray, dim: int, count_loaded: bool = False):
     """Sum f (x) r over contacts into per-particle tensors.
 
-    ``idx_i, idx_j``: (m,) particle indices; ``force_i``: (m, 3) force on i (on j it is
-    ``-force_i``); ``lever_i``/``lever_j``: (m, 3) contact point minus centre of i / j;
-    ``vol``: (n,) volumes.  Returns (n, dim, dim) stress (force / length^(dim-1)).
-    """
+    ``idx_i, idx_j``: (m,) particle indices; ``force_i``: (m, k) force on i (on j it is
+    ``-force_i``); ``lever_i``/``lever_j``: (m, k) contact point minus centre of i / j, k >= dim
+    (only the first ``dim`` components are used); ``vol``: (n,) volumes.  Returns (n, dim, dim)
+    stress (force / length^(dim-1)); with ``count_loaded`` also (n,) int64, the number of
+    contacts of each particle whose force is not exactly zero.  The compiled loop
+    (:mod:`postproc.kernels`) gives the same bits as this numpy form."""
+    if kernels.available() and force_i.shape[1] == 3:
+        return kernels.accumulate_stress(n_particles, idx_i, idx_j, force_i, lever_i, lever_j, vol,
+                                         dim, count_loaded)
     m = len(idx_i)
     # one bincount per component over the 2m (particle, contribution) pairs: f on i with i's
     # lever, -f on j with j's lever
@@ -59,7 +66,10 @@ def accumulate_stress(n_particles: int, idx_i: np.ndarray, idx_j: np.ndarray,
                 np.multiply(f_a, lever_j[:, b], out=w_j)
                 np.negative(w_j, out=w_j)
                 np.divide(np.bincount(idx, w, n_particles), vol, out=sig[:, a, b])
-    return sig
+    if not count_loaded:
+        return sig
+    loaded = (force_i != 0).any(axis=1)
+    return sig, np.bincount(np.concatenate([idx_i[loaded], idx_j[loaded]]), minlength=n_particles)
 
 
 @dataclass
@@ -74,13 +84,22 @@ class Principal:
     asym: np.ndarray
     has_minor: np.ndarray
     zero: np.ndarray | None = None      # (n,) bool: every tensor component is 0
-    minor_angle: np.ndarray | None = None   # 2D: (n,) direction of minor_axis, degrees in [0, 180]
+    minor_angle: np.ndarray | None = None   # unused (kept for callers of the old interface)
     axis_shift: np.ndarray | None = None    # 2D: (n,) 1-|cos| to the unsymmetrised tensor's minor axis
+    A: np.ndarray | None = None             # (n,) anisotropy, when computed with the axes
+    near_isotropic: np.ndarray | None = None   # (n,) bool, when an isotropic_tol was given
 
     @property
     def anisotropy(self) -> np.ndarray:
+        """A = (sigma1 - sigma2) / (sigma1 + sigma2), (n,); NaN for zero tensors."""
+        if self.A is not None:
+            return self.A
         with np.errstate(invalid="ignore", divide="ignore"):
             return (self.sigma1 - self.sigma2) / (self.sigma1 + self.sigma2)
+
+    def isotropic(self, tol: float) -> np.ndarray:
+        """(n,) bool: |sigma1 - sigma2| <= tol (|sigma1| + |sigma2|) (axes ill-defined)."""
+        return np.abs(self.sigma1 - self.sigma2) <= tol * (np.abs(self.sigma1) + np.abs(self.sigma2))
 
 
 def antisymmetric_ratio(sig: np.ndarray) -> np.ndarray:
@@ -103,19 +122,25 @@ def all_zero_rows(flat: np.ndarray) -> np.ndarray:
     return ~nonzero.any(axis=1)
 
 
-def principal_symmetric(sig: np.ndarray) -> Principal:
+def principal_symmetric(sig: np.ndarray, isotropic_tol: float | None = None) -> Principal:
     """Principal values/axes of the symmetric part.  ``sig``: (n, 2, 2) or (n, 3, 3).
 
     Zero tensors (particles without load) get sigma1 = sigma2 = 0 and NaN axis / asym.
-    When they are the majority the eigen-solution (closed form in 2D, batched ``eigh`` in
-    3D) is computed for the others only."""
+    When they are the majority the eigen-solution (closed form in 2D, see
+    :func:`minor_axis_2d`; batched ``eigh`` in 3D) is computed for the others only.  In 2D the
+    compiled loop of :mod:`postproc.kernels` runs the same formulas when it is built.
+    ``isotropic_tol``: also fill ``A`` and ``near_isotropic`` (see :meth:`Principal.isotropic`)."""
     n, dim, _ = sig.shape
+    if dim == 2 and kernels.available():          # the same formulas, one compiled loop
+        k = kernels.principal_2d(sig, 0.0 if isotropic_tol is None else isotropic_tol)
+        return Principal(k["sigma1"], k["sigma2"], k["minor_axis"], k["asym"],
+                         (k["sigma2"] < 0) & ~k["zero"], k["zero"], None, k["axis_shift"], k["A"],
+                         None if isotropic_tol is None else k["near_isotropic"])
     flat = sig.reshape(n, dim * dim)
     zero = all_zero_rows(flat)
     n_zero = int(np.count_nonzero(zero))
     nz = np.flatnonzero(~zero) if 2 * n_zero > n else None     # compress only if it pays
     rows = slice(None) if nz is None else nz
-    minor_angle = None
     if dim == 2:
         # contiguous components of the (kept) tensors
         sxx, s01, s10, syy = (flat if nz is None else np.take(flat, nz, axis=0)).T.copy()
@@ -123,22 +148,20 @@ def principal_symmetric(sig: np.ndarray) -> Principal:
         mean = 0.5 * (sxx + syy)
         half_diff = 0.5 * (sxx - syy)
         rad = np.sqrt(half_diff * half_diff + sxy * sxy)     # stresses are far from overflow
-        # major axis at gamma = atan2(2 sxy, sxx - syy)/2; minor axis perpendicular
-        gamma = 0.5 * np.arctan2(sxy, half_diff) + 0.5 * np.pi
-        ux, uy = np.cos(gamma), np.sin(gamma)
+        ux, uy = minor_axis_2d(half_diff, sxy, rad)
         with np.errstate(invalid="ignore", divide="ignore"):
             den = np.sqrt(sxx * sxx + syy * syy + s01 * s01 + s10 * s10)
             asym_k = np.abs(s01 - s10) * np.sqrt(0.5) / den
         shift_k = _axis_shift_2d(sxx, s01, s10, syy, ux, uy)
-        np.degrees(gamma, out=gamma)
         if nz is None:
             s1, s2 = mean + rad, mean - rad
             axis = np.empty((n, 3))
             axis[:, 0], axis[:, 1], axis[:, 2] = ux, uy, 0.0
-            minor_angle, asym, shift = gamma, asym_k, shift_k
+            asym, shift = asym_k, shift_k
             if n_zero:
+                s1[zero] = 0.0
+                s2[zero] = 0.0
                 axis[zero] = np.nan
-                minor_angle[zero] = np.nan
                 asym[zero] = np.nan
                 shift[zero] = np.nan
         else:
@@ -147,8 +170,8 @@ def principal_symmetric(sig: np.ndarray) -> Principal:
             axis = np.full((n, 3), np.nan)
             flat_axis, i3 = axis.reshape(-1), 3 * nz          # 1D scatters beat a row scatter
             flat_axis[i3], flat_axis[i3 + 1], flat_axis[i3 + 2] = ux, uy, 0.0
-            minor_angle, asym, shift = np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan)
-            minor_angle[nz], asym[nz], shift[nz] = gamma, asym_k, shift_k
+            asym, shift = np.full(n, np.nan), np.full(n, np.nan)
+            asym[nz], shift[nz] = asym_k, shift_k
     else:
         s1, s2 = np.zeros(n), np.zeros(n)
         axis = np.full((n, 3), np.nan)
@@ -164,8 +187,34 @@ def principal_symmetric(sig: np.ndarray) -> Principal:
             s2[zero] = 0.0
             axis[zero] = np.nan
             asym[zero] = np.nan
-    return Principal(s1, s2, axis, asym, (s2 < 0) & ~zero, zero, minor_angle,
-                     shift if dim == 2 else None)
+    pr = Principal(s1, s2, axis, asym, (s2 < 0) & ~zero, zero, None, shift if dim == 2 else None)
+    if isotropic_tol is not None:
+        pr.A, pr.near_isotropic = pr.anisotropy, pr.isotropic(isotropic_tol)
+    return pr
+
+
+def minor_axis_2d(half_diff: np.ndarray, shear: np.ndarray, radius: np.ndarray):
+    """Unit minor axis (ux, uy), each (n,), of symmetric 2x2 tensors given by
+    ``half_diff`` = (s_xx - s_yy)/2, ``shear`` = s_xy and ``radius`` = sqrt(half_diff^2 + shear^2)
+    (the Mohr circle).  The axis is the eigenvector of sigma2 = mean - radius, at the direction
+    angle theta = atan2(shear, half_diff)/2 + 90 deg in (0, 180]; from the half-angle formulas
+    sin(theta) = sqrt((r + h)/2r), |cos(theta)| = sqrt((r - h)/2r), with the larger of the two
+    computed from its square root and the other from sin(2 theta) = -shear/r (no trigonometry,
+    no cancellation).  An isotropic tensor (radius 0) gets (0, 1), the theta = 90 deg axis.
+    The squares must not underflow or overflow: components within ~1e-150..1e150 (any physical
+    stress in any unit system)."""
+    h, s, r = half_diff, shear, radius
+    with np.errstate(invalid="ignore", divide="ignore"):
+        two_r = 2 * r
+        along_y = h >= 0
+        y = np.sqrt((r + h) / two_r)
+        x = np.sqrt((r - h) / two_r)
+        ux = np.where(along_y, -s / (two_r * y), np.where(s >= 0, -x, x))
+        uy = np.where(along_y, y, np.abs(s) / (two_r * x))
+    iso = r == 0
+    if iso.any():
+        ux[iso], uy[iso] = 0.0, 1.0
+    return ux, uy
 
 
 def principal_general(sig: np.ndarray) -> Principal:

@@ -244,8 +244,11 @@ def test_beta_near_isotropic_stress_is_flagged_not_random():
         else:
             assert flagged.mean() == 0.0
             assert (np.abs(axis[:, 1]) > 0.999).mean() > 0.99   # one direction: the y axis
-    # postproc itself has no isotropy flag (reported in issue 6): the Principal record carries none
-    assert not hasattr(pr, "isotropic")
+        # postproc's own flag (|sigma1 - sigma2| <= tol (|sigma1| + |sigma2|)) is the same screen
+        # for these compressive tensors, whichever implementation computes it
+        own = stress.principal_symmetric(sig, isotropic_tol=sa.ISOTROPY_TOL)
+        assert np.array_equal(own.near_isotropic, flagged)
+        assert np.array_equal(pr.isotropic(sa.ISOTROPY_TOL), flagged)
 
 
 # --------------------------------------------------------------------------- corrupt dumps ----

@@ -1,0 +1,155 @@
+"""Compiled loops of the analysis hot path (``_kernels.c``), loaded with ctypes.
+
+``KERNELS`` says which implementation this process uses: ``"c"`` (``postproc/_kernels.so``,
+built by ``make setup``) or ``"numpy"`` (the library is not built, or
+``POSTPROC_KERNELS=numpy``).  ``POSTPROC_KERNELS=c`` makes a missing library an error.
+The numpy functions in :mod:`postproc.stress`, :mod:`postproc.angles` and
+:mod:`postproc.geometry` are the reference; each wrapper below is called by them when the
+library is loaded, with the same arguments and results (tests/test_postproc_kernels.py).
+Every wrapper takes and returns numpy arrays; shapes and units are those of the reference.
+"""
+from __future__ import annotations
+
+import ctypes
+import os
+from pathlib import Path
+
+import numpy as np
+
+_P, _I64, _I32 = ctypes.c_void_p, ctypes.c_int64, ctypes.c_int32
+
+
+def _load():
+    want = os.environ.get("POSTPROC_KERNELS", "auto")
+    if want not in ("auto", "c", "numpy"):
+        raise ValueError(f"POSTPROC_KERNELS={want!r}: expected auto, c or numpy")
+    if want == "numpy":
+        return None
+    path = Path(__file__).with_name("_kernels.so")
+    try:
+        lib = ctypes.CDLL(str(path))
+    except OSError as exc:
+        if want == "c":
+            raise RuntimeError(f"POSTPROC_KERNELS=c but {path} does not load ({exc}); "
+                               "build it with `make setup`") from None
+        return None
+    lib.pk_branch_vectors.argtypes = [_I64, _P, _P, _P, _P, _P, _I32, _I32, _P, _P, _P, _P, _P, _P]
+    lib.pk_accumulate_stress.argtypes = [_I64, _I64, _I32, _P, _P, _P, _P, _P, _P, _P, _P]
+    lib.pk_principal_2d.argtypes = [_I64, _P, ctypes.c_double, _P, _P, _P, _P, _P, _P, _P, _P]
+    lib.pk_contact_angles_2d.argtypes = [_I64, _P, _P, _P, _P, _P, _P, _P, _P, _P, _P, _P, _P]
+    for f in (lib.pk_branch_vectors, lib.pk_accumulate_stress, lib.pk_principal_2d,
+              lib.pk_contact_angles_2d):
+        f.restype = None
+    return lib
+
+
+_LIB = _load()
+KERNELS = "c" if _LIB is not None else "numpy"
+
+
+def available() -> bool:
+    return _LIB is not None
+
+
+def _f8(a, shape=None) -> np.ndarray:
+    a = np.ascontiguousarray(a, dtype=np.float64)
+    if shape is not None and a.shape != shape:
+        raise ValueError(f"expected shape {shape}, got {a.shape}")
+    return a
+
+
+def _i8(a) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=np.int64)
+
+
+def _u1(a) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=np.uint8)
+
+
+def _ptr(a: np.ndarray) -> int:
+    return a.ctypes.data
+
+
+def _check_index(idx: np.ndarray, n: int, what: str):
+    """The loops trust their indices: refuse any outside [0, n) here (O(m), ~1 ms per 1e6)."""
+    if len(idx) and (idx.min() < 0 or idx.max() >= n):
+        raise IndexError(f"{what}: particle index outside [0, {n})")
+
+
+def branch_vectors(idx_i, idx_j, pos, h, periodic, triclinic: bool, dim: int, radius=None):
+    """Minimum-image branch vectors pos[j] - pos[i] (m, 3), unit normals (m, 3) and
+    lengths (m,); ``h``: (3, 3) box matrix (columns = edge vectors), ``periodic``: (3,).
+    With ``radius`` (n,) also the 'radius' lever arms R_i n and -R_j n, (m, 3) each."""
+    ii, jj = _i8(idx_i), _i8(idx_j)
+    m = len(ii)
+    pos = _f8(pos)
+    if pos.ndim != 2 or pos.shape[1] != 3:
+        raise ValueError(f"expected (n, 3) positions, got {pos.shape}")
+    _check_index(ii, len(pos), "branch_vectors"); _check_index(jj, len(pos), "branch_vectors")
+    branch, normal, dist = np.empty((m, 3)), np.empty((m, 3)), np.empty(m)
+    hh, per = _f8(h, (3, 3)), _u1(periodic)
+    levers = ()
+    rad = lev_i = lev_j = None
+    if radius is not None:
+        rad = _f8(radius, (len(pos),))
+        lev_i, lev_j = np.empty((m, 3)), np.empty((m, 3))
+        levers = (lev_i, lev_j)
+    _LIB.pk_branch_vectors(m, _ptr(ii), _ptr(jj), _ptr(pos), _ptr(hh), _ptr(per), int(triclinic),
+                           dim, _ptr(branch), _ptr(normal), _ptr(dist),
+                           *(None if a is None else _ptr(a) for a in (rad, lev_i, lev_j)))
+    return (branch, normal, dist, *levers)
+
+
+def accumulate_stress(n: int, idx_i, idx_j, force, lever_i, lever_j, vol, dim: int,
+                      count_loaded: bool = False):
+    """(n, dim, dim) stress (and, with ``count_loaded``, (n,) int64 number of contacts with a
+    nonzero force); ``force``/``lever_*``: (m, 3) (only the first ``dim`` components are used)."""
+    ii, jj = _i8(idx_i), _i8(idx_j)
+    m = len(ii)
+    f, li, lj = (_f8(a, (m, 3)) for a in (force, lever_i, lever_j))
+    v = _f8(vol, (n,))
+    _check_index(ii, n, "accumulate_stress"); _check_index(jj, n, "accumulate_stress")
+    sig = np.empty((n, dim, dim))
+    loaded = np.empty(n, np.int64) if count_loaded else None
+    _LIB.pk_accumulate_stress(n, m, dim, _ptr(ii), _ptr(jj), _ptr(f), _ptr(li), _ptr(lj), _ptr(v),
+                              _ptr(sig), None if loaded is None else _ptr(loaded))
+    return (sig, loaded) if count_loaded else sig
+
+
+def principal_2d(sig, isotropic_tol: float = 0.0):
+    """dict of sigma1, sigma2, A (n,), near_isotropic (n,) bool (|sigma1 - sigma2| <=
+    tol (|sigma1| + |sigma2|)), minor_axis (n, 3), asym, axis_shift (n,), zero (n,) bool."""
+    s = _f8(sig)
+    n = s.shape[0]
+    if s.shape != (n, 2, 2):
+        raise ValueError(f"expected (n, 2, 2) tensors, got {s.shape}")
+    out = {k: np.empty(n) for k in ("sigma1", "sigma2", "A", "asym", "axis_shift")}
+    out["minor_axis"] = np.empty((n, 3))
+    near, zero = np.empty(n, np.uint8), np.empty(n, np.uint8)
+    _LIB.pk_principal_2d(n, _ptr(s), float(isotropic_tol), _ptr(out["sigma1"]), _ptr(out["sigma2"]),
+                         _ptr(out["A"]), _ptr(near), _ptr(out["minor_axis"]), _ptr(out["asym"]),
+                         _ptr(out["axis_shift"]), _ptr(zero))
+    out["near_isotropic"], out["zero"] = near.view(bool), zero.view(bool)
+    return out
+
+
+def contact_angles_2d(idx_i, idx_j, normal, axis, has_axes, force=None):
+    """beta_i, beta_j, delta, alpha (m,) in degrees (and fn, ft (m,) when ``force`` (m, 3) is
+    given); ``normal``: (m, 3) unit i -> j; ``axis``: (n, 3) minor axes; ``has_axes``: (n,)."""
+    ii, jj = _i8(idx_i), _i8(idx_j)
+    m = len(ii)
+    nv, ax, has = _f8(normal, (m, 3)), _f8(axis), _u1(has_axes)
+    n = len(has)
+    if ax.shape != (n, 3):
+        raise ValueError(f"expected ({n}, 3) axes, got {ax.shape}")
+    _check_index(ii, n, "contact_angles_2d"); _check_index(jj, n, "contact_angles_2d")
+    out = [np.empty(m) for _ in range(4)]
+    fn = ft = None
+    f = None
+    if force is not None:
+        f = _f8(force, (m, 3))
+        fn, ft = np.empty(m), np.empty(m)
+    _LIB.pk_contact_angles_2d(m, _ptr(ii), _ptr(jj), _ptr(nv), _ptr(ax), _ptr(has),
+                              None if f is None else _ptr(f), *(_ptr(o) for o in out),
+                              None if fn is None else _ptr(fn), None if ft is None else _ptr(ft))
+    return (*out, fn, ft) if force is not None else tuple(out)
