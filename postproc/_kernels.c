@@ -218,3 +218,26 @@ void pk_contact_angles_2d(int64_t m, const int64_t *ii, const int64_t *jj, const
         }
     }
 }
+
+/* ---- cdfs.fine_counts ------------------------------------------------------------------
+ * Histogram of the finite values on the sorted grid edges e[0..n_edges-1] (almost uniform):
+ * counts[k] += #{e[k-1] < v <= e[k]}, k = 0 underflow, k = n_edges overflow, i.e. k =
+ * searchsorted(e, v, 'left').  As cdfs._edge_index: the index from the grid step, clipped,
+ * then one comparison with each neighbouring edge.  counts: (n_edges + 1,) int64, not zeroed
+ * here (one call per block of values adds to it).  With mask != NULL only values whose mask is
+ * nonzero count; with take_abs |v| is binned. */
+void pk_fine_counts(int64_t m, const double *values, const uint8_t *mask, int32_t take_abs,
+                    const double *e, int64_t n_edges, int64_t *counts)
+{
+    double e0 = e[0], inv_h = 1.0 / ((e[n_edges - 1] - e0) / (double)(n_edges - 1));
+    for (int64_t k = 0; k < m; ++k) {
+        if (mask != NULL && !mask[k]) continue;
+        double v = take_abs ? fabs(values[k]) : values[k];
+        if (!isfinite(v)) continue;
+        double kf = ceil((v - e0) * inv_h);
+        int64_t idx = kf < 0 ? 0 : (kf > (double)n_edges ? n_edges : (int64_t)kf);
+        if (idx >= 1 && e[idx - 1] >= v) --idx;            /* e[k-1] >= v: one step left */
+        if (idx < n_edges && e[idx] < v) ++idx;             /* e[k] < v: one step right */
+        ++counts[idx];
+    }
+}

@@ -14,6 +14,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from . import kernels
+
 QUANTITIES = ("A", "delta", "alpha", "beta")
 FINE_EDGES = {
     "A": np.round(np.linspace(-5.0, 3.0, 1601), 10),
@@ -51,8 +53,13 @@ def _edge_index(v: np.ndarray, e: np.ndarray) -> np.ndarray:
 
 def fine_counts(values: np.ndarray, quantity: str) -> np.ndarray:
     """Histogram of finite ``values`` on FINE_EDGES[quantity]: counts[k] = #{e_{k-1} < v <=
-    e_k} (k = 0 underflow, k = len(edges) overflow).  Returns (len(edges)+1,) int64."""
+    e_k} (k = 0 underflow, k = len(edges) overflow).  Returns (len(edges)+1,) int64.  The
+    compiled loop (:mod:`postproc.kernels`) bins the same way when it is built."""
     e = FINE_EDGES[quantity]
+    if kernels.available():
+        counts = np.zeros(len(e) + 1, np.int64)
+        kernels.fine_counts(values, e, counts)
+        return counts
     v = np.asarray(values, float)
     v = v[np.isfinite(v)]
     idx = _edge_index(v, e)
@@ -67,7 +74,22 @@ class PooledCDF:
         self.blocks: list[np.ndarray] = []
 
     def add(self, values: np.ndarray) -> None:
+        """One snapshot's values (any shape; non-finite ones are skipped) as one block."""
         self.blocks.append(fine_counts(values, self.quantity))
+
+    def add_parts(self, parts) -> None:
+        """One snapshot as one block from several masked arrays: ``parts`` is a sequence of
+        ``(values, mask, take_abs)`` ((m,) arrays, mask (m,) bool or None); the same counts as
+        :meth:`add` of the concatenation of ``|values|[mask]`` (or ``values[mask]``), without it."""
+        e = FINE_EDGES[self.quantity]
+        if not kernels.available():
+            vals = [np.abs(v) if a else np.asarray(v) for v, _, a in parts]
+            self.add(np.concatenate([v if m is None else v[m] for v, (_, m, _) in zip(vals, parts)]))
+            return
+        counts = np.zeros(len(e) + 1, np.int64)
+        for values, mask, take_abs in parts:
+            kernels.fine_counts(values, e, counts, mask, take_abs)
+        self.blocks.append(counts)
 
     @property
     def counts(self) -> np.ndarray:

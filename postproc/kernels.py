@@ -37,8 +37,9 @@ def _load():
     lib.pk_accumulate_stress.argtypes = [_I64, _I64, _I32, _P, _P, _P, _P, _P, _P, _P, _P]
     lib.pk_principal_2d.argtypes = [_I64, _P, ctypes.c_double, _P, _P, _P, _P, _P, _P, _P, _P]
     lib.pk_contact_angles_2d.argtypes = [_I64, _P, _P, _P, _P, _P, _P, _P, _P, _P, _P, _P, _P]
+    lib.pk_fine_counts.argtypes = [_I64, _P, _P, _I32, _P, _I64, _P]
     for f in (lib.pk_branch_vectors, lib.pk_accumulate_stress, lib.pk_principal_2d,
-              lib.pk_contact_angles_2d):
+              lib.pk_contact_angles_2d, lib.pk_fine_counts):
         f.restype = None
     return lib
 
@@ -153,3 +154,17 @@ def contact_angles_2d(idx_i, idx_j, normal, axis, has_axes, force=None):
                               None if f is None else _ptr(f), *(_ptr(o) for o in out),
                               None if fn is None else _ptr(fn), None if ft is None else _ptr(ft))
     return (*out, fn, ft) if force is not None else tuple(out)
+
+
+def fine_counts(values, edges, counts, mask=None, take_abs: bool = False):
+    """Add the histogram of the finite ``values`` (m,) (|values| with ``take_abs``; only where
+    ``mask`` (m,) is true, if given) on the sorted grid ``edges`` (k,) into ``counts`` (k+1,)
+    int64, in place: counts[i] += #{edges[i-1] < v <= edges[i]} (0: underflow, k: overflow)."""
+    v, e = _f8(values), _f8(edges)
+    if counts.dtype != np.int64 or counts.shape != (len(e) + 1,) or not counts.flags.c_contiguous:
+        raise ValueError("counts must be a contiguous int64 array of len(edges) + 1")
+    mk = None if mask is None else _u1(mask)
+    if mk is not None and mk.shape != v.shape:
+        raise ValueError(f"mask shape {mk.shape} != values shape {v.shape}")
+    _LIB.pk_fine_counts(len(v), _ptr(v), None if mk is None else _ptr(mk), int(take_abs), _ptr(e),
+                        len(e), _ptr(counts))

@@ -292,16 +292,34 @@ class SnapshotResult:
 
     particle_columns: dict
     contact_columns: dict
-    A: np.ndarray
-    delta: np.ndarray
-    alpha: np.ndarray
-    beta: np.ndarray
+    samples: dict            # quantity -> [(values, mask, take_abs)] (cdfs.PooledCDF.add_parts)
     n_rattlers: int
     n_near_isotropic: int
     chains: chains.Chains
     asym: np.ndarray
     axis_shift: np.ndarray
     n_outside: tuple = (0, 0)        # (particles, contacts) dropped by Options.y_window
+
+    def sample(self, quantity: str) -> np.ndarray:
+        """The values of ``quantity`` (A, delta, alpha, beta) that enter its distribution."""
+        return np.concatenate([(np.abs(v) if a else v) if m is None else (np.abs(v[m]) if a else v[m])
+                               for v, m, a in self.samples[quantity]])
+
+    @property
+    def A(self) -> np.ndarray:
+        return self.sample("A")
+
+    @property
+    def delta(self) -> np.ndarray:
+        return self.sample("delta")
+
+    @property
+    def alpha(self) -> np.ndarray:
+        return self.sample("alpha")
+
+    @property
+    def beta(self) -> np.ndarray:
+        return self.sample("beta")
 
     @property
     def particles(self) -> pd.DataFrame:
@@ -332,9 +350,12 @@ def _to_table(cols: dict, schema: pa.Schema) -> pa.Table:
 
 
 def _schema(dtypes: dict) -> pa.Schema:
-    """Arrow schema (with the pandas metadata ``Table.from_pandas`` would attach)."""
-    return pa.Schema.from_pandas(pd.DataFrame({k: np.empty(0, t) for k, t in dtypes.items()}),
-                                 preserve_index=False)
+    """Arrow schema (with the pandas metadata ``Table.from_pandas`` would attach), every field
+    non-nullable: undefined values are NaN, never nulls, so parquet stores no definition levels
+    (the write takes ~30 % less CPU: 145 vs 210 ms for the 1 M-particle supercell)."""
+    sch = pa.Schema.from_pandas(pd.DataFrame({k: np.empty(0, t) for k, t in dtypes.items()}),
+                                preserve_index=False)
+    return pa.schema([pa.field(f.name, f.type, nullable=False) for f in sch], metadata=sch.metadata)
 
 
 _F8, _I8 = np.float64, np.int64
@@ -422,7 +443,6 @@ def analyse_snapshot(atoms: Atoms, con: Contacts, opts: Options, timestep: int) 
         stressed = ~rattler & inside
         ri, rj = rattler[ci] | ~in_c, rattler[cj] | ~in_c
     ok = wi & wj & ~ri & ~rj
-    beta_abs = np.abs(np.concatenate([b_i[~ri], b_j[~rj]]))
     if opts.layout != "fcf" and pr.axis_shift is not None:      # 2D: computed with the axes
         shift = pr.axis_shift[stressed]
     elif opts.layout != "fcf":
@@ -431,7 +451,9 @@ def analyse_snapshot(atoms: Atoms, con: Contacts, opts: Options, timestep: int) 
         sel = pr.has_minor if inside is None else pr.has_minor & inside
         sym = stress.principal_symmetric(sig[sel])
         shift = 1.0 - np.abs(np.einsum("ij,ij->i", axis[sel], sym.minor_axis))
-    return SnapshotResult(part, cont, A[stressed], dlt[ok], alp[ok], beta_abs,
+    samples = {"A": [(A, stressed, False)], "delta": [(dlt, ok, False)], "alpha": [(alp, ok, False)],
+               "beta": [(b_i, ~ri, True), (b_j, ~rj, True)]}
+    return SnapshotResult(part, cont, samples,
                           int(npart - stressed.sum()) if inside is None else int((rattler & inside).sum()),
                           int(np.count_nonzero(near_isotropic if inside is None else near_isotropic & inside)),
                           ch, pr.asym[stressed], shift[np.isfinite(shift)], n_outside)
@@ -502,8 +524,8 @@ def analyse(pairs: Sequence[str], atoms_paths: Sequence[str], out_dir: str | os.
             con = contacts_from_snapshot(ps, atoms, opts, columns)
             res = analyse_snapshot(atoms, con, opts, ps.timestep)
             tc, cc = time.perf_counter(), time.process_time()
-            for q, vals in (("A", res.A), ("delta", res.delta), ("alpha", res.alpha), ("beta", res.beta)):
-                pooled[q].add(vals)
+            for q, parts in res.samples.items():
+                pooled[q].add_parts(parts)
             if opts.write_parquet:
                 for name, tbl in zip(("particles.parquet", "contacts.parquet"), res.tables()):
                     if name not in writers:
@@ -521,7 +543,7 @@ def analyse(pairs: Sequence[str], atoms_paths: Sequence[str], out_dir: str | os.
             t_write += td - tc
             tot["snapshots"] += 1
             tot["contacts"] += res.n_contacts
-            tot["contacts_with_angles"] += len(res.alpha)
+            tot["contacts_with_angles"] += int(np.count_nonzero(res.samples["alpha"][0][1]))
             tot["particles"] += res.n_particles
             tot["rattlers"] += res.n_rattlers
             tot["near_isotropic"] += res.n_near_isotropic

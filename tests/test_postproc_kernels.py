@@ -218,3 +218,22 @@ def test_kernels_refuse_out_of_range_indices():
         kernels.branch_vectors(i, j, pos, box.h, box.periodic, False, 2)
     with pytest.raises(IndexError, match="outside"):
         kernels.accumulate_stress(50, i, j, force, force, force, np.ones(50), 2)
+
+
+def test_fine_counts_same_as_searchsorted():
+    """Reason: the compiled histogram must bin exactly as searchsorted(edges, v, 'left') does,
+    edges and their float neighbours included, with masks and |v|, NaN and inf skipped."""
+    from postproc.cdfs import FINE_EDGES
+    rng = np.random.default_rng(9)
+    for e in FINE_EDGES.values():
+        v = np.concatenate([rng.uniform(e[0] - 10, e[-1] + 10, 100_000), e, -e,
+                            np.nextafter(e, np.inf), np.nextafter(e, -np.inf),
+                            [-1e300, 1e300, -0.0, np.nan, np.inf, -np.inf]])
+        mask = rng.random(len(v)) < 0.7
+        for take_abs in (False, True):
+            counts = np.zeros(len(e) + 1, np.int64)
+            kernels.fine_counts(v, e, counts, mask, take_abs)
+            w = np.abs(v) if take_abs else v
+            w = w[mask & np.isfinite(w)]
+            ref = np.bincount(np.searchsorted(e, w, side="left"), minlength=len(e) + 1)
+            np.testing.assert_array_equal(counts, ref)
