@@ -1,11 +1,14 @@
 """Benchmark of postproc on large inputs made by tiling the peer's compression snapshot.
 
     .venv/bin/python benchmarks/postproc_bench.py [--n 50] [--chain-n 100] [--snapshot 2000]
-        [--reuse] [--repeats 3] [--baseline DIR | --compare-parsers]
+        [--reuse] [--repeats 3] [--baseline DIR | --compare-parsers | --compare-kernels]
 
 * ``--compare-parsers``: the same tree run alternately with ``POSTPROC_PARSER=pyarrow`` (pyarrow's
   CSV reader as the fast path) and ``POSTPROC_PARSER=c`` (the compiled parser, postproc/_fastparse.c);
   medians side by side.
+
+* ``--compare-kernels``: the same tree run alternately with ``POSTPROC_KERNELS=numpy`` (the numpy
+  reference analysis) and ``POSTPROC_KERNELS=c`` (the compiled loops, postproc/_kernels.c).
 
 * ``--baseline DIR``: DIR holds an older copy of the ``postproc`` package (for example
   ``mkdir -p /tmp/base && git archive <commit> postproc | tar -x -C /tmp/base``); the
@@ -128,7 +131,8 @@ cols = readers.pair_columns('liggghts', ['pos','id','force','delta'])
 for _ in readers.iter_snapshots(d + '/pairs.dump', names=cols, use=PAIR_USED): pass  # as analyse (liggghts)
 for _ in readers.iter_snapshots(d + '/atoms.dump', use=ATOM_USED): pass
 parse_only = time.perf_counter() - t; parse_cpu = time.process_time() - c0
-print(json.dumps({'parser': readers.PARSER, 'wall': wall, 'cpu': cpu, 'parse_only': parse_only, 'parse_cpu': parse_cpu, 'seconds': s['seconds'], 'cpu_seconds': s['cpu_seconds'], 'counts': s['counts'],
+from postproc import kernels
+print(json.dumps({'parser': readers.PARSER, 'kernels': kernels.KERNELS, 'wall': wall, 'cpu': cpu, 'parse_only': parse_only, 'parse_cpu': parse_cpu, 'seconds': s['seconds'], 'cpu_seconds': s['cpu_seconds'], 'counts': s['counts'],
                   'maxrss_mb': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
 """
 
@@ -140,13 +144,15 @@ def one_core_env():
     return env
 
 
-def end_to_end(d: Path, root: Path = ROOT, parser: str = "auto") -> dict:
-    """One end-to-end child run; ``parser``: POSTPROC_PARSER for it (auto | c | pyarrow)."""
+def end_to_end(d: Path, root: Path = ROOT, parser: str = "auto", kernels: str = "auto") -> dict:
+    """One end-to-end child run; ``parser``: POSTPROC_PARSER for it (auto | c | pyarrow);
+    ``kernels``: POSTPROC_KERNELS (auto | c | numpy)."""
     cmd = [sys.executable, "-c", CHILD, str(root), str(d)]
     if shutil.which("taskset"):
         cmd = ["taskset", "-c", "0"] + cmd
     env = one_core_env()
     env["POSTPROC_PARSER"] = parser
+    env["POSTPROC_KERNELS"] = kernels
     r = subprocess.run(cmd, capture_output=True, text=True, env=env)
     if r.returncode:
         raise RuntimeError(f"end-to-end child failed (rc {r.returncode}):\n{r.stderr[-3000:]}")
@@ -202,7 +208,7 @@ def _side_by_side(med: dict, n_pairs: int, n_atoms: int, repeats: int, what: str
     row("peak RSS MB", b["maxrss_mb"], c["maxrss_mb"], "10.0f")
     for lab, e in (("baseline", b), ("current", c)):
         s = e["cpu_seconds"]
-        print(f"  {lab:9s} (parser {e.get('parser', '?')}): {n_pairs / e['cpu']:.3g} contacts/s end to end (CPU), "
+        print(f"  {lab:9s} (parser {e.get('parser', '?')}, kernels {e.get('kernels', 'numpy')}): {n_pairs / e['cpu']:.3g} contacts/s end to end (CPU), "
               f"non-parsing/parsing = {(s['total'] - s['parse']) / s['parse']:.2f}")
     print(f"({n_pairs} contacts, {n_atoms} particles; base/cur > 1 means the current code is faster)")
 
@@ -219,6 +225,8 @@ def main():
                     help="directory holding an older postproc package to time side by side")
     ap.add_argument("--compare-parsers", action="store_true",
                     help="time the pyarrow fast path (baseline) against the compiled parser (current), same code")
+    ap.add_argument("--compare-kernels", action="store_true",
+                    help="time the numpy analysis (baseline) against the compiled loops (current), same code")
     a = ap.parse_args()
     out = Path(a.out)
     d = out / f"supercell_{a.n}"
@@ -231,18 +239,22 @@ def main():
     t_write = time.perf_counter() - t
     print(f"tiled peer snapshot T={a.snapshot} into {a.n}x{a.n}: {n_atoms} particles, {n_pairs} contacts "
           f"({t_write:.1f} s to write/read the text)")
-    if a.baseline and a.compare_parsers:
-        ap.error("--baseline and --compare-parsers are exclusive")
+    if sum(map(bool, (a.baseline, a.compare_parsers, a.compare_kernels))) > 1:
+        ap.error("--baseline, --compare-parsers and --compare-kernels are exclusive")
     if a.compare_parsers:
-        versions = [("current", ROOT, "c"), ("baseline", ROOT, "pyarrow")]
+        versions = [("current", ROOT, "c", "auto"), ("baseline", ROOT, "pyarrow", "auto")]
         what = "baseline = pyarrow CSV fast path, current = compiled parser"
+    elif a.compare_kernels:
+        versions = [("current", ROOT, "auto", "c"), ("baseline", ROOT, "auto", "numpy")]
+        what = "baseline = numpy analysis, current = compiled loops (postproc/_kernels.c)"
     else:
-        versions = [("current", ROOT, "auto")] + ([("baseline", Path(a.baseline), "auto")] if a.baseline else [])
+        versions = [("current", ROOT, "auto", "auto")] + (
+            [("baseline", Path(a.baseline), "auto", "auto")] if a.baseline else [])
         what = f"baseline = {a.baseline}, current = this tree"
-    runs = {k: [] for k, _, _ in versions}
+    runs = {k: [] for k, *_ in versions}
     for _ in range(a.repeats):
-        for k, root, parser in versions:   # interleaved: both versions see the same load
-            runs[k].append(end_to_end(d, root, parser))
+        for k, root, parser, kern in versions:   # interleaved: both versions see the same load
+            runs[k].append(end_to_end(d, root, parser, kern))
     med = {k: _median_run(v) for k, v in runs.items()}
     if len(versions) > 1:
         _side_by_side(med, n_pairs, n_atoms, a.repeats, what)
