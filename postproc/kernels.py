@@ -161,6 +161,8 @@ def fine_counts(values, edges, counts, mask=None, take_abs: bool = False):
     ``mask`` (m,) is true, if given) on the sorted grid ``edges`` (k,) into ``counts`` (k+1,)
     int64, in place: counts[i] += #{edges[i-1] < v <= edges[i]} (0: underflow, k: overflow)."""
     v, e = _f8(values), _f8(edges)
+    if len(e) < 2 or not (np.diff(e) > 0).all():
+        raise ValueError("edges must be at least two strictly increasing values")
     if counts.dtype != np.int64 or counts.shape != (len(e) + 1,) or not counts.flags.c_contiguous:
         raise ValueError("counts must be a contiguous int64 array of len(edges) + 1")
     mk = None if mask is None else _u1(mask)
