@@ -7,13 +7,16 @@ settings with their measured KS distances; it records the command that regenerat
 --fixture ...``).  The reference is the PAPER-SCALE shear run (N = 5000, dt = 0.01 t_c, the paper's rate,
 strain 0.266 + 0.266, one packing: 2321 CPU s here); the label says so.
 
-Band = max(bootstrap floor, seed scatter).  Two packings were run at paper scale (seeds 1 and 2, 2321 and
-2452 CPU s): their KS distances (seed scatter) are 0.006 / 0.008 / 0.008 in P(A) / P(delta) / P(alpha), far
-below the floors, so the band is the two-sample block-bootstrap floor.  Measured: the quick setting (N = 5000,
-paper rate, dt = 0.02 t_c, strain 0.266 + 0.1; 818 CPU s, 2.8x cheaper) is inside it for all three
-(KS 0.014 / 0.012 / 0.012 against 0.036 / 0.019 / 0.027).  The cheaper settings tried were not: N = 1000 with the
-same strains (143 CPU s) was 1.8x outside in P(delta), N = 2000 (329 CPU s) outside in all three, and smaller or
-shorter runs landed in the jammed or the fast-flowing phase (README "Speed against accuracy").
+Band = max(bootstrap floor, seed scatter).  The decks start the Lees-Edwards shear with the affine profile
+(inputs/lammps/in.shear; started from rest the shear stayed in a band at the periodic boundary and the packing
+never jammed, README "Shear: the start of the flow").  Two packings were run at paper scale (seeds 1 and 2,
+2863 and 2981 CPU s with 3-4 runs sharing the 2 cores): both jam (2D pressure 1580 and 3080 m g/d_p), and their
+KS distances (seed scatter) are 0.030 / 0.016 / 0.015 in P(A) / P(delta) / P(alpha), ABOVE the bootstrap floors
+of one run (0.012 / 0.010 / 0.005: the jammed runs are steady in time, so the floor is small), so the band is the
+seed scatter.  Measured: the quick setting (N = 5000, paper rate, dt = 0.02 t_c, strain 0.266 + 0.1; 1000 CPU s,
+2.9x cheaper) is inside the band for all three (KS 0.017 / 0.005 / 0.014), but outside one run's floor in P(A)
+and P(alpha).  (With the former rest start: 818 CPU s, KS 0.014 / 0.012 / 0.012 against floors 0.036 / 0.019 /
+0.027, seed scatter 0.006 / 0.008 / 0.008.)
 
 The tests: the fixture is complete; its stored quick run lies inside the band for every quantity;
 config.yaml's quick preset (shear scene, LAMMPS) is exactly the checked setting; and a fresh quick run
@@ -72,11 +75,13 @@ def test_stored_quick_run_is_inside_the_band(fix, q):
 
 
 @pytest.mark.parametrize("q", QUANTITIES)
-def test_paper_scale_packings_agree_within_the_floor(fix, q):
-    """Seed scatter at paper scale (KS between the runs from two random packings) is recorded and smaller
-    than the bootstrap floor: the floor, not the choice of packing, bounds what the preset can resolve."""
+def test_band_is_the_larger_of_floor_and_seed_scatter(fix, q):
+    """Seed scatter at paper scale (KS between the runs from two random packings) is recorded, and the band
+    the quick run is held to is max(bootstrap floor, seed scatter): whichever of the two limits what one
+    paper-scale run can resolve (for the jammed shear it is the packing, not the snapshot noise)."""
     d = fix["quick"]["quantities"][q]
-    assert d["seed_scatter"] is not None and 0 < d["seed_scatter"] < d["floor"], d
+    assert d["seed_scatter"] is not None and d["seed_scatter"] > 0, d
+    assert 0 < d["floor"] < 0.5
     assert d["band"] == pytest.approx(max(d["floor"], d["seed_scatter"]))
 
 
