@@ -43,6 +43,19 @@ QUANTITIES = ("A", "delta", "alpha")
 INSIDE = QUANTITIES              # quantities the quick preset is claimed to reproduce at paper scale
 
 
+def grid_cdf(values: np.ndarray, q: str):
+    """The CDF of ``values`` as the fixture's quantiles were made: counts on postproc's fine grid
+    (cdfs.FINE_EDGES: 0.005 in A, 0.05 deg in angles), exact at the edges, linear between them
+    (speed_accuracy.Samples.quantile inverts exactly this).  The raw ECDF would not do: in the jammed
+    shear 6 % of the grains have A in the single bin (-1, -0.995], so the raw ECDF at the interpolated
+    reference quantile x(0.1) is 0.126, not 0.1, for the reference run itself."""
+    from postproc.cdfs import FINE_EDGES, fine_counts
+    e = FINE_EDGES[q]
+    c = fine_counts(values, q)
+    F = np.cumsum(c)[:-1] / max(c.sum(), 1)
+    return lambda x: float(np.interp(x, e, F))
+
+
 @pytest.fixture(scope="module")
 def fix():
     return json.loads(FIXTURE.read_text())
@@ -117,16 +130,17 @@ def test_fresh_quick_run_reproduces_reference_cdfs(fix, tmp_path):
     for q in QUANTITIES:
         x = values[q][np.isfinite(values[q])]
         assert len(x) > 100, q
+        F_at = grid_cdf(x, q)
         band = fix["quick"]["quantities"][q]["band"]
         floor_self = fix["quick"]["quantities"][q]["q95_boot_ks"]
         for p, xp in fix["reference"]["quantities"][q]["quantiles"].items():
-            F = float(np.mean(x <= xp))
+            F = F_at(xp)
             report.append((q, float(p), xp, F))
             if q in INSIDE:              # the accuracy claim: the reference's CDF within the band
                 assert abs(F - float(p)) <= band, (q, p, xp, F, band)
         # reproducibility of the preset itself: the fresh run at the stored quick quantiles
         for p, xq in fix["quick"]["quantities"][q]["quantiles"].items():
-            F = float(np.mean(x <= xq))
+            F = F_at(xq)
             assert abs(F - float(p)) <= np.sqrt(2.0) * floor_self, (q, p, xq, F, floor_self)  # two-sample floor
     print("\nquantity  p     x_ref      F_quick(x_ref)")
     for q, p, xp, F in report:
