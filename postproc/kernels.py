@@ -11,28 +11,15 @@ Every wrapper takes and returns numpy arrays; shapes and units are those of the 
 from __future__ import annotations
 
 import ctypes
-import os
-from pathlib import Path
 
 import numpy as np
+
+from ._compiled import load_library
 
 _P, _I64, _I32 = ctypes.c_void_p, ctypes.c_int64, ctypes.c_int32
 
 
-def _load():
-    want = os.environ.get("POSTPROC_KERNELS", "auto")
-    if want not in ("auto", "c", "numpy"):
-        raise ValueError(f"POSTPROC_KERNELS={want!r}: expected auto, c or numpy")
-    if want == "numpy":
-        return None
-    path = Path(__file__).with_name("_kernels.so")
-    try:
-        lib = ctypes.CDLL(str(path))
-    except OSError as exc:
-        if want == "c":
-            raise RuntimeError(f"POSTPROC_KERNELS=c but {path} does not load ({exc}); "
-                               "build it with `make setup`") from None
-        return None
+def _declare(lib):
     lib.pk_branch_vectors.argtypes = [_I64, _P, _P, _P, _P, _P, _I32, _I32, _P, _P, _P, _P, _P, _P]
     lib.pk_accumulate_stress.argtypes = [_I64, _I64, _I32, _P, _P, _P, _P, _P, _P, _P, _P]
     lib.pk_principal_2d.argtypes = [_I64, _P, ctypes.c_double, _P, _P, _P, _P, _P, _P, _P, _P]
@@ -41,7 +28,10 @@ def _load():
     for f in (lib.pk_branch_vectors, lib.pk_accumulate_stress, lib.pk_principal_2d,
               lib.pk_contact_angles_2d, lib.pk_fine_counts):
         f.restype = None
-    return lib
+
+
+def _load():
+    return load_library("_kernels.so", "POSTPROC_KERNELS", "numpy", _declare)
 
 
 _LIB = _load()

@@ -40,6 +40,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.csv as pa_csv
 
+from ._compiled import load_library
 from .geometry import Box, box_from_header
 
 
@@ -336,29 +337,19 @@ def _parse_threads() -> bool:
 USE_THREADS = _parse_threads()
 
 
-def _load_compiled():
-    """The compiled parser (``postproc/_fastparse.so``) or None when it is not built or
-    ``POSTPROC_PARSER=pyarrow`` asks for the pyarrow path.  ``POSTPROC_PARSER=c`` makes a
-    missing library an error instead of a silent fallback."""
-    want = os.environ.get("POSTPROC_PARSER", "auto")
-    if want not in ("auto", "c", "pyarrow"):
-        raise ValueError(f"POSTPROC_PARSER={want!r}: expected auto, c or pyarrow")
-    if want == "pyarrow":
-        return None
-    lib_path = Path(__file__).with_name("_fastparse.so")
-    try:
-        lib = ctypes.CDLL(str(lib_path))
-    except OSError as exc:
-        if want == "c":
-            raise RuntimeError(f"POSTPROC_PARSER=c but {lib_path} does not load ({exc}); "
-                               "build it with `make setup`") from None
-        return None
+def _declare(lib):
     i64, p = ctypes.c_int64, ctypes.c_void_p
     lib.fp_count_rows.argtypes = [p, i64]
     lib.fp_count_rows.restype = i64
     lib.fp_parse_rows.argtypes = [p, i64, ctypes.c_int32, p, i64, ctypes.c_int32, p, p, p, p]
     lib.fp_parse_rows.restype = ctypes.c_int
-    return lib
+
+
+def _load_compiled():
+    """The compiled parser (``postproc/_fastparse.so``) or None when it is not built or
+    ``POSTPROC_PARSER=pyarrow`` asks for the pyarrow path.  ``POSTPROC_PARSER=c`` makes a
+    missing library an error instead of a silent fallback."""
+    return load_library("_fastparse.so", "POSTPROC_PARSER", "pyarrow", _declare)
 
 
 _COMPILED = _load_compiled()
