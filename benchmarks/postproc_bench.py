@@ -23,7 +23,12 @@
   significant digits like the engine) + the FCF particle layout + meta.json.
 * End to end (one core: OMP/BLAS threads 1, taskset to CPU 0 when available): text dumps ->
   particles.parquet, contacts.parquet, cdfs.csv, summary.json at alpha_max = 90 deg, in a
-  child process whose peak RSS is reported.  Split into parsing vs non-parsing work.
+  child process whose peak RSS is reported.  Split into parsing vs non-parsing work.  The
+  output directory is emptied before the timer starts (deleting a former result's ~170 MB cost
+  ~0.1 s in os.replace).  Two passes: cold (the first in a fresh process: every array is new
+  memory, so page faults and kernel time count) and warm (the same process again, as for the
+  second snapshot of a file).  Floors: parsing alone, and writing the output columns as raw
+  bytes (one write() per column, best of 3), against the time budget of the 2e6 contacts/s goal.
 * Chain detection alone (forward-backward test + connected components) on the N_c x N_c
   supercell's contact arrays.
 Results go to benchmarks/out/postproc/ (git-ignored) and are printed side by side with the
@@ -116,14 +121,26 @@ def write_supercell(T: int, N: int, d: Path):
 
 
 CHILD = r"""
-import json, resource, sys, time
+import json, os, resource, shutil, sys, time
+import numpy as np
 sys.path.insert(0, sys.argv[1])
 from postproc.pipeline import Options, analyse
 d = sys.argv[2]
-t = time.perf_counter(); c0 = time.process_time()
-s = analyse([d + '/pairs.dump'], [d + '/atoms.dump'], d + '/analysis',
-            Options(layout='liggghts', dim=2, alpha_max=90.0, case='supercell', n_boot=200))
-wall = time.perf_counter() - t; cpu = time.process_time() - c0
+opts = Options(layout='liggghts', dim=2, alpha_max=90.0, case='supercell', n_boot=200)
+
+
+def timed_analyse(out):
+    shutil.rmtree(out, ignore_errors=True)     # deleting an older result is not the analysis' cost
+    r0 = resource.getrusage(resource.RUSAGE_SELF)
+    t = time.perf_counter(); c0 = time.process_time()
+    s = analyse([d + '/pairs.dump'], [d + '/atoms.dump'], out, opts)
+    wall, cpu = time.perf_counter() - t, time.process_time() - c0
+    r1 = resource.getrusage(resource.RUSAGE_SELF)
+    return s, wall, cpu, r1.ru_stime - r0.ru_stime, r1.ru_minflt - r0.ru_minflt
+
+
+s, wall, cpu, sys_cpu, faults = timed_analyse(d + '/analysis')          # cold: first pass of a fresh process
+s2, wall2, cpu2, sys_cpu2, faults2 = timed_analyse(d + '/analysis_warm')  # warm: the same process again
 from postproc import readers
 t = time.perf_counter(); c0 = time.process_time()
 from postproc.pipeline import ATOM_USED, PAIR_USED
@@ -131,9 +148,27 @@ cols = readers.pair_columns('liggghts', ['pos','id','force','delta'])
 for _ in readers.iter_snapshots(d + '/pairs.dump', names=cols, use=PAIR_USED): pass  # as analyse (liggghts)
 for _ in readers.iter_snapshots(d + '/atoms.dump', use=ATOM_USED): pass
 parse_only = time.perf_counter() - t; parse_cpu = time.process_time() - c0
+# floor of the write stage: the same column bytes as the two parquet files, one write() per column
+import pyarrow.parquet as pq
+arrays = [np.ascontiguousarray(c.to_numpy()) for f in ('particles', 'contacts')
+          for c in pq.read_table(d + f'/analysis/{f}.parquet').columns]
+raw = d + '/analysis/raw_columns.bin'
+raw_write_cpu = float('inf')
+for _ in range(3):                  # a floor: the best of 3 (a new file each time)
+    c0 = time.process_time()
+    with open(raw, 'wb') as fh:
+        for a in arrays:
+            fh.write(memoryview(a).cast('B'))
+    raw_write_cpu = min(raw_write_cpu, time.process_time() - c0)
+    raw_bytes = os.path.getsize(raw)
+    os.remove(raw)
 from postproc import kernels
-print(json.dumps({'parser': readers.PARSER, 'kernels': kernels.KERNELS, 'wall': wall, 'cpu': cpu, 'parse_only': parse_only, 'parse_cpu': parse_cpu, 'seconds': s['seconds'], 'cpu_seconds': s['cpu_seconds'], 'counts': s['counts'],
-                  'maxrss_mb': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+print(json.dumps({'parser': readers.PARSER, 'kernels': kernels.KERNELS, 'wall': wall, 'cpu': cpu,
+                  'sys_cpu': sys_cpu, 'page_faults': faults, 'warm_cpu': cpu2, 'warm_sys_cpu': sys_cpu2,
+                  'warm_page_faults': faults2, 'warm_cpu_seconds': s2['cpu_seconds'],
+                  'parse_only': parse_only, 'parse_cpu': parse_cpu, 'raw_write_cpu': raw_write_cpu,
+                  'raw_write_bytes': raw_bytes, 'seconds': s['seconds'], 'cpu_seconds': s['cpu_seconds'],
+                  'counts': s['counts'], 'maxrss_mb': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
 """
 
 
@@ -186,9 +221,10 @@ def chain_only(T: int, N: int, repeats: int = 3) -> dict:
 def _median_run(rs: list[dict]) -> dict:
     """Element-wise median of the numeric fields of several end-to-end results."""
     out = dict(rs[-1])
-    for k in ("wall", "cpu", "parse_only", "parse_cpu", "maxrss_mb"):
+    for k in ("wall", "cpu", "sys_cpu", "page_faults", "warm_cpu", "warm_sys_cpu", "warm_page_faults",
+              "parse_only", "parse_cpu", "raw_write_cpu", "raw_write_bytes", "maxrss_mb"):
         out[k] = float(np.median([r[k] for r in rs]))
-    for k in ("seconds", "cpu_seconds"):
+    for k in ("seconds", "cpu_seconds", "warm_cpu_seconds"):
         out[k] = {q: float(np.median([r[k][q] for r in rs])) for q in rs[0][k]}
     return out
 
@@ -203,7 +239,8 @@ def _side_by_side(med: dict, n_pairs: int, n_atoms: int, repeats: int, what: str
     for q in ("parse", "compute", "write", "total"):
         row(f"analyse CPU s: {q}", b["cpu_seconds"][q], c["cpu_seconds"][q])
     row("parse-only CPU s (both files)", b["parse_cpu"], c["parse_cpu"])
-    row("end-to-end CPU s (child)", b["cpu"], c["cpu"])
+    row("end-to-end CPU s (cold: fresh process)", b["cpu"], c["cpu"])
+    row("end-to-end CPU s (warm: second pass)", b["warm_cpu"], c["warm_cpu"])
     row("end-to-end wall s (child)", b["wall"], c["wall"])
     row("peak RSS MB", b["maxrss_mb"], c["maxrss_mb"], "10.0f")
     for lab, e in (("baseline", b), ("current", c)):
@@ -262,13 +299,16 @@ def main():
     s = e["cpu_seconds"]          # CPU time: the machine is shared, wall time is not reliable
     nonparse = s["total"] - s["parse"]                  # everything except reading + parsing
     c = chain_only(a.snapshot, a.chain_n)
+    w = e["warm_cpu_seconds"]
     rows = [
         ("end-to-end contacts/s (1 core, wall)", n_pairs / e["wall"], 2e6, 80e3),
         ("end-to-end contacts/s (1 core, CPU time)", n_pairs / e["cpu"], 2e6, 80e3),
+        ("end-to-end contacts/s (warm 2nd pass, CPU)", n_pairs / e["warm_cpu"], 2e6, 80e3),
         ("end-to-end rows/s (contacts+particles)", (n_pairs + n_atoms) / e["wall"], None, None),
         ("parse-only contacts/s (CPU time)", n_pairs / e["parse_cpu"], None, None),
         ("parse-only rows/s (CPU time)", (n_pairs + n_atoms) / e["parse_cpu"], None, None),
         ("non-parsing / parsing CPU time", nonparse / s["parse"], 1.0, None),
+        ("non-parsing / parsing (warm 2nd pass)", (w["total"] - w["parse"]) / w["parse"], 1.0, None),
         ("chain detection contacts/s (alpha 90, CPU)", c["alpha90"]["contacts_per_s"], 3e6, 2.25e6),
         ("chain detection contacts/s (alpha 45, CPU)", c["alpha45"]["contacts_per_s"], 3e6, 2.25e6),
     ]
@@ -286,6 +326,13 @@ def main():
           f"wall {e['wall']:.1f} s, CPU {e['cpu']:.1f} s (CPU: parse {s['parse']:.1f} s, compute {s['compute']:.1f} s, "
           f"write {s['write']:.1f} s, CDFs+summary {s['total'] - s['parse'] - s['compute'] - s['write']:.1f} s), chains {e['counts']['chains']}, "
           f"fraction in chains {e['counts']['fraction_in_chains']:.3f}; peak RSS {e['maxrss_mb']:.0f} MB")
+    budget = n_pairs / 2e6
+    floor = e["parse_cpu"] + e["raw_write_cpu"]
+    print(f"cold pass: {e['sys_cpu']:.2f} s of the CPU time in the kernel, {e['page_faults']:.0f} page faults; "
+          f"warm pass: {e['warm_sys_cpu']:.2f} s, {e['warm_page_faults']:.0f}")
+    print(f"floors: parsing alone {e['parse_cpu']:.3f} s + writing the output columns as raw bytes "
+          f"({e['raw_write_bytes'] / 1e6:.0f} MB, one write() per column) {e['raw_write_cpu']:.3f} s = {floor:.3f} s "
+          f"against the {budget:.3f} s that 2e6 contacts/s allows ({floor / budget:.2f}x the budget before any analysis)")
     print(f"chain detection alone on {c['contacts']} contacts / {c['particles']} particles: "
           f"{c['alpha90']['seconds']:.3f} s (alpha 90), {c['alpha45']['seconds']:.3f} s (alpha 45) CPU, best of 3")
     res = {"n": a.n, "particles": n_atoms, "contacts": n_pairs, "end_to_end": e, "chain_only": c,
