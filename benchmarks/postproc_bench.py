@@ -304,6 +304,7 @@ def main():
         ("end-to-end contacts/s (1 core, wall)", n_pairs / e["wall"], 2e6, 80e3),
         ("end-to-end contacts/s (1 core, CPU time)", n_pairs / e["cpu"], 2e6, 80e3),
         ("end-to-end contacts/s (warm 2nd pass, CPU)", n_pairs / e["warm_cpu"], 2e6, 80e3),
+        ("end-to-end contacts/s (cold, user CPU only)", n_pairs / (e["cpu"] - e["sys_cpu"]), 2e6, 80e3),
         ("end-to-end rows/s (contacts+particles)", (n_pairs + n_atoms) / e["wall"], None, None),
         ("parse-only contacts/s (CPU time)", n_pairs / e["parse_cpu"], None, None),
         ("parse-only rows/s (CPU time)", (n_pairs + n_atoms) / e["parse_cpu"], None, None),
