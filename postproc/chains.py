@@ -71,10 +71,7 @@ def find_chains(n_particles: int, idx_i: np.ndarray, idx_j: np.ndarray,
     indices; ``particle_ids``: (n,) ids used to order chain labels (default: index)."""
     qi, qj = idx_i[qualifies], idx_j[qualifies]
     g = coo_matrix((np.ones(len(qi), np.int8), (qi, qj)), shape=(n_particles, n_particles)).tocsr()
-    # undirected: scipy follows each stored edge both ways (its documented meaning of directed=False),
-    # which is the weak connectivity of the i -> j graph, without building the transpose (10 vs 18 ms
-    # for 590 k contacts)
-    n_comp, label = connected_components(g, directed=False)
+    n_comp, label = connected_components(g, directed=True, connection="weak")
     size = np.bincount(label, minlength=n_comp)
     keep = size >= min_size
     new = np.full(len(size), -1, np.int64)
