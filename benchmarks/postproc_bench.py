@@ -140,7 +140,7 @@ def timed_analyse(out):
 
 
 s, wall, cpu, sys_cpu, faults = timed_analyse(d + '/analysis')          # cold: first pass of a fresh process
-s2, wall2, cpu2, sys_cpu2, faults2 = timed_analyse(d + '/analysis_warm')  # warm: the same process again
+s2, _, cpu2, sys_cpu2, faults2 = timed_analyse(d + '/analysis_warm')  # warm: the same process again
 from postproc import readers
 t = time.perf_counter(); c0 = time.process_time()
 from postproc.pipeline import ATOM_USED, PAIR_USED
