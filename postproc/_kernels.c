@@ -6,8 +6,11 @@
  * compares them (the sums bit for bit, the rest to a few ulp).  Without the library, or with
  * POSTPROC_KERNELS=numpy, the numpy functions run instead.
  *
- * Arrays are C-contiguous float64 / int64; (m, 3) means row-major m x 3.  Indices are trusted:
- * the Python side has checked 0 <= index < n before calling.
+ * Arrays are C-contiguous float64 / int64; (m, 3) means row-major m x 3.  The exceptions are
+ * the per-particle positions and minor axes, (n, 3) in either layout: element (p, a) is at
+ * v[p * rs + a * cs] (row-major: rs = 3, cs = 1; column-major, as the parser's column block
+ * and the particle table use: rs = 1, cs = n), so neither is ever copied to change layout.
+ * Indices are trusted: the Python side has checked 0 <= index < n before calling.
  */
 #include <math.h>
 #include <stdint.h>
@@ -29,18 +32,19 @@ static inline double round_half_even(double x)
 /* ---- geometry.minimum_image + pipeline.contacts_from_snapshot --------------------------
  * branch[k] = minimum image of pos[jj[k]] - pos[ii[k]] (orthogonal box: per periodic axis
  * d -= L round(d / L); triclinic: z, then y, then x, s = round(d_k / h_kk), d -= s h[:, k]),
- * with round = round-half-even as numpy.round; in 2D (dim == 2) z is set to 0.  normal[k] =
+ * with round = round-half-even as numpy.round; in 2D (dim == 2) z is set to 0.  pos: (n, 3)
+ * with strides (rs, cs) (see the top).  normal[k] =
  * branch[k] / |branch[k]|, dist[k] = |branch[k]|.  h: (3, 3) row-major box matrix (columns =
  * edge vectors); periodic: 3 flags; triclinic: 0/1.  With radius != NULL also the lever
  * arms of the 'radius' convention, lever_i = R_i n and lever_j = -R_j n ((m, 3) each). */
 void pk_branch_vectors(int64_t m, const int64_t *ii, const int64_t *jj, const double *pos,
-                       const double *h, const uint8_t *periodic, int32_t triclinic, int32_t dim,
+                       int64_t rs, int64_t cs, const double *h, const uint8_t *periodic, int32_t triclinic, int32_t dim,
                        double *branch, double *normal, double *dist, const double *radius,
                        double *lever_i, double *lever_j)
 {
     for (int64_t k = 0; k < m; ++k) {
-        const double *pi = pos + 3 * ii[k], *pj = pos + 3 * jj[k];
-        double d[3] = {pj[0] - pi[0], pj[1] - pi[1], pj[2] - pi[2]};
+        const double *pi = pos + rs * ii[k], *pj = pos + rs * jj[k];
+        double d[3] = {pj[0] - pi[0], pj[cs] - pi[cs], pj[2 * cs] - pi[2 * cs]};
         if (!triclinic) {
             for (int a = 0; a < 3; ++a) {
                 double L = h[4 * a];
@@ -77,22 +81,39 @@ void pk_branch_vectors(int64_t m, const int64_t *ii, const int64_t *jj, const do
  * component [a, b] = f_a lever_b, a, b < dim; force/lever: (m, 3); sig: (n, dim, dim).  The
  * i-terms are added in contact order, then the j-terms (the order of numpy.bincount over the
  * concatenated indices), so the sums are bit-identical to the numpy reference.
- * n_loaded[p] (if not NULL) = number of contacts of p whose force is not exactly zero. */
+ * n_loaded[p] (if not NULL) = number of contacts of p whose force is not exactly zero.
+ * With lever_i == NULL the levers are the 'radius' convention, formed here from the unit
+ * normals (m, 3) and radii (n,) exactly as pk_branch_vectors forms them (lever_i = R_i n,
+ * lever_j = (-R_j) n, the same bits), so they are never stored. */
 void pk_accumulate_stress(int64_t n, int64_t m, int32_t dim, const int64_t *ii,
                           const int64_t *jj, const double *force, const double *lever_i,
                           const double *lever_j, const double *vol, double *sig,
-                          int64_t *n_loaded)
+                          int64_t *n_loaded, const double *normal, const double *radius)
 {
     int32_t dd = dim * dim;
     memset(sig, 0, (size_t)n * (size_t)dd * sizeof(double));
     for (int64_t k = 0; k < m; ++k) {
-        const double *f = force + 3 * k, *l = lever_i + 3 * k;
+        const double *f = force + 3 * k;
+        double l[3];
+        if (lever_i != NULL) { l[0] = lever_i[3 * k]; l[1] = lever_i[3 * k + 1]; l[2] = lever_i[3 * k + 2]; }
+        else {
+            double r = radius[ii[k]];
+            const double *nv = normal + 3 * k;
+            l[0] = r * nv[0]; l[1] = r * nv[1]; l[2] = r * nv[2];
+        }
         double *s = sig + dd * ii[k];
         for (int a = 0; a < dim; ++a)
             for (int b = 0; b < dim; ++b) s[a * dim + b] += f[a] * l[b];
     }
     for (int64_t k = 0; k < m; ++k) {
-        const double *f = force + 3 * k, *l = lever_j + 3 * k;
+        const double *f = force + 3 * k;
+        double l[3];
+        if (lever_j != NULL) { l[0] = lever_j[3 * k]; l[1] = lever_j[3 * k + 1]; l[2] = lever_j[3 * k + 2]; }
+        else {
+            double r = -radius[jj[k]];
+            const double *nv = normal + 3 * k;
+            l[0] = r * nv[0]; l[1] = r * nv[1]; l[2] = r * nv[2];
+        }
         double *s = sig + dd * jj[k];
         for (int a = 0; a < dim; ++a)
             for (int b = 0; b < dim; ++b) s[a * dim + b] += -(f[a] * l[b]);
@@ -119,7 +140,7 @@ void pk_accumulate_stress(int64_t n, int64_t m, int32_t dim, const int64_t *ii,
  * real eigenvector, NaN when that eigenvalue is complex); the anisotropy A = (sigma1 -
  * sigma2) / (sigma1 + sigma2) and near_iso[p] = |sigma1 - sigma2| <= iso_tol (|sigma1| +
  * |sigma2|).  A zero tensor gets sigma1 = sigma2 = 0, NaN A / axis / asym / shift,
- * near_iso[p] = 1 and zero[p] = 1. */
+ * near_iso[p] = 1 and zero[p] = 1.  axis: (n, 3) with strides (rs, cs) (see the top). */
 static inline void minor_axis_2d(double h, double s, double r, double *ux, double *uy)
 {
     if (r == 0) { *ux = 0.0; *uy = 1.0; return; }
@@ -136,17 +157,17 @@ static inline void minor_axis_2d(double h, double s, double r, double *ux, doubl
 
 void pk_principal_2d(int64_t n, const double *sig, double iso_tol, double *sigma1,
                      double *sigma2, double *anisotropy, uint8_t *near_iso, double *axis,
-                     double *asym, double *shift, uint8_t *zero)
+                     int64_t rs, int64_t cs, double *asym, double *shift, uint8_t *zero)
 {
     const double nan = NAN, rhalf = 0.7071067811865476;
     for (int64_t p = 0; p < n; ++p) {
         const double *t = sig + 4 * p;
         double a = t[0], b = t[1], c = t[2], e = t[3];
-        double *ax = axis + 3 * p;
+        double *ax = axis + rs * p;
         if (a == 0 && b == 0 && c == 0 && e == 0) {
             sigma1[p] = 0.0; sigma2[p] = 0.0;
             anisotropy[p] = nan; near_iso[p] = 1;
-            ax[0] = nan; ax[1] = nan; ax[2] = nan;
+            ax[0] = nan; ax[cs] = nan; ax[2 * cs] = nan;
             asym[p] = nan; shift[p] = nan; zero[p] = 1;
             continue;
         }
@@ -160,7 +181,7 @@ void pk_principal_2d(int64_t n, const double *sig, double iso_tol, double *sigma
         near_iso[p] = fabs(s1 - s2) <= iso_tol * (fabs(s1) + fabs(s2));
         double ux, uy;
         minor_axis_2d(h, s, r, &ux, &uy);
-        ax[0] = ux; ax[1] = uy; ax[2] = 0.0;
+        ax[0] = ux; ax[cs] = uy; ax[2 * cs] = 0.0;
         asym[p] = fabs(b - c) * rhalf / sqrt(a * a + e * e + b * b + c * c);
         /* lower real eigenvalue of the unsymmetrised tensor and its eigenvector */
         double disc = h * h + b * c;
@@ -182,39 +203,56 @@ void pk_principal_2d(int64_t n, const double *sig, double iso_tol, double *sigma
  * positive, in [-90, 90); beta_j = minus the same for j (measured clockwise from -n);
  * delta = |beta_i + beta_j| folded to [0, 90]; alpha = max(|beta_i|, |beta_j|); degrees.
  * beta of a particle without axes (has_axes[p] == 0) is NaN, delta and alpha are NaN unless
- * both have axes.  fn = -f . n (compressive positive), ft = |f + fn n|. */
-static inline double line_angle(double nx, double ny, double ux, double uy)
+ * both betas are defined.  fn = -f . n (compressive positive), ft = |f + fn n|.
+ *
+ * Two passes around numpy's vectorised arctan (kernels.contact_angles_2d calls them):
+ * tan has period 180 deg, so atan(cross / dot) is the line angle already, in [-90, 90]
+ * (dot = 0 gives +-inf, atan +-90).  pk_angle_tangents writes tan_i = (n x u_i) / (n . u_i)
+ * and tan_j likewise (NaN without axes; axis: (n, 3) with strides (rs, cs)), plus fn and ft; numpy.arctan turns them into
+ * radians in place (SIMD, ~2 ns per value against ~40 ns for a libm call per side, and the
+ * same function as the numpy reference angles.line_angle_2d); pk_angle_finish converts to
+ * degrees, folds +90 to -90, flips the sign of beta_j and forms delta and alpha. */
+static inline double line_tangent(double nx, double ny, double ux, double uy)
 {
-    /* tan has period 180 deg, so atan(cross / dot) is already the line angle, in [-90, 90]
-     * (dot = 0 gives +-90); +90 is folded to -90.  (atan is ~2x cheaper than atan2.) */
-    double ang = atan((nx * uy - ny * ux) / (nx * ux + ny * uy)) * DEG_PER_RAD;
-    return ang >= 90.0 ? ang - 180.0 : ang;
+    return (nx * uy - ny * ux) / (nx * ux + ny * uy);
 }
 
-void pk_contact_angles_2d(int64_t m, const int64_t *ii, const int64_t *jj, const double *normal,
-                          const double *axis, const uint8_t *has_axes, const double *force,
-                          double *beta_i, double *beta_j, double *delta, double *alpha,
-                          double *fn, double *ft)
+void pk_angle_tangents(int64_t m, const int64_t *ii, const int64_t *jj, const double *normal,
+                       const double *axis, int64_t rs, int64_t cs, const uint8_t *has_axes,
+                       const double *force, double *tan_i, double *tan_j, double *fn, double *ft)
 {
     const double nan = NAN;
     for (int64_t k = 0; k < m; ++k) {
         const double *nv = normal + 3 * k;
         int64_t i = ii[k], j = jj[k];
-        double bi = nan, bj = nan, dl = nan, al = nan;
-        if (has_axes[i]) bi = line_angle(nv[0], nv[1], axis[3 * i], axis[3 * i + 1]);
-        if (has_axes[j]) bj = -line_angle(nv[0], nv[1], axis[3 * j], axis[3 * j + 1]);
-        if (has_axes[i] && has_axes[j]) {
-            double s = fabs(bi + bj);
-            dl = s > 90.0 ? 180.0 - s : s;
-            al = fmax(fabs(bi), fabs(bj));
-        }
-        beta_i[k] = bi; beta_j[k] = bj; delta[k] = dl; alpha[k] = al;
+        tan_i[k] = has_axes[i] ? line_tangent(nv[0], nv[1], axis[rs * i], axis[rs * i + cs]) : nan;
+        tan_j[k] = has_axes[j] ? line_tangent(nv[0], nv[1], axis[rs * j], axis[rs * j + cs]) : nan;
         if (fn != NULL) {
             const double *f = force + 3 * k;
             double fnk = -(f[0] * nv[0] + f[1] * nv[1] + f[2] * nv[2]);
             double tx = f[0] + fnk * nv[0], ty = f[1] + fnk * nv[1], tz = f[2] + fnk * nv[2];
             fn[k] = fnk;
             ft[k] = sqrt(tx * tx + ty * ty + tz * tz);
+        }
+    }
+}
+
+/* beta_i / beta_j hold atan(tan_i), atan(tan_j) in radians on entry, degrees on return. */
+void pk_angle_finish(int64_t m, double *beta_i, double *beta_j, double *delta, double *alpha)
+{
+    const double nan = NAN;
+    for (int64_t k = 0; k < m; ++k) {
+        double bi = beta_i[k] * DEG_PER_RAD, bj = beta_j[k] * DEG_PER_RAD;
+        if (bi >= 90.0) bi -= 180.0;
+        if (bj >= 90.0) bj -= 180.0;
+        bj = -bj;
+        beta_i[k] = bi; beta_j[k] = bj;
+        if (bi == bi && bj == bj) {          /* both defined */
+            double s = fabs(bi + bj);
+            delta[k] = s > 90.0 ? 180.0 - s : s;
+            alpha[k] = fmax(fabs(bi), fabs(bj));
+        } else {
+            delta[k] = nan; alpha[k] = nan;
         }
     }
 }

@@ -130,9 +130,19 @@ def atoms_from_snapshot(snap: Snapshot) -> Atoms:
     bad = np.nonzero(ids != ids_f)[0]
     if len(bad):
         raise DumpFormatError(f"{snap.where(bad[0])}: non-integer particle id {ids_f[bad[0]]}")
-    pos = np.zeros((len(ids), 3))
+    # positions (n, 3) column-major, so that pos[:, k] is contiguous (the particle table takes it
+    # uncopied); a view of the parser's column block when x y z are adjacent columns there
     L, lo = snap.box.lengths, snap.box.lo
-    for k, ax in enumerate("xyz"):
+    k_x = cols.index("x") if "x" in cols else -1
+    block = snap.data
+    in_block = (k_x >= 0 and cols[k_x:k_x + 3] == ["x", "y", "z"] and block.flags.f_contiguous
+                and block.dtype == np.float64)
+    if in_block:
+        pos = block[:, k_x:k_x + 3]
+    else:
+        pos = kernels.column_major_rows3(len(ids))
+        pos[:, 2] = 0.0
+    for k, ax in enumerate("" if in_block else "xyz"):
         if ax in cols:
             pos[:, k] = snap.col(ax)
         elif ax + "u" in cols:
@@ -169,19 +179,32 @@ def atoms_from_snapshot(snap: Snapshot) -> Atoms:
 # ---------------------------------------------------------------------- contacts ----
 @dataclass
 class Contacts:
-    """Contacts of one snapshot, normalised.  Arrays (m,) / (m, 3)."""
+    """Contacts of one snapshot, normalised.  Arrays (m,) / (m, 3), lengths and forces in the
+    dump's units.  ``lever_i = lever_j = None`` with ``lever_radius`` (n,) set means the
+    'radius' levers R_i n and -R_j n: the compiled stress loop forms them from ``normal`` and
+    the radii, and :meth:`levers` builds them as arrays when they are wanted."""
 
     i: np.ndarray           # particle index of i
     j: np.ndarray
     force: np.ndarray       # total force on i
     branch: np.ndarray      # x_j - x_i (minimum image), i -> j
-    lever_i: np.ndarray     # contact point - x_i
-    lever_j: np.ndarray     # contact point - x_j
+    lever_i: np.ndarray | None      # contact point - x_i
+    lever_j: np.ndarray | None      # contact point - x_j
     normal: np.ndarray | None = None   # (m, 3) unit branch vector (computed if None)
+    lever_radius: np.ndarray | None = None   # (n,) radii, when the levers are R n
 
     def __post_init__(self):
         if self.normal is None:
             self.normal = self.branch / np.linalg.norm(self.branch, axis=1)[:, None]
+        if (self.lever_i is None or self.lever_j is None) and self.lever_radius is None:
+            raise ValueError("Contacts: lever arms or lever_radius must be given")
+
+    def levers(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lever_i, lever_j), (m, 3) each."""
+        if self.lever_i is not None:
+            return self.lever_i, self.lever_j
+        return (self.lever_radius[self.i][:, None] * self.normal,
+                -self.lever_radius[self.j][:, None] * self.normal)
 
 
 def contacts_from_snapshot(snap: Snapshot, atoms: Atoms, opts: Options, columns: list[str]) -> Contacts:
@@ -222,16 +245,15 @@ def contacts_from_snapshot(snap: Snapshot, atoms: Atoms, opts: Options, columns:
     lever = opts.lever
     if lever == "auto":
         lever = "overlap" if opts.layout == "fcf" else ("contact" if "cpx" in c else "radius")
-    xi = xj = li = None
+    xi = xj = li = lever_radius = None
     if "xi" in c:
         xi, xj = vec("xi", "yi", "zi"), vec("xj", "yj", "zj")
     if "dx" not in c and xi is None and kernels.available():
-        # minimum image of pos[j] - pos[i], normal, length (and radius levers) in one compiled loop
-        out = kernels.branch_vectors(ii, jj, atoms.pos, box.h, box.periodic, box.triclinic, opts.dim,
-                                     atoms.radius if lever == "radius" else None)
-        branch, n, dist = out[:3]
-        if lever == "radius":
-            li, lj = out[3:]
+        # minimum image of pos[j] - pos[i], normal and length in one compiled loop; the radius
+        # levers are never stored (the stress loop forms them from the normal)
+        branch, n, dist = kernels.branch_vectors(ii, jj, atoms.pos, box.h, box.periodic, box.triclinic,
+                                                 opts.dim)
+        lever_radius = atoms.radius if lever == "radius" else None
     else:
         if xi is None:
             xi, xj = np.take(atoms.pos, ii, axis=0), np.take(atoms.pos, jj, axis=0)
@@ -254,8 +276,8 @@ def contacts_from_snapshot(snap: Snapshot, atoms: Atoms, opts: Options, columns:
                               f"{int(c['id_i'][bad[0]])}-{int(c['id_j'][bad[0]])}")
     if n is None:
         n = branch / dist[:, None]
-    if li is not None:
-        pass                                            # radius levers from the compiled loop
+    if lever_radius is not None:
+        li = lj = None                                  # formed by the compiled stress loop
     elif lever == "radius":
         Ri, Rj = atoms.radius[ii], atoms.radius[jj]
         li, lj = Ri[:, None] * n, -Rj[:, None] * n
@@ -280,7 +302,7 @@ def contacts_from_snapshot(snap: Snapshot, atoms: Atoms, opts: Options, columns:
             li[:, 2] = 0.0; lj[:, 2] = 0.0
     else:
         raise ValueError(f"unknown lever convention {lever!r}")
-    return Contacts(ii, jj, force, branch, li, lj, n)
+    return Contacts(ii, jj, force, branch, li, lj, n, lever_radius)
 
 
 # --------------------------------------------------------------------- snapshot ----
@@ -376,7 +398,8 @@ def analyse_snapshot(atoms: Atoms, con: Contacts, opts: Options, timestep: int) 
     vol = stress.volume(atoms.radius, opts.volume)
     # n_contacts counts the contacts with a nonzero force
     sig, n_contacts = stress.accumulate_stress(npart, ci, cj, con.force, con.lever_i, con.lever_j,
-                                               vol, dim, count_loaded=True)
+                                               vol, dim, count_loaded=True, normal=con.normal,
+                                               radius=con.lever_radius)
     if opts.layout == "fcf":
         pr = stress.principal_general(sig)
         zero_stress = stress.all_zero_rows(sig.reshape(npart, -1))

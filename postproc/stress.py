@@ -37,19 +37,28 @@ def volume(radius: np.ndarray, convention: str) -> np.ndarray:
 
 
 def accumulate_stress(n_particles: int, idx_i: np.ndarray, idx_j: np.ndarray,
-                      force_i: np.ndarray, lever_i: np.ndarray, lever_j: np.ndarray,
-                      vol: np.ndarray, dim: int, count_loaded: bool = False):
+                      force_i: np.ndarray, lever_i: np.ndarray | None, lever_j: np.ndarray | None,
+                      vol: np.ndarray, dim: int, count_loaded: bool = False,
+                      normal: np.ndarray | None = None, radius: np.ndarray | None = None):
     """Sum f (x) r over contacts into per-particle tensors.
 
     ``idx_i, idx_j``: (m,) particle indices; ``force_i``: (m, k) force on i (on j it is
     ``-force_i``); ``lever_i``/``lever_j``: (m, k) contact point minus centre of i / j, k >= dim
-    (only the first ``dim`` components are used); ``vol``: (n,) volumes.  Returns (n, dim, dim)
+    (only the first ``dim`` components are used), or both None for the 'radius' levers R_i n and
+    -R_j n from ``normal`` (m, k) unit i -> j and ``radius`` (n,) (length units), which the
+    compiled loop forms on the fly instead of storing; ``vol``: (n,) volumes.  Returns (n, dim, dim)
     stress (force / length^(dim-1)); with ``count_loaded`` also (n,) int64, the number of
     contacts of each particle whose force is not exactly zero.  The compiled loop
     (:mod:`postproc.kernels`) gives the same bits as this numpy form."""
-    if kernels.available() and force_i.shape[1] == 3:
+    radius_levers = lever_i is None and lever_j is None
+    if kernels.available() and force_i.shape[1] == 3 and (not radius_levers or normal.shape[1] == 3):
         return kernels.accumulate_stress(n_particles, idx_i, idx_j, force_i, lever_i, lever_j, vol,
-                                         dim, count_loaded)
+                                         dim, count_loaded, normal, radius)
+    if radius_levers:
+        if normal is None or radius is None:
+            raise ValueError("radius levers (lever_i = lever_j = None) need normal and radius")
+        lever_i = radius[idx_i][:, None] * normal
+        lever_j = -radius[idx_j][:, None] * normal
     m = len(idx_i)
     # one bincount per component over the 2m (particle, contribution) pairs: f on i with i's
     # lever, -f on j with j's lever
