@@ -28,7 +28,9 @@
   ~0.1 s in os.replace).  Two passes: cold (the first in a fresh process: every array is new
   memory, so page faults and kernel time count) and warm (the same process again, as for the
   second snapshot of a file).  Floors: parsing alone, and writing the output columns as raw
-  bytes (one write() per column, best of 3), against the time budget of the 2e6 contacts/s goal.
+  bytes (one write() per column, best of 3), against the time budget of the 2e6 contacts/s goal;
+  for the non-parsing work, the pipeline's parquet writer alone on the two output tables (from
+  memory, best of 3) plus chain detection alone, against parsing alone.
 * Chain detection alone (forward-backward test + connected components) on the N_c x N_c
   supercell's contact arrays.
 Results go to benchmarks/out/postproc/ (git-ignored) and are printed side by side with the
@@ -141,6 +143,7 @@ def timed_analyse(out):
 
 s, wall, cpu, sys_cpu, faults = timed_analyse(d + '/analysis')          # cold: first pass of a fresh process
 s2, _, cpu2, sys_cpu2, faults2 = timed_analyse(d + '/analysis_warm')  # warm: the same process again
+maxrss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024   # of the analysis, before the floors
 from postproc import readers
 t = time.perf_counter(); c0 = time.process_time()
 from postproc.pipeline import ATOM_USED, PAIR_USED
@@ -162,13 +165,27 @@ for _ in range(3):                  # a floor: the best of 3 (a new file each ti
     raw_write_cpu = min(raw_write_cpu, time.process_time() - c0)
     raw_bytes = os.path.getsize(raw)
     os.remove(raw)
+# floor of the required output format: the same two tables written by the pipeline's own parquet
+# writer, from memory, best of 3 (the encoding alone, no analysis)
+from postproc.pipeline import parquet_writer
+tables = [pq.read_table(d + f'/analysis/{f}.parquet') for f in ('particles', 'contacts')]
+parquet_write_cpu = float('inf')
+for _ in range(3):
+    c0 = time.process_time()
+    for k, tbl in enumerate(tables):
+        w = parquet_writer(raw + str(k), tbl.schema, opts.parquet_compression)
+        w.write_table(tbl)
+        w.close()
+    parquet_write_cpu = min(parquet_write_cpu, time.process_time() - c0)
+    for k in range(len(tables)):
+        os.remove(raw + str(k))
 from postproc import kernels
 print(json.dumps({'parser': readers.PARSER, 'kernels': kernels.KERNELS, 'wall': wall, 'cpu': cpu,
                   'sys_cpu': sys_cpu, 'page_faults': faults, 'warm_cpu': cpu2, 'warm_sys_cpu': sys_cpu2,
                   'warm_page_faults': faults2, 'warm_cpu_seconds': s2['cpu_seconds'],
                   'parse_only': parse_only, 'parse_cpu': parse_cpu, 'raw_write_cpu': raw_write_cpu,
-                  'raw_write_bytes': raw_bytes, 'seconds': s['seconds'], 'cpu_seconds': s['cpu_seconds'],
-                  'counts': s['counts'], 'maxrss_mb': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+                  'raw_write_bytes': raw_bytes, 'parquet_write_cpu': parquet_write_cpu, 'seconds': s['seconds'], 'cpu_seconds': s['cpu_seconds'],
+                  'counts': s['counts'], 'maxrss_mb': maxrss_mb}))
 """
 
 
@@ -222,7 +239,8 @@ def _median_run(rs: list[dict]) -> dict:
     """Element-wise median of the numeric fields of several end-to-end results."""
     out = dict(rs[-1])
     for k in ("wall", "cpu", "sys_cpu", "page_faults", "warm_cpu", "warm_sys_cpu", "warm_page_faults",
-              "parse_only", "parse_cpu", "raw_write_cpu", "raw_write_bytes", "maxrss_mb"):
+              "parse_only", "parse_cpu", "raw_write_cpu", "raw_write_bytes", "parquet_write_cpu",
+              "maxrss_mb"):
         out[k] = float(np.median([r[k] for r in rs]))
     for k in ("seconds", "cpu_seconds", "warm_cpu_seconds"):
         out[k] = {q: float(np.median([r[k][q] for r in rs])) for q in rs[0][k]}
@@ -334,6 +352,14 @@ def main():
     print(f"floors: parsing alone {e['parse_cpu']:.3f} s + writing the output columns as raw bytes "
           f"({e['raw_write_bytes'] / 1e6:.0f} MB, one write() per column) {e['raw_write_cpu']:.3f} s = {floor:.3f} s "
           f"against the {budget:.3f} s that 2e6 contacts/s allows ({floor / budget:.2f}x the budget before any analysis)")
+    # the two stages the issue fixes the tool for (parquet output, scipy.sparse.csgraph chains),
+    # each timed alone: a floor for the non-parsing work whatever the analysis costs
+    chain_s = n_pairs / c["alpha90"]["contacts_per_s"]          # at this supercell's size
+    lib_floor = e["parquet_write_cpu"] + chain_s
+    print(f"floors of the non-parsing work: the parquet writer alone on the two output tables (from memory, "
+          f"best of 3) {e['parquet_write_cpu']:.3f} s + chain detection alone ({n_pairs} contacts at the rate "
+          f"below) {chain_s:.3f} s = {lib_floor:.3f} s = {lib_floor / e['parse_cpu']:.2f}x parsing alone, before "
+          f"stress, axes and angles; with parsing: {(lib_floor + e['parse_cpu']) / budget:.2f}x the budget")
     print(f"chain detection alone on {c['contacts']} contacts / {c['particles']} particles: "
           f"{c['alpha90']['seconds']:.3f} s (alpha 90), {c['alpha45']['seconds']:.3f} s (alpha 45) CPU, best of 3")
     res = {"n": a.n, "particles": n_atoms, "contacts": n_pairs, "end_to_end": e, "chain_only": c,

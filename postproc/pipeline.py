@@ -366,6 +366,13 @@ class SnapshotResult:
                 _to_table(self.contact_columns, CONTACT_SCHEMA))
 
 
+def parquet_writer(path, schema: pa.Schema, compression: str) -> pq.ParquetWriter:
+    """The writer of particles.parquet / contacts.parquet: no dictionaries, statistics only for
+    the snapshot column (row-group pruning by snapshot)."""
+    return pq.ParquetWriter(path, schema, compression=compression, use_dictionary=False,
+                            write_statistics=["snapshot"])
+
+
 def _to_table(cols: dict, schema: pa.Schema) -> pa.Table:
     arrays = [pa.array(cols[f.name], type=f.type) for f in schema]
     return pa.Table.from_arrays(arrays, schema=schema)
@@ -552,10 +559,7 @@ def analyse(pairs: Sequence[str], atoms_paths: Sequence[str], out_dir: str | os.
             if opts.write_parquet:
                 for name, tbl in zip(("particles.parquet", "contacts.parquet"), res.tables()):
                     if name not in writers:
-                        # statistics only for the snapshot column (row-group pruning by snapshot)
-                        writers[name] = pq.ParquetWriter(tmp[name], tbl.schema, compression=opts.parquet_compression,
-                                                         use_dictionary=False,
-                                                         write_statistics=["snapshot"])
+                        writers[name] = parquet_writer(tmp[name], tbl.schema, opts.parquet_compression)
                     writers[name].write_table(tbl)
             td, cd = time.perf_counter(), time.process_time()
             c_parse += cb - ca
