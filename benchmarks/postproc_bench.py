@@ -167,7 +167,12 @@ for _ in range(3):                  # a floor: the best of 3 (a new file each ti
     os.remove(raw)
 # floor of the required output format: the same two tables written by the pipeline's own parquet
 # writer, from memory, best of 3 (the encoding alone, no analysis)
-from postproc.pipeline import parquet_writer
+try:
+    from postproc.pipeline import parquet_writer
+except ImportError:                 # a --baseline tree from before it: the same settings
+    def parquet_writer(path, schema, compression):
+        return pq.ParquetWriter(path, schema, compression=compression, use_dictionary=False,
+                                write_statistics=['snapshot'])
 tables = [pq.read_table(d + f'/analysis/{f}.parquet') for f in ('particles', 'contacts')]
 parquet_write_cpu = float('inf')
 for _ in range(3):

@@ -94,7 +94,8 @@ class Options:
 # ------------------------------------------------------------------------ atoms ----
 @dataclass
 class Atoms:
-    """Particles of one snapshot: ``ids`` (n,) int64, ``pos`` (n, 3), ``radius`` (n,)."""
+    """Particles of one snapshot: ``ids`` (n,) int64, ``pos`` (n, 3) read-only and column-major
+    (often a view of the parser's column block), ``radius`` (n,); lengths in the dump's units."""
 
     ids: np.ndarray
     pos: np.ndarray
@@ -166,6 +167,7 @@ def atoms_from_snapshot(snap: Snapshot) -> Atoms:
         if (cnt > 1).any():
             dup = uniq[cnt > 1][0]
             raise DumpFormatError(f"{snap.where(np.nonzero(ids == dup)[0][1])}: duplicate particle id {dup}")
+    pos.flags.writeable = False            # a view of the snapshot's data: never to be changed
     a = Atoms(ids, pos, rad, snap)
     if dense:
         lut = np.full(ids.max() + 1, -1, np.int64)
