@@ -50,13 +50,13 @@ def accumulate_stress(n_particles: int, idx_i: np.ndarray, idx_j: np.ndarray,
     stress (force / length^(dim-1)); with ``count_loaded`` also (n,) int64, the number of
     contacts of each particle whose force is not exactly zero.  The compiled loop
     (:mod:`postproc.kernels`) gives the same bits as this numpy form."""
-    radius_levers = lever_i is None and lever_j is None
+    radius_levers = lever_i is None or lever_j is None
+    if radius_levers and (lever_i is not None or lever_j is not None or normal is None or radius is None):
+        raise ValueError("give both lever arms, or neither together with normal and radius (R n levers)")
     if kernels.available() and force_i.shape[1] == 3 and (not radius_levers or normal.shape[1] == 3):
         return kernels.accumulate_stress(n_particles, idx_i, idx_j, force_i, lever_i, lever_j, vol,
                                          dim, count_loaded, normal, radius)
     if radius_levers:
-        if normal is None or radius is None:
-            raise ValueError("radius levers (lever_i = lever_j = None) need normal and radius")
         lever_i = radius[idx_i][:, None] * normal
         lever_j = -radius[idx_j][:, None] * normal
     m = len(idx_i)

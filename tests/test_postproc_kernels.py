@@ -1,6 +1,7 @@
 """The compiled loops (postproc/_kernels.c) against their numpy references, on seeded random
-snapshots and on the tensors where closed forms are fragile.  Sums and branch vectors must be
-bit-identical; angles (atan from libm vs numpy's) agree to ~1e-12 degrees."""
+snapshots and on the tensors where closed forms are fragile.  Sums, branch vectors and the 2D
+angles must be bit-identical (the angles: the same tangent formula, then numpy's arctan on both
+paths)."""
 import sys
 from pathlib import Path
 
@@ -12,8 +13,7 @@ sys.path.insert(0, str(Path(__file__).parent / "fixtures" / "postproc"))
 from postproc import angles, chains, geometry, kernels, pipeline, stress  # noqa: E402
 from postproc.geometry import Box  # noqa: E402
 
-ANGLE_TOL_DEG = 1e-11      # a few ulp of atan over [-90, 90] deg (measured: <= 3e-14)
-
+ANGLE_TOL_DEG = 1e-11      # angles of the whole pipeline, whose axes agree to a few ulp (deg)
 
 @pytest.fixture(autouse=True)
 def compiled():
@@ -90,6 +90,46 @@ def test_stress_sums_bit_identical(numpy_only, dim):
     np.testing.assert_array_equal(nc_c, nc_n)
 
 
+@pytest.mark.parametrize("dim", [2, 3])
+def test_radius_levers_formed_in_the_loop_same_bits(numpy_only, dim):
+    """Reason: the stress loop forms the 'radius' levers R_i n, -R_j n itself (they are not
+    stored); that must give the same bits as passing the stored levers, compiled and numpy."""
+    box, pos, i, j, force, radius = random_snapshot()
+    _, normal, _, lev_i, lev_j = kernels.branch_vectors(i, j, pos, box.h, box.periodic, False, dim, radius)
+    np.testing.assert_array_equal(lev_i, radius[i][:, None] * normal)
+    vol = stress.volume(radius, "disk")
+    stored = stress.accumulate_stress(len(pos), i, j, force, lev_i, lev_j, vol, dim, count_loaded=True)
+    for run in (lambda f, *a, **k: f(*a, **k), numpy_only):
+        formed = run(stress.accumulate_stress, len(pos), i, j, force, None, None, vol, dim,
+                     count_loaded=True, normal=normal, radius=radius)
+        np.testing.assert_array_equal(formed[0], stored[0])
+        np.testing.assert_array_equal(formed[1], stored[1])
+    with pytest.raises(ValueError, match="normal and radius"):
+        stress.accumulate_stress(len(pos), i, j, force, None, None, vol, dim)
+    with pytest.raises(ValueError, match="both lever arms"):
+        stress.accumulate_stress(len(pos), i, j, force, lev_i, None, vol, dim, normal=normal, radius=radius)
+
+
+def test_column_major_positions_and_axes_not_copied():
+    """Reason: the kernels read (n, 3) positions and axes in either layout through strides; a
+    column-major input (the parser's block) must give the same numbers as its row-major copy."""
+    box, pos, i, j, force, radius = random_snapshot()
+    pos_f = np.asfortranarray(pos)
+    a = kernels.branch_vectors(i, j, pos, box.h, box.periodic, False, 2)
+    b = kernels.branch_vectors(i, j, pos_f, box.h, box.periodic, False, 2)
+    for x, y in zip(a, b):
+        np.testing.assert_array_equal(x, y)
+    rng = np.random.default_rng(9)
+    phi = rng.uniform(0, np.pi, len(pos))
+    axis = np.c_[np.cos(phi), np.sin(phi), np.zeros(len(pos))]
+    has = rng.random(len(pos)) > 0.1
+    r_c = kernels.contact_angles_2d(i, j, a[1], axis, has)
+    r_f = kernels.contact_angles_2d(i, j, a[1], np.asfortranarray(axis), has)
+    for x, y in zip(r_c, r_f):
+        np.testing.assert_array_equal(x, y)
+    assert kernels.principal_2d(np.tile([[-2.0, 0.5], [0.5, -1.0]], (4, 1, 1)))["minor_axis"][:, 0].flags.c_contiguous
+
+
 def fragile_tensors():
     """Tensors where a closed form can go wrong: zero, isotropic (Mohr radius 0), diagonal with
     sxx < syy (axis along x, the theta = 180 branch), -0 shear, complex eigenvalues of the
@@ -129,8 +169,9 @@ def test_principal_2d_same_as_reference(numpy_only):
 
 
 def test_contact_angles_same_as_reference(numpy_only):
-    """Reason: compiled beta/delta/alpha/fn/ft equal the numpy form to a few ulp, with NaN exactly
-    where a particle has no axes."""
+    """Reason: compiled beta/delta/alpha/fn/ft are the numpy form's bits (the loop computes the
+    same tangent, numpy's arctan converts it on both paths), with NaN exactly where a particle has
+    no axes."""
     box, pos, i, j, force, radius = random_snapshot(m=20000)
     _, normal, _ = kernels.branch_vectors(i, j, pos, box.h, box.periodic, False, 2)
     rng = np.random.default_rng(5)
@@ -145,8 +186,7 @@ def test_contact_angles_same_as_reference(numpy_only):
     r = numpy_only(angles.contact_angles_2d_indexed, i, j, normal, axis, has, force)
     for name, a, b in zip(("beta_i", "beta_j", "delta", "alpha", "fn", "ft"), c, r):
         np.testing.assert_array_equal(np.isnan(a), np.isnan(b), err_msg=name)
-        np.testing.assert_allclose(a, b, rtol=0, atol=ANGLE_TOL_DEG if name not in ("fn", "ft") else 1e-13,
-                                   err_msg=name)
+        np.testing.assert_array_equal(a, b, err_msg=name)
     b_i, b_j, dlt, alp = c[:4]
     fin = np.isfinite(b_i)
     assert (b_i[fin] >= -90).all() and (b_i[fin] < 90).all()
