@@ -104,6 +104,9 @@ def test_radius_levers_formed_in_the_loop_same_bits(numpy_only, dim):
                      count_loaded=True, normal=normal, radius=radius)
         np.testing.assert_array_equal(formed[0], stored[0])
         np.testing.assert_array_equal(formed[1], stored[1])
+    con = pipeline.Contacts(i, j, force, normal, None, None, normal, lever_radius=radius)
+    for built, kept in zip(con.levers(), (lev_i, lev_j)):
+        np.testing.assert_array_equal(built, kept)
     with pytest.raises(ValueError, match="normal and radius"):
         stress.accumulate_stress(len(pos), i, j, force, None, None, vol, dim)
     with pytest.raises(ValueError, match="both lever arms"):
