@@ -85,6 +85,33 @@ void pk_branch_vectors(int64_t m, const int64_t *ii, const int64_t *jj, const do
  * With lever_i == NULL the levers are the 'radius' convention, formed here from the unit
  * normals (m, 3) and radii (n,) exactly as pk_branch_vectors forms them (lever_i = R_i n,
  * lever_j = (-R_j) n, the same bits), so they are never stored. */
+/* One side of the scatter: sig[idx[k]] += sign * f_k (x) l_k over all contacts, with l_k the
+ * stored lever (lever != NULL) or r_scale * radius[idx[k]] * n_k.  Inlined with dim a constant
+ * (2 or 3), so the component loops unroll; the additions per element keep their order. */
+static inline __attribute__((always_inline)) void
+scatter_side(int64_t m, const int dim, const int64_t *idx, const double *force,
+             const double *lever, const double *normal, const double *radius, double r_scale,
+             int negate, double *sig)
+{
+    const int dd = dim * dim;
+    for (int64_t k = 0; k < m; ++k) {
+        const double *f = force + 3 * k;
+        double l[3];
+        if (lever != NULL) { l[0] = lever[3 * k]; l[1] = lever[3 * k + 1]; l[2] = lever[3 * k + 2]; }
+        else {
+            double r = r_scale * radius[idx[k]];      /* r_scale = +-1: exact, as R n / (-R) n */
+            const double *nv = normal + 3 * k;
+            l[0] = r * nv[0]; l[1] = r * nv[1]; l[2] = r * nv[2];
+        }
+        double *s = sig + dd * idx[k];
+        for (int a = 0; a < dim; ++a)
+            for (int b = 0; b < dim; ++b) {
+                double t = f[a] * l[b];
+                s[a * dim + b] += negate ? -t : t;
+            }
+    }
+}
+
 void pk_accumulate_stress(int64_t n, int64_t m, int32_t dim, const int64_t *ii,
                           const int64_t *jj, const double *force, const double *lever_i,
                           const double *lever_j, const double *vol, double *sig,
@@ -92,31 +119,12 @@ void pk_accumulate_stress(int64_t n, int64_t m, int32_t dim, const int64_t *ii,
 {
     int32_t dd = dim * dim;
     memset(sig, 0, (size_t)n * (size_t)dd * sizeof(double));
-    for (int64_t k = 0; k < m; ++k) {
-        const double *f = force + 3 * k;
-        double l[3];
-        if (lever_i != NULL) { l[0] = lever_i[3 * k]; l[1] = lever_i[3 * k + 1]; l[2] = lever_i[3 * k + 2]; }
-        else {
-            double r = radius[ii[k]];
-            const double *nv = normal + 3 * k;
-            l[0] = r * nv[0]; l[1] = r * nv[1]; l[2] = r * nv[2];
-        }
-        double *s = sig + dd * ii[k];
-        for (int a = 0; a < dim; ++a)
-            for (int b = 0; b < dim; ++b) s[a * dim + b] += f[a] * l[b];
-    }
-    for (int64_t k = 0; k < m; ++k) {
-        const double *f = force + 3 * k;
-        double l[3];
-        if (lever_j != NULL) { l[0] = lever_j[3 * k]; l[1] = lever_j[3 * k + 1]; l[2] = lever_j[3 * k + 2]; }
-        else {
-            double r = -radius[jj[k]];
-            const double *nv = normal + 3 * k;
-            l[0] = r * nv[0]; l[1] = r * nv[1]; l[2] = r * nv[2];
-        }
-        double *s = sig + dd * jj[k];
-        for (int a = 0; a < dim; ++a)
-            for (int b = 0; b < dim; ++b) s[a * dim + b] += -(f[a] * l[b]);
+    if (dim == 2) {
+        scatter_side(m, 2, ii, force, lever_i, normal, radius, 1.0, 0, sig);
+        scatter_side(m, 2, jj, force, lever_j, normal, radius, -1.0, 1, sig);
+    } else {
+        scatter_side(m, 3, ii, force, lever_i, normal, radius, 1.0, 0, sig);
+        scatter_side(m, 3, jj, force, lever_j, normal, radius, -1.0, 1, sig);
     }
     for (int64_t p = 0; p < n; ++p) {
         double *s = sig + dd * p;
