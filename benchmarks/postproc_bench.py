@@ -13,7 +13,7 @@
 * ``--baseline DIR``: DIR holds an older copy of the ``postproc`` package (for example
   ``mkdir -p /tmp/base && git archive <commit> postproc | tar -x -C /tmp/base``); the
   end-to-end child is then run alternately on the baseline and on the current tree
-  (``--repeats`` times each, interleaved so both see the same machine load) and the medians
+  (``--repeats`` times each, interleaved so both see the same machine load, in ABBA order) and the medians
   of the CPU times are printed side by side.
 
 * Tiler: the 415-sphere quasi-2D snapshot (periodic x, y) is copied into an N x N periodic
@@ -312,8 +312,11 @@ def main():
             [("baseline", Path(a.baseline), "auto", "auto")] if a.baseline else [])
         what = f"baseline = {a.baseline}, current = this tree"
     runs = {k: [] for k, *_ in versions}
-    for _ in range(a.repeats):
-        for k, root, parser, kern in versions:   # interleaved: both versions see the same load
+    for r in range(a.repeats):
+        # interleaved, so both versions see the same load, and in alternating order (ABBA...): a run
+        # that follows another child can differ from the first (identical parse code measured 0.115
+        # vs 0.149 s median with a fixed order)
+        for k, root, parser, kern in (versions if r % 2 == 0 else versions[::-1]):
             runs[k].append(end_to_end(d, root, parser, kern))
     med = {k: _median_run(v) for k, v in runs.items()}
     if len(versions) > 1:

@@ -3,8 +3,8 @@
  * Built by `make setup` (Makefile) into postproc/_kernels.so and loaded by postproc/kernels.py
  * through ctypes.  Each function is the loop form of a numpy function that stays the readable
  * reference (named below); tests/test_postproc_kernels.py runs both on the same inputs and
- * compares them (the sums bit for bit, the rest to a few ulp).  Without the library, or with
- * POSTPROC_KERNELS=numpy, the numpy functions run instead.
+ * compares them bit for bit.  Without the library, or with POSTPROC_KERNELS=numpy, the numpy
+ * functions run instead.
  *
  * Arrays are C-contiguous float64 / int64; (m, 3) means row-major m x 3.  The exceptions are
  * the per-particle positions and minor axes, (n, 3) in either layout: element (p, a) is at
@@ -38,7 +38,8 @@ static inline double round_half_even(double x)
  * edge vectors); periodic: 3 flags; triclinic: 0/1.  With radius != NULL also the lever
  * arms of the 'radius' convention, lever_i = R_i n and lever_j = -R_j n ((m, 3) each). */
 void pk_branch_vectors(int64_t m, const int64_t *ii, const int64_t *jj, const double *pos,
-                       int64_t rs, int64_t cs, const double *h, const uint8_t *periodic, int32_t triclinic, int32_t dim,
+                       int64_t rs, int64_t cs, const double *h, const uint8_t *periodic,
+                       int32_t triclinic, int32_t dim,
                        double *branch, double *normal, double *dist, const double *radius,
                        double *lever_i, double *lever_j)
 {
@@ -84,10 +85,11 @@ void pk_branch_vectors(int64_t m, const int64_t *ii, const int64_t *jj, const do
  * n_loaded[p] (if not NULL) = number of contacts of p whose force is not exactly zero.
  * With lever_i == NULL the levers are the 'radius' convention, formed here from the unit
  * normals (m, 3) and radii (n,) exactly as pk_branch_vectors forms them (lever_i = R_i n,
- * lever_j = (-R_j) n, the same bits), so they are never stored. */
-/* One side of the scatter: sig[idx[k]] += sign * f_k (x) l_k over all contacts, with l_k the
- * stored lever (lever != NULL) or r_scale * radius[idx[k]] * n_k.  Inlined with dim a constant
- * (2 or 3), so the component loops unroll; the additions per element keep their order. */
+ * lever_j = (-R_j) n, the same bits), so they are never stored.
+ *
+ * scatter_side is one side of the scatter: sig[idx[k]] += sign * f_k (x) l_k over all contacts,
+ * with l_k the stored lever (lever != NULL) or r_scale * radius[idx[k]] * n_k.  Inlined with dim
+ * a constant (2 or 3), so the component loops unroll; the additions per element keep their order. */
 static inline __attribute__((always_inline)) void
 scatter_side(int64_t m, const int dim, const int64_t *idx, const double *force,
              const double *lever, const double *normal, const double *radius, double r_scale,
@@ -216,9 +218,11 @@ void pk_principal_2d(int64_t n, const double *sig, double iso_tol, double *sigma
  * Two passes around numpy's vectorised arctan (kernels.contact_angles_2d calls them):
  * tan has period 180 deg, so atan(cross / dot) is the line angle already, in [-90, 90]
  * (dot = 0 gives +-inf, atan +-90).  pk_angle_tangents writes tan_i = (n x u_i) / (n . u_i)
- * and tan_j likewise (NaN without axes; axis: (n, 3) with strides (rs, cs)), plus fn and ft; numpy.arctan turns them into
- * radians in place (SIMD, ~2 ns per value against ~40 ns for a libm call per side, and the
- * same function as the numpy reference angles.line_angle_2d); pk_angle_finish converts to
+ * and tan_j likewise (NaN without axes; axis: (n, 3) with strides (rs, cs)), plus fn and ft;
+ * numpy.arctan turns them into radians in place (vectorised: on the 590 k-contact supercell the
+ * two passes and arctan take 27-33 ms against 57 ms for one loop with two libm atan calls per
+ * contact; and the same function as the numpy reference angles.line_angle_2d);
+ * pk_angle_finish converts to
  * degrees, folds +90 to -90, flips the sign of beta_j and forms delta and alpha. */
 static inline double line_tangent(double nx, double ny, double ux, double uy)
 {

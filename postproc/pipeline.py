@@ -205,8 +205,7 @@ class Contacts:
         """(lever_i, lever_j), (m, 3) each."""
         if self.lever_i is not None:
             return self.lever_i, self.lever_j
-        return (self.lever_radius[self.i][:, None] * self.normal,
-                -self.lever_radius[self.j][:, None] * self.normal)
+        return stress.radius_levers(self.i, self.j, self.normal, self.lever_radius)
 
 
 def contacts_from_snapshot(snap: Snapshot, atoms: Atoms, opts: Options, columns: list[str]) -> Contacts:
@@ -247,15 +246,13 @@ def contacts_from_snapshot(snap: Snapshot, atoms: Atoms, opts: Options, columns:
     lever = opts.lever
     if lever == "auto":
         lever = "overlap" if opts.layout == "fcf" else ("contact" if "cpx" in c else "radius")
-    xi = xj = li = lever_radius = None
+    xi = xj = None
     if "xi" in c:
         xi, xj = vec("xi", "yi", "zi"), vec("xj", "yj", "zj")
     if "dx" not in c and xi is None and kernels.available():
-        # minimum image of pos[j] - pos[i], normal and length in one compiled loop; the radius
-        # levers are never stored (the stress loop forms them from the normal)
+        # minimum image of pos[j] - pos[i], normal and length in one compiled loop
         branch, n, dist = kernels.branch_vectors(ii, jj, atoms.pos, box.h, box.periodic, box.triclinic,
                                                  opts.dim)
-        lever_radius = atoms.radius if lever == "radius" else None
     else:
         if xi is None:
             xi, xj = np.take(atoms.pos, ii, axis=0), np.take(atoms.pos, jj, axis=0)
@@ -278,11 +275,10 @@ def contacts_from_snapshot(snap: Snapshot, atoms: Atoms, opts: Options, columns:
                               f"{int(c['id_i'][bad[0]])}-{int(c['id_j'][bad[0]])}")
     if n is None:
         n = branch / dist[:, None]
-    if lever_radius is not None:
-        li = lj = None                                  # formed by the compiled stress loop
-    elif lever == "radius":
-        Ri, Rj = atoms.radius[ii], atoms.radius[jj]
-        li, lj = Ri[:, None] * n, -Rj[:, None] * n
+    lever_radius = None
+    if lever == "radius":
+        lever_radius = atoms.radius          # R n levers: formed by stress.accumulate_stress, not stored
+        li = lj = None
     elif lever == "split":
         Ri, Rj = atoms.radius[ii], atoms.radius[jj]
         w = (Ri / (Ri + Rj))[:, None]

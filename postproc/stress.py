@@ -36,6 +36,14 @@ def volume(radius: np.ndarray, convention: str) -> np.ndarray:
     raise ValueError(f"unknown volume convention {convention!r}")
 
 
+def radius_levers(idx_i: np.ndarray, idx_j: np.ndarray, normal: np.ndarray,
+                  radius: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The 'radius' lever arms R_i n and -R_j n, (m, k) each (length units), from the unit normals
+    ``normal`` (m, k) i -> j and the radii ``radius`` (n,).  The compiled stress loop forms the
+    same bits without storing them."""
+    return radius[idx_i][:, None] * normal, -radius[idx_j][:, None] * normal
+
+
 def accumulate_stress(n_particles: int, idx_i: np.ndarray, idx_j: np.ndarray,
                       force_i: np.ndarray, lever_i: np.ndarray | None, lever_j: np.ndarray | None,
                       vol: np.ndarray, dim: int, count_loaded: bool = False,
@@ -50,15 +58,14 @@ def accumulate_stress(n_particles: int, idx_i: np.ndarray, idx_j: np.ndarray,
     stress (force / length^(dim-1)); with ``count_loaded`` also (n,) int64, the number of
     contacts of each particle whose force is not exactly zero.  The compiled loop
     (:mod:`postproc.kernels`) gives the same bits as this numpy form."""
-    radius_levers = lever_i is None or lever_j is None
-    if radius_levers and (lever_i is not None or lever_j is not None or normal is None or radius is None):
+    formed = lever_i is None or lever_j is None          # the levers are R n, formed from normal
+    if formed and (lever_i is not None or lever_j is not None or normal is None or radius is None):
         raise ValueError("give both lever arms, or neither together with normal and radius (R n levers)")
-    if kernels.available() and force_i.shape[1] == 3 and (not radius_levers or normal.shape[1] == 3):
+    if kernels.available() and force_i.shape[1] == 3 and (not formed or normal.shape[1] == 3):
         return kernels.accumulate_stress(n_particles, idx_i, idx_j, force_i, lever_i, lever_j, vol,
                                          dim, count_loaded, normal, radius)
-    if radius_levers:
-        lever_i = radius[idx_i][:, None] * normal
-        lever_j = -radius[idx_j][:, None] * normal
+    if formed:
+        lever_i, lever_j = radius_levers(idx_i, idx_j, normal, radius)
     m = len(idx_i)
     # one bincount per component over the 2m (particle, contribution) pairs: f on i with i's
     # lever, -f on j with j's lever

@@ -99,8 +99,9 @@ def test_summed_stress_equals_lammps_virial(lammps_run):
     vol = stress.volume(atoms.radius, "disk")
 
     def summed(c):
-        sig = stress.accumulate_stress(len(atoms.ids), c.i, c.j, c.force[:, :2], c.lever_i[:, :2],
-                                       c.lever_j[:, :2], vol, 2)
+        lever_i, lever_j = c.levers()
+        sig = stress.accumulate_stress(len(atoms.ids), c.i, c.j, c.force[:, :2], lever_i[:, :2],
+                                       lever_j[:, :2], vol, 2)
         S = (sig * vol[:, None, None]).sum(axis=0)
         # LAMMPS' xy is sum (x_j - x_i)_x f_y = our [y, x] component (sigma_ab = f_a r_b)
         return np.array([S[0, 0], S[1, 1], S[1, 0]]), S
