@@ -67,6 +67,39 @@ presets:
       alpha_max: 90.0      # force-chain threshold [deg]; 90 keeps every contact (paper Fig. 4)
       dim: 2
       n_boot: 200          # bootstrap replicas for the 95 % bands
+      convention: symmetric      # the main analysis (Fig. 4, parquet tables, the report's lead)
+      conventions:               # named analysis conventions (postproc analyse options)
+        symmetric:     {tensor: symmetric, sigma1: in-plane,
+                        why: "principal axes of the symmetric part: the paper's sigma 'is thus symmetric'; A of the 2D tensor"}
+        authors:       {tensor: unsymmetrised, sigma1: 3d, lever: overlap,
+                        why: "the authors' Force Chain Finder in a monolayer: unsymmetrised tensor, sigma1 the largest of the 3x3 eigenvalues (0 out of plane), lever (R - delta/2) n"}
+        unsymmetrised: {tensor: unsymmetrised, sigma1: in-plane,
+                        why: "the tool's unsymmetrised axes with the in-plane sigma1: separates the axis convention from the sigma1 rule"}
+        symmetric_3d:  {tensor: symmetric, sigma1: 3d,
+                        why: "symmetric axes with the tool's sigma1 rule: separates the sigma1 rule from the axis convention"}
+        contacts3:     {tensor: symmetric, sigma1: in-plane, min_contacts: 3,
+                        why: "stressed = at least 3 loaded contacts (the IFC model's three forces) instead of 2"}
+        pile:          {tensor: symmetric, sigma1: in-plane, pile_phi: 0.7, scenes: [hopper],
+                        why: "the dense pile only (height-binned area fraction >= 0.7 from the outlet up) instead of the whole funnel"}
+    fidelity:              # snakemake fidelity -> <results_dir>/fidelity/statements.csv
+      conventions: [symmetric, authors, unsymmetrised, symmetric_3d, contacts3, pile]
+      lever_conventions: [symmetric, authors]
+      levers:              # each a case of the matrix with one setting changed
+        hopper60_mu02: {family: friction, base: hopper60, scene: hopper, vars: {psi: 60.0}, physics: {mu: 0.2},
+                        why: "does the p(alpha) peak follow atan(mu)? (mu 0.2: atan 11.3 deg)"}
+        hopper60_mu10: {family: friction, base: hopper60, scene: hopper, vars: {psi: 60.0}, physics: {mu: 1.0},
+                        why: "does the p(alpha) peak follow atan(mu)? (mu 1.0: atan 45 deg)"}
+        hopper60_full: {family: fill, base: hopper60, scene: hopper, engines: [lammps],
+                        vars: {psi: 60.0, n_particles: 8000, engine_vars: {lammps: {seed_phi: 0.65}}},
+                        why: "a funnel filled to its wall tops (8000 grains) against 5000"}
+        shear_mu02:    {family: friction, base: shear, scene: shear, physics: {mu: 0.2}, engines: [lammps],
+                        why: "does the p(alpha) peak follow atan(mu) in the shear? (mu 0.2)"}
+        shear_mu10:    {family: friction, base: shear, scene: shear, physics: {mu: 1.0}, engines: [lammps],
+                        why: "does the p(alpha) peak follow atan(mu) in the shear? (mu 1.0)"}
+        shear_phi080:  {family: packing, base: shear, scene: shear, vars: {phi: 0.80}, engines: [lammps],
+                        why: "a flowing shear below jamming: is tensile sigma1 common there?"}
+        shear_phi081:  {family: packing, base: shear, scene: shear, vars: {phi: 0.81}, engines: [lammps],
+                        why: "a shear just below jamming (phi_J ~ 0.816 here)"}
     resources:
       liggghts: {tasks: 2, mpi: auto, runtime: 1440, mem_mb: 2000}
       lammps:   {tasks: 2, mpi: auto, runtime: 1440, mem_mb: 2000}
@@ -111,6 +144,10 @@ presets:
     results_dir: results/tiny
     ifc: {step: 5.0}
     analysis: {n_boot: 50}
+    fidelity:
+      conventions: [symmetric, authors, pile]
+      lever_conventions: [symmetric]
+      levers: {hopper60_full: {vars: {n_particles: 450}}}   # the fill lever at tiny scale
     scenes:
       hopper: {n_particles: 300, wall_length: 30.0, opening: 10.0, steps_transient: 4000, steps_sample: 2000, dump_every: 1000,
                engine_vars: {liggghts: {steps_fill: 4000}, lammps: {steps_grow: 8000, steps_settle: 4000}}}

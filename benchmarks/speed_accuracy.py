@@ -78,7 +78,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "inputs"))
 sys.path.insert(0, str(ROOT / "rules" / "scripts"))
 
-from analyse_sim import analysis_window  # noqa: E402  (the workflow's rule: which grains a scene analyses)
+from postproc.scene import analysis_window  # noqa: E402  (the workflow's rule: which grains a scene analyses)
 from ifc.figures import save_figure  # noqa: E402
 from postproc import cdfs  # noqa: E402
 
@@ -408,7 +408,7 @@ class Samples:
 
 def load_samples(adir: Path, window: tuple[float, float] | None = None) -> Samples:
     """Fine-grid counts per snapshot from particles/contacts.parquet.  ``window`` (lo, hi), from
-    analyse_sim.analysis_window: drop particles with y outside it (e.g. the LIGGGHTS shear's rough-wall
+    postproc.scene.analysis_window: drop particles with y outside it (e.g. the LIGGGHTS shear's rough-wall
     grains) and every contact touching one -- what postproc's --y-window does, applied here too so that
     analyses made without it (cached ones) give the same samples."""
     P = pd.read_parquet(adir / "particles.parquet", columns=["snapshot", "id", "y", "A", "rattler"])

@@ -12,14 +12,18 @@ def _analyse(a) -> int:
     meta = read_meta(a.pairs[0]) if a.pairs else {}
     dim = a.dim if a.dim is not None else int(meta.get("dimension", 2))
     layout = a.layout or meta.get("layout") or ("lammps" if meta.get("pair_columns") else "liggghts")
+    from .scene import Funnel
     opts = Options(layout=layout, dim=dim, alpha_max=a.alpha_max, case=a.case or a.out,
-                   volume=a.volume, lever=a.lever, above_mean=a.above_mean, mu=a.mu,
+                   volume=a.volume, lever=a.lever, tensor=a.tensor, sigma1=a.sigma1,
+                   min_contacts=a.min_contacts, pile_phi=a.pile_phi,
+                   funnel=Funnel(*a.funnel) if a.funnel else None,
+                   above_mean=a.above_mean, mu=a.mu,
                    pair_keywords=json.loads(a.pair_keywords) if a.pair_keywords else None,
                    pair_columns=json.loads(a.pair_columns) if a.pair_columns else None,
                    history_size=a.history_size, ifc_csv=a.ifc,
                    use_ifc_model=a.ifc_model, n_boot=a.n_boot, seed=a.seed,
                    isotropic_tol=a.isotropic_tol, parquet_compression=a.parquet_compression,
-                   y_window=tuple(a.y_window) if a.y_window else None)
+                   y_window=tuple(a.y_window) if a.y_window else None, write_parquet=not a.no_parquet)
     s = analyse(a.pairs, a.atoms, a.out, opts)
     q = s["quantities"]
     print(f"[postproc] {s['case']}: {s['counts']['snapshots']} snapshots, {s['counts']['contacts']} contacts, "
@@ -51,6 +55,24 @@ def main(argv=None) -> int:
     an.add_argument("--case", default=None, help="case name used in cdfs.csv/summary.json")
     an.add_argument("--volume", choices=["auto", "disk", "sphere"], default="auto")
     an.add_argument("--lever", choices=["auto", "radius", "split", "overlap", "contact"], default="auto")
+    an.add_argument("--tensor", choices=["auto", "symmetric", "unsymmetrised"], default="auto",
+                    help="principal axes of the symmetric part, or of the unsymmetrised tensor (general "
+                         "eigen-solution, minor = most negative real eigenvalue; the authors' tool); "
+                         "auto: unsymmetrised for --layout fcf, else symmetric")
+    an.add_argument("--sigma1", choices=["auto", "in-plane", "3d"], default="auto",
+                    help="sigma1 = the other in-plane eigenvalue, or the largest real eigenvalue of the 3x3 "
+                         "tensor (in a monolayer max(in-plane sigma1, 0): the authors' tool); "
+                         "auto: 3d for --layout fcf, else in-plane")
+    an.add_argument("--min-contacts", type=int, default=2,
+                    help="particles with fewer loaded contacts are rattlers (no statistics, no chains) [-]")
+    an.add_argument("--pile-phi", type=float, default=None,
+                    help="dense pile only: per snapshot, lower the window's top to the pile surface, the top of "
+                         "the highest 5 d_p height bin below which every bin has area fraction >= PHI [-] "
+                         "(needs --funnel)")
+    an.add_argument("--funnel", nargs=4, type=float, default=None,
+                    metavar=("OUTLET_Y", "PSI", "OPENING", "WALL_TOP_Y"),
+                    help="static hopper funnel for --pile-phi: outlet height, wall angle to the horizontal [deg], "
+                         "outlet width, wall top height [dump length units]")
     an.add_argument("--isotropic-tol", type=float, default=1e-2,
                     help="flag particles with |sigma1-sigma2| <= TOL (|sigma1|+|sigma2|) as near-isotropic "
                          "(principal axes ill-defined); counted in summary.json [-]")
@@ -67,6 +89,8 @@ def main(argv=None) -> int:
                     help="without --ifc: import the ifc package and run its model (slow)")
     an.add_argument("--n-boot", type=int, default=200)
     an.add_argument("--seed", type=int, default=0)
+    an.add_argument("--no-parquet", action="store_true",
+                    help="write only cdfs.csv and summary.json (no particles/contacts tables)")
     an.add_argument("--parquet-compression", choices=["none", "lz4", "snappy", "zstd"], default="none",
                     help="parquet codec (none is fastest: lz4 costs ~0.3 s per 1e6 particle rows, ~4x smaller)")
     an.set_defaults(func=_analyse)

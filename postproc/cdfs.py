@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from . import kernels
+from . import kernels, stats
 
 QUANTITIES = ("A", "delta", "alpha", "beta")
 FINE_EDGES = {
@@ -22,6 +22,9 @@ FINE_EDGES = {
     "delta": np.round(np.linspace(0.0, 90.0, 1801), 10),
     "alpha": np.round(np.linspace(0.0, 90.0, 1801), 10),
     "beta": np.round(np.linspace(0.0, 90.0, 1801), 10),
+    # log10 of the compressive normal force of the delta/alpha contacts [log10 force units],
+    # for its median (0.005 in log10 = 1.2 % in force); summary.json only, not in cdfs.csv
+    "log10_fn": np.round(np.linspace(-8.0, 8.0, 3201), 10),
 }
 OUTPUT_STRIDE = {"A": 10, "delta": 10, "alpha": 10, "beta": 10}   # 0.05 in A, 0.5 deg
 
@@ -102,20 +105,28 @@ class PooledCDF:
 
     def cdf_at_edges(self, counts: np.ndarray | None = None) -> np.ndarray:
         """ECDF at each fine edge, (len(edges),) (NaN when empty)."""
-        c = self.counts if counts is None else counts
-        tot = c.sum(axis=-1, keepdims=True)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            return (np.cumsum(c, axis=-1)[..., :-1] / tot)
+        return stats.cdf_from_counts(self.counts if counts is None else counts)
+
+    def bootstrap_counts(self, n_boot: int = 200, seed: int = 0) -> np.ndarray:
+        """(n_boot, len(edges) + 1) histograms from resampling snapshots (blocks) with
+        replacement (:func:`stats.block_weights`)."""
+        B = np.asarray(self.blocks, float)
+        if len(B) == 0:
+            return np.zeros((n_boot, len(FINE_EDGES[self.quantity]) + 1))
+        return stats.block_weights(len(B), n_boot, seed) @ B
 
     def bootstrap(self, n_boot: int = 200, seed: int = 0) -> np.ndarray:
         """(n_boot, len(edges)) ECDFs from resampling snapshots (blocks) with replacement."""
-        B = np.asarray(self.blocks)
-        s = len(B)
-        if s == 0:
-            return np.full((n_boot, len(FINE_EDGES[self.quantity])), np.nan)
-        rng = np.random.default_rng(seed)
-        w = rng.multinomial(s, np.full(s, 1.0 / s), size=n_boot).astype(float)
-        return self.cdf_at_edges(w @ B)
+        return self.cdf_at_edges(self.bootstrap_counts(n_boot, seed))
+
+    def cdf_at(self, x: float, counts: np.ndarray | None = None):
+        """ECDF at the fine edge ``x`` (must be an edge): P(v <= x), from ``counts`` (..., n + 1)
+        or the pooled counts."""
+        e = FINE_EDGES[self.quantity]
+        k = int(np.argmin(np.abs(e - x)))
+        if abs(e[k] - x) > 1e-9 * max(1.0, abs(x)):
+            raise ValueError(f"{x} is not an edge of the {self.quantity} grid")
+        return self.cdf_at_edges(counts)[..., k]
 
     def table(self, case: str, n_boot: int = 200, seed: int = 0) -> pd.DataFrame:
         """Rows ``case,quantity,x,cdf,lo,hi`` on the output grid (95 % block-bootstrap)."""
@@ -132,38 +143,19 @@ class PooledCDF:
                              "lo": lo, "hi": hi})
 
     def quantile(self, p: float, cdf: np.ndarray | None = None) -> float:
-        """x where the (linearly interpolated) ECDF reaches p."""
-        f = self.cdf_at_edges() if cdf is None else cdf
-        if not np.isfinite(f).all():
-            return float("nan")
-        e = FINE_EDGES[self.quantity]
-        k = int(np.searchsorted(f, p, side="left"))
-        if k == 0:
-            return float(e[0])
-        if k >= len(e):
-            return float(e[-1])
-        f0, f1 = f[k - 1], f[k]
-        return float(e[k - 1] + (p - f0) / (f1 - f0) * (e[k] - e[k - 1])) if f1 > f0 else float(e[k])
+        """x where the (linearly interpolated) ECDF reaches p (:func:`stats.quantile`)."""
+        return stats.quantile(FINE_EDGES[self.quantity], self.cdf_at_edges() if cdf is None else cdf, p)
 
-    def peak(self, width: float = 1.0) -> float:
+    def peak(self, width: float = stats.PEAK_BIN_DEG, counts: np.ndarray | None = None) -> float:
         """Centre of the most populated bin of ``width`` (same units as x) -- peak of the pdf."""
-        e = FINE_EDGES[self.quantity]
-        step = e[1] - e[0]
-        m = int(round(width / step))
-        c = self.counts[1:len(e)]
-        nb = len(c) // m
-        agg = c[: nb * m].reshape(nb, m).sum(axis=1)
-        if agg.sum() == 0:
-            return float("nan")
-        b = int(np.argmax(agg))
-        return float(e[0] + (b + 0.5) * width)
+        return stats.peak(FINE_EDGES[self.quantity], self.counts if counts is None else counts, width)
 
     def ks(self, model_cdf) -> float:
         """sup |ECDF - F_model| over the fine grid.  ``model_cdf``: callable x -> F."""
         if self.n == 0 or model_cdf is None:
             return float("nan")
         e = FINE_EDGES[self.quantity]
-        return float(np.max(np.abs(self.cdf_at_edges() - model_cdf(e))))
+        return stats.ks_distance(self.cdf_at_edges(), model_cdf(e))
 
 
 # ---------------------------------------------------------------- IFC model curves ----

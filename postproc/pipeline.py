@@ -13,7 +13,7 @@ import json
 import math
 import os
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Sequence
 
@@ -22,7 +22,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from . import angles, cdfs, chains, geometry, kernels, readers, stress
+from . import angles, cdfs, chains, geometry, kernels, readers, scene, stats, stress
 from .readers import DumpFormatError, Snapshot
 
 PARTICLE_COLUMNS = ["snapshot", "id", "x", "y", "z", "radius", "n_contacts", "sigma1", "sigma2",
@@ -37,6 +37,9 @@ PAIR_USED = ["id_i", "id_j", "fx", "fy", "fz", "fnx", "fny", "fnz", "ftx", "fty"
 PAIR_POSITIONS = ["xi", "yi", "zi", "xj", "yj", "zj"]
 CONTACT_COLUMNS = ["snapshot", "i", "j", "fn", "ft", "beta_i", "beta_j", "delta", "alpha",
                    "in_chain"]
+# a contact slides when |f_t| >= SLIDING_RATIO mu f_n (the Coulomb cap, less 1 % for the engines'
+# rounding and LAMMPS' one-increment lag of the dumped tangential force)
+SLIDING_RATIO = 0.99
 
 
 @dataclass
@@ -50,6 +53,12 @@ class Options:
     case: str = "case"
     volume: str = "auto"
     lever: str = "auto"
+    # principal-stress conventions (stress.principal): auto = the tool's for fcf
+    # (unsymmetrised, 3d), else symmetric, in-plane
+    tensor: str = "auto"
+    sigma1: str = "auto"
+    # a particle with fewer loaded contacts is a rattler (no stress statistics, no chains)
+    min_contacts: int = 2
     above_mean: bool = False
     mu: float = 0.5
     pair_keywords: list | None = None
@@ -66,9 +75,14 @@ class Options:
     # them (the region of a scene where no artificial force acts, e.g. a hopper's funnel without its
     # outlet stream and re-entry zone).  Stresses still sum every contact of a particle.  None: all.
     y_window: tuple | None = None
+    # dense pile only (hoppers): per snapshot, the window's top is lowered to the pile surface,
+    # the top of the highest height bin below which every bin from the outlet up has an area
+    # fraction >= pile_phi (scene.pile_surface); needs the funnel geometry
+    pile_phi: float | None = None
+    funnel: scene.Funnel | None = None
 
     def resolved(self) -> "Options":
-        o = Options(**asdict(self))
+        o = replace(self)
         if o.layout not in readers.LAYOUTS:
             raise ValueError(f"unknown layout {o.layout!r}; choose one of {readers.LAYOUTS}")
         if o.layout == "fcf":
@@ -77,6 +91,23 @@ class Options:
             raise ValueError(f"--dim must be 2 or 3, got {o.dim}")
         if o.volume == "auto":
             o.volume = "sphere" if (o.layout == "fcf" or o.dim == 3) else "disk"
+        if not (isinstance(o.mu, (int, float)) and math.isfinite(o.mu) and o.mu >= 0):
+            raise ValueError(f"--mu must be a finite friction coefficient >= 0, got {o.mu!r}")
+        if o.tensor == "auto":
+            o.tensor = "unsymmetrised" if o.layout == "fcf" else "symmetric"
+        if o.sigma1 == "auto":
+            o.sigma1 = "3d" if o.layout == "fcf" else "in-plane"
+        if o.tensor not in stress.TENSORS:
+            raise ValueError(f"--tensor must be one of {', '.join(stress.TENSORS)}, got {o.tensor!r}")
+        if o.sigma1 not in stress.SIGMA1_RULES:
+            raise ValueError(f"--sigma1 must be one of {', '.join(stress.SIGMA1_RULES)}, got {o.sigma1!r}")
+        if isinstance(o.min_contacts, bool) or not isinstance(o.min_contacts, int) or not 1 <= o.min_contacts <= 12:
+            raise ValueError(f"--min-contacts must be an integer in [1, 12], got {o.min_contacts!r}")
+        if o.pile_phi is not None:
+            if not (isinstance(o.pile_phi, (int, float)) and 0.0 < o.pile_phi < 1.0):
+                raise ValueError(f"--pile-phi must be an area fraction in (0, 1), got {o.pile_phi!r}")
+            if o.funnel is None:
+                raise ValueError("--pile-phi needs the funnel geometry (--funnel OUTLET_Y PSI OPENING WALL_TOP_Y)")
         if not (0.0 <= o.isotropic_tol < 1.0):
             raise ValueError(f"--isotropic-tol must be in [0, 1), got {o.isotropic_tol}")
         if not (0.0 < o.alpha_max <= 180.0):
@@ -319,6 +350,11 @@ class SnapshotResult:
     asym: np.ndarray
     axis_shift: np.ndarray
     n_outside: tuple = (0, 0)        # (particles, contacts) dropped by Options.y_window
+    n_complex: int = 0               # stressed particles whose tensor has a complex eigenvalue pair
+    # contacts of the delta/alpha sample carrying a compressive normal force: their fn (force
+    # units) and how many slide (|f_t| >= SLIDING_RATIO mu f_n)
+    fn_loaded: np.ndarray | None = None
+    n_sliding: int = 0
 
     def sample(self, quantity: str) -> np.ndarray:
         """The values of ``quantity`` (A, delta, alpha, beta) that enter its distribution."""
@@ -405,29 +441,30 @@ def analyse_snapshot(atoms: Atoms, con: Contacts, opts: Options, timestep: int) 
     sig, n_contacts = stress.accumulate_stress(npart, ci, cj, con.force, con.lever_i, con.lever_j,
                                                vol, dim, count_loaded=True, normal=con.normal,
                                                radius=con.lever_radius)
+    pr = stress.principal(sig, opts.tensor, opts.sigma1, opts.isotropic_tol)
+    zero_stress = pr.zero if pr.zero is not None else stress.all_zero_rows(sig.reshape(npart, -1))
+    rattler = (n_contacts < opts.min_contacts) | zero_stress
+    complex_pair = pr.complex_pair
     if opts.layout == "fcf":
-        pr = stress.principal_general(sig)
-        zero_stress = stress.all_zero_rows(sig.reshape(npart, -1))
-        rattler = (n_contacts < 2) | zero_stress
         eligible = pr.has_minor                       # the tool's only requirement
         with_axes = pr.has_minor
-        near_raw = pr.isotropic(opts.isotropic_tol)
     else:
-        pr = stress.principal_symmetric(sig, opts.isotropic_tol)
-        rattler = (n_contacts < 2) | pr.zero          # pr.zero: all tensor components 0
         eligible = pr.has_minor & ~rattler
-        with_axes = ~rattler
-        near_raw = pr.near_isotropic
+        with_axes = ~rattler & np.isfinite(pr.minor_axis[:, 0])
     A = pr.anisotropy
     axis = pr.minor_axis
     # principal axes are ill-defined when sigma1 ~ sigma2: flag (and count) such particles so that
     # their beta is not mistaken for information; they stay in the statistics
-    near_isotropic = near_raw & ~rattler
-    if opts.y_window is None:
+    near_isotropic = pr.near_isotropic & ~rattler
+    if opts.y_window is None and opts.pile_phi is None:
         inside = None
     else:
         y = atoms.pos[:, 1]
-        inside = (y >= opts.y_window[0]) & (y <= opts.y_window[1])
+        lo, hi = opts.y_window if opts.y_window is not None else (-np.inf, np.inf)
+        if opts.pile_phi is not None:
+            hi = min(hi, scene.pile_surface(y, atoms.radius, opts.funnel, opts.pile_phi,
+                                            box_width=float(atoms.snap.box.lengths[0])))
+        inside = (y >= lo) & (y <= hi)
     normal = con.normal
     f = con.force
     if dim == 2:
@@ -471,26 +508,44 @@ def analyse_snapshot(atoms: Atoms, con: Contacts, opts: Options, timestep: int) 
         stressed = ~rattler & inside
         ri, rj = rattler[ci] | ~in_c, rattler[cj] | ~in_c
     ok = wi & wj & ~ri & ~rj
-    if opts.layout != "fcf" and pr.axis_shift is not None:      # 2D: computed with the axes
+    if opts.tensor == "symmetric" and pr.axis_shift is not None:    # 2D: computed with the axes
         shift = pr.axis_shift[stressed]
-    elif opts.layout != "fcf":
+    elif opts.tensor == "symmetric":
         shift = stress.axis_shift_from_symmetrising(sig[stressed], axis[stressed])
-    else:
-        sel = pr.has_minor if inside is None else pr.has_minor & inside
+    else:          # the minor axis of the unsymmetrised tensor against that of its symmetric part
+        sel = (pr.has_minor if opts.layout == "fcf" else pr.has_minor & stressed)
+        if inside is not None:
+            sel = sel & inside
         sym = stress.principal_symmetric(sig[sel])
         shift = 1.0 - np.abs(np.einsum("ij,ij->i", axis[sel], sym.minor_axis))
+    n_complex = int(np.count_nonzero(complex_pair & ~rattler if inside is None
+                                     else complex_pair & ~rattler & inside))
+    # a 2D tensor with a complex eigenvalue pair has A = NaN and no axes: the histograms skip it
     samples = {"A": [(A, stressed, False)], "delta": [(dlt, ok, False)], "alpha": [(alp, ok, False)],
                "beta": [(b_i, ~ri, True), (b_j, ~rj, True)]}
+    loaded = ok & (fn > 0)
+    fn_loaded = fn[loaded]
+    n_sliding = int(np.count_nonzero(ft[loaded] >= SLIDING_RATIO * opts.mu * fn_loaded))
     return SnapshotResult(part, cont, samples,
                           int(npart - stressed.sum()) if inside is None else int((rattler & inside).sum()),
                           int(np.count_nonzero(near_isotropic if inside is None else near_isotropic & inside)),
-                          ch, pr.asym[stressed], shift[np.isfinite(shift)], n_outside)
+                          ch, pr.asym[stressed], shift[np.isfinite(shift)], n_outside, n_complex,
+                          fn_loaded, n_sliding)
 
 
 # ----------------------------------------------------------------------- driver ----
 def _layout_from_meta(pairs: Sequence[str], opts: Options) -> Options:
+    """Options completed from the run's meta.json: the pair layout, and the friction coefficient
+    the run was made with (its deck variable ``mu``), which wins over ``--mu``."""
     meta = readers.read_meta(pairs[0]) if pairs else {}
-    o = Options(**asdict(opts))
+    o = replace(opts)
+    run_mu = meta.get("mu", (meta.get("variables") or {}).get("mu"))
+    if run_mu is not None:
+        try:
+            o.mu = float(run_mu)
+        except (TypeError, ValueError):
+            raise DumpFormatError(f"{Path(pairs[0]).resolve().parent / 'meta.json'}: mu = {run_mu!r} "
+                                  f"is not a number") from None
     if o.pair_keywords is None and meta.get("pair_keywords"):
         o.pair_keywords = list(meta["pair_keywords"])
     if o.pair_columns is None and meta.get("pair_columns"):
@@ -532,9 +587,12 @@ def analyse(pairs: Sequence[str], atoms_paths: Sequence[str], out_dir: str | os.
     out.mkdir(parents=True, exist_ok=True)
     tmp = {k: out / f".{k}.tmp" for k in ("particles.parquet", "contacts.parquet", "cdfs.csv", "summary.json")}
     pooled = {q: cdfs.PooledCDF(q) for q in cdfs.QUANTITIES}
+    pooled_fn = cdfs.PooledCDF("log10_fn")
+    sliding = ([], [])               # per snapshot: sliding contacts, loaded contacts
     writers: dict[str, pq.ParquetWriter] = {}
     tot = dict(snapshots=0, contacts=0, contacts_with_angles=0, particles=0, rattlers=0, chains=0,
-               chain_members=0, near_isotropic=0, particles_outside_window=0, contacts_outside_window=0)
+               chain_members=0, near_isotropic=0, complex_pairs=0, particles_outside_window=0,
+               contacts_outside_window=0)
     sizes_all, asym_all, shift_all, per_snap = [], [], [], []
     t_parse = t_compute = t_write = 0.0
     c_parse = c_compute = c_write = 0.0     # CPU time (process_time) of the same stages
@@ -554,6 +612,10 @@ def analyse(pairs: Sequence[str], atoms_paths: Sequence[str], out_dir: str | os.
             tc, cc = time.perf_counter(), time.process_time()
             for q, parts in res.samples.items():
                 pooled[q].add_parts(parts)
+            with np.errstate(divide="ignore"):
+                pooled_fn.add(np.log10(res.fn_loaded))
+            sliding[0].append(res.n_sliding)
+            sliding[1].append(len(res.fn_loaded))
             if opts.write_parquet:
                 for name, tbl in zip(("particles.parquet", "contacts.parquet"), res.tables()):
                     if name not in writers:
@@ -572,6 +634,7 @@ def analyse(pairs: Sequence[str], atoms_paths: Sequence[str], out_dir: str | os.
             tot["particles"] += res.n_particles
             tot["rattlers"] += res.n_rattlers
             tot["near_isotropic"] += res.n_near_isotropic
+            tot["complex_pairs"] += res.n_complex
             tot["particles_outside_window"] += res.n_outside[0]
             tot["contacts_outside_window"] += res.n_outside[1]
             tot["chains"] += res.chains.count
@@ -588,7 +651,8 @@ def analyse(pairs: Sequence[str], atoms_paths: Sequence[str], out_dir: str | os.
         for w in writers.values():
             w.close()
         writers.clear()
-        summary = _summarise(pooled, tot, sizes_all, asym_all, shift_all, per_snap, opts, meta)
+        summary = _summarise(pooled, tot, sizes_all, asym_all, shift_all, per_snap, opts, meta,
+                             pooled_fn, sliding)
         tables = [pooled[q].table(opts.case, opts.n_boot, opts.seed) for q in cdfs.QUANTITIES]
         for q in ("delta", "alpha", "beta"):
             e = cdfs.FINE_EDGES[q][:: cdfs.OUTPUT_STRIDE[q]]
@@ -629,7 +693,32 @@ def _nan_to_none(x):
     return None if x is None or (isinstance(x, float) and not math.isfinite(x)) else x
 
 
-def _summarise(pooled, tot, sizes_all, asym_all, shift_all, per_snap, opts, meta) -> dict:
+# Thresholds of the paper's statements on P(A), each an edge of the fine A grid: tensile sigma1
+# is A < -1, counted as A <= A_TENSILE (0.01 below -1, past the grid step and rounding); the
+# jump at A = -1 is the mass in A_JUMP = (-1.01, -0.99]; "A -> -infinity" is A <= A_PURE_SHEAR
+A_TENSILE = -1.01
+A_JUMP = (-1.01, -0.99)
+A_PURE_SHEAR = -3.0
+
+
+def _a_statistics(pc: cdfs.PooledCDF, n_boot: int, seed: int) -> dict:
+    """Fractions of P(A) the paper's statements are about, with block-bootstrap intervals."""
+    if not pc.n:
+        return {"P_A_below_m1.01": None, "P_A_below_m1.01_ci95": [None, None],
+                "jump_at_m1": None, "jump_at_m1_ci95": [None, None],
+                "P_A_below_m3": None, "P_A_below_m3_ci95": [None, None]}
+    reps = pc.bootstrap_counts(n_boot, seed)
+    out = {}
+    for key, f in (("P_A_below_m1.01", lambda c: pc.cdf_at(A_TENSILE, c)),
+                   ("jump_at_m1", lambda c: pc.cdf_at(A_JUMP[1], c) - pc.cdf_at(A_JUMP[0], c)),
+                   ("P_A_below_m3", lambda c: pc.cdf_at(A_PURE_SHEAR, c))):
+        out[key] = float(f(None))
+        out[key + "_ci95"] = stats.interval(f(reps))
+    return out
+
+
+def _summarise(pooled, tot, sizes_all, asym_all, shift_all, per_snap, opts, meta,
+               pooled_fn=None, sliding=None) -> dict:
     ifc_df = None
     ifc_note = None
     if opts.ifc_csv or opts.use_ifc_model:
@@ -642,7 +731,7 @@ def _summarise(pooled, tot, sizes_all, asym_all, shift_all, per_snap, opts, meta
     sizes = np.concatenate(sizes_all) if sizes_all else np.zeros(0, int)
     asym = np.concatenate(asym_all) if asym_all else np.zeros(0)
     shift = np.concatenate(shift_all) if shift_all else np.zeros(0)
-    mu = float(meta.get("mu", opts.mu))
+    mu = opts.mu
     q_out = {}
     for q, pc in pooled.items():
         d = {"n": pc.n,
@@ -650,29 +739,53 @@ def _summarise(pooled, tot, sizes_all, asym_all, shift_all, per_snap, opts, meta
              "ks_uniform_beta": _nan_to_none(pc.ks(None if q == "A" else
                                                    (lambda x, q=q: cdfs.uniform_beta_cdf(q, x))))}
         if q == "alpha":
-            bs = pc.bootstrap(opts.n_boot, opts.seed)
-            a50 = [pc.quantile(0.5, f) for f in bs]
+            reps = pc.bootstrap_counts(opts.n_boot, opts.seed)
+            a50 = [pc.quantile(0.5, f) for f in pc.cdf_at_edges(reps)]
+            peaks = [pc.peak(counts=c) for c in reps]
             d.update({"alpha50_deg": _nan_to_none(pc.quantile(0.5)),
-                      "alpha50_ci95_deg": [_nan_to_none(float(np.nanpercentile(a50, 2.5))),
-                                           _nan_to_none(float(np.nanpercentile(a50, 97.5)))]
-                      if pc.n else [None, None],
-                      "alpha_peak_deg": _nan_to_none(pc.peak(1.0)),
+                      "alpha50_ci95_deg": stats.interval(a50),
+                      "alpha_peak_deg": _nan_to_none(pc.peak()),
+                      "alpha_peak_ci95_deg": stats.interval(peaks),
+                      "alpha_peak_bin_deg": stats.PEAK_BIN_DEG,
                       "atan_mu_deg": math.degrees(math.atan(mu)), "mu": mu})
         if q == "delta":
+            reps = pc.cdf_at_edges(pc.bootstrap_counts(opts.n_boot, opts.seed))
             d["delta50_deg"] = _nan_to_none(pc.quantile(0.5))
+            d["delta50_ci95_deg"] = stats.interval([pc.quantile(0.5, f) for f in reps])
+        if q == "A":
+            d.update(_a_statistics(pc, opts.n_boot, opts.seed))
         q_out[q] = d
+    forces = {"n_loaded_contacts": 0, "fn_median": None, "fn_median_ci95": [None, None],
+              "sliding_fraction": None, "sliding_fraction_ci95": [None, None],
+              "sliding_ratio": SLIDING_RATIO, "mu": mu,
+              "note": "contacts of the delta/alpha sample with f_n > 0; f_n in the dump's force unit; "
+                      "sliding: |f_t| >= sliding_ratio mu f_n"}
+    if pooled_fn is not None and pooled_fn.n:
+        reps = pooled_fn.cdf_at_edges(pooled_fn.bootstrap_counts(opts.n_boot, opts.seed))
+        forces["n_loaded_contacts"] = pooled_fn.n
+        forces["fn_median"] = 10.0 ** pooled_fn.quantile(0.5)
+        forces["fn_median_ci95"] = [None if v is None else 10.0 ** v
+                                    for v in stats.interval([pooled_fn.quantile(0.5, f) for f in reps])]
+    if sliding is not None:
+        forces["sliding_fraction"], forces["sliding_fraction_ci95"] = stats.ratio_interval(
+            sliding[0], sliding[1], opts.n_boot, opts.seed)
     n_part = max(tot["particles"], 1)
     u, c = np.unique(sizes, return_counts=True)
     return {
         "case": opts.case, "layout": opts.layout, "dim": opts.dim, "alpha_max_deg": opts.alpha_max,
         "conventions": {"volume": opts.volume, "lever": opts.lever,
-                        "principal": "general eigen-solution of unsymmetrised 3x3 (FCF)"
-                        if opts.layout == "fcf" else "symmetric part",
+                        "tensor": opts.tensor, "sigma1": opts.sigma1,
+                        "min_contacts": opts.min_contacts, "pile_phi": opts.pile_phi,
+                        "principal": {"symmetric": "eigen-solution of the symmetric part",
+                                      "unsymmetrised": "general eigen-solution of the unsymmetrised "
+                                                       "tensor, minor = most negative real eigenvalue"
+                                      }[opts.tensor],
                         "angles": "degrees", "stress_sign": "tension positive",
                         "above_mean_filter": opts.above_mean,
                         "y_window": list(opts.y_window) if opts.y_window is not None else None},
         "counts": {**tot, "fraction_in_chains": tot["chain_members"] / n_part,
                    "fraction_near_isotropic": tot["near_isotropic"] / max(tot["particles"] - tot["rattlers"], 1),
+                   "fraction_complex_pairs": tot["complex_pairs"] / max(tot["particles"] - tot["rattlers"], 1),
                    "isotropic_tol": opts.isotropic_tol},
         "chain_length_distribution": {str(int(k)): int(v) for k, v in zip(u, c)},
         "asymmetry": {"antisym_ratio_median": _nan_to_none(float(np.median(asym))) if len(asym) else None,
@@ -683,6 +796,7 @@ def _summarise(pooled, tot, sizes_all, asym_all, shift_all, per_snap, opts, meta
                       "note": "shift = 1-|cos| between minor axes of the unsymmetrised tensor "
                               "(general eigen-solution) and of its symmetric part"},
         "quantities": q_out,
+        "forces": forces,
         "ifc": ifc_note or ("from " + (opts.ifc_csv or "ifc.distributions()")),
         "per_snapshot": per_snap,
     }

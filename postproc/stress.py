@@ -9,10 +9,18 @@ sigma_p = (1 / v_p) * sum_c f_c (x) r_c          (component [a, b] = f_a r_b)
 * Sign: tension positive, so compression gives negative eigenvalues; the *minor*
   principal stress sigma2 is the lower (most compressive) eigenvalue, sigma1 the higher,
   and A = (sigma1 - sigma2) / (sigma1 + sigma2).
-* Principal axes come from the symmetric part (sigma + sigma^T)/2 (default); the
-  antisymmetric norm |sigma - sigma^T| / (2 |sigma|) is reported per particle.  The
-  Force-Chain-Finder convention (``general=True``) instead uses the general eigen-solution
-  of the unsymmetrised 3x3 tensor and takes the most negative *real* eigenvalue as minor.
+* Two conventions choose the principal values and axes (:func:`principal`):
+  - ``tensor``: ``symmetric`` = eigen-solution of the symmetric part (sigma + sigma^T)/2
+    (the paper's sigma "is thus symmetric"); ``unsymmetrised`` = general eigen-solution of
+    sigma itself, minor = most negative *real* eigenvalue with its right eigenvector (the
+    authors' Force Chain Finder); a 2D tensor without real eigenvalues (complex pair) has no
+    principal axes: it is flagged ``complex_pair`` and left out of every statistic;
+  - ``sigma1``: ``in-plane`` = the other eigenvalue of the in-plane tensor; ``3d`` = the
+    largest real eigenvalue of the 3x3 tensor, as the authors' tool takes it.  In a monolayer
+    the 3x3 tensor has an out-of-plane eigenvalue of exactly 0, so ``3d`` gives
+    sigma1 = max(in-plane sigma1, 0): every grain with two compressive in-plane eigenvalues
+    gets sigma1 = 0 and A = -1 exactly.
+  The antisymmetric norm |sigma - sigma^T| / (2 |sigma|) is reported per particle.
 """
 from __future__ import annotations
 
@@ -24,6 +32,9 @@ from . import kernels
 
 FCF_IMAG_EPS = 1e-15      # the tool's threshold for a real eigenvalue
 FCF_MINOR_MAX = -1e-14    # the tool keeps a minor stress only below this
+REAL_REL_TOL = 1e-9       # an eigenvalue is real for sigma1 when |imag| <= this x its tensor's largest |eigenvalue|
+TENSORS = ("symmetric", "unsymmetrised")
+SIGMA1_RULES = ("in-plane", "3d")
 
 
 def volume(radius: np.ndarray, convention: str) -> np.ndarray:
@@ -104,6 +115,7 @@ class Principal:
     axis_shift: np.ndarray | None = None    # 2D: (n,) 1-|cos| to the unsymmetrised tensor's minor axis
     A: np.ndarray | None = None             # (n,) anisotropy, when computed with the axes
     near_isotropic: np.ndarray | None = None   # (n,) bool, when an isotropic_tol was given
+    complex_pair: np.ndarray | None = None  # (n,) bool: the eigenvalues of the tensor form a complex pair
 
     @property
     def anisotropy(self) -> np.ndarray:
@@ -233,12 +245,12 @@ def minor_axis_2d(half_diff: np.ndarray, shear: np.ndarray, radius: np.ndarray):
     return ux, uy
 
 
-def principal_general(sig: np.ndarray) -> Principal:
+def principal_general(sig: np.ndarray, eig=None) -> Principal:
     """Force Chain Finder convention: general eigen-solution of the unsymmetrised 3x3
     tensor; minor = most negative real eigenvalue (kept if < -1e-14); sigma1 = the largest
-    real eigenvalue.  ``sig``: (n, 3, 3)."""
+    real eigenvalue.  ``sig``: (n, 3, 3); ``eig``: its ``np.linalg.eig`` if already known."""
     n = sig.shape[0]
-    w, v = np.linalg.eig(sig)
+    w, v = np.linalg.eig(sig) if eig is None else eig
     real = np.abs(w.imag) <= FCF_IMAG_EPS
     wr = np.where(real, w.real, np.inf)
     kmin = np.argmin(wr, axis=1)              # first index on ties, as the tool
@@ -288,3 +300,129 @@ def _axis_shift_2d(a, b, c, e, ux, uy):
     if diag.any():
         dot[diag] = np.where(a[diag] <= e[diag], np.abs(ux[diag]), np.abs(uy[diag]))
     return 1.0 - dot
+
+
+def principal_unsymmetrised_2d(sig: np.ndarray, isotropic_tol: float | None = None) -> Principal:
+    """General eigen-solution of unsymmetrised 2x2 tensors ``sig`` (n, 2, 2), closed form.
+
+    Eigenvalues m -+ sqrt(h^2 + s_xy s_yx) with m = (s_xx + s_yy)/2, h = (s_xx - s_yy)/2:
+    sigma2 = the lower, sigma1 = the higher, the minor axis = the right eigenvector of sigma2
+    (sigma v = sigma2 v), unit length, with y >= 0 (a line: the sign is a convention).  Where
+    h^2 + s_xy s_yx < 0 the pair is complex: ``complex_pair`` is set, sigma1, sigma2, the
+    axis and A are NaN and ``has_minor`` is False.  Zero tensors get 0, 0 and NaN axes.  A
+    multiple of the identity has every direction as eigenvector: it gets (0, 1), as in
+    :func:`minor_axis_2d`.  Returns a :class:`Principal` (axes (n, 3), z = 0)."""
+    n = sig.shape[0]
+    a, b, c, e = sig[:, 0, 0], sig[:, 0, 1], sig[:, 1, 0], sig[:, 1, 1]
+    zero = all_zero_rows(sig.reshape(n, 4))
+    half = 0.5 * (a - e)
+    disc = half * half + b * c
+    cplx = disc < 0
+    with np.errstate(invalid="ignore"):
+        root = np.sqrt(disc)
+    mean = 0.5 * (a + e)
+    s1, s2 = mean + root, mean - root
+    p, q = s2 - a, s2 - e
+    n1, n2 = b * b + p * p, q * q + c * c          # |(b, s2 - a)|^2 and |(s2 - e, c)|^2
+    first = n1 >= n2
+    vx, vy = np.where(first, b, q), np.where(first, p, c)
+    norm = np.sqrt(np.maximum(n1, n2))
+    degenerate = ~(norm > 0)                        # a multiple of the identity (or zero, or complex)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ux, uy = vx / norm, vy / norm
+    ux[degenerate], uy[degenerate] = 0.0, 1.0
+    flip = (uy < 0) | ((uy == 0) & (ux > 0))        # the line's direction angle in (0, 180]
+    ux[flip], uy[flip] = -ux[flip], -uy[flip]
+    axis = np.empty((n, 3))
+    axis[:, 0], axis[:, 1], axis[:, 2] = ux, uy, 0.0
+    undefined = cplx | zero
+    axis[undefined] = np.nan
+    s1[cplx], s2[cplx] = np.nan, np.nan
+    s1[zero], s2[zero] = 0.0, 0.0
+    pr = Principal(s1, s2, axis, antisymmetric_ratio(sig), (s2 < 0) & ~undefined, zero, None, None,
+                   complex_pair=cplx)
+    if isotropic_tol is not None:
+        pr.A, pr.near_isotropic = pr.anisotropy, pr.isotropic(isotropic_tol)
+    return pr
+
+
+def _in_plane_sigma1_3d(values: np.ndarray, vectors: np.ndarray, minor: np.ndarray) -> np.ndarray:
+    """sigma1 of a 3D tensor taken in the plane: the largest real eigenvalue other than the
+    minor one (index ``minor`` (n,)) whose eigenvector lies closer to the xy plane than to z
+    (|v_z| <= 1/sqrt(2)); NaN if none.  ``values`` (n, 3) real (NaN where complex),
+    ``vectors`` (n, 3, 3) columns = eigenvectors (real parts)."""
+    n = len(values)
+    tilt = np.abs(vectors[:, 2, :]) / np.linalg.norm(vectors, axis=1)
+    ok = np.isfinite(values) & (tilt <= np.sqrt(0.5))
+    ok[np.arange(n), minor] = False
+    best = np.where(ok, values, -np.inf).max(axis=1)
+    # two equal eigenvalues besides the minor span a plane of eigenvectors, which always meets
+    # the xy plane: sigma1 is their common value, whatever directions the solver returned
+    rows = np.arange(n)
+    rest = np.sort(np.where(np.arange(3)[None, :] == minor[:, None], 3, np.arange(3)[None, :]), axis=1)
+    a, b = values[rows, rest[:, 0]], values[rows, rest[:, 1]]
+    scale = np.max(np.where(np.isfinite(values), np.abs(values), 0.0), axis=1)
+    with np.errstate(invalid="ignore"):
+        equal = np.abs(a - b) <= REAL_REL_TOL * scale          # False where either is NaN
+    return np.where(equal, np.fmax(a, b), best)
+
+
+def principal(sig: np.ndarray, tensor: str = "symmetric", sigma1: str = "in-plane",
+              isotropic_tol: float | None = None) -> Principal:
+    """Principal values and minor axes of per-particle tensors ``sig`` (n, d, d), d = 2 or 3,
+    under one convention (module docstring): ``tensor`` in :data:`TENSORS`, ``sigma1`` in
+    :data:`SIGMA1_RULES`.  ``A`` is filled from the chosen sigma1; ``near_isotropic`` (when
+    ``isotropic_tol`` is given) compares the two in-plane eigenvalues in 2D and the largest
+    and smallest real eigenvalues in 3D, whatever the sigma1 rule, so it flags the same grains
+    under either rule.  ``complex_pair`` is always set ((n,)
+    bool; all False for the symmetric part, whose eigenvalues are real)."""
+    if tensor not in TENSORS:
+        raise ValueError(f"unknown tensor convention {tensor!r}; choose one of {', '.join(TENSORS)}")
+    if sigma1 not in SIGMA1_RULES:
+        raise ValueError(f"unknown sigma1 rule {sigma1!r}; choose one of {', '.join(SIGMA1_RULES)}")
+    n, dim, _ = sig.shape
+    if dim == 2:
+        pr = (principal_symmetric(sig, isotropic_tol) if tensor == "symmetric"
+              else principal_unsymmetrised_2d(sig, isotropic_tol))
+        if pr.complex_pair is None:
+            pr.complex_pair = np.zeros(n, bool)
+        if sigma1 == "3d":             # the 3x3 embedding's third eigenvalue is exactly 0
+            with np.errstate(invalid="ignore"):
+                pr.sigma1 = np.where(np.isnan(pr.sigma1), np.nan, np.maximum(pr.sigma1, 0.0))
+            pr.A = None
+            if isotropic_tol is not None:
+                pr.A = pr.anisotropy
+        elif isotropic_tol is not None and pr.A is None:
+            pr.A = pr.anisotropy
+        return pr
+    if tensor == "unsymmetrised":
+        w, v = np.linalg.eig(sig)
+        pr = principal_general(sig, (w, v))
+        pr.near_isotropic = pr.isotropic(isotropic_tol) if isotropic_tol is not None else None
+        # sigma1 counts an eigenvalue as real when its imaginary part is rounding next to the
+        # tensor's scale (the tool prints the real parts: a numerically zero out-of-plane pair
+        # is two zeros there); the minor stays the tool's choice (|imag| <= FCF_IMAG_EPS)
+        scale = np.abs(w).max(axis=1, keepdims=True)
+        real = (np.abs(w.imag) <= FCF_IMAG_EPS) | (np.abs(w.imag) <= REAL_REL_TOL * scale)
+        pr.complex_pair = ~real.all(axis=1)
+        wr = np.where(real, w.real, np.nan)
+        minor = np.argmin(np.where(np.abs(w.imag) <= FCF_IMAG_EPS, w.real, np.inf), axis=1)
+        with np.errstate(invalid="ignore"):
+            if sigma1 == "in-plane":
+                pr.sigma1 = _nan_if_inf(_in_plane_sigma1_3d(wr, v.real, minor))
+            else:
+                pr.sigma1 = _nan_if_inf(np.where(np.isfinite(wr), wr, -np.inf).max(axis=1))
+    else:
+        pr = principal_symmetric(sig, isotropic_tol)
+        pr.A = None
+        pr.complex_pair = np.zeros(n, bool)
+        if sigma1 == "in-plane":
+            w, v = np.linalg.eigh(0.5 * (sig + np.swapaxes(sig, 1, 2)))
+            s1 = _nan_if_inf(_in_plane_sigma1_3d(w, v, np.zeros(n, np.intp)))
+            pr.sigma1 = np.where(pr.zero, 0.0, s1)
+    pr.A = pr.anisotropy if isotropic_tol is not None else None
+    return pr
+
+
+def _nan_if_inf(x: np.ndarray) -> np.ndarray:
+    return np.where(np.isfinite(x), x, np.nan)

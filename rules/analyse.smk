@@ -19,6 +19,7 @@ rule analyse:
         alpha_max=C["analysis"]["alpha_max"],
         n_boot=C["analysis"]["n_boot"],
         mu=C["physics"]["mu"],
+        convention=" ".join(wl.convention_args(C, C["analysis"]["convention"])),
         label="{case}-{engine}-s{seed}",
         scratch=lambda wc, output: os.path.join(os.path.dirname(output.summary), ".scratch"),
     log:
@@ -33,7 +34,7 @@ rule analyse:
         " --put cdfs.csv {output.cdfs} --put summary.json {output.summary}"
         " -- python {input.runner} {input.sim}"
         " --layout {wildcards.engine} --dim {params.dim} --alpha-max {params.alpha_max}"
-        " --mu {params.mu} --n-boot {params.n_boot} --ifc {input.ifc}"
+        " --mu {params.mu} --n-boot {params.n_boot} --ifc {input.ifc} {params.convention}"
         " --case {params.label} --out {{scratch}} 2>&1 | tee {log}"
 
 

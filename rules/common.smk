@@ -37,8 +37,9 @@ wl.setup_job_environment(ROOT)
 
 wildcard_constraints:
     engine="|".join(ENGINES),
-    case="|".join(CASES),
+    case="|".join(wl.all_case_names(C)),
     seed=r"\d+",
+    convention="|".join(C["analysis"]["conventions"]),
 
 
 def repo_file(*parts):
@@ -60,3 +61,7 @@ def all_analyses(name):
 
 def all_sims():
     return [sim_dir(e, c, s) for e, c, s in wl.runs(C)]
+
+
+def fidelity_file(name, convention, engine, case, seed):
+    return f"{R}/fidelity/analysis/{convention}/{engine}/{case}/seed{seed}/{name}"

@@ -13,6 +13,7 @@ rule report:
         particles=all_analyses("particles.parquet"),
         contacts=all_analyses("contacts.parquet"),
         sims=all_sims(),
+        fidelity=rules.fidelity.output.section,
     output:
         report=f"{R}/report.md",
     params:

@@ -40,7 +40,7 @@ def run_and_analyse(scene: str, deck_vars: dict, tmp: Path) -> Path:
     key = lambda f: int(f.name.split(".")[1])  # noqa: E731
     pairs = [str(f) for f in sorted(out.glob("pairs.*.dump"), key=key)]
     atoms = [str(f) for f in sorted(out.glob("atoms.*.dump"), key=key)]
-    from analyse_sim import analysis_window                 # the workflow's window (hoppers: the funnel)
+    from postproc.scene import analysis_window              # the workflow's window (hoppers: the funnel)
     analyse(pairs, atoms, str(tmp / "an"), Options(layout="lammps", dim=2, n_boot=10,
                                                    pair_columns=meta["deck_meta"].get("pair_columns"),
                                                    y_window=analysis_window(meta["deck_meta"])))

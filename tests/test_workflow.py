@@ -142,7 +142,7 @@ def test_every_schema_key_has_type_description_unit_default_and_bounds():
         if t == "object":
             continue  # a mapping (case table, overrides, engine-only deck variables): no unit, no bounds
         assert re.search(r"\[[^\]]+\]", node["description"]), f"{key}: no [unit] in description"
-        if t in ("number", "integer") and "enum" not in node:
+        if t in ("number", "integer", ["number", "null"]) and "enum" not in node:
             assert ("minimum" in node or "exclusiveMinimum" in node) and \
                    ("maximum" in node or "exclusiveMaximum" in node or "enum" in node), key
         elif t == "string":
@@ -262,19 +262,19 @@ def test_tiny_end_to_end_produces_every_figure_and_the_report(tiny_run):
 
 
 def test_hopper_analysis_window_is_the_funnel_of_each_deck():
-    """analyse_sim.analysis_window from DECK_META facts (as in meta.json of real runs): LAMMPS hoppers from
+    """postproc.scene.analysis_window from DECK_META facts (as in meta.json of real runs): LAMMPS hoppers from
     the lowest outlet position to the calm zone's bottom, LIGGGHTS hoppers from the lowest outlet to 1 d_p
     above the highest wall top (its head zone), LIGGGHTS shear |y| <= wall_inner_y, LAMMPS shear none."""
-    import analyse_sim
+    from postproc.scene import analysis_window
     lammps = {"scene_geometry": {"outlet_y": 0.0, "calm_zone": [87.94, 90.94]},
               "shaking": {"amplitude": 8, "angle_deg": 90.0}}
-    assert analyse_sim.analysis_window(lammps) == pytest.approx((-8.0, 87.94))
+    assert analysis_window(lammps) == pytest.approx((-8.0, 87.94))
     lammps["shaking"] = {"amplitude": 0, "angle_deg": 90.0}
-    assert analyse_sim.analysis_window(lammps) == pytest.approx((0.0, 87.94))
+    assert analysis_window(lammps) == pytest.approx((0.0, 87.94))
     liggghts = {"outlet_y": 16, "wall_top_y": 41.98, "amplitude": 2, "shake_angle": 90.0}
-    assert analyse_sim.analysis_window(liggghts) == pytest.approx((14.0, 44.98))
-    assert analyse_sim.analysis_window({"gdot": 0.006, "box_side": 69.3}) is None            # LAMMPS shear
-    assert analyse_sim.analysis_window({"wall_inner_y": 6.48, "wall_speed": 3.86}) == pytest.approx((-6.48, 6.48))
+    assert analysis_window(liggghts) == pytest.approx((14.0, 44.98))
+    assert analysis_window({"gdot": 0.006, "box_side": 69.3}) is None            # LAMMPS shear
+    assert analysis_window({"wall_inner_y": 6.48, "wall_speed": 3.86}) == pytest.approx((-6.48, 6.48))
 
 
 def test_second_run_has_nothing_to_do(tiny_run):

@@ -139,6 +139,54 @@ properties:
         default: 200
         minimum: 10
         maximum: 100000
+      convention:
+        type: string
+        description: "Name of the analysis convention (a key of analysis.conventions) of the main analysis: Fig. 4, the parquet tables and the report's lead [-]."
+        default: symmetric
+        pattern: "^[a-z][a-z0-9_]*$"
+      conventions:
+        type: object
+        description: >-
+          Named analysis conventions [-]. Every run of the fidelity study is analysed under each
+          convention that fidelity.conventions lists, without re-simulating (postproc analyse
+          --tensor/--sigma1/--lever/--min-contacts/--pile-phi).
+        default:
+          symmetric: {tensor: symmetric, sigma1: in-plane}
+          authors: {tensor: unsymmetrised, sigma1: 3d, lever: overlap}
+        minProperties: 1
+        propertyNames: {pattern: "^[a-z][a-z0-9_]*$"}
+        additionalProperties: {$ref: "#/$defs/convention"}
+  fidelity:
+    type: object
+    description: >-
+      The study behind the verdict on each statement of the paper (snakemake fidelity ->
+      <results_dir>/fidelity/statements.csv): the conventions every run is analysed under and the
+      lever runs, each a case of the matrix with one setting changed.
+    default: {}
+    additionalProperties: false
+    properties:
+      conventions:
+        type: array
+        description: "Names of analysis.conventions under which every default case is analysed (the first is the baseline) [-]."
+        default: [symmetric, authors]
+        minItems: 1
+        uniqueItems: true
+        items: {type: string, pattern: "^[a-z][a-z0-9_]*$"}
+      lever_conventions:
+        type: array
+        description: "Names of analysis.conventions under which every lever run is analysed [-]."
+        default: [symmetric, authors]
+        minItems: 1
+        uniqueItems: true
+        items: {type: string, pattern: "^[a-z][a-z0-9_]*$"}
+      levers:
+        type: object
+        description: "Lever runs: case name -> a case of the matrix (scene, vars, physics, engines) with its family and the default case it varies [-]."
+        default: {}
+        propertyNames:
+          pattern: "^[a-z][a-z0-9_]*$"
+          description: "Lever names: lower-case letters, digits, underscores (they become folder names)."
+        additionalProperties: {$ref: "#/$defs/lever"}
   resources:
     type: object
     description: "MPI ranks, launcher and cluster limits of the simulation jobs, per engine."
@@ -306,6 +354,26 @@ $defs:
         type: object
         description: "Overrides of the scene's deck parameters for this case (same keys, units and bounds as scenes.<scene>)."
         default: {}
+      physics:
+        type: object
+        description: "Overrides of the contact physics for this case only (same keys, units and bounds as physics) [-]."
+        default: {}
+        additionalProperties: false
+        properties:
+          kn_hat: {$ref: "#/properties/physics/properties/kn_hat"}
+          gn_hat: {$ref: "#/properties/physics/properties/gn_hat"}
+          mu: {$ref: "#/properties/physics/properties/mu"}
+          dt_frac: {$ref: "#/properties/physics/properties/dt_frac"}
+      engines:
+        type: array
+        description: "Engines this case runs on, a subset of the preset's engines (default: all of them) [-]."
+        default: [liggghts, lammps]
+        minItems: 1
+        uniqueItems: true
+        items: {type: string, enum: [liggghts, lammps]}
+    allOf: [{$ref: "#/$defs/scene_vars"}]
+  scene_vars:
+    description: "The vars of a case follow the schema of its scene."
     allOf:
       - if: {properties: {scene: {const: hopper}}}
         then: {properties: {vars: {$ref: "#/$defs/hopper"}}}
@@ -313,6 +381,75 @@ $defs:
         then: {properties: {vars: {$ref: "#/$defs/shaken"}}}
       - if: {properties: {scene: {const: shear}}}
         then: {properties: {vars: {$ref: "#/$defs/shear"}}}
+  lever:
+    type: object
+    description: "One lever run: a case of the matrix with one setting changed."
+    additionalProperties: false
+    required: [scene, base, family]
+    allOf: [{$ref: "#/$defs/scene_vars"}]
+    properties:
+      scene: {$ref: "#/$defs/case/properties/scene"}
+      vars: {$ref: "#/$defs/case/properties/vars"}
+      physics: {$ref: "#/$defs/case/properties/physics"}
+      engines: {$ref: "#/$defs/case/properties/engines"}
+      why:
+        type: string
+        description: "One line: what the lever tests (printed in statements.csv) [-]."
+        default: ""
+        maxLength: 300
+        pattern: "^[^\\n]*$"
+      base:
+        type: string
+        description: "The default case (a key of cases) this lever varies [-]."
+        pattern: "^[a-z][a-z0-9_]*$"
+      family:
+        type: string
+        description: "The setting the lever changes [-]: friction (mu), packing (shear phi), fill (hopper grains or outlet)."
+        enum: [friction, packing, fill]
+  convention:
+    type: object
+    description: "One analysis convention (postproc analyse options)."
+    additionalProperties: false
+    required: [tensor, sigma1]
+    properties:
+      tensor:
+        type: string
+        description: "Principal axes of the symmetric part, or of the unsymmetrised tensor (general eigen-solution; the authors' Force Chain Finder) [-]."
+        enum: [symmetric, unsymmetrised]
+      sigma1:
+        type: string
+        description: "sigma1 = the other in-plane eigenvalue, or the largest eigenvalue of the 3x3 tensor (the authors' tool; in a monolayer max(in-plane sigma1, 0)) [-]."
+        enum: [in-plane, 3d]
+      lever:
+        type: string
+        description: "Lever arm of the contact force [-]: radius R n, overlap (R - delta/2) n (the authors' tool), contact (dumped contact point), split, auto (the layout's)."
+        enum: [auto, radius, overlap, contact, split]
+        default: auto
+      min_contacts:
+        type: integer
+        description: "Particles with fewer loaded contacts are rattlers, left out of the statistics [-]; 1 <= n <= 12 (default 2)."
+        default: 2
+        minimum: 1
+        maximum: 12
+      pile_phi:
+        type: [number, "null"]
+        description: "Dense pile only: the analysis window ends at the pile surface, where the height-binned area fraction first drops below pile_phi [-]; 0 < phi < 1; static hoppers only (default: none, the whole window)."
+        default: null
+        exclusiveMinimum: 0.0
+        exclusiveMaximum: 1.0
+      scenes:
+        type: array
+        description: "Scenes the convention applies to (default: all) [-]."
+        default: [hopper, shaken, shear]
+        minItems: 1
+        uniqueItems: true
+        items: {type: string, enum: [hopper, shaken, shear]}
+      why:
+        type: string
+        description: "One line: what the convention is and why it is defensible (printed in statements.csv) [-]."
+        default: ""
+        maxLength: 300
+        pattern: "^[^\\n]*$"
   engine_resources:
     type: object
     description: "Resources of one engine's simulation jobs."

@@ -119,18 +119,57 @@ def _cross_checks(cfg: dict) -> list[tuple[str, str]]:
                          f"{critical_gamma(kn):.4g} for kn_hat = {kn} (t_c undefined); allowed: "
                          f"0 <= gn_hat < {critical_gamma(kn):.4g}"))
     scenes = cfg.get("scenes", {})
-    for name, case in (cfg.get("cases") or {}).items():
+    cases = cfg.get("cases") or {}
+    fidelity = cfg.get("fidelity") or {}
+    levers = fidelity.get("levers") or {}
+    matrix = [("cases", n, c) for n, c in cases.items()] + [("fidelity.levers", n, c) for n, c in levers.items()]
+    engines = cfg.get("engines") or ["liggghts", "lammps"]
+    for where_case, name, case in matrix:
         if not isinstance(case, dict) or case.get("scene") not in scenes:
             continue
         overrides = case.get("vars") or {}
         merged = {**scenes.get(case["scene"], {}), **overrides}
         de, ns = merged.get("dump_every"), merged.get("steps_sample")
         if isinstance(de, int) and isinstance(ns, int) and de > ns:
-            where = (f"cases.{name}.vars" if "dump_every" in overrides or "steps_sample" in overrides
+            where = (f"{where_case}.{name}.vars" if "dump_every" in overrides or "steps_sample" in overrides
                      else f"scenes.{case['scene']}")
             problems.append((f"{where}.dump_every",
                              f"= {de}: longer than steps_sample = {ns}, no snapshot would be written; "
                              f"allowed: 1 <= dump_every <= steps_sample"))
+        own = case.get("engines")
+        if own is not None and not set(own) & set(engines):
+            problems.append((f"{where_case}.{name}.engines",
+                             f"= {own}: none of the preset's engines {engines}; the case would never run; "
+                             f"allowed: a subset of engines"))
+    conventions = (cfg.get("analysis") or {}).get("conventions") or {}
+    main = (cfg.get("analysis") or {}).get("convention", "symmetric")
+    if main not in conventions:
+        problems.append(("analysis.convention", f"= {main!r}: not a key of analysis.conventions; allowed: "
+                         f"one of {', '.join(conventions)}"))
+    elif conventions[main].get("pile_phi") is not None or conventions[main].get("scenes"):
+        problems.append(("analysis.convention", f"= {main!r}: the main convention must apply to every scene "
+                         f"(no pile_phi, no scenes); allowed: a convention without them"))
+    for key in ("conventions", "lever_conventions"):
+        for k, name in enumerate(fidelity.get(key) or []):
+            if name not in conventions:
+                problems.append((f"fidelity.{key}.{k}", f"= {name!r}: not a key of analysis.conventions; "
+                                 f"allowed: one of {', '.join(conventions)}"))
+    for name, conv in conventions.items():
+        if isinstance(conv, dict) and conv.get("pile_phi") is not None and set(conv.get("scenes") or ["shear"]) - {"hopper"}:
+            problems.append((f"analysis.conventions.{name}.scenes",
+                             f"= {conv.get('scenes')}: pile_phi needs a static hopper's funnel; allowed: [hopper]"))
+    for name, lever in levers.items():
+        if not isinstance(lever, dict):
+            continue
+        if name in cases:
+            problems.append((f"fidelity.levers.{name}", "is also a key of cases; allowed: a name no case has"))
+        base = lever.get("base")
+        if base not in cases:
+            problems.append((f"fidelity.levers.{name}.base", f"= {base!r}: not a key of cases; allowed: one of "
+                             f"{', '.join(cases)}"))
+        elif cases[base].get("scene") != lever.get("scene"):
+            problems.append((f"fidelity.levers.{name}.scene", f"= {lever.get('scene')!r}: its base case {base} "
+                             f"is a {cases[base].get('scene')} case; allowed: {cases[base].get('scene')}"))
     return problems
 
 
@@ -180,7 +219,7 @@ def resolve(config: dict, preset: str | None = None, defaults: bool = True) -> d
             leaves = sorted(leaves[0].context, key=lambda e: len(e.absolute_path), reverse=True)
         messages.append(_format(leaves[0], preset, raw))
     if not messages:
-        for key, problem in _cross_checks(cfg):
+        for key, problem in _cross_checks(fill_defaults(copy.deepcopy(cfg), schema, schema)):
             _, in_preset = _get(raw, key.split("."))
             messages.append(f"config key presets.{preset if in_preset else BASE_PRESET}.{key} {problem}")
     if messages:

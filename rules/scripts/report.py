@@ -242,7 +242,11 @@ def build_report(results: Path, out: Path, settings: dict | None = None, preset:
          "Bands are 95 % block-bootstrap intervals over snapshots (" + str(N_BOOT) + " replicas); "
          "IFC numbers are exact on their grid (step " + fmt(step) + "°). "
          "With few snapshots (small presets) the bands are wide: they are the honest sampling noise.",
-         "", "## Figures", ""]
+         ""]
+    fidelity = results / "fidelity" / "statements.md"
+    if fidelity.exists():
+        L += [fidelity.read_text().rstrip(), ""]
+    L += ["## Figures", ""]
     for title, path in [("Fig. 2 — IFC: β and A over the θ2–θ3 space", ifc_dir / "fig2.png"),
                         ("Fig. 3 — IFC: p(β), p(A), p(δ), p(α) for the four constraint sets", ifc_dir / "fig3.png"),
                         ("Fig. 4 — simulations against the IFC model: P(A), p(δ), p(α), P(δ), P(α)",

@@ -49,14 +49,42 @@ def setup_job_environment(root):
     os.environ["PYTHONPATH"] = os.pathsep.join([root] + old)
 
 
+def levers(C):
+    """The fidelity study's lever runs, {name: case definition} (may be empty)."""
+    return (C.get("fidelity") or {}).get("levers") or {}
+
+
+def case_def(C, case):
+    """The definition of a case of the run matrix or of a lever run."""
+    if case in C["cases"]:
+        return C["cases"][case]
+    return levers(C)[case]
+
+
+def all_case_names(C):
+    """Every case a simulation can be made for: the matrix, then the levers."""
+    return list(C["cases"]) + [n for n in levers(C) if n not in C["cases"]]
+
+
 def scene_of(C, case):
     """Deck name (hopper | shaken | shear) of one case."""
-    return C["cases"][case]["scene"]
+    return case_def(C, case)["scene"]
 
 
 def case_params(C, case):
     """The scene's deck parameters with the case's overrides applied."""
-    return {**C["scenes"][scene_of(C, case)], **(C["cases"][case].get("vars") or {})}
+    return {**C["scenes"][scene_of(C, case)], **(case_def(C, case).get("vars") or {})}
+
+
+def case_physics(C, case):
+    """The contact physics of one case: physics with the case's ``physics`` overrides."""
+    return {**C["physics"], **(case_def(C, case).get("physics") or {})}
+
+
+def case_engines(C, case):
+    """The engines one case runs on: its ``engines`` (kept in the preset's order) or all."""
+    wanted = case_def(C, case).get("engines")
+    return [e for e in C["engines"] if wanted is None or e in wanted]
 
 
 def deck_path(inputs_dir, engine, scene):
@@ -74,7 +102,7 @@ def deck_vars(C, engine, case, seed, inputs_dir):
     """Every deck variable of one simulation, {deck variable: value}, in a fixed order: physics,
     timestep guard, scene + case parameters, engine-only extras, seed."""
     declared = declared_variables(deck_path(inputs_dir, engine, scene_of(C, case)), inputs_dir)
-    ph = C["physics"]
+    ph = case_physics(C, case)
     out = {k: ph[k] for k in PHYSICS_DECK_KEYS}
     limit = DT_FRAC_HARD_LIMIT if ph["allow_large_timestep"] else DT_FRAC_LIMIT
     if "dt_frac_max" in declared and "dt_max_frac" not in declared:
@@ -93,13 +121,16 @@ def deck_vars(C, engine, case, seed, inputs_dir):
 def config_key_of(C, engine, case, name):
     """The config key a deck variable came from (for error messages)."""
     if name in PHYSICS_DECK_KEYS:
+        if name in (case_def(C, case).get("physics") or {}):
+            where = "cases" if case in C["cases"] else "fidelity.levers"
+            return f"{where}.{case}.physics.{name}"
         return f"physics.{name}"
     if name in ("allow_large_timestep", "dt_max_frac", "dt_frac_max"):
         return f"physics.allow_large_timestep (timestep guard -var {name})"
     key = next((k for k, aliases in ALIASES.items() if name in aliases), name)
     scene = scene_of(C, case)
-    if key in (C["cases"][case].get("vars") or {}):
-        return f"cases.{case}.vars.{key}"
+    if key in (case_def(C, case).get("vars") or {}):
+        return f"{'cases' if case in C['cases'] else 'fidelity.levers'}.{case}.vars.{key}"
     if key in C["scenes"][scene]:
         return f"scenes.{scene}.{key}"
     if name in ((C["scenes"][scene].get("engine_vars") or {}).get(engine) or {}):
@@ -142,7 +173,7 @@ def check_deck_variables(C, inputs_dir):
     """Every variable the workflow passes must be declared by its deck (else the deck would silently
     run with its own default).  Returns a list of problems (empty when all is well)."""
     problems = []
-    for engine, case, seed in runs(C):
+    for engine, case, seed in runs(C) + lever_runs(C):
         deck = deck_path(inputs_dir, engine, scene_of(C, case))
         if not deck.is_file():
             continue  # reported by snakemake as a missing input of the simulate job
@@ -173,7 +204,40 @@ def launcher(C, engine):
 
 def runs(C):
     """(engine, case, seed) of the whole run matrix."""
-    return [(e, c, s) for c in C["cases"] for e in C["engines"] for s in C["seeds"]]
+    return [(e, c, s) for c in C["cases"] for e in case_engines(C, c) for s in C["seeds"]]
+
+
+def lever_runs(C):
+    """(engine, lever, seed) of the fidelity study's lever runs."""
+    return [(e, c, s) for c in levers(C) for e in case_engines(C, c) for s in C["seeds"]]
+
+
+def convention_applies(C, convention, case):
+    """Whether an analysis convention is defined for a case's scene."""
+    scenes = C["analysis"]["conventions"][convention].get("scenes")
+    return scenes is None or scene_of(C, case) in scenes
+
+
+def fidelity_analyses(C):
+    """(convention, engine, case, seed) of every analysis the fidelity study reads: each default
+    case under each of fidelity.conventions, each lever run under each of
+    fidelity.lever_conventions (where the convention applies to the scene)."""
+    fid = C.get("fidelity") or {}
+    out = [(k, e, c, s) for k in fid.get("conventions", []) for e, c, s in runs(C)
+           if convention_applies(C, k, c)]
+    out += [(k, e, c, s) for k in fid.get("lever_conventions", []) for e, c, s in lever_runs(C)
+            if convention_applies(C, k, c)]
+    return out
+
+
+def convention_args(C, name):
+    """postproc analyse options of one named analysis convention, as an argument list."""
+    conv = C["analysis"]["conventions"][name]
+    args = ["--tensor", conv["tensor"], "--sigma1", conv["sigma1"], "--lever", conv.get("lever", "auto"),
+            "--min-contacts", str(int(conv.get("min_contacts", 2)))]
+    if conv.get("pile_phi") is not None:
+        args += ["--pile-phi", repr(float(conv["pile_phi"]))]
+    return args
 
 
 def report_settings(C):
@@ -192,3 +256,56 @@ def report_settings(C):
         else:
             out[key] = ", ".join(f"{c} {format_value(v)}" for c, v in vals.items())
     return out
+
+
+def run_logged(cmd, log):
+    """Run one command given as an argument list (never through a shell), its output into ``log``;
+    a non-zero exit raises, naming the command and the log."""
+    import subprocess
+
+    Path(log).parent.mkdir(parents=True, exist_ok=True)
+    with open(log, "w") as sink:
+        rc = subprocess.call([str(c) for c in cmd], stdout=sink, stderr=subprocess.STDOUT)
+    if rc != 0:
+        tail = Path(log).read_text(errors="replace").strip().splitlines()[-5:]
+        raise RuntimeError(f"command failed with exit code {rc} (log: {log}): {' '.join(map(str, cmd))}\n"
+                           + "\n".join(tail))
+
+
+def fidelity_study(C):
+    """What postproc.fidelity needs to know of the study, as plain data: the results folder, the
+    main convention, every convention analysed (name -> options and why), the default cases and
+    the levers (name -> scene, engines, physics and deck values, family, base, why)."""
+    fid = C.get("fidelity") or {}
+
+    def case_facts(name):
+        d = case_def(C, name)
+        params = case_params(C, name)
+        return {"scene": d["scene"], "engines": case_engines(C, name),
+                "mu": case_physics(C, name)["mu"], "phi": params.get("phi"),
+                "n_particles": params.get("n_particles"), "psi": params.get("psi"),
+                "family": d.get("family"), "base": d.get("base"), "why": d.get("why", "")}
+
+    used = list(dict.fromkeys(list(fid.get("conventions", [])) + list(fid.get("lever_conventions", []))))
+    return {
+        "results_dir": C["results_dir"],
+        "main_convention": (fid.get("conventions") or [C["analysis"]["convention"]])[0],
+        "conventions": {k: dict(C["analysis"]["conventions"][k]) for k in used},
+        "cases": {c: case_facts(c) for c in C["cases"]},
+        "levers": {c: case_facts(c) for c in levers(C)},
+        "seeds": list(C["seeds"]),
+    }
+
+
+def convention_command(C, inputs, outputs, wildcards):
+    """Argument list of rule analyse_convention: publish.py around analyse_sim.py, writing
+    cdfs.csv and summary.json of one run under the convention ``wildcards.convention``."""
+    scratch = os.path.join(os.path.dirname(outputs.summary), ".scratch")
+    an = C["analysis"]
+    return [sys.executable, inputs.publish, "--scratch", scratch,
+            "--put", "cdfs.csv", outputs.cdfs, "--put", "summary.json", outputs.summary, "--",
+            sys.executable, inputs.runner, inputs.sim, "--layout", wildcards.engine,
+            "--dim", str(an["dim"]), "--alpha-max", repr(float(an["alpha_max"])),
+            "--n-boot", str(an["n_boot"]), "--ifc", inputs.ifc, "--no-parquet",
+            *convention_args(C, wildcards.convention),
+            "--case", f"{wildcards.case}-{wildcards.engine}-s{wildcards.seed}", "--out", "{scratch}"]
