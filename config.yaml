@@ -77,13 +77,17 @@ presets:
                         why: "the tool's unsymmetrised axes with the in-plane sigma1: separates the axis convention from the sigma1 rule"}
         symmetric_3d:  {tensor: symmetric, sigma1: 3d,
                         why: "symmetric axes with the tool's sigma1 rule: separates the sigma1 rule from the axis convention"}
+        authors_chains: {tensor: unsymmetrised, sigma1: 3d, lever: overlap, min_contacts: 1, sample: chains,
+                        why: "the authors' tool as the paper ran it: statistics over the chain members at alpha_max 90 (every grain with a compressive minor stress in a cluster of >= 3, one contact allowed)"}
+        authors_contacts3: {tensor: unsymmetrised, sigma1: 3d, lever: overlap, min_contacts: 3,
+                        why: "the authors' tensor and sigma1 rule on the grains with at least 3 loaded contacts"}
         contacts3:     {tensor: symmetric, sigma1: in-plane, min_contacts: 3,
                         why: "stressed = at least 3 loaded contacts (the IFC model's three forces) instead of 2"}
         pile:          {tensor: symmetric, sigma1: in-plane, pile_phi: 0.7, scenes: [hopper],
                         why: "the dense pile only (height-binned area fraction >= 0.7 from the outlet up) instead of the whole funnel"}
     fidelity:              # snakemake fidelity -> <results_dir>/fidelity/statements.csv
-      conventions: [symmetric, authors, unsymmetrised, symmetric_3d, contacts3, pile]
-      lever_conventions: [symmetric, authors]
+      conventions: [symmetric, authors, authors_chains, unsymmetrised, symmetric_3d, contacts3, authors_contacts3, pile]
+      lever_conventions: [symmetric, authors, authors_chains, contacts3]
       levers:              # each a case of the matrix with one setting changed
         hopper60_mu02: {family: friction, base: hopper60, scene: hopper, vars: {psi: 60.0}, physics: {mu: 0.2},
                         why: "does the p(alpha) peak follow atan(mu)? (mu 0.2: atan 11.3 deg)"}

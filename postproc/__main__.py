@@ -15,7 +15,7 @@ def _analyse(a) -> int:
     from .scene import Funnel
     opts = Options(layout=layout, dim=dim, alpha_max=a.alpha_max, case=a.case or a.out,
                    volume=a.volume, lever=a.lever, tensor=a.tensor, sigma1=a.sigma1,
-                   min_contacts=a.min_contacts, pile_phi=a.pile_phi,
+                   min_contacts=a.min_contacts, pile_phi=a.pile_phi, sample=a.sample,
                    funnel=Funnel(*a.funnel) if a.funnel else None,
                    above_mean=a.above_mean, mu=a.mu,
                    pair_keywords=json.loads(a.pair_keywords) if a.pair_keywords else None,
@@ -65,6 +65,10 @@ def main(argv=None) -> int:
                          "auto: 3d for --layout fcf, else in-plane")
     an.add_argument("--min-contacts", type=int, default=2,
                     help="particles with fewer loaded contacts are rattlers (no statistics, no chains) [-]")
+    an.add_argument("--sample", choices=["stressed", "chains"], default="stressed",
+                    help="statistics over every stressed particle, or only over force-chain members and the "
+                         "contacts between them (the authors' tool reports chain members; with --alpha-max 90 "
+                         "every cluster of >= 3 particles with a compressive minor stress)")
     an.add_argument("--pile-phi", type=float, default=None,
                     help="dense pile only: per snapshot, lower the window's top to the pile surface, the top of "
                          "the highest 5 d_p height bin below which every bin has area fraction >= PHI [-] "

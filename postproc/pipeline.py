@@ -40,6 +40,7 @@ CONTACT_COLUMNS = ["snapshot", "i", "j", "fn", "ft", "beta_i", "beta_j", "delta"
 # a contact slides when |f_t| >= SLIDING_RATIO mu f_n (the Coulomb cap, less 1 % for the engines'
 # rounding and LAMMPS' one-increment lag of the dumped tangential force)
 SLIDING_RATIO = 0.99
+SAMPLES = ("stressed", "chains")
 
 
 @dataclass
@@ -59,6 +60,10 @@ class Options:
     sigma1: str = "auto"
     # a particle with fewer loaded contacts is a rattler (no stress statistics, no chains)
     min_contacts: int = 2
+    # statistics over every stressed particle ("stressed") or, as the authors' tool reports them,
+    # over the members of force chains and the contacts between them ("chains"; with alpha_max 90
+    # every cluster of >= 3 particles with a compressive minor stress)
+    sample: str = "stressed"
     above_mean: bool = False
     mu: float = 0.5
     pair_keywords: list | None = None
@@ -103,6 +108,8 @@ class Options:
             raise ValueError(f"--sigma1 must be one of {', '.join(stress.SIGMA1_RULES)}, got {o.sigma1!r}")
         if isinstance(o.min_contacts, bool) or not isinstance(o.min_contacts, int) or not 1 <= o.min_contacts <= 12:
             raise ValueError(f"--min-contacts must be an integer in [1, 12], got {o.min_contacts!r}")
+        if o.sample not in SAMPLES:
+            raise ValueError(f"--sample must be one of {', '.join(SAMPLES)}, got {o.sample!r}")
         if o.pile_phi is not None:
             if not (isinstance(o.pile_phi, (int, float)) and 0.0 < o.pile_phi < 1.0):
                 raise ValueError(f"--pile-phi must be an area fraction in (0, 1), got {o.pile_phi!r}")
@@ -520,10 +527,18 @@ def analyse_snapshot(atoms: Atoms, con: Contacts, opts: Options, timestep: int) 
         shift = 1.0 - np.abs(np.einsum("ij,ij->i", axis[sel], sym.minor_axis))
     n_complex = int(np.count_nonzero(complex_pair & ~rattler if inside is None
                                      else complex_pair & ~rattler & inside))
+    # the statistics' sample: every stressed particle and the contacts between two of them, or
+    # (sample = chains, the authors' tool) only the chain members and the chain contacts
+    sample_p, sample_c, side_i, side_j = stressed, ok, ~ri, ~rj
+    if opts.sample == "chains":
+        member = ch.chain_id >= 0
+        sample_p = stressed & member
+        chain_c = q & member[ci] & member[cj]
+        sample_c, side_i, side_j = ok & chain_c, side_i & chain_c, side_j & chain_c
     # a 2D tensor with a complex eigenvalue pair has A = NaN and no axes: the histograms skip it
-    samples = {"A": [(A, stressed, False)], "delta": [(dlt, ok, False)], "alpha": [(alp, ok, False)],
-               "beta": [(b_i, ~ri, True), (b_j, ~rj, True)]}
-    loaded = ok & (fn > 0)
+    samples = {"A": [(A, sample_p, False)], "delta": [(dlt, sample_c, False)], "alpha": [(alp, sample_c, False)],
+               "beta": [(b_i, side_i, True), (b_j, side_j, True)]}
+    loaded = sample_c & (fn > 0)
     fn_loaded = fn[loaded]
     n_sliding = int(np.count_nonzero(ft[loaded] >= SLIDING_RATIO * opts.mu * fn_loaded))
     return SnapshotResult(part, cont, samples,
@@ -776,6 +791,7 @@ def _summarise(pooled, tot, sizes_all, asym_all, shift_all, per_snap, opts, meta
         "conventions": {"volume": opts.volume, "lever": opts.lever,
                         "tensor": opts.tensor, "sigma1": opts.sigma1,
                         "min_contacts": opts.min_contacts, "pile_phi": opts.pile_phi,
+                        "sample": opts.sample,
                         "principal": {"symmetric": "eigen-solution of the symmetric part",
                                       "unsymmetrised": "general eigen-solution of the unsymmetrised "
                                                        "tensor, minor = most negative real eigenvalue"

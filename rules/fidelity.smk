@@ -14,6 +14,9 @@ rule analyse_convention:
     output:
         cdfs=f"{R}/fidelity/analysis/{{convention}}/{{engine}}/{{case}}/seed{{seed}}/cdfs.csv",
         summary=f"{R}/fidelity/analysis/{{convention}}/{{engine}}/{{case}}/seed{{seed}}/summary.json",
+    params:
+        # declared, so that a changed convention in config.yaml reruns its analyses
+        options=lambda wc: wl.convention_args(C, wc.convention),
     log:
         f"{R}/logs/fidelity/{{convention}}/{{engine}}/{{case}}/seed{{seed}}.log",
     benchmark:
@@ -21,7 +24,7 @@ rule analyse_convention:
     conda:
         SOFTWARE
     run:
-        wl.run_logged(wl.convention_command(C, input, output, wildcards), log[0])
+        wl.run_logged(wl.convention_command(C, input, output, params, wildcards), log[0])
 
 
 rule fidelity:

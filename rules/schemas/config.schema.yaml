@@ -431,6 +431,11 @@ $defs:
         default: 2
         minimum: 1
         maximum: 12
+      sample:
+        type: string
+        description: "Statistics over every stressed particle, or over force-chain members and chain contacts only (the authors' tool reports chain members; at alpha_max 90 every cluster of >= 3 grains with a compressive minor stress) [-]."
+        enum: [stressed, chains]
+        default: stressed
       pile_phi:
         type: [number, "null"]
         description: "Dense pile only: the analysis window ends at the pile surface, where the height-binned area fraction first drops below pile_phi [-]; 0 < phi < 1; static hoppers only (default: none, the whole window)."

@@ -234,7 +234,7 @@ def convention_args(C, name):
     """postproc analyse options of one named analysis convention, as an argument list."""
     conv = C["analysis"]["conventions"][name]
     args = ["--tensor", conv["tensor"], "--sigma1", conv["sigma1"], "--lever", conv.get("lever", "auto"),
-            "--min-contacts", str(int(conv.get("min_contacts", 2)))]
+            "--min-contacts", str(int(conv.get("min_contacts", 2))), "--sample", conv.get("sample", "stressed")]
     if conv.get("pile_phi") is not None:
         args += ["--pile-phi", repr(float(conv["pile_phi"]))]
     return args
@@ -297,7 +297,7 @@ def fidelity_study(C):
     }
 
 
-def convention_command(C, inputs, outputs, wildcards):
+def convention_command(C, inputs, outputs, params, wildcards):
     """Argument list of rule analyse_convention: publish.py around analyse_sim.py, writing
     cdfs.csv and summary.json of one run under the convention ``wildcards.convention``."""
     scratch = os.path.join(os.path.dirname(outputs.summary), ".scratch")
@@ -307,5 +307,5 @@ def convention_command(C, inputs, outputs, wildcards):
             sys.executable, inputs.runner, inputs.sim, "--layout", wildcards.engine,
             "--dim", str(an["dim"]), "--alpha-max", repr(float(an["alpha_max"])),
             "--n-boot", str(an["n_boot"]), "--ifc", inputs.ifc, "--no-parquet",
-            *convention_args(C, wildcards.convention),
+            *params.options,
             "--case", f"{wildcards.case}-{wildcards.engine}-s{wildcards.seed}", "--out", "{scratch}"]
