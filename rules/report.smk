@@ -10,8 +10,9 @@ rule report:
         fig3=rules.ifc.output.fig3,
         fig4=rules.compare.output.fig4,
         table=rules.compare.output.table,
-        particles=all_analyses("particles.parquet"),
-        contacts=all_analyses("contacts.parquet"),
+        summaries=all_analyses("summary.json"),
+        beside=[fidelity_file("summary.json", *run) for run in wl.fidelity_analyses(C)
+                if run[0] == wl.report_beside(C)],
         sims=all_sims(),
         fidelity=rules.fidelity.output.section,
     output:
@@ -20,6 +21,7 @@ rule report:
         results=lambda wc, output: os.path.dirname(output.report),
         preset=PRESET,
         settings=wl.report_settings(C),
+        beside=wl.report_beside(C),
     log:
         f"{R}/logs/report.log",
     benchmark:

@@ -197,3 +197,31 @@ def test_sigma1_rules_match_the_tools_principal_stresses(rule, T):
     assert r["jaccard"] == 1.0 and r["n_tool"] > 0
     assert r["max_rel_minor_stress"] <= 2e-5
     assert r["max_sigma1_error"] <= 2e-5 and r["sigma1_undefined_mismatch"] == 0
+
+
+def chain_and_dimer_case():
+    """A straight chain of 7 (5 inner grains with 2 contacts, 2 loaders with 1) and, far away, a
+    dimer (two grains pressed together, one contact each): 9 grains, 7 contacts."""
+    pos, _, pairs, force = cases.straight_chain(7)
+    dimer = np.array([[0.0, 30.0, 0.0], [2 * R - 1e-3, 30.0, 0.0]])
+    pos = np.vstack([pos, dimer])
+    pairs = np.vstack([pairs, [[7, 8]]])
+    force = np.vstack([force, [[-5.0, 0.0, 0.0]]])
+    return pos, R, pairs, force
+
+
+@pytest.mark.parametrize("sample,min_contacts,n_A,n_alpha", [
+    ("stressed", 2, 5, 4),      # the 5 inner grains; the 4 contacts between two of them
+    ("stressed", 1, 9, 7),      # every loaded grain and every contact
+    ("chains", 1, 7, 6),        # the chain of 7 and its 6 contacts; the dimer is a cluster of 2
+    ("chains", 2, 5, 4),        # the 5 inner grains form the chain
+])
+def test_sample_chains_counts_the_chain_members(tmp_path, sample, min_contacts, n_A, n_alpha):
+    """Reason: the statistics' sample under --sample and --min-contacts, counted by hand."""
+    p, at = cases.write_case(tmp_path / "c", *chain_and_dimer_case())
+    s = analyse([p], [at], tmp_path / "out", Options(layout="liggghts", dim=2, sample=sample,
+                                                     min_contacts=min_contacts, tensor="unsymmetrised",
+                                                     sigma1="3d", n_boot=20))
+    assert s["quantities"]["A"]["n"] == n_A
+    assert s["quantities"]["alpha"]["n"] == n_alpha
+    assert s["conventions"]["sample"] == sample

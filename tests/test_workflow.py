@@ -252,7 +252,14 @@ def test_tiny_end_to_end_produces_every_figure_and_the_report(tiny_run):
     report = (res / "report.md").read_text()
     links = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", report)
     assert len(links) == 3 and all((res / link).is_file() for link in links), links
-    assert "The paper's numbers next to the reproduced ones" in report
+    assert "## The simulations, per case" in report
+    assert "## The paper's statements against this reproduction" in report
+    from postproc.fidelity import STATEMENTS
+    verdicts = pd.read_csv(res / "fidelity" / "statements.csv")
+    assert list(verdicts["key"]) == [st.key for st in STATEMENTS]
+    assert verdicts["verdict"].str.match(r"^(reproduced|not reproduced|not testable)").all()
+    for st in STATEMENTS:
+        assert f"`{st.key}`" in report, st.key
     for engine in ENGINES:
         for case in CASES:
             assert re.search(rf"^\| {case} \| {engine} \|", report, re.MULTILINE), (case, engine)

@@ -149,6 +149,9 @@ def _cross_checks(cfg: dict) -> list[tuple[str, str]]:
     elif conventions[main].get("pile_phi") is not None or conventions[main].get("scenes"):
         problems.append(("analysis.convention", f"= {main!r}: the main convention must apply to every scene "
                          f"(no pile_phi, no scenes); allowed: a convention without them"))
+    if main in conventions and fidelity.get("conventions") and main not in fidelity["conventions"]:
+        problems.append(("fidelity.conventions", f"= {fidelity['conventions']}: lacks the main convention "
+                         f"analysis.convention = {main!r}; allowed: a list that holds it"))
     for key in ("conventions", "lever_conventions"):
         for k, name in enumerate(fidelity.get(key) or []):
             if name not in conventions:

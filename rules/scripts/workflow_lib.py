@@ -245,6 +245,7 @@ def report_settings(C):
     ph = C["physics"]
     out = {k: ph[k] for k in PHYSICS_DECK_KEYS}
     out["alpha_max"] = C["analysis"]["alpha_max"]
+    out["n_boot"] = C["analysis"]["n_boot"]
     out["ifc_step"] = C["ifc"]["step"]
     for key in ("n_particles", "psi", "wall_length", "opening", "amplitude", "period_tc", "gdot_hat", "phi"):
         vals = {c: case_params(C, c)[key] for c in C["cases"] if key in case_params(C, c)
@@ -272,6 +273,13 @@ def run_logged(cmd, log):
                            + "\n".join(tail))
 
 
+def report_beside(C):
+    """The convention whose per-case table the report shows next to the main one: the first of
+    fidelity.conventions that is not the main convention (None if there is none)."""
+    main = C["analysis"]["convention"]
+    return next((k for k in (C.get("fidelity") or {}).get("conventions", []) if k != main), None)
+
+
 def fidelity_study(C):
     """What postproc.fidelity needs to know of the study, as plain data: the results folder, the
     main convention, every convention analysed (name -> options and why), the default cases and
@@ -289,7 +297,7 @@ def fidelity_study(C):
     used = list(dict.fromkeys(list(fid.get("conventions", [])) + list(fid.get("lever_conventions", []))))
     return {
         "results_dir": C["results_dir"],
-        "main_convention": (fid.get("conventions") or [C["analysis"]["convention"]])[0],
+        "main_convention": C["analysis"]["convention"],
         "conventions": {k: dict(C["analysis"]["conventions"][k]) for k in used},
         "cases": {c: case_facts(c) for c in C["cases"]},
         "levers": {c: case_facts(c) for c in levers(C)},
