@@ -307,9 +307,20 @@ def _alpha_peak(view: View) -> Outcome:
     rows = _per_case(view, "alpha", "alpha_peak_deg", "alpha_peak_ci95_deg",
                      reference=lambda run: run.q("alpha", "atan_mu_deg"))
     ok = _all(rows, lambda r: r.get("reference") is not None and abs(r["value"] - r["reference"]) <= PEAK_TOL)
+    # where the peak comes from: the contacts of which one grain has a single loaded contact
+    # (its stress is that one force) against the rest
+    origin = []
+    for eng, seed, case, run in view.runs():
+        split = run.q("alpha", "by_fewest_contacts") or {}
+        one, rest = split.get("1") or {}, split.get("2+") or {}
+        total = one.get("n", 0) + rest.get("n", 0)
+        if total:
+            origin.append(_row(view, eng, seed, case, run, "alpha.one_contact_share", one.get("n", 0) / total))
+            origin.append(_row(view, eng, seed, case, run, "alpha.one_contact_peak_deg", one.get("alpha_peak_deg")))
+            origin.append(_row(view, eng, seed, case, run, "alpha.two_plus_peak_deg", rest.get("alpha_peak_deg")))
     return Outcome(ok, "peak of p(alpha) [deg] (atan mu): "
                    + "; ".join(f"{r['engine']} {r['run']} {_with_ci(r['value'], (r['lo'], r['hi']))}"
-                               f" ({_fmt(r.get('reference'))})" for r in rows), rows)
+                               f" ({_fmt(r.get('reference'))})" for r in rows), rows + origin)
 
 
 def _alpha50(view: View) -> Outcome:

@@ -362,6 +362,9 @@ class SnapshotResult:
     # units) and how many slide (|f_t| >= SLIDING_RATIO mu f_n)
     fn_loaded: np.ndarray | None = None
     n_sliding: int = 0
+    # the alpha sample by the smaller loaded-contact count of the contact's two grains: {"1": mask,
+    # "2+": mask, "3+": mask} ((m,) bool; "3+" is part of "2+")
+    alpha_by_contacts: dict | None = None
 
     def sample(self, quantity: str) -> np.ndarray:
         """The values of ``quantity`` (A, delta, alpha, beta) that enter its distribution."""
@@ -541,11 +544,13 @@ def analyse_snapshot(atoms: Atoms, con: Contacts, opts: Options, timestep: int) 
     loaded = sample_c & (fn > 0)
     fn_loaded = fn[loaded]
     n_sliding = int(np.count_nonzero(ft[loaded] >= SLIDING_RATIO * opts.mu * fn_loaded))
+    fewest = np.minimum(n_contacts[ci], n_contacts[cj])
+    by_contacts = {"1": sample_c & (fewest == 1), "2+": sample_c & (fewest >= 2), "3+": sample_c & (fewest >= 3)}
     return SnapshotResult(part, cont, samples,
                           int(npart - stressed.sum()) if inside is None else int((rattler & inside).sum()),
                           int(np.count_nonzero(near_isotropic if inside is None else near_isotropic & inside)),
                           ch, pr.asym[stressed], shift[np.isfinite(shift)], n_outside, n_complex,
-                          fn_loaded, n_sliding)
+                          fn_loaded, n_sliding, by_contacts)
 
 
 # ----------------------------------------------------------------------- driver ----
@@ -603,6 +608,7 @@ def analyse(pairs: Sequence[str], atoms_paths: Sequence[str], out_dir: str | os.
     tmp = {k: out / f".{k}.tmp" for k in ("particles.parquet", "contacts.parquet", "cdfs.csv", "summary.json")}
     pooled = {q: cdfs.PooledCDF(q) for q in cdfs.QUANTITIES}
     pooled_fn = cdfs.PooledCDF("log10_fn")
+    pooled_by_contacts = {k: cdfs.PooledCDF("alpha") for k in ("1", "2+", "3+")}
     sliding = ([], [])               # per snapshot: sliding contacts, loaded contacts
     writers: dict[str, pq.ParquetWriter] = {}
     tot = dict(snapshots=0, contacts=0, contacts_with_angles=0, particles=0, rattlers=0, chains=0,
@@ -631,6 +637,8 @@ def analyse(pairs: Sequence[str], atoms_paths: Sequence[str], out_dir: str | os.
                 pooled_fn.add(np.log10(res.fn_loaded))
             sliding[0].append(res.n_sliding)
             sliding[1].append(len(res.fn_loaded))
+            for k, mask in res.alpha_by_contacts.items():
+                pooled_by_contacts[k].add_parts([(res.samples["alpha"][0][0], mask, False)])
             if opts.write_parquet:
                 for name, tbl in zip(("particles.parquet", "contacts.parquet"), res.tables()):
                     if name not in writers:
@@ -667,7 +675,7 @@ def analyse(pairs: Sequence[str], atoms_paths: Sequence[str], out_dir: str | os.
             w.close()
         writers.clear()
         summary = _summarise(pooled, tot, sizes_all, asym_all, shift_all, per_snap, opts, meta,
-                             pooled_fn, sliding)
+                             pooled_fn, sliding, pooled_by_contacts)
         tables = [pooled[q].table(opts.case, opts.n_boot, opts.seed) for q in cdfs.QUANTITIES]
         for q in ("delta", "alpha", "beta"):
             e = cdfs.FINE_EDGES[q][:: cdfs.OUTPUT_STRIDE[q]]
@@ -733,7 +741,7 @@ def _a_statistics(pc: cdfs.PooledCDF, n_boot: int, seed: int) -> dict:
 
 
 def _summarise(pooled, tot, sizes_all, asym_all, shift_all, per_snap, opts, meta,
-               pooled_fn=None, sliding=None) -> dict:
+               pooled_fn=None, sliding=None, by_contacts=None) -> dict:
     ifc_df = None
     ifc_note = None
     if opts.ifc_csv or opts.use_ifc_model:
@@ -763,6 +771,11 @@ def _summarise(pooled, tot, sizes_all, asym_all, shift_all, per_snap, opts, meta
                       "alpha_peak_ci95_deg": stats.interval(peaks),
                       "alpha_peak_bin_deg": stats.PEAK_BIN_DEG,
                       "atan_mu_deg": math.degrees(math.atan(mu)), "mu": mu})
+        if q == "alpha" and by_contacts:
+            d["by_fewest_contacts"] = {
+                k: {"n": b.n, "alpha50_deg": _nan_to_none(b.quantile(0.5)) if b.n else None,
+                    "alpha_peak_deg": _nan_to_none(b.peak()) if b.n else None}
+                for k, b in by_contacts.items()}
         if q == "delta":
             reps = pc.cdf_at_edges(pc.bootstrap_counts(opts.n_boot, opts.seed))
             d["delta50_deg"] = _nan_to_none(pc.quantile(0.5))

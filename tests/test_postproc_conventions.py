@@ -225,3 +225,13 @@ def test_sample_chains_counts_the_chain_members(tmp_path, sample, min_contacts, 
     assert s["quantities"]["A"]["n"] == n_A
     assert s["quantities"]["alpha"]["n"] == n_alpha
     assert s["conventions"]["sample"] == sample
+
+
+def test_alpha_sample_split_by_the_fewest_contacts(tmp_path):
+    """Reason: in the chain-and-dimer case under --sample stressed --min-contacts 1, the 7
+    contacts split by the smaller contact count of their two grains: the dimer's and the two
+    loaders' (1 contact) = 3, the inner ones (2 and 2) = 4 (2 or more), none with 3 or more."""
+    p, at = cases.write_case(tmp_path / "c", *chain_and_dimer_case())
+    s = analyse([p], [at], tmp_path / "out", Options(layout="liggghts", dim=2, min_contacts=1, n_boot=20))
+    split = s["quantities"]["alpha"]["by_fewest_contacts"]
+    assert {k: v["n"] for k, v in split.items()} == {"1": 3, "2+": 4, "3+": 0}
