@@ -67,7 +67,7 @@ presets:
       alpha_max: 90.0      # force-chain threshold [deg]; 90 keeps every contact (paper Fig. 4)
       dim: 2
       n_boot: 200          # bootstrap replicas for the 95 % bands
-      convention: symmetric      # the main analysis (Fig. 4, parquet tables, the report's lead)
+      convention: authors_chains # the main analysis (Fig. 4, parquet tables, the report's lead): the paper's tool
       conventions:               # named analysis conventions (postproc analyse options)
         symmetric:     {tensor: symmetric, sigma1: in-plane,
                         why: "principal axes of the symmetric part: the paper's sigma 'is thus symmetric'; A of the 2D tensor"}
@@ -86,8 +86,8 @@ presets:
         pile:          {tensor: symmetric, sigma1: in-plane, pile_phi: 0.7, scenes: [hopper],
                         why: "the dense pile only (height-binned area fraction >= 0.7 from the outlet up) instead of the whole funnel"}
     fidelity:              # snakemake fidelity -> <results_dir>/fidelity/statements.csv
-      conventions: [symmetric, authors, authors_chains, unsymmetrised, symmetric_3d, contacts3, authors_contacts3, pile]
-      lever_conventions: [symmetric, authors, authors_chains, contacts3]
+      conventions: [authors_chains, symmetric, authors, unsymmetrised, symmetric_3d, contacts3, authors_contacts3, pile]
+      lever_conventions: [authors_chains, symmetric, contacts3]
       levers:              # each a case of the matrix with one setting changed
         hopper60_mu02: {family: friction, base: hopper60, scene: hopper, vars: {psi: 60.0}, physics: {mu: 0.2},
                         why: "does the p(alpha) peak follow atan(mu)? (mu 0.2: atan 11.3 deg)"}
@@ -149,8 +149,8 @@ presets:
     ifc: {step: 5.0}
     analysis: {n_boot: 50}
     fidelity:
-      conventions: [symmetric, authors, pile]
-      lever_conventions: [symmetric]
+      conventions: [authors_chains, symmetric, pile]
+      lever_conventions: [authors_chains]
       levers: {hopper60_full: {vars: {n_particles: 450}}}   # the fill lever at tiny scale
     scenes:
       hopper: {n_particles: 300, wall_length: 30.0, opening: 10.0, steps_transient: 4000, steps_sample: 2000, dump_every: 1000,

@@ -530,7 +530,8 @@ def evaluate(study: Study) -> tuple[pd.DataFrame, pd.DataFrame]:
         if st.evaluate is None:       # the IFC model's own statement
             out = _ifc_frictionless(study)
             values += [{**r, "statement": st.key} for r in out.rows]
-            rec.update(default=out.text, default_passes=out.passes, settings="",
+            rec.update(default=out.text, default_brief=f"IFC A in [{_fmt(out.rows[0]['lo'])}, {_fmt(out.rows[0]['hi'])}]"
+                       if out.rows else "n/a", default_passes=out.passes, settings="",
                        verdict=("reproduced" if out.passes else "not reproduced") if out.passes is not None
                        else "not testable",
                        reproduced_under="IFC model" if out.passes else "",
@@ -554,27 +555,60 @@ def evaluate(study: Study) -> tuple[pd.DataFrame, pd.DataFrame]:
         base = outcomes.get(main.name)[1] if main is not None and main.name in outcomes else Outcome(None, "")
         passing = [name for name, (s, out) in outcomes.items() if out.passes and name != (main.name if main else None)]
         rec["default"] = base.text
+        rec["default_brief"] = brief(base.rows)
         rec["default_passes"] = base.passes
-        rec["settings"] = " | ".join(f"{name}: {'pass' if out.passes else ('n/a' if out.passes is None else 'fail')}"
+        rec["settings"] = " | ".join(f"{name}: {_mark(out.passes)}"
                                      for name, (s, out) in outcomes.items() if name != (main.name if main else None))
+        for name, (s, out) in outcomes.items():
+            rec[f"setting:{name}"] = f"{_mark(out.passes)}: {out.text}"
         if base.passes:
             rec.update(verdict="reproduced", reproduced_under=main.name, why=main.why)
         elif passing:
             rec.update(verdict="reproduced under other settings", reproduced_under=", ".join(passing),
-                       why=" / ".join(f"{n}: {outcomes[n][0].why}" for n in passing))
+                       why=" / ".join(f"{n}: {outcomes[n][0].why}" for n in passing),
+                       under_brief=brief(outcomes[passing[0]][1].rows))
         elif base.passes is None and not any(out.passes is not None for _, out in outcomes.values()):
             rec.update(verdict="not testable", reproduced_under="",
                        why="no run of the study has the quantity (a scene or engine missing)")
         else:
             rec.update(verdict="not reproduced under any setting tried", reproduced_under="", why="")
         statements.append(rec)
+    front = ["key", "statement", "quantity", "criterion", "verdict", "reproduced_under", "why", "default_brief",
+             "under_brief", "default", "default_passes", "settings", "friction_slope", "friction_slope_passes"]
+    table = pd.DataFrame(statements)
+    table = table[[c for c in front if c in table.columns] + [c for c in table.columns if c not in front]]
     cols = ["statement", "setting", "convention", "engine", "seed", "case", "run", "scene", "quantity", "value",
             "lo", "hi", "reference", "points"]
     vals = pd.DataFrame(values)
     for c in cols:
         if c not in vals.columns:
             vals[c] = None
-    return pd.DataFrame(statements), vals[cols]
+    return table, vals[cols]
+
+
+def brief(rows: list) -> str:
+    """A short text of an outcome's numbers: per scene the range over its cases and engines
+    (pairwise rows: the largest), in scene order hopper, shaken, shear."""
+    main = [r for r in rows if r.get("value") is not None and not str(r.get("quantity", "")).startswith("alpha.")]
+    if not main:
+        return "n/a"
+    if all(r.get("case") == "all" for r in main):
+        by_q = {}
+        for r in main:
+            by_q.setdefault(r["quantity"].split(".")[-1], []).append(r["value"])
+        return "; ".join(f"{q} max {_fmt(max(v))}" for q, v in by_q.items())
+    parts = []
+    for sc in ("hopper", "shaken", "shear", ""):
+        v = [r["value"] for r in main if (r.get("scene") or "") == sc]
+        if not v:
+            continue
+        label = sc or "IFC"
+        parts.append(f"{label} {_fmt(min(v))}" if min(v) == max(v) else f"{label} {_fmt(min(v))}–{_fmt(max(v))}")
+    return "; ".join(parts)
+
+
+def _mark(passes) -> str:
+    return "pass" if passes else ("n/a" if passes is None else "fail")
 
 
 def shear_states(study: Study) -> pd.DataFrame:
@@ -592,20 +626,29 @@ def shear_states(study: Study) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def markdown(statements: pd.DataFrame, shear: pd.DataFrame | None = None) -> str:
-    """The report's section: one line per statement (verdict first), then the shear states."""
+def _cell(v, limit=None) -> str:
+    text = "" if v is None or (isinstance(v, float) and not math.isfinite(v)) else str(v)
+    text = text.replace("|", "/").replace("\n", " ")
+    return text if limit is None or len(text) <= limit else text[: limit - 3] + "..."
+
+
+def markdown(statements: pd.DataFrame, shear: pd.DataFrame | None = None, main: str = "") -> str:
+    """The report's section: one line per statement (verdict first), then the friction slopes and
+    the shear states."""
     lines = ["## The paper's statements against this reproduction", "",
-             "Generated by `snakemake fidelity` (`postproc/fidelity.py`); every number with its 95 % "
-             "block-bootstrap interval is in `fidelity/values.csv`.", "",
-             "| statement | verdict | under | main convention |", "|---|---|---|---|"]
+             f"Main convention: `{main}`. Generated by `snakemake fidelity` (`postproc/fidelity.py`): the criterion "
+             "of each statement is in `fidelity/statements.csv`, every number with its 95 % block-bootstrap "
+             "interval in `fidelity/values.csv`.", "",
+             "| statement (the paper's words) | main convention | verdict | reproduced under |", "|---|---|---|---|"]
     for _, r in statements.iterrows():
-        words = r["statement"].replace("|", "/")
-        if len(words) > 110:
-            words = words[:107] + "..."
-        default = str(r.get("default") or "").replace("|", "/")
-        if len(default) > 240:
-            default = default[:237] + "..."
-        lines.append(f"| `{r['key']}`: {words} | **{r['verdict']}** | {r.get('reproduced_under') or ''} | {default} |")
+        under = _cell(r.get("reproduced_under"), 160)
+        if _cell(r.get("under_brief")):
+            under += f" ({_cell(r.get('under_brief'))})"
+        lines.append(f"| `{r['key']}`: {_cell(r['statement'], 120)} | {_cell(r.get('default_brief'))} | "
+                     f"**{r['verdict']}** | {under} |")
+    slopes = [r for _, r in statements.iterrows() if _cell(r.get("friction_slope"))]
+    for r in slopes:
+        lines += ["", f"Peak of p(α) against atan μ over the friction levers: {_cell(r['friction_slope'])}."]
     if shear is not None and len(shear):
         lines += ["", "Shear runs (sampled window): 2D pressure P [m g/d_p] and inertial number I.", "",
                   "| engine | run | phi | mu | P | I |", "|---|---|---|---|---|---|"]

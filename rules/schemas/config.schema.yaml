@@ -142,7 +142,7 @@ properties:
       convention:
         type: string
         description: "Name of the analysis convention (a key of analysis.conventions) of the main analysis: Fig. 4, the parquet tables and the report's lead [-]."
-        default: symmetric
+        default: authors_chains
         pattern: "^[a-z][a-z0-9_]*$"
       conventions:
         type: object
@@ -151,8 +151,8 @@ properties:
           convention that fidelity.conventions lists, without re-simulating (postproc analyse
           --tensor/--sigma1/--lever/--min-contacts/--pile-phi).
         default:
+          authors_chains: {tensor: unsymmetrised, sigma1: 3d, lever: overlap, min_contacts: 1, sample: chains}
           symmetric: {tensor: symmetric, sigma1: in-plane}
-          authors: {tensor: unsymmetrised, sigma1: 3d, lever: overlap}
         minProperties: 1
         propertyNames: {pattern: "^[a-z][a-z0-9_]*$"}
         additionalProperties: {$ref: "#/$defs/convention"}
@@ -167,15 +167,15 @@ properties:
     properties:
       conventions:
         type: array
-        description: "Names of analysis.conventions under which every default case is analysed (the first is the baseline) [-]."
-        default: [symmetric, authors]
+        description: "Names of analysis.conventions under which every default case is analysed; it holds analysis.convention, and the first other one is shown beside it in the report [-]."
+        default: [authors_chains, symmetric]
         minItems: 1
         uniqueItems: true
         items: {type: string, pattern: "^[a-z][a-z0-9_]*$"}
       lever_conventions:
         type: array
         description: "Names of analysis.conventions under which every lever run is analysed [-]."
-        default: [symmetric, authors]
+        default: [authors_chains, symmetric]
         minItems: 1
         uniqueItems: true
         items: {type: string, pattern: "^[a-z][a-z0-9_]*$"}

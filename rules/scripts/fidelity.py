@@ -41,7 +41,7 @@ def main(sm) -> int:
     shear = fidelity.shear_states(study)
     _atomic(sm.output.statements, statements.to_csv(index=False))
     _atomic(sm.output.values, values.to_csv(index=False))
-    _atomic(sm.output.section, fidelity.markdown(statements, shear))
+    _atomic(sm.output.section, fidelity.markdown(statements, shear, study.main))
     for _, r in statements.iterrows():
         print(f"{r['key']}: {r['verdict']} {r['reproduced_under']}")
     return 0
