@@ -32,6 +32,8 @@ import pandas as pd
 from . import cdfs, scene, stats
 
 GRAVITY_SCENES = ("hopper", "shaken")
+# rows that explain the alpha peak rather than test it (not part of a statement's brief)
+ORIGIN_QUANTITIES = ("alpha.one_contact_share", "alpha.one_contact_peak_deg", "alpha.two_plus_peak_deg")
 
 
 # ------------------------------------------------------------------------------ data ----
@@ -589,7 +591,7 @@ def evaluate(study: Study) -> tuple[pd.DataFrame, pd.DataFrame]:
 def brief(rows: list) -> str:
     """A short text of an outcome's numbers: per scene the range over its cases and engines
     (pairwise rows: the largest), in scene order hopper, shaken, shear."""
-    main = [r for r in rows if r.get("value") is not None and not str(r.get("quantity", "")).startswith("alpha.")]
+    main = [r for r in rows if r.get("value") is not None and r.get("quantity") not in ORIGIN_QUANTITIES]
     if not main:
         return "n/a"
     if all(r.get("case") == "all" for r in main):
