@@ -40,8 +40,10 @@ rule fidelity:
         statements=f"{R}/fidelity/statements.csv",
         values=f"{R}/fidelity/values.csv",
         section=f"{R}/fidelity/statements.md",
+        record=f"{R}/fidelity/run.json",
     params:
         study=wl.fidelity_study(C),
+        preset=PRESET,
     log:
         f"{R}/logs/fidelity.log",
     benchmark:

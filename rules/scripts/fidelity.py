@@ -5,7 +5,10 @@ Reads every analysis the study lists (``snakemake.input.summaries`` / ``cdfs``, 
 output under a temporary name in its folder and renames it, so a failed job leaves no
 complete-looking file.  The statements and their criteria live in ``postproc/fidelity.py``.
 """
+import datetime as _dt
+import json
 import os
+import platform
 import re
 import sys
 from pathlib import Path
@@ -22,6 +25,42 @@ def _atomic(path, text):
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
     tmp.write_text(text)
     os.replace(tmp, path)
+
+
+def _finite(obj):
+    """``obj`` with every non-finite float replaced by None (valid JSON)."""
+    if isinstance(obj, float):
+        return obj if obj == obj and abs(obj) != float("inf") else None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    return obj
+
+
+def machine() -> dict:
+    """Facts of the machine the study ran on (for the record)."""
+    cpu = next((ln.split(":", 1)[1].strip() for ln in Path("/proc/cpuinfo").read_text().splitlines()
+                if ln.startswith("model name")), "unknown") if Path("/proc/cpuinfo").exists() else "unknown"
+    return {"cpus": os.cpu_count(), "cpu_model": cpu, "python": platform.python_version(),
+            "system": platform.platform()}
+
+
+def run_costs(sims: dict, results: Path) -> list[dict]:
+    """Engine seconds (meta.json) and CPU seconds of the workflow's benchmark file of every run."""
+    rows = []
+    for (engine, case, seed), sim in sorted(sims.items()):
+        meta = json.loads((sim / "meta.json").read_text()) if (sim / "meta.json").exists() else {}
+        bench = results / "benchmarks" / "simulate" / engine / case / f"seed{seed}.tsv"
+        cpu = None
+        if bench.exists():
+            lines = bench.read_text().splitlines()
+            if len(lines) > 1:
+                head, vals = lines[0].split("\t"), lines[1].split("\t")
+                cpu = float(vals[head.index("cpu_time")]) if "cpu_time" in head else None
+        rows.append({"engine": engine, "case": case, "seed": seed, "ranks": meta.get("ntasks"),
+                     "engine_seconds": meta.get("seconds"), "cpu_seconds": cpu})
+    return rows
 
 
 def main(sm) -> int:
@@ -42,6 +81,13 @@ def main(sm) -> int:
     _atomic(sm.output.statements, statements.to_csv(index=False))
     _atomic(sm.output.values, values.to_csv(index=False))
     _atomic(sm.output.section, fidelity.markdown(statements, shear, study.main))
+    results = Path(sm.params.study["results_dir"])
+    record = {"command": f"snakemake --cores N fidelity --config preset={sm.params.preset}",
+              "generated_utc": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+              "machine": machine(), "preset": sm.params.preset, "main_convention": study.main,
+              "conventions": sm.params.study["conventions"], "levers": sm.params.study["levers"],
+              "runs": run_costs(sims, results), "shear_states": shear.to_dict(orient="records")}
+    _atomic(sm.output.record, json.dumps(_finite(record), indent=1, default=str, allow_nan=False))
     for _, r in statements.iterrows():
         print(f"{r['key']}: {r['verdict']} {r['reproduced_under']}")
     return 0
