@@ -1,0 +1,117 @@
+#!/usr/bin/env python3
+"""Write the README tables from the committed result files, so prose and numbers cannot drift.
+
+    .venv/bin/python benchmarks/readme_tables.py           # rewrite the generated blocks of README.md
+    .venv/bin/python benchmarks/readme_tables.py --check   # exit 1 if README.md is not up to date
+
+A generated block sits between ``<!-- generated:NAME -->`` and ``<!-- /generated:NAME -->``; the
+text between the markers is replaced by the table NAME made from:
+
+* ``fidelity``: ``benchmarks/results/fidelity_quick/statements.csv`` and ``run.json`` (a copy of
+  ``results/quick/fidelity/`` from ``snakemake --cores 2 fidelity --config preset=quick``);
+* ``quick_cost``: the cost of every run of that study (``run.json``);
+* ``quick_vs_paper``: ``tests/fixtures/speed_accuracy/*.json`` (``make preset-check`` and
+  ``snakemake speed_accuracy_fixture``).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import re
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parent.parent
+README = ROOT / "README.md"
+FIDELITY = ROOT / "benchmarks" / "results" / "fidelity_quick"
+FIXTURES = ROOT / "tests" / "fixtures" / "speed_accuracy"
+_BLOCK = re.compile(r"(<!-- generated:(\w+) -->\n)(.*?)(<!-- /generated:\2 -->)", re.DOTALL)
+
+
+def _fmt(v, digits=3) -> str:
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "n/a"
+    return f"{v:.{digits}g}"
+
+
+def _cell(v) -> str:
+    return "" if v is None or (isinstance(v, float) and not math.isfinite(v)) else str(v).replace("|", "/")
+
+
+def fidelity_table() -> str:
+    st = pd.read_csv(FIDELITY / "statements.csv")
+    record = json.loads((FIDELITY / "run.json").read_text())
+    lines = [f"Preset `{record['preset']}`, main convention `{record['main_convention']}`; "
+             f"{record['generated_utc'][:10]}, {record['machine']['cpus']} cores ({record['machine']['cpu_model']}). "
+             "Criteria: `benchmarks/results/fidelity_quick/statements.csv`.", "",
+             "| statement | main convention | verdict | reproduced under |", "|---|---|---|---|"]
+    for _, r in st.iterrows():
+        under = _cell(r.get("reproduced_under"))
+        if len(under) > 90:
+            under = under[:87] + "..."
+        if _cell(r.get("under_brief")):
+            under += f" ({_cell(r.get('under_brief'))})"
+        lines.append(f"| `{r['key']}` | {_cell(r.get('default_brief'))} | {r['verdict']} | {under} |")
+    return "\n".join(lines) + "\n"
+
+
+def quick_cost_table() -> str:
+    record = json.loads((FIDELITY / "run.json").read_text())
+    lines = ["| engine | run | MPI ranks | engine wall s | CPU s |", "|---|---|---|---|---|"]
+    for r in record["runs"]:
+        lines.append(f"| {r['engine']} | {r['case']} | {r.get('ranks')} | {_fmt(r.get('engine_seconds'), 4)} | "
+                     f"{_fmt(r.get('cpu_seconds'), 4)} |")
+    return "\n".join(lines) + "\n"
+
+
+def quick_vs_paper_table() -> str:
+    hop = json.loads((FIXTURES / "hopper_quick_vs_paper.json").read_text())
+    shear = json.loads((FIXTURES / "quick_vs_reference.json").read_text())
+    lines = ["| case (LAMMPS) | paper CPU s | quick CPU s | KS P(A) / P(δ) / P(α) | band A / δ / α |",
+             "|---|---|---|---|---|"]
+    for name, c in hop["cases"].items():
+        q = c["quick"]
+        ks = " / ".join(_fmt(q["quantities"][k]["ks_to_reference"], 2) for k in ("A", "delta", "alpha"))
+        band = " / ".join(_fmt(q["quantities"][k]["floor"], 2) for k in ("A", "delta", "alpha"))
+        lines.append(f"| {name.split('/')[1]} | {_fmt(c['paper']['cpu_s'], 4)} | {_fmt(q['cpu_s'], 4)} | {ks} | {band} |")
+    q = shear["quick"]
+    ks = " / ".join(_fmt(q["quantities"][k]["ks_to_reference"], 2) for k in ("A", "delta", "alpha"))
+    band = " / ".join(_fmt(q["quantities"][k]["band"], 2) for k in ("A", "delta", "alpha"))
+    ref = shear["reference"]
+    lines.append(f"| shear | {_fmt(ref.get('cpu_s'), 4)} | {_fmt(q['cpu_s'], 4)} | {ks} | {band} |")
+    return "\n".join(lines) + "\n"
+
+
+TABLES = {"fidelity": fidelity_table, "quick_cost": quick_cost_table, "quick_vs_paper": quick_vs_paper_table}
+
+
+def render(text: str) -> str:
+    def one(m):
+        name = m.group(2)
+        if name not in TABLES:
+            raise SystemExit(f"readme_tables: README.md has an unknown generated block {name!r}")
+        return m.group(1) + TABLES[name]() + m.group(4)
+    return _BLOCK.sub(one, text)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--check", action="store_true", help="only check that README.md is up to date")
+    args = ap.parse_args(argv)
+    text = README.read_text()
+    new = render(text)
+    if args.check:
+        if new != text:
+            print("readme_tables: README.md is not up to date with the result files; run "
+                  "benchmarks/readme_tables.py", file=sys.stderr)
+            return 1
+        return 0
+    README.write_text(new)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
