@@ -94,7 +94,8 @@ presets:
         hopper60_mu10: {family: friction, base: hopper60, scene: hopper, vars: {psi: 60.0}, physics: {mu: 1.0},
                         why: "does the p(alpha) peak follow atan(mu)? (mu 1.0: atan 45 deg)"}
         hopper60_full: {family: fill, base: hopper60, scene: hopper, engines: [lammps],
-                        vars: {psi: 60.0, n_particles: 8000, engine_vars: {lammps: {seed_phi: 0.65}}},
+                        # flight_frac 0.10: the outlet stream's seeding strip holds fewer than 12 % of 8000 grains
+                        vars: {psi: 60.0, n_particles: 8000, engine_vars: {lammps: {flight_frac: 0.10}}},
                         why: "a funnel filled to its wall tops (8000 grains) against 5000"}
         shear_mu02:    {family: friction, base: shear, scene: shear, physics: {mu: 0.2}, engines: [lammps],
                         why: "does the p(alpha) peak follow atan(mu) in the shear? (mu 0.2)"}
