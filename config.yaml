@@ -91,8 +91,9 @@ presets:
       levers:              # each a case of the matrix with one setting changed
         hopper60_mu02: {family: friction, base: hopper60, scene: hopper, vars: {psi: 60.0}, physics: {mu: 0.2},
                         why: "does the p(alpha) peak follow atan(mu)? (mu 0.2: atan 11.3 deg)"}
+        # LAMMPS only: the LIGGGHTS hopper at mu 1.0 (seed 1) lost a grain at step 1.18e5 and its guard stopped it
         hopper60_mu10: {family: friction, base: hopper60, scene: hopper, vars: {psi: 60.0}, physics: {mu: 1.0},
-                        why: "does the p(alpha) peak follow atan(mu)? (mu 1.0: atan 45 deg)"}
+                        engines: [lammps], why: "does the p(alpha) peak follow atan(mu)? (mu 1.0: atan 45 deg)"}
         hopper60_full: {family: fill, base: hopper60, scene: hopper, engines: [lammps],
                         # flight_frac 0.10: the outlet stream's seeding strip holds fewer than 12 % of 8000 grains
                         vars: {psi: 60.0, n_particles: 8000, engine_vars: {lammps: {flight_frac: 0.10}}},
