@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """Scene geometry for the LIGGGHTS decks: STL walls, box, and a random initial packing.
 
-Called by the decks themselves (``shell python3 ${inputs_dir}/make_geometry.py ...``) inside the
-run's scratch directory, so every STL, include and particle file lands in the run directory,
-never in the repository.  Standard library only (the engine runs outside the project venv).
+Called by the decks themselves (``shell ./make_geometry ...``: ``inputs/run.py`` puts that executable,
+which runs this file with the launcher's own Python, into the run directory) inside the run's
+scratch directory, so every STL, include and particle file lands in the run directory, never in
+the repository.  Standard library only.
 
 Sub-commands
 ------------

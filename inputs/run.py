@@ -15,10 +15,24 @@ Contract with the decks (``inputs/<engine>/in.<scene>``):
 * a deck may write ``deck_meta.json``-style facts by printing ``DECK_META key value`` lines;
   they are collected into ``meta.json``.
 
+* the launcher puts ``./make_geometry`` (an executable that runs ``inputs/make_geometry.py`` with
+  this launcher's own Python) into the run directory; a deck that needs generated geometry runs
+  ``shell ./make_geometry ...``.  No deck variable names an executable.
+
+Before anything starts, every ``--var`` is checked against the deck (``inputs/deckvars.py``): the
+name must be declared (a typo is refused, with the closest declared names) and the value must be
+of the variable's kind (integer, number, boolean, word), so no value can carry a blank, a quote or
+a substitution into the engine or a shell.  The launcher (``--launcher``, split like a shell would
+but never run by one) must be plain tokens, its program must exist, ``--out`` must be a folder or
+absent and its parent writable.
+
 The run happens in ``<out>.tmp-<pid>``; only a run that exits 0, prints ``DECK_DONE``, prints no
-``ERROR``/``DECK_FAILED`` and whose thermo output has no NaN/inf is renamed to ``<out>``.  A failed run is
-moved to ``<out>.failed`` (kept for inspection) and this script exits non-zero with the reason, so a
-failed run never leaves outputs that look complete.
+``ERROR``/``DECK_FAILED`` and whose thermo output has no NaN/inf is published at ``<out>``
+(``postproc.atomic.swap_in``: the previous ``<out>`` is removed only once the new one is in place, so
+a kill at any moment leaves the old run or the new one, never neither).  A failed run is moved to
+``<out>.failed`` (kept for inspection) and this script exits non-zero with the reason, so a failed run
+never leaves outputs that look complete.  Scratch folders of launchers that were killed are removed
+when the next run of the same ``<out>`` starts.
 """
 from __future__ import annotations
 
@@ -34,18 +48,49 @@ import time
 from pathlib import Path
 
 INPUTS_DIR = Path(__file__).resolve().parent
+if str(INPUTS_DIR) not in sys.path:
+    sys.path.insert(0, str(INPUTS_DIR))
+import deckvars  # noqa: E402  (inputs/deckvars.py)
+
+try:
+    from postproc import atomic  # noqa: E402
+except ImportError:                     # run as `python inputs/run.py` without the repository on sys.path
+    sys.path.append(str(INPUTS_DIR.parent))
+    from postproc import atomic  # noqa: E402
 ENGINES = ("lammps", "liggghts")
 SCENES = ("hopper", "shaken", "shear", "collision")
 _VAR_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 _NONFINITE = re.compile(r"(?<![A-Za-z_])(nan|-?inf)(?![A-Za-z_])", re.IGNORECASE)
+#: one token of a launcher command (no blank, quote, $, ;, |, &, <, >, (, ), *, ?, ~ or backquote)
+LAUNCHER_TOKEN = re.compile(r"^[A-Za-z0-9_./=:,+@%-]+$")
+GEOMETRY_TOOL = "make_geometry"          # the executable the launcher puts into the run directory
 
 
 class DeckError(RuntimeError):
     """A deck run failed or its outputs are not trustworthy."""
 
 
+def launcher_prefix(launcher: str) -> list[str]:
+    """The launcher command as an argument list: split like a shell would (``shlex``, never run by
+    one), each token checked against :data:`LAUNCHER_TOKEN`.  Raises DeckError naming the token."""
+    try:
+        tokens = shlex.split(launcher)
+    except ValueError as exc:
+        raise DeckError(f"--launcher {launcher!r}: cannot be split into arguments ({exc})") from None
+    if not tokens:
+        raise DeckError("--launcher is empty")
+    bad = [t for t in tokens if not LAUNCHER_TOKEN.match(t)]
+    if bad:
+        raise DeckError(f"--launcher {launcher!r}: token {bad[0]!r} is not a plain word (allowed: "
+                        f"letters, digits and _ . / = : , + @ % -; the launcher is never run by a shell)")
+    if tokens[0].startswith("-"):
+        raise DeckError(f"--launcher {launcher!r}: must start with a program, not an option")
+    return tokens
+
+
 def engine_command(engine: str, ntasks: int, launcher: str | None) -> list[str]:
-    """Command prefix (launcher + executable) for one engine.
+    """Command prefix (launcher + executable) for one engine, every program resolved on the
+    engine's PATH (DeckError when one is missing).
 
     LAMMPS comes from the PyPI wheel (MPICH, its ``mpiexec`` lives next to ``lmp`` in the venv);
     LIGGGHTS from Debian (OpenMPI ``/usr/bin/mpirun``).  The two MPI stacks are never mixed.
@@ -63,11 +108,15 @@ def engine_command(engine: str, ntasks: int, launcher: str | None) -> list[str]:
     else:
         raise DeckError(f"unknown engine {engine!r}; known: {', '.join(ENGINES)}")
     if launcher is not None:
-        prefix = shlex.split(launcher)
+        prefix = launcher_prefix(launcher)
     elif ntasks == 1:
         prefix = []
     else:
         prefix = default_launcher
+    if prefix:
+        found = shutil.which(prefix[0], path=engine_env(engine)["PATH"])
+        if found is None:
+            raise DeckError(f"--launcher program {prefix[0]!r} not found on the PATH of the {engine} run")
     return (prefix + ["-n", str(ntasks)] if prefix else []) + [exe]
 
 
@@ -112,50 +161,124 @@ def parse_log(text: str) -> dict:
     return {"failed": failed, "errors": errors, "done": done, "meta": meta, "nonfinite": nonfinite[:5]}
 
 
+def check_variables(engine: str, deck: Path, variables: dict) -> None:
+    """Every ``--var`` against the deck's declarations (name declared, value of its kind), all
+    problems in one DeckError."""
+    problems = []
+    try:
+        declared = deckvars.declared(deck, INPUTS_DIR)
+    except ValueError as exc:
+        raise DeckError(f"deck {deck}: {exc}") from None
+    for name, value in variables.items():
+        if not _VAR_NAME.match(name):
+            problems.append(f"bad variable name {name!r} (must match {_VAR_NAME.pattern})")
+            continue
+        why = deckvars.problem(name, str(value), declared, deck)
+        if why:
+            problems.append(f"--var {why}")
+        elif engine == "liggghts" and str(value).startswith("-"):
+            # LIGGGHTS reads an argument starting with '-' as a new switch and aborts silently;
+            # a leading blank would split equal-style expressions, so refuse clearly instead
+            problems.append(f"LIGGGHTS cannot take a -var value starting with '-': {name}={value} "
+                            f"(give the deck a positive parameter, e.g. an angle in [0, 360))")
+    if problems:
+        raise DeckError("bad --var before the run:\n  " + "\n  ".join(problems))
+
+
+def check_out(out: Path) -> None:
+    """``--out`` must be a folder or absent, in a folder this process can write."""
+    if os.path.lexists(out) and not out.is_dir():
+        raise DeckError(f"--out {out}: exists and is not a folder")
+    parent = out.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir():
+        raise DeckError(f"--out {out}: {parent} is not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise DeckError(f"--out {out}: cannot write into {parent} (permission denied)")
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def remove_stale_scratch(out: Path) -> None:
+    """Scratch folders ``<out>.tmp-<pid>`` of launchers no longer running (killed runs)."""
+    for p in out.parent.glob(atomic.glob_escape(out.name) + ".tmp-*"):
+        pid = p.name.rsplit("-", 1)[-1]
+        if pid.isdigit() and int(pid) != os.getpid() and not _alive(int(pid)):
+            shutil.rmtree(p, ignore_errors=True)
+
+
+def write_geometry_tool(run_dir: Path) -> Path:
+    """``run_dir/make_geometry``: runs inputs/make_geometry.py with this launcher's Python (both
+    paths quoted, arguments passed through), so a deck never names an interpreter."""
+    tool = run_dir / GEOMETRY_TOOL
+    tool.write_text("#!/bin/sh\n# written by inputs/run.py: the geometry generator with the launcher's Python\n"
+                    f"exec {shlex.quote(sys.executable)} {shlex.quote(str(INPUTS_DIR / 'make_geometry.py'))} \"$@\"\n")
+    tool.chmod(0o755)
+    return tool
+
+
 def run_deck(engine: str, scene: str, out: Path, variables: dict[str, str], ntasks: int = 1,
              launcher: str | None = None, deck: Path | None = None, quiet: bool = False) -> dict:
-    """Run one deck; return the meta dict written to ``out/meta.json``.  Raises DeckError on failure."""
+    """Run one deck; return the meta dict written to ``out/meta.json``.  Raises DeckError on failure
+    (bad input before anything starts; a failed run after it is moved to ``<out>.failed``)."""
     if engine not in ENGINES:
         raise DeckError(f"unknown engine {engine!r}; known: {', '.join(ENGINES)}")
     deck = Path(deck) if deck else INPUTS_DIR / engine / f"in.{scene}"
     if not deck.is_file():
         raise DeckError(f"deck not found: {deck} (engine={engine}, scene={scene})")
-    for name in variables:
-        if not _VAR_NAME.match(name):
-            raise DeckError(f"bad variable name {name!r} (must match {_VAR_NAME.pattern})")
-        if engine == "liggghts" and str(variables[name]).startswith("-"):
-            # LIGGGHTS reads an argument starting with '-' as a new switch and aborts silently;
-            # a leading blank would split equal-style expressions, so refuse clearly instead
-            raise DeckError(f"LIGGGHTS cannot take a -var value starting with '-': {name}={variables[name]} "
-                            f"(give the deck a positive parameter, e.g. an angle in [0, 360))")
-    if ntasks < 1:
-        raise DeckError(f"--np must be >= 1, got {ntasks}")
+    check_variables(engine, deck, variables)
+    if isinstance(ntasks, bool) or not isinstance(ntasks, int) or ntasks < 1:
+        raise DeckError(f"--np must be an integer >= 1, got {ntasks!r}")
     out = Path(out).resolve()
-    tmp = out.with_name(out.name + f".tmp-{os.getpid()}")
-    failed_dir = out.with_name(out.name + ".failed")
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
+    check_out(out)
     cmd = engine_command(engine, ntasks, launcher) + ["-in", str(deck.resolve()), "-log", "log.engine",
                                                        "-var", "inputs_dir", str(INPUTS_DIR)]
     for name, value in variables.items():
         cmd += ["-var", name, str(value)]
+    tmp = out.with_name(out.name + f".tmp-{os.getpid()}")
+    failed_dir = out.with_name(out.name + ".failed")
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        atomic.recover(out)
+        remove_stale_scratch(out)
+        shutil.rmtree(tmp, ignore_errors=True)
+        tmp.mkdir()
+        tool = write_geometry_tool(tmp)
+    except OSError as exc:
+        raise DeckError(f"cannot prepare the run folder {tmp}: {exc.strerror or exc}") from None
     t0 = time.time()
+    rc, start_error = None, None
     with open(tmp / "stdout.engine", "w") as sink:
-        proc = subprocess.Popen(cmd, cwd=tmp, env=engine_env(engine), stdout=subprocess.PIPE,
-                                stderr=subprocess.STDOUT, text=True, errors="replace", bufsize=1)
-        assert proc.stdout is not None
-        for line in proc.stdout:
-            sink.write(line)
-            if not quiet:
-                sys.stdout.write(line)
-        rc = proc.wait()
+        try:
+            proc = subprocess.Popen(cmd, cwd=tmp, env=engine_env(engine), stdout=subprocess.PIPE,
+                                    stderr=subprocess.STDOUT, text=True, errors="replace", bufsize=1)
+        except OSError as exc:
+            start_error = f"could not start {cmd[0]}: {exc.strerror or exc}"
+        else:
+            assert proc.stdout is not None
+            for line in proc.stdout:
+                sink.write(line)
+                if not quiet:
+                    sys.stdout.write(line)
+                    sys.stdout.flush()
+            rc = proc.wait()
+    tool.unlink(missing_ok=True)
     seconds = time.time() - t0
     log_path = tmp / "log.engine"
     text = log_path.read_text(errors="replace") if log_path.exists() else ""
     text += "\n" + (tmp / "stdout.engine").read_text(errors="replace")
     scan = parse_log(text)
-    reasons = []
-    if rc != 0:
+    reasons = [start_error] if start_error else []
+    if rc not in (0, None):
         reasons.append(f"engine exited with code {rc}")
     reasons += [f"deck reported: {r}" for r in scan["failed"]]
     reasons += [f"engine error: {e}" for e in scan["errors"][:3]]
@@ -176,9 +299,8 @@ def run_deck(engine: str, scene: str, out: Path, variables: dict[str, str], ntas
         raise DeckError(f"{engine} {scene} run failed ({'; '.join(reasons)}); "
                         f"outputs kept in {failed_dir} (log: {failed_dir / 'log.engine'})")
     (tmp / "meta.json").write_text(json.dumps(meta, indent=2))
-    if out.exists():
-        shutil.rmtree(out)
-    os.replace(tmp, out)
+    atomic.swap_in(tmp, out)
+    shutil.rmtree(failed_dir, ignore_errors=True)      # an earlier failed attempt, now superseded
     return meta
 
 
@@ -189,16 +311,25 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", required=True, type=Path, help="output directory (published atomically)")
     ap.add_argument("--np", type=int, default=1, dest="ntasks", help="MPI ranks")
     ap.add_argument("--launcher", default=None,
-                    help="MPI launcher command (default: engine's own mpiexec/mpirun; e.g. 'srun')")
+                    help="MPI launcher command, plain words (default: engine's own mpiexec/mpirun; e.g. "
+                         "'srun --mpi=pmi2'); run as an argument list, never through a shell")
     ap.add_argument("--deck", type=Path, default=None, help="explicit deck path (overrides --scene lookup)")
     ap.add_argument("--var", nargs=2, action="append", default=[], metavar=("NAME", "VALUE"))
     ap.add_argument("--quiet", action="store_true", help="do not echo the engine's screen output")
     args = ap.parse_args(argv)
+    names = [name for name, _ in args.var]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        print(f"run.py: --var {', '.join(twice)} given more than once (which value is meant?)", file=sys.stderr)
+        return 1
     try:
         meta = run_deck(args.engine, args.scene, args.out, dict(args.var), args.ntasks,
                         args.launcher, args.deck, args.quiet)
     except DeckError as exc:
         print(f"run.py: {exc}", file=sys.stderr)
+        return 1
+    except OSError as exc:       # the file system refused (permissions, a full disk, ...)
+        print(f"run.py: {exc.filename or args.out}: {exc.strerror or exc}", file=sys.stderr)
         return 1
     print(f"run.py: {args.engine} {args.scene} done in {meta['seconds']:.1f} s -> {args.out}")
     return 0

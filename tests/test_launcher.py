@@ -10,7 +10,7 @@ ENGINES = ["lammps", "liggghts"]
 
 def _deck(tmp_path, body):
     deck = tmp_path / "in.probe"
-    deck.write_text("variable shift index 5\ninclude ${inputs_dir}/common/physics.in\n" + body)
+    deck.write_text("variable shift index 5.0\ninclude ${inputs_dir}/common/physics.in\n" + body)
     return deck
 
 
