@@ -62,7 +62,7 @@ SCENES = ("hopper", "shaken", "shear", "collision")
 _VAR_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 _NONFINITE = re.compile(r"(?<![A-Za-z_])(nan|-?inf)(?![A-Za-z_])", re.IGNORECASE)
 #: one token of a launcher command (no blank, quote, $, ;, |, &, <, >, (, ), *, ?, ~ or backquote)
-LAUNCHER_TOKEN = re.compile(r"^[A-Za-z0-9_./=:,+@%-]+$")
+LAUNCHER_TOKEN = re.compile(r"^[A-Za-z0-9_./=:,+@%^-]+$")
 GEOMETRY_TOOL = "make_geometry"          # the executable the launcher puts into the run directory
 
 
@@ -82,7 +82,7 @@ def launcher_prefix(launcher: str) -> list[str]:
     bad = [t for t in tokens if not LAUNCHER_TOKEN.match(t)]
     if bad:
         raise DeckError(f"--launcher {launcher!r}: token {bad[0]!r} is not a plain word (allowed: "
-                        f"letters, digits and _ . / = : , + @ % -; the launcher is never run by a shell)")
+                        f"letters, digits and _ . / = : , + @ % ^ -; the launcher is never run by a shell)")
     if tokens[0].startswith("-"):
         raise DeckError(f"--launcher {launcher!r}: must start with a program, not an option")
     return tokens
@@ -198,22 +198,9 @@ def check_out(out: Path) -> None:
         raise DeckError(f"--out {out}: cannot write into {parent} (permission denied)")
 
 
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
 def remove_stale_scratch(out: Path) -> None:
     """Scratch folders ``<out>.tmp-<pid>`` of launchers no longer running (killed runs)."""
-    for p in out.parent.glob(atomic.glob_escape(out.name) + ".tmp-*"):
-        pid = p.name.rsplit("-", 1)[-1]
-        if pid.isdigit() and int(pid) != os.getpid() and not _alive(int(pid)):
-            shutil.rmtree(p, ignore_errors=True)
+    atomic.remove_stale(out.parent, out.name + ".tmp-")
 
 
 def write_geometry_tool(run_dir: Path) -> Path:

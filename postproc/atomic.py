@@ -21,8 +21,12 @@ from __future__ import annotations
 import ctypes
 import errno
 import os
+import re
 import shutil
 from pathlib import Path
+
+#: names of the scratch folders of this protocol: ``<name>.tmp-<pid>``, ``.<name>.new-<pid>``, ``<name>.old-<pid>``
+_SCRATCH = re.compile(r"\.(?:tmp|new|old)-(\d+)$")
 
 _AT_FDCWD = -100
 _RENAME_EXCHANGE = 2
@@ -44,6 +48,35 @@ def _exchange(a: Path, b: Path) -> bool:
     if err in (errno.ENOSYS, errno.EINVAL, errno.EOPNOTSUPP):     # not offered here
         return False
     raise OSError(err, os.strerror(err), str(b))
+
+
+def is_scratch(name: str) -> bool:
+    """Whether a file name is one of this protocol's scratch folders (see :data:`_SCRATCH`)."""
+    return _SCRATCH.search(name) is not None
+
+
+def pid_alive(pid: int) -> bool:
+    """Whether a process of this id runs on this machine."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def remove_stale(folder: Path, prefix: str = "") -> None:
+    """Remove the scratch folders (``*.tmp-<pid>``, ``*.new-<pid>``) in ``folder`` whose names start
+    with ``prefix`` and whose process no longer runs (left by a killed publisher)."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        return
+    for entry in folder.iterdir():
+        m = _SCRATCH.search(entry.name)
+        if (m and entry.name.startswith(prefix) and ".old-" not in entry.name
+                and int(m.group(1)) != os.getpid() and not pid_alive(int(m.group(1)))):
+            shutil.rmtree(entry, ignore_errors=True)
 
 
 def old_copies(dest: Path) -> list[Path]:
@@ -95,28 +128,48 @@ def _between_renames() -> None:
     """Hook between the two renames of step 3 (tests inject a failure here)."""
 
 
+class PublishError(ValueError):
+    """A set of files cannot be published as asked (the message says why)."""
+
+
 def publish_files(files: dict[str, Path], dest_dir: Path, skip: tuple[str, ...] = ()) -> None:
     """Move the files ``{name: source}`` into ``dest_dir`` as one set: a sibling folder is built
-    holding every other entry of ``dest_dir`` (hard links, or copies where links fail; entries
+    holding every other file of ``dest_dir`` (hard links, or copies where links fail; entries
     named in ``skip`` and the sources' own folder are left out) plus the new files, then swapped
-    in with :func:`swap_in`.  A reader of ``dest_dir`` sees all old files or all new ones."""
+    in with :func:`swap_in`.  A reader of ``dest_dir`` sees all old files or all new ones.
+
+    ``dest_dir`` must be the set's own folder: one that holds sub-folders (other than ``skip``) is
+    refused with PublishError, since other writers may be at work inside them."""
     dest_dir = Path(dest_dir)
     recover(dest_dir)
+    remove_stale(dest_dir)
+    sources = {Path(s).resolve() for s in files.values()}
+    source_dirs = {s.parent for s in sources}
+    keep = []
+    if dest_dir.is_dir():
+        for entry in dest_dir.iterdir():
+            if entry.name in files or entry.name in skip or entry.resolve() in source_dirs \
+                    or is_scratch(entry.name):
+                continue
+            if entry.is_dir() and not entry.is_symlink():
+                raise PublishError(f"{dest_dir}: holds the folder {entry.name!r}; the outputs need a folder "
+                                   f"of their own (they are published by replacing the folder as a whole)")
+            keep.append(entry)
+    elif os.path.lexists(dest_dir):
+        raise PublishError(f"{dest_dir}: exists and is not a folder")
     parent = dest_dir.parent
     parent.mkdir(parents=True, exist_ok=True)
     new = parent / f".{dest_dir.name}.new-{os.getpid()}"
     shutil.rmtree(new, ignore_errors=True)
     new.mkdir()
     try:
-        sources = {Path(s).resolve() for s in files.values()}
-        source_dirs = {s.parent for s in sources}
-        if dest_dir.is_dir():
-            for entry in dest_dir.iterdir():
-                if entry.name in files or entry.name in skip or entry.resolve() in source_dirs:
-                    continue
-                _link_copy(entry, new / entry.name)
+        for entry in keep:
+            _link_copy(entry, new / entry.name)
         for name, src in files.items():
-            os.replace(src, new / name) if _same_device(src, new) else shutil.move(str(src), new / name)
+            if _same_device(src, new):
+                os.replace(src, new / name)
+            else:
+                shutil.move(str(src), new / name)
         swap_in(new, dest_dir)
     finally:
         if new.exists():
@@ -140,7 +193,5 @@ def _link(src, dst):
 def _link_copy(src: Path, dst: Path) -> None:
     if src.is_symlink():
         os.symlink(os.readlink(src), dst)
-    elif src.is_dir():
-        shutil.copytree(src, dst, symlinks=True, copy_function=_link)
     else:
         _link(src, dst)

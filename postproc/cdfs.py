@@ -167,7 +167,11 @@ def load_ifc(ifc_csv: str | None = None, **kwargs) -> pd.DataFrame | None:
     DIR/distributions.csv) or, when None, from ``ifc.distributions(**kwargs)`` imported
     lazily.  Returns None when neither is available.  Raises on a malformed table."""
     if ifc_csv:
-        df = pd.read_csv(ifc_csv)
+        try:
+            df = pd.read_csv(ifc_csv)
+        except (OSError, ValueError, pd.errors.EmptyDataError) as e:    # ParserError is a ValueError
+            why = f"{e.strerror}" if isinstance(e, OSError) and e.strerror else str(e).strip().splitlines()[-1]
+            raise ValueError(f"{ifc_csv}: cannot read the IFC table ({why})") from None
         src = ifc_csv
     else:
         try:
@@ -185,6 +189,15 @@ def load_ifc(ifc_csv: str | None = None, **kwargs) -> pd.DataFrame | None:
     missing = [c for c in IFC_COLUMNS if c not in df.columns]
     if missing:
         raise ValueError(f"{src}: IFC table lacks columns {missing}")
+    numeric = df[["bin_lo", "bin_hi", "pdf", "cdf"]].apply(pd.to_numeric, errors="coerce")
+    bad = np.nonzero(~np.isfinite(numeric.to_numpy(float)).all(axis=1))[0]
+    if len(bad):
+        raise ValueError(f"{src}, line {int(bad[0]) + 2}: IFC table row with a missing or "
+                         f"non-numeric bin_lo/bin_hi/pdf/cdf (truncated or malformed file)")
+    both = set(df.loc[df["constraint"] == "both", "quantity"])
+    lacking = [q for q in ("A", "delta", "alpha") if q not in both]
+    if lacking:
+        raise ValueError(f"{src}: IFC table has no rows for constraint 'both' and quantity {', '.join(lacking)}")
     return df
 
 

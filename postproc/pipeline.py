@@ -4,14 +4,16 @@ summary.json (see README.md for every convention).
 Per snapshot: ids are mapped to the particle file, branch vectors built by minimum image,
 forces and lever arms summed into per-particle stress, principal axes found, beta/delta/
 alpha computed per contact and force chains detected.  Only one snapshot is in memory;
-CDFs are accumulated as fixed-grid histograms.  Outputs are written to temporary names and
-moved into place only when the whole run succeeded.
+CDFs are accumulated as fixed-grid histograms.  Outputs are written into a sibling scratch
+folder and published as one set only when the whole run succeeded (``postproc.atomic``: the
+output folder is swapped, so a reader never sees new tables beside an old summary).
 """
 from __future__ import annotations
 
 import json
 import math
 import os
+import shutil
 import time
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
@@ -22,7 +24,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from . import angles, cdfs, chains, geometry, kernels, readers, scene, stats, stress
+from . import angles, atomic, cdfs, chains, geometry, kernels, readers, scene, stats, stress
 from .readers import DumpFormatError, Snapshot
 
 PARTICLE_COLUMNS = ["snapshot", "id", "x", "y", "z", "radius", "n_contacts", "sigma1", "sigma2",
@@ -108,15 +110,21 @@ class Options:
                 raise ValueError(f"--pile-phi must be an area fraction in (0, 1), got {o.pile_phi!r}")
             if o.funnel is None:
                 raise ValueError("--pile-phi needs the funnel geometry (--funnel OUTLET_Y PSI OPENING WALL_TOP_Y)")
-        if not (0.0 <= o.isotropic_tol < 1.0):
+        if not (isinstance(o.isotropic_tol, (int, float)) and 0.0 <= o.isotropic_tol < 1.0):
             raise ValueError(f"--isotropic-tol must be in [0, 1), got {o.isotropic_tol}")
-        if not (0.0 < o.alpha_max <= 180.0):
+        if not (isinstance(o.alpha_max, (int, float)) and 0.0 < o.alpha_max <= 180.0):
             raise ValueError(f"--alpha-max must be in (0, 180] degrees, got {o.alpha_max}")
         if o.y_window is not None:
             lo, hi = (float(v) for v in o.y_window)
             if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
                 raise ValueError(f"--y-window needs two finite numbers LO < HI, got {o.y_window}")
             o.y_window = (lo, hi)
+        if isinstance(o.n_boot, bool) or not isinstance(o.n_boot, int) or not 1 <= o.n_boot <= 1_000_000:
+            raise ValueError(f"--n-boot must be an integer in [1, 1000000] (bootstrap replicas), got {o.n_boot!r}")
+        if isinstance(o.history_size, bool) or not isinstance(o.history_size, int) or not 0 <= o.history_size <= 64:
+            raise ValueError(f"--history-size must be an integer in [0, 64], got {o.history_size!r}")
+        if isinstance(o.seed, bool) or not isinstance(o.seed, int) or o.seed < 0:
+            raise ValueError(f"--seed must be an integer >= 0, got {o.seed!r}")
         if o.parquet_compression not in ("none", "lz4", "snappy", "zstd"):
             raise ValueError(f"--parquet-compression must be none, lz4, snappy or zstd, got {o.parquet_compression!r}")
         return o
@@ -573,19 +581,69 @@ def _pair_snapshots(pairs, atoms_paths, opts, columns):
         yield ps, as_
 
 
+OUTPUTS = ("particles.parquet", "contacts.parquet", "cdfs.csv", "summary.json")
+
+
+def check_out_dir(out: Path) -> None:
+    """``--out`` must be a folder of its own (or absent) whose parent this process can write (the
+    outputs are built in a sibling scratch folder); checked before any work (ValueError naming it)."""
+    if os.path.lexists(out) and not out.is_dir():
+        raise ValueError(f"--out {out}: exists and is not a folder")
+    if out.is_dir():
+        sub = [e.name for e in out.iterdir() if e.is_dir() and not e.is_symlink() and not atomic.is_scratch(e.name)]
+        if sub:
+            raise ValueError(f"--out {out}: holds the folder(s) {', '.join(sorted(sub)[:3])}; give the analysis a "
+                             f"folder of its own (its outputs are published by replacing the folder as a whole)")
+    target = out.parent
+    while not target.exists() and target != target.parent:
+        target = target.parent
+    if not target.is_dir() or not os.access(target, os.W_OK | os.X_OK):
+        raise ValueError(f"--out {out}: cannot write into {target} (permission denied or not a folder)")
+
+
+def _check_inputs(paths) -> None:
+    for p in paths:
+        if not Path(p).is_file():
+            raise FileNotFoundError(f"{p}: no such file")
+        if not os.access(p, os.R_OK):
+            raise ValueError(f"{p}: cannot read the file (permission denied)")
+
+
+def _ifc_curves(opts: Options):
+    """(IFC table or None, note or None), loaded before any work: a given ``--ifc`` file must be a
+    readable, well-formed IFC table (ValueError naming the file); without it the model is run
+    (``--ifc-model``) or the KS distances to IFC are left out, with a note."""
+    if opts.ifc_csv:
+        return cdfs.load_ifc(opts.ifc_csv), None
+    if opts.use_ifc_model:
+        try:
+            return cdfs.load_ifc(None), None
+        except ImportError as e:
+            return None, f"IFC curves unavailable: {e}"
+    return None, "IFC curves unavailable (give --ifc CSV, or --ifc-model to run the ifc package)"
+
+
 def analyse(pairs: Sequence[str], atoms_paths: Sequence[str], out_dir: str | os.PathLike,
             opts: Options) -> dict:
-    """Run the analysis; returns the summary dict (also written to out_dir/summary.json)."""
+    """Run the analysis; returns the summary dict (also written to out_dir/summary.json).
+
+    Every input is checked before the work starts (files readable, ``--out`` a folder of its own in a
+    writable place, options in range, the ``--ifc`` table well formed); the four outputs are written
+    into a sibling scratch folder and published together (:func:`postproc.atomic.publish_files`)."""
     t0 = time.perf_counter()
+    _check_inputs(list(pairs) + list(atoms_paths))
     opts = _layout_from_meta(pairs, opts).resolved()
     meta = readers.read_meta(pairs[0]) if pairs else {}
     columns = readers.pair_columns(opts.layout, opts.pair_keywords, opts.pair_columns, opts.history_size)
-    for p in list(pairs) + list(atoms_paths):
-        if not Path(p).is_file():
-            raise FileNotFoundError(f"{p}: no such file")
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    tmp = {k: out / f".{k}.tmp" for k in ("particles.parquet", "contacts.parquet", "cdfs.csv", "summary.json")}
+    out = Path(out_dir).resolve()
+    check_out_dir(out)
+    ifc_df, ifc_note = _ifc_curves(opts)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    atomic.remove_stale(out.parent, f".{out.name}.tmp-")
+    scratch = out.parent / f".{out.name}.tmp-{os.getpid()}"
+    shutil.rmtree(scratch, ignore_errors=True)
+    scratch.mkdir()
+    tmp = {k: scratch / k for k in OUTPUTS}
     pooled = {q: cdfs.PooledCDF(q) for q in cdfs.QUANTITIES}
     pooled_fn = cdfs.PooledCDF("log10_fn")
     sliding = ([], [])               # per snapshot: sliding contacts, loaded contacts
@@ -652,7 +710,7 @@ def analyse(pairs: Sequence[str], atoms_paths: Sequence[str], out_dir: str | os.
             w.close()
         writers.clear()
         summary = _summarise(pooled, tot, sizes_all, asym_all, shift_all, per_snap, opts, meta,
-                             pooled_fn, sliding)
+                             pooled_fn, sliding, ifc=(ifc_df, ifc_note))
         tables = [pooled[q].table(opts.case, opts.n_boot, opts.seed) for q in cdfs.QUANTITIES]
         for q in ("delta", "alpha", "beta"):
             e = cdfs.FINE_EDGES[q][:: cdfs.OUTPUT_STRIDE[q]]
@@ -668,15 +726,12 @@ def analyse(pairs: Sequence[str], atoms_paths: Sequence[str], out_dir: str | os.
         if not opts.write_parquet:
             for name in ("particles.parquet", "contacts.parquet"):
                 tmp.pop(name)
-        for name, p in tmp.items():
-            os.replace(p, out / name)
+        atomic.publish_files(tmp, out)
         return summary
     finally:
         for w in writers.values():
             w.close()
-        for p in tmp.values():
-            if p.exists():
-                p.unlink()
+        shutil.rmtree(scratch, ignore_errors=True)
 
 
 def _json_default(o):
@@ -718,16 +773,11 @@ def _a_statistics(pc: cdfs.PooledCDF, n_boot: int, seed: int) -> dict:
 
 
 def _summarise(pooled, tot, sizes_all, asym_all, shift_all, per_snap, opts, meta,
-               pooled_fn=None, sliding=None) -> dict:
-    ifc_df = None
-    ifc_note = None
-    if opts.ifc_csv or opts.use_ifc_model:
-        try:
-            ifc_df = cdfs.load_ifc(opts.ifc_csv)
-        except Exception as e:  # a broken optional model table must not hide the analysis
-            ifc_note = f"IFC curves unavailable: {e}"
+               pooled_fn=None, sliding=None, ifc=None) -> dict:
+    """The summary dict; ``ifc``: (IFC table or None, note or None) from :func:`_ifc_curves`."""
+    ifc_df, ifc_note = ifc if ifc is not None else _ifc_curves(opts)
     if ifc_df is None and ifc_note is None:
-        ifc_note = ("IFC curves unavailable (give --ifc CSV, or --ifc-model to run the ifc package)")
+        ifc_note = "IFC curves unavailable (the model returned no table)"
     sizes = np.concatenate(sizes_all) if sizes_all else np.zeros(0, int)
     asym = np.concatenate(asym_all) if asym_all else np.zeros(0)
     shift = np.concatenate(shift_all) if shift_all else np.zeros(0)

@@ -15,27 +15,15 @@ rule analyse:
         cdfs=f"{R}/analysis/{{engine}}/{{case}}/seed{{seed}}/cdfs.csv",
         summary=f"{R}/analysis/{{engine}}/{{case}}/seed{{seed}}/summary.json",
     params:
-        dim=C["analysis"]["dim"],
-        alpha_max=C["analysis"]["alpha_max"],
-        n_boot=C["analysis"]["n_boot"],
-        mu=C["physics"]["mu"],
-        convention=" ".join(wl.convention_args(C, C["analysis"]["convention"])),
-        label="{case}-{engine}-s{seed}",
-        scratch=lambda wc, output: os.path.join(os.path.dirname(output.summary), ".scratch"),
+        options=lambda wc: wl.analyse_options(C, wc),
     log:
         f"{R}/logs/analyse/{{engine}}/{{case}}/seed{{seed}}.log",
     benchmark:
         f"{R}/benchmarks/analyse/{{engine}}/{{case}}/seed{{seed}}.tsv"
     conda:
         SOFTWARE
-    shell:
-        "python {input.publish} --scratch {params.scratch}"
-        " --put particles.parquet {output.particles} --put contacts.parquet {output.contacts}"
-        " --put cdfs.csv {output.cdfs} --put summary.json {output.summary}"
-        " -- python {input.runner} {input.sim}"
-        " --layout {wildcards.engine} --dim {params.dim} --alpha-max {params.alpha_max}"
-        " --mu {params.mu} --n-boot {params.n_boot} --ifc {input.ifc} {params.convention}"
-        " --case {params.label} --out {{scratch}} 2>&1 | tee {log}"
+    run:
+        wl.run_logged(wl.analyse_command(input, output, params), log[0], echo=True)
 
 
 rule compare:
@@ -49,17 +37,12 @@ rule compare:
         fig4=f"{R}/compare/fig4.png",
         table=f"{R}/compare/table.csv",
     params:
-        analyses=lambda wc, input: " ".join(os.path.dirname(p) for p in input.cdfs),
-        labels=" ".join(f"{c}/{e}/s{s}" for e, c, s in wl.runs(C)),
-        scratch=lambda wc, output: os.path.join(os.path.dirname(output.fig4), ".scratch"),
+        labels=wl.compare_labels(C),
     log:
         f"{R}/logs/compare.log",
     benchmark:
         f"{R}/benchmarks/compare.tsv"
     conda:
         SOFTWARE
-    shell:
-        "python {input.publish} --scratch {params.scratch}"
-        " --put fig4.png {output.fig4} --put table.csv {output.table}"
-        " -- python -m postproc compare --analyses {params.analyses} --labels {params.labels}"
-        " --ifc {input.ifc} --out {{scratch}}/fig4.png --table {{scratch}}/table.csv 2>&1 | tee {log}"
+    run:
+        wl.run_logged(wl.compare_command(input, output, params), log[0], echo=True)

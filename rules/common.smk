@@ -11,16 +11,13 @@ import workflow_lib as wl  # noqa: E402
 from configcheck import ConfigError, resolve  # noqa: E402
 
 try:
-    C = resolve(config)
+    # the preset, validated; every deck variable checked against its deck's declaration and kind
+    C = resolve(config, inputs_dir=os.path.join(workflow.basedir, "inputs"))
 except ConfigError as exc:
     raise WorkflowError(str(exc)) from None
 # snakemake's own jsonschema validation of the resolved preset (resolve() has filled the schema's
 # defaults already, outside the case overrides, where a missing key means "the scene's value")
 validate(C, "schemas/config.schema.yaml", set_default=False)
-
-_deck_problems = wl.check_deck_variables(C, os.path.join(workflow.basedir, "inputs"))
-if _deck_problems:
-    raise WorkflowError("config and decks disagree:\n  " + "\n  ".join(_deck_problems))
 
 PRESET = config.get("preset", "paper")
 ROOT = workflow.basedir  # the repository; outputs go below the working directory

@@ -15,16 +15,11 @@ rule ifc:
     params:
         step=C["ifc"]["step"],
         sampling=C["ifc"]["sampling"],
-        scratch=lambda wc, output: os.path.join(os.path.dirname(output.summary), ".scratch"),
     log:
         f"{R}/logs/ifc.log",
     benchmark:
         f"{R}/benchmarks/ifc.tsv"
     conda:
         SOFTWARE
-    shell:
-        "python {input.publish} --scratch {params.scratch}"
-        " --put distributions.csv {output.distributions} --put summary.json {output.summary}"
-        " --put fig2.png {output.fig2} --put fig3.png {output.fig3}"
-        " -- python -m ifc --step {params.step} --sampling {params.sampling} --out {{scratch}}"
-        " 2>&1 | tee {log}"
+    run:
+        wl.run_logged(wl.ifc_command(input, output, params), log[0], echo=True)

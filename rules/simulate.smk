@@ -3,7 +3,8 @@
 
 rule simulate:
     """One deck run.  Every deck parameter comes from config.yaml as `-var NAME VALUE`; the run is
-    published atomically by inputs/run.py (a failed run lands in <out>.failed, never in <out>)."""
+    published atomically by inputs/run.py (a failed run lands in <out>.failed, never in <out>).
+    The job's threads (resources.<engine>.tasks, capped by snakemake at --cores) are its MPI ranks."""
     input:
         deck=lambda wc: repo_file("inputs", wc.engine, f"in.{wl.scene_of(C, wc.case)}"),
         physics=repo_file("inputs", "common", "physics.in"),
@@ -11,8 +12,10 @@ rule simulate:
     output:
         sim=directory(f"{R}/sim/{{engine}}/{{case}}/seed{{seed}}"),
     params:
+        engine=lambda wc: wc.engine,
         scene=lambda wc: wl.scene_of(C, wc.case),
         deck_vars=lambda wc: wl.var_args(C, wc.engine, wc.case, wc.seed, repo_file("inputs")),
+        launcher=lambda wc: wl.launcher(C, wc.engine),
     threads: lambda wc: C["resources"][wc.engine]["tasks"]
     resources:
         tasks=lambda wc: C["resources"][wc.engine]["tasks"],
@@ -25,10 +28,6 @@ rule simulate:
         f"{R}/benchmarks/simulate/{{engine}}/{{case}}/seed{{seed}}.tsv"
     conda:
         SOFTWARE
-    shell:
-        # launched as `{resources.mpi} -n {resources.tasks} <engine>` by run.py, one thread per rank
-        # (snakemake would export OMP_NUM_THREADS={threads}); the engine's thermo lines stream to the
-        # terminal (progress) and to the log
-        "export OMP_NUM_THREADS=1; rm -rf {output.sim}.tmp-* {output.sim}.failed;"
-        " python {input.launcher} --engine {wildcards.engine} --scene {params.scene} --out {output.sim}"
-        " --launcher '{resources.mpi}' --np {resources.tasks} {params.deck_vars} 2>&1 | tee {log}"
+    run:
+        # run.py as an argument list (no shell), `threads` ranks (capped at --cores), one thread per rank
+        wl.run_logged(wl.simulate_command(input, output, params, threads), log[0], echo=True, env=wl.ENGINE_ENV)

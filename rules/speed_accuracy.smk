@@ -30,8 +30,8 @@ rule speed_accuracy:
     threads: int(SA["np"])
     conda:
         "envs/pipeline.yaml"
-    shell:
-        "python {input.driver} {params.args} > {log} 2>&1"
+    run:
+        _sa_run([input.driver, *params.args], log[0])
 
 
 rule speed_accuracy_fixture:
@@ -42,9 +42,7 @@ rule speed_accuracy_fixture:
     output:
         _sa_os.path.join(_SA_ROOT, "tests", "fixtures", "speed_accuracy", "quick_vs_reference.json"),
     params:
-        args=_sa_args(with_sweeps=False, reference=SA["fixture_reference"])
-        + " --quick-n {n} --quick-dt {dt} --quick-rate {rate} --quick-strain-transient {strain_transient}"
-        " --quick-strain-sample {strain_sample} --quick-snapshots {snapshots}".format(**SA["quick"]),
+        args=_sa_fixture_args(),
     log:
         f"{_SA_OUT}/logs/speed_accuracy_fixture.log",
     benchmark:
@@ -52,5 +50,5 @@ rule speed_accuracy_fixture:
     threads: 1
     conda:
         "envs/pipeline.yaml"
-    shell:
-        "python {input.driver} --levers quick {params.args} --fixture {output} > {log} 2>&1"
+    run:
+        _sa_run([input.driver, "--levers", "quick", *params.args, "--fixture", output[0]], log[0])

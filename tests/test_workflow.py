@@ -93,13 +93,28 @@ def test_dry_run_of_the_paper_workflow_has_the_whole_matrix(tmp_path):
     assert not (tmp_path / "results").exists(), "a dry run must not create outputs"
 
 
-def test_deck_parameters_reach_the_launcher_as_vars(tmp_path):
+def simulate_commands(C):
+    """{(engine, case): the argument list rule simulate runs}, built as its run: block builds it."""
+    from types import SimpleNamespace as NS
+    out = {}
+    for engine, case, seed in workflow_lib.runs(C):
+        wc = NS(engine=engine, case=case, seed=seed)
+        params = NS(engine=engine, scene=workflow_lib.scene_of(C, case), launcher=workflow_lib.launcher(C, engine),
+                    deck_vars=workflow_lib.var_args(C, engine, case, seed, ROOT / "inputs"))
+        cmd = workflow_lib.simulate_command(NS(launcher=str(ROOT / "inputs" / "run.py")),
+                                            NS(sim=f"results/sim/{engine}/{case}/seed{seed}"), params,
+                                            C["resources"][engine]["tasks"])
+        out[(engine, case)] = " ".join(map(str, cmd))
+        assert wc.engine == cmd[cmd.index("--engine") + 1]
+    return out
+
+
+def test_deck_parameters_reach_the_launcher_as_vars():
     """config -> params -> `--var NAME VALUE` (run.py's -var), renamed per engine, with MPI resources."""
-    rc, out = snakemake(["-n", "-p", "--config", "preset=paper"], tmp_path, timeout=120)
-    assert rc == 0, out[-3000:]
-    cmds = [c for c in re.split(r"\n\s*\n", out) if "inputs/run.py" in c]
-    lammps = next(c for c in cmds if "--engine lammps --scene hopper --out results/sim/lammps/hopper30/" in c)
-    liggghts = next(c for c in cmds if "--engine liggghts --scene hopper --out results/sim/liggghts/hopper30/" in c)
+    config = yaml.safe_load((ROOT / "config.yaml").read_text())
+    cmds = simulate_commands(configcheck.resolve(config, "paper"))
+    lammps, liggghts = cmds[("lammps", "hopper30")], cmds[("liggghts", "hopper30")]
+    assert "--engine lammps --scene hopper --out results/sim/lammps/hopper30/" in lammps
     for text in ("--var psi 30.0", "--var kn_hat 1000000.0", "--var gn_hat 317.0", "--var mu 0.5",
                  "--var dt_frac 0.01", "--var n_particles 5000", "--var steps_transient 400000",
                  "--var allow_large_timestep false", "--np 2"):
@@ -108,9 +123,9 @@ def test_deck_parameters_reach_the_launcher_as_vars(tmp_path):
     name = lambda key: workflow_lib.deck_name(key, declared)  # noqa: E731  (LIGGGHTS names may differ)
     guard = "--var dt_frac_max 0.05" if "dt_max_frac" not in declared else "--var dt_max_frac 0.05"
     for text in ("--var psi 30.0", f"--var {name('n_particles')} 5000", f"--var {name('steps_transient')} 400000",
-                 guard, "--launcher '/usr/bin/mpirun --allow-run-as-root --oversubscribe' --np 2"):
+                 guard, "--launcher /usr/bin/mpirun --allow-run-as-root --oversubscribe --np 2"):
         assert text in liggghts, (text, liggghts)
-    assert re.search(r"--launcher '\S+/mpiexec' --np 2", lammps), lammps
+    assert re.search(r"--launcher \S+/mpiexec --np 2", lammps), lammps
 
 
 def test_every_schema_key_has_type_description_unit_default_and_bounds():
@@ -174,8 +189,10 @@ def test_every_deck_variable_the_workflow_passes_is_declared_by_its_deck():
         assert workflow_lib.check_deck_variables(C, ROOT / "inputs") == []
     bogus = configcheck.deep_merge(config, {"presets": {"tiny": {"scenes": {"shear": {
         "engine_vars": {"lammps": {"no_such_variable": 1}}}}}}})
-    problems = workflow_lib.check_deck_variables(configcheck.resolve(bogus, "tiny"), ROOT / "inputs")
+    problems = workflow_lib.check_deck_variables(configcheck.resolve(bogus, "tiny", inputs_dir=None), ROOT / "inputs")
     assert problems and "scenes.shear.engine_vars.lammps.no_such_variable" in problems[0]
+    with pytest.raises(configcheck.ConfigError, match=r"presets\.tiny\.scenes\.shear\.engine_vars\.lammps\.no_such_variable"):
+        configcheck.resolve(bogus, "tiny")
 
 
 # invalid config: (override of the tiny preset, key named in the error, allowed range named)
@@ -200,15 +217,13 @@ def test_invalid_config_fails_before_any_job_naming_the_key(tmp_path, override, 
     assert not (tmp_path / "wd" / "results").exists(), "no job may run on an invalid config"
 
 
-def test_large_timestep_needs_the_explicit_override(tmp_path):
+def test_large_timestep_needs_the_explicit_override():
     """dt/t_c = 0.2 is accepted with physics.allow_large_timestep and reaches both decks' guards."""
-    extra = write_override(tmp_path / "ok.yaml", "tiny", {"physics": {"dt_frac": 0.2, "allow_large_timestep": True}})
-    rc, out = snakemake(["-n", "-p", "--config", "preset=tiny", "--configfile", str(ROOT / "config.yaml"),
-                         str(extra)], tmp_path / "wd", timeout=120)
-    assert rc == 0, out[-3000:]
-    cmds = [c for c in re.split(r"\n\s*\n", out) if "inputs/run.py" in c]
+    config = configcheck.deep_merge(yaml.safe_load((ROOT / "config.yaml").read_text()), {"presets": {"tiny": {
+        "physics": {"dt_frac": 0.2, "allow_large_timestep": True}}}})
+    cmds = simulate_commands(configcheck.resolve(config, "tiny"))
     assert len(cmds) == 10
-    for cmd in cmds:
+    for cmd in cmds.values():
         assert "--var dt_frac 0.2" in cmd, cmd
         assert ("--var allow_large_timestep true" in cmd and "--var dt_max_frac 0.64" in cmd) or \
             "--var dt_frac_max 0.64" in cmd, cmd

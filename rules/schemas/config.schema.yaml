@@ -10,10 +10,10 @@ additionalProperties: false
 properties:
   results_dir:
     type: string
-    description: "Folder (relative to the working directory) that receives every output of this preset [path]."
+    description: "Folder (relative to the working directory, no `..`, no leading `/` or `-`) that receives every output of this preset [path]."
     default: results
     minLength: 1
-    pattern: "^[A-Za-z0-9_./-]+$"
+    pattern: "^[A-Za-z0-9_][A-Za-z0-9_.-]*(/[A-Za-z0-9_][A-Za-z0-9_.-]*)*/?$"
   engines:
     type: array
     description: "DEM engines to run, each case on each engine [-]. Known: liggghts (quasi-2D monolayer), lammps (true 2D)."
@@ -457,17 +457,20 @@ $defs:
     properties:
       tasks:
         type: integer
-        description: "MPI ranks per simulation [-]; 1 <= tasks <= 4096 (the SLURM plugin needs >= 2 for an MPI job)."
+        description: "MPI ranks per simulation [-]; 1 <= tasks <= 4096 (the SLURM plugin needs >= 2 for an MPI job). The job's threads: snakemake runs at most --cores ranks (`--cores 1`: one rank)."
         default: 2
         minimum: 1
         maximum: 4096
       mpi:
         type: string
         description: >-
-          MPI launcher command, used as `{mpi} -n {tasks}` [-]. `auto` = the engine's own launcher
-          (LAMMPS: the venv's MPICH mpiexec; LIGGGHTS: Debian's OpenMPI mpirun); on a cluster `srun`.
+          MPI launcher command, used as `{mpi} -n {ranks}` [-]: plain words (letters, digits and
+          _ . / = : , + @ % ^ -) separated by single blanks, run as an argument list, never by a shell.
+          `auto` = the engine's own launcher (LAMMPS: the venv's MPICH mpiexec; LIGGGHTS: Debian's
+          OpenMPI mpirun); on a cluster `srun`.
         default: auto
         minLength: 1
+        pattern: "^[A-Za-z0-9_./=:,+@%^][A-Za-z0-9_./=:,+@%^-]*( [A-Za-z0-9_./=:,+@%^-]+)*$"
       runtime:
         type: integer
         description: "Wall-clock limit per simulation on a cluster [min]; 1 <= runtime <= 20160."

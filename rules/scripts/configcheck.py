@@ -9,13 +9,19 @@ snakemake's own ``validate`` (which fills the schema's defaults).  Rules:
   (mappings merge key by key; lists and scalars replace);
 * the merged preset must satisfy ``rules/schemas/config.schema.yaml``; the first violations
   are reported as ``config key presets.<p>.<path> = <value>: <problem>; allowed: <range>``;
+* a number must be finite everywhere (``.nan``/``.inf`` pass JSON-schema bounds, so they are refused
+  first, naming the key);
 * cross-key checks the schema cannot express (damping below critical, dump interval not
-  longer than the sampled window) are reported the same way.
+  longer than the sampled window) are reported the same way;
+* every value that reaches a deck as ``-var NAME VALUE`` must be declared by the deck and be of
+  the variable's kind (``inputs/deckvars.py``: integer, number, boolean, word), named by its key;
+* a config file that is not valid YAML is reported with its file, line and column.
 """
 from __future__ import annotations
 
 import argparse
 import copy
+import math
 import sys
 from pathlib import Path
 
@@ -27,11 +33,60 @@ sys.path.insert(0, str(HERE.parents[1] / "inputs"))
 from physics import critical_gamma, index_defaults  # noqa: E402  (reads inputs/common/physics.in)
 
 SCHEMA_PATH = HERE.parent / "schemas" / "config.schema.yaml"
+INPUTS_DIR = HERE.parents[1] / "inputs"
 BASE_PRESET = "paper"
 
 
 class ConfigError(ValueError):
     """The configuration is invalid; the message names the key and the allowed range."""
+
+
+def load_config(*paths) -> dict:
+    """The YAML config files ``paths`` deep-merged in order (as snakemake's --configfile does).
+    Raises ConfigError naming the file, line and column of a syntax error, or an unreadable file."""
+    config: dict = {}
+    for path in paths:
+        try:
+            text = Path(path).read_text()
+        except OSError as exc:
+            raise ConfigError(f"{path}: cannot read the config file ({exc.strerror or exc})") from None
+        try:
+            data = yaml.safe_load(text)
+        except yaml.YAMLError as exc:
+            mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
+            where = f"{path}:{mark.line + 1}:{mark.column + 1}" if mark is not None else str(path)
+            what = " ".join(str(x) for x in (getattr(exc, "context", None), getattr(exc, "problem", None)) if x)
+            raise ConfigError(f"{where}: not valid YAML ({what or exc})") from None
+        if data is None:
+            data = {}
+        if not isinstance(data, dict):
+            raise ConfigError(f"{path}: the config must be a mapping of keys, found {type(data).__name__}")
+        config = deep_merge(config, data)
+    return config
+
+
+def _finite_number(checker, instance) -> bool:
+    """JSON-schema type 'number' for this config: a finite int or float (not bool, NaN or inf)."""
+    return jsonschema.Draft202012Validator.TYPE_CHECKER.is_type(instance, "number") and math.isfinite(instance)
+
+
+Validator = jsonschema.validators.extend(
+    jsonschema.Draft202012Validator,
+    type_checker=jsonschema.Draft202012Validator.TYPE_CHECKER.redefine("number", _finite_number))
+
+
+def nonfinite_keys(tree, path=()) -> list[tuple[str, float]]:
+    """(dotted key, value) of every NaN or infinite number anywhere in ``tree``."""
+    out = []
+    if isinstance(tree, dict):
+        for k, v in tree.items():
+            out += nonfinite_keys(v, path + (str(k),))
+    elif isinstance(tree, list):
+        for k, v in enumerate(tree):
+            out += nonfinite_keys(v, path + (str(k),))
+    elif isinstance(tree, float) and not math.isfinite(tree):
+        out.append((".".join(path), tree))
+    return out
 
 
 def deep_merge(base: dict, override: dict) -> dict:
@@ -197,8 +252,9 @@ def fill_defaults(instance: dict, node: dict, root: dict) -> dict:
     return instance
 
 
-def resolve(config: dict, preset: str | None = None, defaults: bool = True) -> dict:
-    """The merged, validated preset, with the schema's defaults filled in.  Raises ConfigError."""
+def resolve(config: dict, preset: str | None = None, defaults: bool = True, inputs_dir=INPUTS_DIR) -> dict:
+    """The merged, validated preset, with the schema's defaults filled in.  Raises ConfigError.
+    ``inputs_dir``: the decks every deck variable is checked against (None: no deck check)."""
     preset = preset or config.get("preset", BASE_PRESET)
     presets = config.get("presets")
     if not isinstance(presets, dict) or BASE_PRESET not in presets:
@@ -206,12 +262,21 @@ def resolve(config: dict, preset: str | None = None, defaults: bool = True) -> d
     if preset not in presets:
         raise ConfigError(f"config key preset = {preset!r}: unknown preset; allowed: one of {', '.join(presets)}")
     raw = presets[preset] or {}
+    if not isinstance(raw, dict) or not isinstance(presets[BASE_PRESET] or {}, dict):
+        raise ConfigError(f"config key presets.{preset} must be a mapping of keys")
     cfg = presets[BASE_PRESET] if preset == BASE_PRESET else deep_merge(presets[BASE_PRESET], raw)
     cfg = copy.deepcopy(cfg)
     schema = load_schema()
-    validator = jsonschema.Draft202012Validator(schema)
-    errors = sorted(validator.iter_errors(cfg), key=lambda e: list(map(str, e.absolute_path)))
     messages = []
+    for key, value in nonfinite_keys(cfg):
+        _, in_preset = _get(raw, key.split("."))
+        messages.append(f"config key presets.{preset if in_preset else BASE_PRESET}.{key} = {value}: "
+                        f"not a finite number; allowed: a finite value within the key's range "
+                        f"(rules/schemas/config.schema.yaml)")
+    if messages:
+        raise ConfigError("invalid configuration (preset %r):\n  " % preset + "\n  ".join(messages))
+    validator = Validator(schema)
+    errors = sorted(validator.iter_errors(cfg), key=lambda e: list(map(str, e.absolute_path)))
     for err in errors:
         # an error inside if/then/allOf is reported through its deepest cause
         leaves = [err]
@@ -222,6 +287,12 @@ def resolve(config: dict, preset: str | None = None, defaults: bool = True) -> d
         for key, problem in _cross_checks(fill_defaults(copy.deepcopy(cfg), schema, schema)):
             _, in_preset = _get(raw, key.split("."))
             messages.append(f"config key presets.{preset if in_preset else BASE_PRESET}.{key} {problem}")
+    if not messages and inputs_dir is not None:
+        import workflow_lib  # noqa: PLC0415  (same folder; needs the filled preset)
+        for key, problem in workflow_lib.deck_variable_problems(fill_defaults(copy.deepcopy(cfg), schema, schema),
+                                                                 inputs_dir):
+            _, in_preset = _get(raw, key.split(" ")[0].split("."))
+            messages.append(f"config key presets.{preset if in_preset else BASE_PRESET}.{key} {problem}")
     if messages:
         raise ConfigError("invalid configuration (preset %r):\n  " % preset + "\n  ".join(dict.fromkeys(messages)))
     return fill_defaults(cfg, schema, schema) if defaults else cfg
@@ -229,12 +300,13 @@ def resolve(config: dict, preset: str | None = None, defaults: bool = True) -> d
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description="validate one preset of config.yaml")
-    ap.add_argument("--config", type=Path, default=HERE.parents[1] / "config.yaml")
+    ap.add_argument("--config", type=Path, nargs="+", default=[HERE.parents[1] / "config.yaml"],
+                    help="config files, merged in order (as snakemake --configfile A B)")
     ap.add_argument("--preset", default=None)
     ap.add_argument("--results-dir", action="store_true", help="print only the preset's results_dir")
     args = ap.parse_args(argv)
-    config = yaml.safe_load(args.config.read_text())
     try:
+        config = load_config(*args.config)
         cfg = resolve(config, args.preset)
     except ConfigError as exc:
         print(exc, file=sys.stderr)
@@ -242,7 +314,7 @@ def main(argv=None) -> int:
     if args.results_dir:
         print(cfg["results_dir"])
     else:
-        print(f"{args.config}: preset {args.preset or config.get('preset', BASE_PRESET)!r} is valid; "
+        print(f"{' + '.join(map(str, args.config))}: preset {args.preset or config.get('preset', BASE_PRESET)!r} is valid; "
               f"outputs in {cfg['results_dir']}/")
     return 0
 

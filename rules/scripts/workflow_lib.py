@@ -4,10 +4,11 @@ All functions take the resolved, validated preset ``C`` (see configcheck.resolve
 """
 import functools
 import os
-import re
-import shlex
 import sys
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "inputs"))
+import deckvars  # noqa: E402  (inputs/deckvars.py: the decks' variables and their kinds)
 
 # The two MPI stacks are kept apart: LAMMPS (PyPI wheel) uses the venv's MPICH mpiexec (next to
 # the python that runs snakemake), LIGGGHTS (Debian) uses OpenMPI's mpirun.
@@ -33,8 +34,6 @@ ALIASES = {
     "period_tc": ("shm_period_tc",),
     "gdot_hat": ("shear_rate_hat",),
 }
-_VARIABLE = re.compile(r"^\s*variable\s+([A-Za-z_][A-Za-z0-9_]*)\s+index\b", re.MULTILINE)
-_INCLUDE = re.compile(r"^\s*(?:if\s.*then\s+\")?include\s+(\S+?)\"?\s*$", re.MULTILINE)
 
 
 def setup_job_environment(root):
@@ -144,6 +143,11 @@ def declared_variables(deck, inputs_dir):
 
     Includes of files the deck writes at run time (e.g. `include geometry.in`) are skipped.
     """
+    return frozenset(deck_declarations(deck, inputs_dir))
+
+
+def deck_declarations(deck, inputs_dir):
+    """{name: deckvars.DeckVariable} of a deck (empty when the deck does not exist)."""
     return _declared(str(Path(deck).resolve()), str(Path(inputs_dir).resolve()), _mtimes(inputs_dir))
 
 
@@ -153,47 +157,53 @@ def _mtimes(inputs_dir):
 
 @functools.lru_cache(maxsize=64)
 def _declared(deck, inputs_dir, _stamp):
-    inputs_dir = Path(inputs_dir)
-    seen, names, todo = set(), set(), [Path(deck).resolve()]
-    while todo:
-        path = todo.pop()
-        if path in seen or not path.is_file():
-            continue
-        seen.add(path)
-        text = path.read_text(errors="replace")
-        names.update(_VARIABLE.findall(text))
-        for target in _INCLUDE.findall(text):
-            target = target.replace("${inputs_dir}", str(inputs_dir))
-            if os.path.isabs(target):
-                todo.append(Path(target))
-    return frozenset(names)
+    if not Path(deck).is_file():
+        return {}
+    return deckvars.declared(deck, inputs_dir)
 
 
-def check_deck_variables(C, inputs_dir):
-    """Every variable the workflow passes must be declared by its deck (else the deck would silently
-    run with its own default).  Returns a list of problems (empty when all is well)."""
+def deck_variable_problems(C, inputs_dir):
+    """(config key, problem) of every deck variable the workflow would pass that its deck does not
+    declare (the deck would silently run with its own default) or whose value is not of the
+    variable's kind (deckvars: integer, number, boolean, word).  Empty when all is well."""
     problems = []
     for engine, case, seed in runs(C) + lever_runs(C):
         deck = deck_path(inputs_dir, engine, scene_of(C, case))
         if not deck.is_file():
             continue  # reported by snakemake as a missing input of the simulate job
-        declared = declared_variables(deck, inputs_dir)
-        for name in deck_vars(C, engine, case, seed, inputs_dir):
+        declared = deck_declarations(deck, inputs_dir)
+        for name, value in deck_vars(C, engine, case, seed, inputs_dir).items():
+            key = config_key_of(C, engine, case, name)
             if name not in declared:
-                problems.append(f"config key {config_key_of(C, engine, case, name)} reaches deck {deck} as "
-                                f"-var {name}, but the deck declares no `variable {name} index ...`")
+                problems.append((key, f"reaches deck {deck} as -var {name}, but the deck declares no "
+                                      f"`variable {name} index ...`"))
+                continue
+            why = deckvars.problem(name, format_value(value), declared, deck)
+            if why:
+                problems.append((key, f"= {value!r}: {why}"))
+            elif engine == "liggghts" and format_value(value).startswith("-"):
+                problems.append((key, f"= {value!r}: LIGGGHTS cannot take a -var value starting with '-'"))
     return list(dict.fromkeys(problems))
 
 
+def check_deck_variables(C, inputs_dir):
+    """:func:`deck_variable_problems` as messages ``config key KEY ...`` (empty when all is well)."""
+    return [f"config key {key} {problem}" for key, problem in deck_variable_problems(C, inputs_dir)]
+
+
 def format_value(v):
-    """Deck-variable text of a config value (floats keep full precision)."""
+    """Deck-variable text of a config value (floats keep full precision; booleans as true/false)."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
     return repr(v) if isinstance(v, float) else str(v)
 
 
 def var_args(C, engine, case, seed, inputs_dir):
-    """`--var NAME VALUE ...` for inputs/run.py, which passes each as `-var NAME VALUE`."""
-    return " ".join(f"--var {k} {shlex.quote(format_value(v))}"
-                    for k, v in deck_vars(C, engine, case, seed, inputs_dir).items())
+    """`--var NAME VALUE ...` for inputs/run.py (an argument list), which passes each as `-var NAME VALUE`."""
+    out = []
+    for k, v in deck_vars(C, engine, case, seed, inputs_dir).items():
+        out += ["--var", k, format_value(v)]
+    return out
 
 
 def launcher(C, engine):
@@ -258,18 +268,88 @@ def report_settings(C):
     return out
 
 
-def run_logged(cmd, log):
-    """Run one command given as an argument list (never through a shell), its output into ``log``;
-    a non-zero exit raises, naming the command and the log."""
+def run_logged(cmd, log, echo=False, env=None):
+    """Run one command given as an argument list (never through a shell), its output into ``log``
+    (and, with ``echo``, line by line to this process's stdout as well); ``env``: variables set
+    for the command on top of this process's environment.  A non-zero exit raises, naming the
+    command and the log."""
     import subprocess
 
     Path(log).parent.mkdir(parents=True, exist_ok=True)
+    full_env = {**os.environ, **(env or {})}
     with open(log, "w") as sink:
-        rc = subprocess.call([str(c) for c in cmd], stdout=sink, stderr=subprocess.STDOUT)
+        if echo:
+            proc = subprocess.Popen([str(c) for c in cmd], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                    env=full_env, text=True, errors="replace", bufsize=1)
+            for line in proc.stdout:
+                sink.write(line)
+                sink.flush()
+                sys.stdout.write(line)
+            rc = proc.wait()
+        else:
+            rc = subprocess.call([str(c) for c in cmd], stdout=sink, stderr=subprocess.STDOUT, env=full_env)
     if rc != 0:
         tail = Path(log).read_text(errors="replace").strip().splitlines()[-5:]
         raise RuntimeError(f"command failed with exit code {rc} (log: {log}): {' '.join(map(str, cmd))}\n"
                            + "\n".join(tail))
+
+
+def simulate_command(inputs, outputs, params, threads):
+    """Argument list of rule simulate: inputs/run.py for one (engine, case, seed) with the deck
+    variables of ``params.deck_vars`` and ``threads`` MPI ranks (snakemake caps a job's threads at
+    --cores, so `--cores 1` runs one rank)."""
+    return [sys.executable, inputs.launcher, "--engine", params.engine, "--scene", params.scene,
+            "--out", outputs.sim, "--launcher", params.launcher, "--np", str(int(threads)), *params.deck_vars]
+
+
+def scratch_of(path):
+    """The scratch folder of a rule whose outputs lie in the folder of ``path``."""
+    return os.path.join(os.path.dirname(path), ".scratch")
+
+
+def analyse_options(C, wildcards):
+    """postproc analyse options of rule analyse (the main convention) for one run, as an argument list."""
+    an = C["analysis"]
+    return ["--layout", wildcards.engine, "--dim", str(an["dim"]), "--alpha-max", repr(float(an["alpha_max"])),
+            "--mu", repr(float(C["physics"]["mu"])), "--n-boot", str(an["n_boot"]),
+            *convention_args(C, an["convention"]),
+            "--case", f"{wildcards.case}-{wildcards.engine}-s{wildcards.seed}"]
+
+
+def analyse_command(inputs, outputs, params):
+    """Argument list of rule analyse: publish.py around analyse_sim.py, publishing the four outputs
+    of one run as one set."""
+    return [sys.executable, inputs.publish, "--scratch", scratch_of(outputs.summary),
+            "--put", "particles.parquet", outputs.particles, "--put", "contacts.parquet", outputs.contacts,
+            "--put", "cdfs.csv", outputs.cdfs, "--put", "summary.json", outputs.summary, "--",
+            sys.executable, inputs.runner, inputs.sim, *params.options, "--ifc", inputs.ifc, "--out", "{scratch}"]
+
+
+def compare_labels(C):
+    """Legend labels of Fig. 4, one per run of the matrix: case/engine/s<seed>."""
+    return [f"{c}/{e}/s{s}" for e, c, s in runs(C)]
+
+
+def compare_command(inputs, outputs, params):
+    """Argument list of rule compare: Fig. 4 and its table from every analysis of the matrix."""
+    return [sys.executable, inputs.publish, "--scratch", scratch_of(outputs.fig4),
+            "--put", "fig4.png", outputs.fig4, "--put", "table.csv", outputs.table, "--",
+            sys.executable, "-m", "postproc", "compare",
+            "--analyses", *[os.path.dirname(p) for p in inputs.cdfs], "--labels", *params.labels,
+            "--ifc", inputs.ifc, "--out", "{scratch}/fig4.png", "--table", "{scratch}/table.csv"]
+
+
+def ifc_command(inputs, outputs, params):
+    """Argument list of rule ifc: the IFC model on the preset's grid, its four outputs as one set."""
+    return [sys.executable, inputs.publish, "--scratch", scratch_of(outputs.summary),
+            "--put", "distributions.csv", outputs.distributions, "--put", "summary.json", outputs.summary,
+            "--put", "fig2.png", outputs.fig2, "--put", "fig3.png", outputs.fig3, "--",
+            sys.executable, "-m", "ifc", "--step", repr(float(params.step)), "--sampling", params.sampling,
+            "--out", "{scratch}"]
+
+
+#: environment of the engine runs: one OpenMP thread per MPI rank
+ENGINE_ENV = {"OMP_NUM_THREADS": "1"}
 
 
 def fidelity_study(C):
@@ -300,7 +380,7 @@ def fidelity_study(C):
 def convention_command(C, inputs, outputs, wildcards):
     """Argument list of rule analyse_convention: publish.py around analyse_sim.py, writing
     cdfs.csv and summary.json of one run under the convention ``wildcards.convention``."""
-    scratch = os.path.join(os.path.dirname(outputs.summary), ".scratch")
+    scratch = scratch_of(outputs.summary)
     an = C["analysis"]
     return [sys.executable, inputs.publish, "--scratch", scratch,
             "--put", "cdfs.csv", outputs.cdfs, "--put", "summary.json", outputs.summary, "--",
