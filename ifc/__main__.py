@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 import tempfile
@@ -28,24 +29,75 @@ def _atomic_write_text(path, text):
             os.remove(tmp)
 
 
+def finite(text: str) -> float:
+    """argparse type: a finite number (NaN and infinities refused)."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return v
+
+
+# Peak memory of a run, measured (exact method, one process; tests/test_bad_inputs.py holds the
+# bound): ~200 MB of interpreter and libraries, ~900 bytes per (theta2, theta3) cell of the model
+# grid (step 1: 296 MB, step 0.5: 651 MB peak RSS) and ~150 bytes per cell of the Fig. 2 maps
+# (map step 0.5: 289 MB, 0.25: 511 MB).
+BASE_BYTES = 200e6
+BYTES_PER_GRID_CELL = 900.0
+BYTES_PER_MAP_CELL = 150.0
+
+
+def memory_estimate(step: float, map_step: float | None) -> float:
+    """Estimated peak memory [bytes] of a run with grid ``step`` and, when figures are drawn,
+    map grid ``map_step`` (degrees)."""
+    est = BASE_BYTES + BYTES_PER_GRID_CELL * (360.0 / step) ** 2
+    if map_step is not None:
+        est += BYTES_PER_MAP_CELL * (360.0 / map_step) ** 2
+    return est
+
+
+def available_memory() -> float:
+    """Memory this machine can give a new process [bytes]: MemAvailable, else the physical memory."""
+    try:
+        for line in open("/proc/meminfo"):
+            if line.startswith("MemAvailable:"):
+                return float(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+
+
 def parse_args(argv=None):
     p = argparse.ArgumentParser(prog="python -m ifc", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--step", type=float, default=1.0, help="grid step in degrees (divides 360)")
+    p.add_argument("--step", type=finite, default=1.0, help="grid step in degrees (divides 360)")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--sampling", choices=("nodes", "centred"), default="centred")
     p.add_argument("--method", choices=("exact", "fft", "bruteforce"), default="exact",
                    help="pair method for p(delta), p(alpha) (default exact)")
-    p.add_argument("--angle-bin", type=float, default=1.0, help="bin width for beta, delta, alpha")
-    p.add_argument("--A-bin", type=float, default=0.02, help="bin width for A")
-    p.add_argument("--min-separation", type=float, default=60.0, help="angle constraint s (deg)")
-    p.add_argument("--tensile-cap", type=float, default=0.0,
+    p.add_argument("--angle-bin", type=finite, default=1.0, help="bin width for beta, delta, alpha")
+    p.add_argument("--A-bin", type=finite, default=0.02, help="bin width for A")
+    p.add_argument("--min-separation", type=finite, default=60.0, help="angle constraint s (deg)")
+    p.add_argument("--tensile-cap", type=finite, default=0.0,
                    help="largest tensile force allowed by the force constraint, units of |f1|")
-    p.add_argument("--map-step", type=float, default=0.5,
+    p.add_argument("--map-step", type=finite, default=0.5,
                    help="grid step (deg) of the beta/A maps in fig2.png (cell-centred)")
     p.add_argument("--no-figures", action="store_true", help="skip fig2.png / fig3.png")
     a = p.parse_args(argv)
-    # validate everything before any long work
+    # validate everything before any long work, the memory first (a grid is allocated to check the step)
+    for name, v in (("--step", a.step), ("--map-step", a.map_step)):
+        if not v > 0:
+            p.error(f"{name} must be > 0, got {v:g}")
+    need, have = memory_estimate(a.step, None if a.no_figures else a.map_step), available_memory()
+    if need > have:
+        maps = "" if a.no_figures else (f", Fig. 2 maps {360 / a.map_step:.0f} x {360 / a.map_step:.0f} at "
+                                        f"~{BYTES_PER_MAP_CELL:.0f} bytes per cell")
+        p.error(f"--step {a.step:g}{'' if a.no_figures else f' with --map-step {a.map_step:g}'} needs about "
+                f"{need / 1e9:.3g} GB of memory (model grid {360 / a.step:.0f} x {360 / a.step:.0f} at "
+                f"~{BYTES_PER_GRID_CELL:.0f} bytes per cell{maps}), more than the {have / 1e9:.3g} GB available")
+
     from .constraints import angle_grid, ConstraintSet
     try:
         angle_grid(a.step, a.sampling)
@@ -67,10 +119,27 @@ def main(argv=None) -> int:
     from .figures import figure2, figure3
     from .model import run_model
 
-    os.makedirs(a.out, exist_ok=True)
+    if os.path.lexists(a.out) and not os.path.isdir(a.out):
+        print(f"python -m ifc: error: --out {a.out}: exists and is not a folder", file=sys.stderr)
+        return 2
+    try:
+        os.makedirs(a.out, exist_ok=True)
+    except OSError as exc:
+        print(f"python -m ifc: error: --out {a.out}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    if not os.access(a.out, os.W_OK | os.X_OK):
+        print(f"python -m ifc: error: --out {a.out}: cannot write into it (permission denied)", file=sys.stderr)
+        return 2
     t0 = time.perf_counter()
     res = run_model(a.step, a.sampling, angle_bin=a.angle_bin, A_bin=a.A_bin,
                     min_separation=a.min_separation, tensile_cap=a.tensile_cap, method=a.method)
+    empty = [name for name, v in res.summary.items()
+             if isinstance(v, dict) and "n_configs" in v and not (v["n_configs"] and v["n_pairs"])]
+    if empty:
+        print(f"python -m ifc: error: --step {a.step:g} ({a.sampling}) leaves no admissible configuration or "
+              f"pair in the set(s) {', '.join(empty)}; no distribution can be formed (use a finer step, e.g. <= 10)",
+              file=sys.stderr)
+        return 2
     _atomic_write_text(os.path.join(a.out, "distributions.csv"), res.table.to_csv(index=False))
     if not a.no_figures:
         insets = {"beta": {}}

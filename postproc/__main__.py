@@ -3,7 +3,55 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
+
+
+def finite(text: str) -> float:
+    """argparse type: a finite number (NaN and infinities refused)."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return v
+
+
+def non_negative(text: str) -> float:
+    """argparse type: a finite number >= 0."""
+    v = finite(text)
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} is negative (must be >= 0)")
+    return v
+
+
+def integer_at_least(low: int):
+    """argparse type: an integer >= ``low``."""
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if v < low:
+            raise argparse.ArgumentTypeError(f"{text!r} is below {low} (must be an integer >= {low})")
+        return v
+    parse.__name__ = f"integer >= {low}"
+    return parse
+
+
+def json_names(option: str, text: str | None) -> list | None:
+    """The JSON list of column names or keywords given to ``option`` (ValueError naming it)."""
+    if text is None:
+        return None
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{option} {text!r}: not JSON ({e.msg} at character {e.pos}); expected a JSON list "
+                         f"of names, e.g. '[\"pos\",\"id\",\"force\"]'") from None
+    if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+        raise ValueError(f"{option} {text!r}: expected a JSON list of names (strings), got {type(value).__name__}")
+    return value
 
 
 def _analyse(a) -> int:
@@ -18,8 +66,8 @@ def _analyse(a) -> int:
                    min_contacts=a.min_contacts, pile_phi=a.pile_phi,
                    funnel=Funnel(*a.funnel) if a.funnel else None,
                    above_mean=a.above_mean, mu=a.mu,
-                   pair_keywords=json.loads(a.pair_keywords) if a.pair_keywords else None,
-                   pair_columns=json.loads(a.pair_columns) if a.pair_columns else None,
+                   pair_keywords=json_names("--pair-keywords", a.pair_keywords),
+                   pair_columns=json_names("--pair-columns", a.pair_columns),
                    history_size=a.history_size, ifc_csv=a.ifc,
                    use_ifc_model=a.ifc_model, n_boot=a.n_boot, seed=a.seed,
                    isotropic_tol=a.isotropic_tol, parquet_compression=a.parquet_compression,
@@ -51,7 +99,7 @@ def main(argv=None) -> int:
     an.add_argument("--dim", type=int, choices=[2, 3], default=None,
                     help="2: xy-block tensors, disk area; 3: full tensors, sphere volume "
                          "(default: meta.json 'dimension', else 2)")
-    an.add_argument("--alpha-max", type=float, default=90.0, help="chain threshold alpha_max in DEGREES")
+    an.add_argument("--alpha-max", type=finite, default=90.0, help="chain threshold alpha_max in DEGREES")
     an.add_argument("--case", default=None, help="case name used in cdfs.csv/summary.json")
     an.add_argument("--volume", choices=["auto", "disk", "sphere"], default="auto")
     an.add_argument("--lever", choices=["auto", "radius", "split", "overlap", "contact"], default="auto")
@@ -63,32 +111,33 @@ def main(argv=None) -> int:
                     help="sigma1 = the other in-plane eigenvalue, or the largest real eigenvalue of the 3x3 "
                          "tensor (in a monolayer max(in-plane sigma1, 0): the authors' tool); "
                          "auto: 3d for --layout fcf, else in-plane")
-    an.add_argument("--min-contacts", type=int, default=2,
+    an.add_argument("--min-contacts", type=integer_at_least(1), default=2,
                     help="particles with fewer loaded contacts are rattlers (no statistics, no chains) [-]")
-    an.add_argument("--pile-phi", type=float, default=None,
+    an.add_argument("--pile-phi", type=finite, default=None,
                     help="dense pile only: per snapshot, lower the window's top to the pile surface, the top of "
                          "the highest 5 d_p height bin below which every bin has area fraction >= PHI [-] "
                          "(needs --funnel)")
-    an.add_argument("--funnel", nargs=4, type=float, default=None,
+    an.add_argument("--funnel", nargs=4, type=finite, default=None,
                     metavar=("OUTLET_Y", "PSI", "OPENING", "WALL_TOP_Y"),
                     help="static hopper funnel for --pile-phi: outlet height, wall angle to the horizontal [deg], "
                          "outlet width, wall top height [dump length units]")
-    an.add_argument("--isotropic-tol", type=float, default=1e-2,
+    an.add_argument("--isotropic-tol", type=non_negative, default=1e-2,
                     help="flag particles with |sigma1-sigma2| <= TOL (|sigma1|+|sigma2|) as near-isotropic "
                          "(principal axes ill-defined); counted in summary.json [-]")
-    an.add_argument("--y-window", nargs=2, type=float, default=None, metavar=("LO", "HI"),
+    an.add_argument("--y-window", nargs=2, type=finite, default=None, metavar=("LO", "HI"),
                     help="analyse only particles with LO <= y <= HI [dump length units] and contacts between two "
                          "of them; stresses still sum all contacts (rules/scripts/analyse_sim.py sets it per scene)")
     an.add_argument("--above-mean", action="store_true", help="chains only through particles with |sigma2| above the mean")
-    an.add_argument("--mu", type=float, default=0.5, help="friction coefficient for atan(mu) (meta.json 'mu' wins)")
+    an.add_argument("--mu", type=non_negative, default=0.5, help="friction coefficient for atan(mu) (meta.json 'mu' wins)")
     an.add_argument("--pair-keywords", default=None, help='LIGGGHTS keywords as JSON list, e.g. \'["pos","id","force"]\'')
     an.add_argument("--pair-columns", default=None, help="LAMMPS pair columns as JSON list")
-    an.add_argument("--history-size", type=int, default=3, help="LIGGGHTS history values per contact")
+    an.add_argument("--history-size", type=integer_at_least(0), default=3, help="LIGGGHTS history values per contact")
     an.add_argument("--ifc", default=None, help="IFC distributions.csv (default: import ifc)")
     an.add_argument("--ifc-model", action="store_true",
                     help="without --ifc: import the ifc package and run its model (slow)")
-    an.add_argument("--n-boot", type=int, default=200)
-    an.add_argument("--seed", type=int, default=0)
+    an.add_argument("--n-boot", type=integer_at_least(1), default=200,
+                    help="bootstrap replicas of the 95 %% bands (>= 1)")
+    an.add_argument("--seed", type=integer_at_least(0), default=0)
     an.add_argument("--no-parquet", action="store_true",
                     help="write only cdfs.csv and summary.json (no particles/contacts tables)")
     an.add_argument("--parquet-compression", choices=["none", "lz4", "snappy", "zstd"], default="none",
@@ -105,8 +154,12 @@ def main(argv=None) -> int:
     from .readers import DumpFormatError
     try:
         return a.func(a)
-    except (DumpFormatError, FileNotFoundError, ValueError) as e:
+    except (DumpFormatError, ValueError) as e:
         print(f"postproc: error: {e}", file=sys.stderr)
+        return 2
+    except OSError as e:        # a file that cannot be read or written (missing, permissions, full disk)
+        where = e.filename or ""
+        print(f"postproc: error: {where + ': ' if where else ''}{e.strerror or e}", file=sys.stderr)
         return 2
 
 

@@ -20,13 +20,61 @@ import pandas as pd
 from . import cdfs
 
 
+CDF_COLUMNS = ["case", "quantity", "x", "cdf", "lo", "hi"]
+SUMMARY_KEYS = {"A": ("n", "ks_ifc_both"),
+                "delta": ("n", "ks_ifc_both", "ks_uniform_beta"),
+                "alpha": ("n", "ks_ifc_both", "ks_uniform_beta", "alpha50_deg", "alpha_peak_deg", "atan_mu_deg")}
+
+
+def _load_summary(path: Path) -> dict:
+    """An analysis' summary.json, checked for the keys compare reads (ValueError naming the file)."""
+    text = path.read_text()
+    try:
+        s = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{path}, line {e.lineno}, column {e.colno}: not valid JSON ({e.msg}"
+                         f"{'; the file is empty' if not text.strip() else ''}): rerun the analysis") from None
+    if not isinstance(s, dict) or not isinstance(s.get("quantities"), dict) or "case" not in s:
+        raise ValueError(f"{path}: not an analysis summary (no 'case' and 'quantities'): rerun the analysis")
+    for q, keys in SUMMARY_KEYS.items():
+        missing = [k for k in keys if k not in (s["quantities"].get(q) or {})]
+        if missing:
+            raise ValueError(f"{path}: quantities.{q} lacks {', '.join(missing)}: rerun the analysis")
+    return s
+
+
+def _load_cdfs(path: Path, case, counts: dict) -> pd.DataFrame:
+    """The rows of one case in an analysis' cdfs.csv, checked: the columns, the full x grid of every
+    quantity (a truncated file misses rows) and finite values wherever the quantity has samples
+    (``counts``: quantity -> n from summary.json); ValueError naming the file and line."""
+    try:
+        c = pd.read_csv(path)
+    except (ValueError, pd.errors.EmptyDataError, UnicodeDecodeError) as e:
+        raise ValueError(f"{path}: cannot read the CDF table ({str(e).strip().splitlines()[-1]})") from None
+    if list(c.columns) != CDF_COLUMNS:
+        raise ValueError(f"{path}: columns {list(c.columns)}, expected {CDF_COLUMNS}")
+    values = c[["x", "cdf", "lo", "hi"]].apply(pd.to_numeric, errors="coerce").to_numpy(float)
+    sampled = (c["case"] == case) & c["quantity"].map(lambda q: bool(counts.get(q, 1))).to_numpy(bool)
+    bad = np.nonzero(np.isnan(values[:, 0]) | (np.isnan(values[:, 1:]).any(axis=1) & sampled))[0]
+    if len(bad):
+        raise ValueError(f"{path}, line {int(bad[0]) + 2}: missing or non-numeric values (truncated file?)")
+    mine = c[c["case"] == case]
+    for q in cdfs.QUANTITIES:
+        grid = cdfs.FINE_EDGES[q][:: cdfs.OUTPUT_STRIDE[q]]
+        x = mine.loc[mine["quantity"] == q, "x"].to_numpy(float)
+        if len(x) != len(grid) or not np.allclose(x, grid, rtol=0, atol=1e-9):
+            raise ValueError(f"{path}: case {case!r}, quantity {q}: {len(x)} rows where the analysis writes "
+                             f"{len(grid)} (x = {grid[0]:g} .. {grid[-1]:g}): truncated or edited file; rerun the analysis")
+    return mine
+
+
 def _load_case(d: Path) -> dict:
     for f in ("cdfs.csv", "summary.json"):
         if not (d / f).is_file():
             raise FileNotFoundError(f"{d / f}: missing (run `python -m postproc analyse --out {d}` first)")
-    s = json.loads((d / "summary.json").read_text())
-    c = pd.read_csv(d / "cdfs.csv")
-    return {"summary": s, "cdfs": c[c["case"] == s["case"]]}
+    s = _load_summary(d / "summary.json")
+    counts = {q: (v or {}).get("n", 1) for q, v in s["quantities"].items()}
+    return {"summary": s, "cdfs": _load_cdfs(d / "cdfs.csv", s["case"], counts)}
 
 
 def density_from_cdf(d: pd.DataFrame, width: float = 2.0):

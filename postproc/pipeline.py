@@ -247,6 +247,38 @@ class Contacts:
         return stress.radius_levers(self.i, self.j, self.normal, self.lever_radius)
 
 
+#: a contact's centres lie at most (R_i + R_j)(1 + CONTACT_REACH_TOL) apart: the grains touch
+#: (overlap >= 0) up to the dumps' rounding (10 significant digits in positions; LIGGGHTS' dump header
+#: box has 6, which moves a periodic image by <= 5e-4 d_p in a 100 d_p box), far below 1 % of a diameter
+CONTACT_REACH_TOL = 0.01
+
+
+def _check_unique_pairs(snap: Snapshot, ii, jj, ids_i, ids_j, n_atoms: int) -> None:
+    """Each contact once per snapshot: a second row for the same two particles (either order)
+    would count its force twice.  One sort of (m,) int64 keys; the rows are located only on failure."""
+    if len(ii) < 2:
+        return
+    key = np.minimum(ii, jj) * np.int64(n_atoms) + np.maximum(ii, jj)
+    s = np.sort(key)
+    dup = np.nonzero(s[1:] == s[:-1])[0]
+    if len(dup):
+        rows = np.nonzero(key == s[dup[0]])[0]
+        raise DumpFormatError(f"{snap.where(rows[1])}: contact {int(ids_i[rows[1]])}-{int(ids_j[rows[1]])} "
+                              f"appears again (first at line {snap.first_line + int(rows[0])}); each contact "
+                              f"is one row per snapshot")
+
+
+def _check_reach(snap: Snapshot, dist, radius, ii, jj, ids_i, ids_j) -> None:
+    """Touching grains only: |branch| <= (R_i + R_j)(1 + CONTACT_REACH_TOL).  ``dist`` (m,) [length]."""
+    reach = radius[ii] + radius[jj]
+    bad = np.nonzero(dist > reach * (1.0 + CONTACT_REACH_TOL))[0]
+    if len(bad):
+        r = bad[0]
+        raise DumpFormatError(f"{snap.where(r)}: contact {int(ids_i[r])}-{int(ids_j[r])} joins centres "
+                              f"{dist[r]:.6g} apart, more than R_i + R_j = {reach[r]:.6g} (+{CONTACT_REACH_TOL:.0%}): "
+                              f"the grains do not touch (wrong branch vector, box or particle file)")
+
+
 def contacts_from_snapshot(snap: Snapshot, atoms: Atoms, opts: Options, columns: list[str]) -> Contacts:
     d = snap.data
     if len(snap.columns) != d.shape[1] or not set(snap.columns) <= set(columns):
@@ -257,8 +289,14 @@ def contacts_from_snapshot(snap: Snapshot, atoms: Atoms, opts: Options, columns:
         if need not in c:
             raise DumpFormatError(f"{snap.where()}: pair layout has no {need!r} column "
                                   f"(LIGGGHTS needs the 'id' keyword)")
-    ii = atoms.index_of(c["id_i"].astype(np.int64))
-    jj = atoms.index_of(c["id_j"].astype(np.int64))
+    ids_i, ids_j = c["id_i"].astype(np.int64), c["id_j"].astype(np.int64)
+    bad = np.nonzero((ids_i != c["id_i"]) | (ids_j != c["id_j"]))[0]
+    if len(bad):
+        r = bad[0]
+        col = "id_i" if ids_i[r] != c["id_i"][r] else "id_j"
+        raise DumpFormatError(f"{snap.where(r)}: non-integer particle id {c[col][r]!r} in column {col}")
+    ii = atoms.index_of(ids_i)
+    jj = atoms.index_of(ids_j)
     miss = np.nonzero((ii < 0) | (jj < 0))[0]
     if len(miss):
         r = miss[0]
@@ -268,6 +306,7 @@ def contacts_from_snapshot(snap: Snapshot, atoms: Atoms, opts: Options, columns:
     self_pair = np.nonzero(ii == jj)[0]
     if len(self_pair):
         raise DumpFormatError(f"{snap.where(self_pair[0])}: contact of particle {int(c['id_i'][self_pair[0]])} with itself")
+    _check_unique_pairs(snap, ii, jj, ids_i, ids_j, len(atoms.ids))
 
     def vec(prefix_x, prefix_y, prefix_z):
         return np.stack([c[prefix_x], c[prefix_y], c.get(prefix_z, np.zeros(len(d)))], axis=1)
@@ -312,6 +351,13 @@ def contacts_from_snapshot(snap: Snapshot, atoms: Atoms, opts: Options, columns:
     if len(bad):
         raise DumpFormatError(f"{snap.where(bad[0])}: coincident centres for contact "
                               f"{int(c['id_i'][bad[0]])}-{int(c['id_j'][bad[0]])}")
+    if opts.layout == "fcf":      # its branch keeps the tool's one-axis periodic fix-up: check the minimum image
+        gap = geometry.minimum_image(xj - xi, box, copy=False)
+        if opts.dim == 2:
+            gap[:, 2] = 0.0
+        _check_reach(snap, np.linalg.norm(gap, axis=1), atoms.radius, ii, jj, ids_i, ids_j)
+    else:
+        _check_reach(snap, dist, atoms.radius, ii, jj, ids_i, ids_j)
     if n is None:
         n = branch / dist[:, None]
     lever_radius = None

@@ -171,6 +171,35 @@ def _first_token(line: bytes) -> bytes:
     return t[0] if t else b""
 
 
+def _header_integer(line: bytes) -> int | None:
+    """The integer of a header line (timestep, row count), written as digits or as an integral
+    float such as ``1e5``; None when it is anything else (a fraction, NaN, infinity, text)."""
+    tok = _first_token(line)
+    try:
+        return int(tok)
+    except ValueError:
+        pass
+    try:
+        v = float(tok)
+    except ValueError:
+        return None
+    return int(v) if v == v and abs(v) < 2.0**63 and v.is_integer() else None
+
+
+def _check_box(box: Box, rows, path, index, timestep, lines) -> None:
+    """A box edge must be finite and of positive length (hi > lo): an inverted or zero-width box
+    would wrap every minimum image wrongly.  Names the BOX BOUNDS line of the axis."""
+    lengths = box.lengths
+    for k, axis in enumerate("xyz"):
+        vals = list(rows[k]) + [box.lo[k], box.hi[k]]
+        if not all(np.isfinite(vals)):
+            raise DumpFormatError(f"{_where(path, index, timestep, lines[k])}: non-finite {axis} box bounds {rows[k]}")
+        if not lengths[k] > 0:
+            what = "inverted" if lengths[k] < 0 else "zero-width"
+            raise DumpFormatError(f"{_where(path, index, timestep, lines[k])}: {what} box along {axis}: "
+                                  f"lo {box.lo[k]:g}, hi {box.hi[k]:g} (a box edge must have hi > lo)")
+
+
 def iter_snapshots(path: str | os.PathLike, trust_count: bool = True,
                    n_columns: int | None = None, names: Sequence[str] | None = None,
                    use: Sequence[str] | None = None) -> Iterator[Snapshot]:
@@ -228,27 +257,28 @@ def iter_snapshots(path: str | os.PathLike, trust_count: bool = True,
             if not l1.startswith(b"ITEM: TIMESTEP"):
                 raise DumpFormatError(f"{_where(path, index, None, hdr_line)}: expected "
                                       f"'ITEM: TIMESTEP', found {l1[:60]!r}")
-            try:
-                timestep = int(float(_first_token(readline() or b"")))
-            except ValueError:
+            timestep = _header_integer(readline() or b"")
+            if timestep is None:
                 raise DumpFormatError(f"{_where(path, index, None, line_no - 1)}: bad timestep") from None
             l3 = readline() or b""
             if not l3.startswith(b"ITEM: NUMBER OF"):
                 raise DumpFormatError(f"{_where(path, index, timestep, line_no - 1)}: expected "
                                       f"'ITEM: NUMBER OF ...', found {l3[:60]!r}")
-            try:
-                count = int(float(_first_token(readline() or b"")))
-            except ValueError:
-                raise DumpFormatError(f"{_where(path, index, timestep, line_no - 1)}: bad count") from None
+            count = _header_integer(readline() or b"")
+            if count is None or count < 0:
+                raise DumpFormatError(f"{_where(path, index, timestep, line_no - 1)}: bad count "
+                                      f"(a row count must be an integer >= 0)") from None
+            count_line = line_no - 1
             l5 = readline() or b""
             if not l5.startswith(b"ITEM: BOX BOUNDS"):
                 raise DumpFormatError(f"{_where(path, index, timestep, line_no - 1)}: expected "
                                       f"'ITEM: BOX BOUNDS', found {l5[:60]!r}")
             flags = l5.decode().split()[3:]
             tri = bool(flags) and flags[0] == "xy"
-            rows = []
+            rows, box_lines = [], []
             for _ in range(3):
                 ln = line_no
+                box_lines.append(ln)
                 toks = (readline() or b"").split()
                 try:
                     rows.append([float(t) for t in toks[: 3 if tri else 2]])
@@ -258,6 +288,7 @@ def iter_snapshots(path: str | os.PathLike, trust_count: bool = True,
                     raise DumpFormatError(f"{_where(path, index, timestep, ln)}: bad box bounds "
                                           f"line {b' '.join(toks)[:60]!r}") from None
             box = box_from_header(flags, rows)
+            _check_box(box, rows, path, index, timestep, box_lines)
             l9 = readline() or b""
             if not (l9.startswith(b"ITEM: ATOMS") or l9.startswith(b"ITEM: ENTRIES")):
                 raise DumpFormatError(f"{_where(path, index, timestep, line_no - 1)}: expected "
@@ -272,6 +303,14 @@ def iter_snapshots(path: str | os.PathLike, trust_count: bool = True,
             else:
                 want = set(use)
                 keep = [k for k, c in enumerate(cols) if c in want or k == ncol - 1]
+            if trust_count and count > 0:
+                # every row holds ncol fields of at least one character and a separator: a count the
+                # rest of the file cannot hold is refused before any array is allocated for it
+                most = (n - pos + 1) // (2 * max(ncol, 1))
+                if count > most:
+                    raise DumpFormatError(f"{_where(path, index, timestep, count_line)}: header declares {count} "
+                                          f"rows of {ncol} columns, but the rest of the file ({n - pos} bytes) "
+                                          f"holds at most {most} (truncated file or corrupt count)")
             if _COMPILED is not None and trust_count and count > 0:
                 # the declared rows, then only blank lines before the next snapshot or the end:
                 # no separate search for the snapshot's end

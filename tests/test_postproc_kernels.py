@@ -206,9 +206,12 @@ def test_pipeline_same_with_and_without_compiled_loops(tmp_path, numpy_only):
     contacts) gives the same particle and contact tables either way."""
     box, pos, i, j, force, radius = random_snapshot(n=800, m=1500, tilt=2.5)
     import cases
-    pairs = np.c_[i, j]
-    keep = np.unique(np.sort(pairs, axis=1), axis=0, return_index=True)[1]
-    pairs, force = pairs[np.sort(keep)], force[np.sort(keep)]
+    # touching pairs only (the analysis refuses grains that do not touch): every pair of the seeded
+    # particles within R_i + R_j by minimum image, the first 1500 of them with the seeded forces
+    a, b = np.triu_indices(len(pos), 1)
+    d = np.linalg.norm(geometry.minimum_image(pos[b] - pos[a], box)[:, :2], axis=1)
+    near = np.nonzero(d < 0.99 * (radius[a] + radius[b]))[0][:1500]
+    pairs, force = np.c_[a[near], b[near]], force[: len(near)]
     pair_path, atom_path = cases.write_case(tmp_path / "d", pos, radius, pairs, force, box=box)
     from postproc import readers
     cols = readers.pair_columns("liggghts", cases.LIGGGHTS_KW)
