@@ -151,6 +151,6 @@ def problem(name: str, value, variables: dict[str, DeckVariable], deck) -> str |
     allowed = check_value(var.kind, value)
     if allowed:
         return (f"{name} = {_text(value) if not isinstance(value, str) else value!r}: not {allowed}; "
-                f"the deck declares {name} as {var.kind} ({var.where}, default {var.default}"
+                f"deck {deck} declares {name} as {var.kind} ({var.where}, default {var.default}"
                 f"{', unit ' + var.unit if var.unit else ''})")
     return None

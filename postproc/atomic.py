@@ -114,14 +114,14 @@ def swap_in(new: Path, dest: Path) -> None:
     if not dest.is_dir() or dest.is_symlink():
         raise NotADirectoryError(f"{dest}: exists and is not a folder; refusing to replace it")
     if _exchange(new, dest):
-        shutil.rmtree(new)               # now holds the old set
+        shutil.rmtree(new, ignore_errors=True)       # now holds the old set
         return
     old = dest.with_name(f"{dest.name}.old-{os.getpid()}")
     shutil.rmtree(old, ignore_errors=True)
     os.rename(dest, old)
     _between_renames()
     os.rename(new, dest)
-    shutil.rmtree(old)
+    shutil.rmtree(old, ignore_errors=True)
 
 
 def _between_renames() -> None:
