@@ -294,7 +294,7 @@ def contacts_from_snapshot(snap: Snapshot, atoms: Atoms, opts: Options, columns:
     if len(bad):
         r = bad[0]
         col = "id_i" if ids_i[r] != c["id_i"][r] else "id_j"
-        raise DumpFormatError(f"{snap.where(r)}: non-integer particle id {c[col][r]!r} in column {col}")
+        raise DumpFormatError(f"{snap.where(r)}: non-integer particle id {float(c[col][r]):.10g} in column {col}")
     ii = atoms.index_of(ids_i)
     jj = atoms.index_of(ids_j)
     miss = np.nonzero((ii < 0) | (jj < 0))[0]

@@ -139,15 +139,20 @@ def open_tmp():
     shutil.rmtree(d, ignore_errors=True)
 
 
+def _drop_file_capabilities():
+    """In the child, before exec: drop CAP_DAC_OVERRIDE and CAP_DAC_READ_SEARCH from the bounding set, so
+    that file permissions bind root as they bind any user (prctl PR_CAPBSET_DROP)."""
+    import ctypes
+    libc = ctypes.CDLL(None, use_errno=True)
+    for cap in (1, 2):
+        if libc.prctl(24, cap, 0, 0, 0) != 0:
+            raise OSError(ctypes.get_errno(), "prctl(PR_CAPBSET_DROP)")
+
+
 def unprivileged(cmd, **kw) -> subprocess.CompletedProcess:
-    """Run ``cmd`` as a user without rights on root's files (as root: as `nobody`), so that
-    permissions are enforced as they are for a normal user."""
-    extra = {}
-    if os.geteuid() == 0:
-        extra = {"user": "nobody", "group": "nogroup", "extra_groups": []}
-    env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1", "PYTHONPATH": f"{ROOT}{os.pathsep}{ROOT / 'inputs'}",
-           "MPLCONFIGDIR": tempfile.mkdtemp(prefix="mpl-"), "HOME": "/tmp"}
-    Path(env["MPLCONFIGDIR"]).chmod(0o777)
+    """Run ``cmd`` with file permissions enforced (as root: without the capabilities that bypass them)."""
+    extra = {"preexec_fn": _drop_file_capabilities} if os.geteuid() == 0 else {}
+    env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1", "PYTHONPATH": f"{ROOT}{os.pathsep}{ROOT / 'inputs'}"}
     return subprocess.run([str(c) for c in cmd], cwd=ROOT, env=env, capture_output=True, text=True, timeout=180,
                           **extra, **kw)
 
@@ -515,3 +520,604 @@ def test_run_py_publish_failure_keeps_the_previous_run(tmp_path, monkeypatch):
     with pytest.raises(OSError):
         launcher.run_deck("lammps", "collision", out, {"shift": "2.5"}, deck=probe_deck(tmp_path), quiet=True)
     assert tree(out) == before
+
+
+# ===================================================== class 3: physically impossible dumps
+# chain fixture (LAMMPS layout): pairs.dump rows 10-19 are snapshot 0 (line 10: contact 1-2, d = x_i - x_j
+# = (-0.999, 0, 0), radii 0.5 so R_i + R_j = 1.0); atoms.dump rows 10-21 are its 12 particles
+def analyse_bad(capsys, d, out, *extra):
+    return postproc(capsys, "analyse", "--pairs", d / "pairs.dump", "--atoms", d / "atoms.dump", "--out", out, *extra)
+
+
+def test_non_integer_pair_id_is_refused_not_truncated(tmp_path, capsys, previous):
+    """Reason: id 22.5 was truncated to 22 in the pair file (the particle file already checked its ids)."""
+    out, before = previous
+    d = fixture_copy(tmp_path)
+    edit_line(d / "pairs.dump", 12, "3.5 4 -0.999 0 0 -10 0 0 0 -0 -0")
+    rc, err = analyse_bad(capsys, d, out)
+    assert rc == 2 and "pairs.dump, snapshot 0 (timestep 0), line 12" in err and "non-integer particle id 3.5" in err
+    assert tree(out) == before
+
+
+def test_non_integer_second_pair_id_is_refused(tmp_path, capsys, previous):
+    """Reason: the same for the id_j column (named in the message)."""
+    out, before = previous
+    d = fixture_copy(tmp_path)
+    edit_line(d / "pairs.dump", 10, "1 2.0001 -0.999 0 0 -10 0 0 0 -0 -0")
+    rc, err = analyse_bad(capsys, d, out)
+    assert rc == 2 and "line 10" in err and "id_j" in err
+    assert tree(out) == before
+
+
+def test_lammps_branch_far_longer_than_the_radii_is_refused(tmp_path, capsys, previous):
+    """Reason: a LAMMPS branch vector of 5 d_p between two grains of R = 0.5 (R_i + R_j = 1) cannot be a contact."""
+    out, before = previous
+    d = fixture_copy(tmp_path)
+    edit_line(d / "pairs.dump", 11, "2 3 -5.0 0 0 -10 0 0 0 -0 -0")
+    rc, err = analyse_bad(capsys, d, out)
+    assert rc == 2 and "line 11" in err and "5 apart" in err and "R_i + R_j = 1" in err
+    assert tree(out) == before
+
+
+def test_branch_within_the_stated_tolerance_is_accepted(tmp_path, capsys):
+    """Reason: the stated tolerance is 1 % of R_i + R_j (dump rounding); 0.5 % beyond it passes."""
+    d = fixture_copy(tmp_path)
+    edit_line(d / "pairs.dump", 11, "2 3 -1.005 0 0 -10 0 0 0 -0 -0")
+    rc, err = analyse_bad(capsys, d, tmp_path / "ok", "--n-boot", "5")
+    assert rc == 0, err
+
+
+def _liggghts_case(tmp_path, far: float):
+    """Three grains (R 0.5) in a row; contacts 1-2 (touching) and 2-3, grain 3 moved to x = 1 + far."""
+    import cases  # tests/fixtures/postproc (on sys.path via conftest-free insert below)
+    pos = np.array([[0.0, 0.0], [0.99, 0.0], [0.99 + far, 0.0]])
+    return cases.write_case(tmp_path / "lig", pos, 0.5, [[0, 1], [1, 2]], [[-1.0, 0, 0], [-1.0, 0, 0]])
+
+
+sys.path.insert(0, str(ROOT / "tests" / "fixtures" / "postproc"))
+
+
+def test_liggghts_pair_between_grains_8_dp_apart_is_refused(tmp_path, capsys, previous):
+    """Reason: a LIGGGHTS pair between grains 8 d_p apart changed the statistics without a word."""
+    out, before = previous
+    pairs, atoms = _liggghts_case(tmp_path, 8.0)
+    rc, err = postproc(capsys, "analyse", "--pairs", pairs, "--atoms", atoms, "--out", out)
+    assert rc == 2 and "pairs.dump, snapshot 0 (timestep 0), line 11" in err and "8 apart" in err
+    assert tree(out) == before
+
+
+def test_duplicated_contact_row_is_refused(tmp_path, capsys, previous):
+    """Reason: the same contact twice counts its force twice in both particles' stress."""
+    out, before = previous
+    d = fixture_copy(tmp_path)
+    lines = (d / "pairs.dump").read_text().splitlines(keepends=True)
+    lines[3] = "11\n"                                   # one more row declared
+    lines.insert(14, lines[11])                         # line 12 (contact 3-4) again as line 15
+    (d / "pairs.dump").write_text("".join(lines))
+    rc, err = analyse_bad(capsys, d, out)
+    assert rc == 2 and "line 15" in err and "contact 3-4 appears again (first at line 12)" in err
+    assert tree(out) == before
+
+
+def test_duplicated_contact_in_reversed_order_is_refused(tmp_path, capsys, previous):
+    """Reason: (j, i) is the same contact as (i, j)."""
+    out, before = previous
+    d = fixture_copy(tmp_path)
+    lines = (d / "pairs.dump").read_text().splitlines(keepends=True)
+    lines[3] = "11\n"
+    lines.insert(19, "4 3 0.999 0 0 10 0 0 0 -0 -0\n")
+    (d / "pairs.dump").write_text("".join(lines))
+    rc, err = analyse_bad(capsys, d, out)
+    assert rc == 2 and "line 20" in err and "appears again (first at line 12)" in err
+    assert tree(out) == before
+
+
+@pytest.mark.parametrize("row,text,what", [
+    (6, "50 -50", "inverted box along x"),
+    (7, "3 3", "zero-width box along y"),
+    (8, "0.5 -0.5", "inverted box along z"),
+    (6, "-50 nan", "non-finite x box bounds"),
+])
+def test_inverted_zero_width_or_nonfinite_box_is_refused(tmp_path, capsys, previous, row, text, what):
+    """Reason: an inverted or zero-width box makes every minimum image wrong; the BOX BOUNDS line is named."""
+    out, before = previous
+    d = fixture_copy(tmp_path)
+    edit_line(d / "atoms.dump", row, text)
+    rc, err = analyse_bad(capsys, d, out)
+    assert rc == 2 and f"atoms.dump, snapshot 0 (timestep 0), line {row}" in err and what in err
+    assert tree(out) == before
+
+
+@pytest.mark.parametrize("parser", ["c", "pyarrow"])
+def test_header_count_of_1e12_is_refused_before_allocating(tmp_path, capsys, previous, monkeypatch, parser):
+    """Reason: a row count of 10^12 made the compiled parser allocate ~10^14 bytes (MemoryError
+    traceback); both parsers refuse it from the file's size, naming the count's line."""
+    from postproc import readers
+    if parser == "pyarrow":
+        monkeypatch.setattr(readers, "_COMPILED", None)
+    elif readers._COMPILED is None:
+        pytest.skip("compiled parser not built")
+    out, before = previous
+    d = fixture_copy(tmp_path)
+    edit_line(d / "pairs.dump", 4, "1000000000000")
+    rc, err = analyse_bad(capsys, d, out)
+    assert rc == 2 and "pairs.dump, snapshot 0 (timestep 0), line 4" in err and "1000000000000 rows" in err
+    assert tree(out) == before
+
+
+@pytest.mark.parametrize("text", ["2.5", "-3", "inf", "nan", "ten"])
+def test_bad_header_count_is_refused(tmp_path, capsys, previous, text):
+    """Reason: int(float('2.5')) silently gave 2 rows and 'inf' raised OverflowError (a traceback)."""
+    out, before = previous
+    d = fixture_copy(tmp_path)
+    edit_line(d / "pairs.dump", 4, text)
+    rc, err = analyse_bad(capsys, d, out)
+    assert rc == 2 and "line 4" in err and "bad count" in err
+    assert tree(out) == before
+
+
+def test_bad_timestep_is_refused(tmp_path, capsys, previous):
+    """Reason: a timestep of 'inf' raised OverflowError through int(float(...))."""
+    out, before = previous
+    d = fixture_copy(tmp_path)
+    edit_line(d / "atoms.dump", 2, "inf")
+    rc, err = analyse_bad(capsys, d, out)
+    assert rc == 2 and "atoms.dump, snapshot 0, line 2" in err and "bad timestep" in err
+    assert tree(out) == before
+
+
+def test_fcf_pair_of_distant_grains_is_refused(tmp_path, capsys):
+    """Reason: the Force Chain Finder layout keeps the tool's one-axis periodic fix-up for its branch, but a
+    pair that does not touch even by minimum image is refused as in the other layouts."""
+    import cases
+    pos = np.array([[0.0, 0.0], [0.99, 0.0], [9.0, 0.0]])
+    pairs, atoms = cases.write_case(tmp_path / "fcf", pos, 0.5, [[0, 1], [1, 2]], [[-1.0, 0, 0], [-1.0, 0, 0]])
+    rc, err = postproc(capsys, "analyse", "--layout", "fcf", "--pairs", pairs, "--atoms", atoms, "--out", tmp_path / "o")
+    assert rc == 2 and "line 11" in err and "do not touch" in err
+    assert not (tmp_path / "o").exists()
+
+
+# ===================================================== class 4: values that pass but are wrong
+@pytest.mark.parametrize("override,key", [
+    ({"physics": {"mu": float("nan")}}, "presets.tiny.physics.mu"),
+    ({"physics": {"dt_frac": float("nan")}}, "presets.tiny.physics.dt_frac"),
+    ({"physics": {"gn_hat": float("nan")}}, "presets.tiny.physics.gn_hat"),
+    ({"scenes": {"shear": {"phi": float("nan")}}}, "presets.tiny.scenes.shear.phi"),
+    ({"cases": {"hopper30": {"vars": {"psi": float("nan")}}}}, "presets.tiny.cases.hopper30.vars.psi"),
+    ({"ifc": {"step": float("inf")}}, "presets.tiny.ifc.step"),
+    ({"scenes": {"hopper": {"engine_vars": {"lammps": {"seed_phi": float("-inf")}}}}},
+     "presets.tiny.scenes.hopper.engine_vars.lammps.seed_phi"),
+])
+def test_nonfinite_config_value_is_refused_naming_the_key(tmp_path, capsys, override, key):
+    """Reason: jsonschema lets NaN through number bounds (every comparison with NaN is false)."""
+    rc, err = configcheck_main(capsys, "--config", bad_config(tmp_path, override), "--preset", "tiny")
+    assert rc == 1 and key in err and "not a finite number" in err
+
+
+def test_nonfinite_value_is_refused_by_the_schema_validator_too():
+    """Reason: the config's JSON-schema validator's 'number' excludes NaN and infinities, whatever the walker does."""
+    v = configcheck.Validator({"type": "number", "minimum": 0})
+    assert not v.is_valid(float("nan")) and not v.is_valid(float("inf")) and v.is_valid(0.5)
+
+
+@pytest.mark.workflow
+def test_nan_in_the_config_stops_the_workflow_naming_the_key(tmp_path):
+    """Reason: NaN reached the engines, which failed later, not by key; now the workflow refuses at start-up."""
+    extra = tmp_path / "nan.yaml"
+    extra.write_text("presets:\n  tiny:\n    physics: {mu: .nan}\n")
+    rc, out = snakemake(["--cores", "1", "--config", "preset=tiny", "--configfile", ROOT / "config.yaml", extra],
+                        tmp_path / "wd")
+    assert rc != 0 and "presets.tiny.physics.mu" in out and "not a finite number" in out, out[-3000:]
+    assert not (tmp_path / "wd" / "results").exists()
+
+
+@pytest.mark.parametrize("value,why", [("nan", "not a finite number"), ("-1", "negative"), ("inf", "not a finite")])
+def test_mu_nan_or_negative_is_refused_by_the_cli(capsys, previous, value, why):
+    """Reason: `--mu nan` wrote invalid JSON (NaN) and `--mu -1` was accepted."""
+    out, before = previous
+    rc, err = postproc(capsys, "analyse", "--pairs", FIX / "pairs.dump", "--atoms", FIX / "atoms.dump",
+                       "--out", out, "--mu", value)
+    assert rc == 2 and "--mu" in err and why in err
+    assert tree(out) == before
+
+
+def test_mu_nan_is_refused_by_the_options_too():
+    """Reason: the library path (Options) refuses what the CLI refuses."""
+    from postproc.pipeline import Options
+    with pytest.raises(ValueError, match="--mu"):
+        Options(mu=float("nan")).resolved()
+
+
+def _ifc_table(path, drop_last_values=False, constraint="both"):
+    """An IFC-shaped table (uniform-beta curves dressed as the model's; a stand-in, not the model's values)."""
+    import pandas as pd
+    from postproc import cdfs
+    rows = []
+    e = np.arange(0, 91, 1.0)
+    for q in ("delta", "alpha", "beta"):
+        F = cdfs.uniform_beta_cdf(q, e[1:])
+        rows.append(pd.DataFrame({"constraint": constraint, "quantity": q, "bin_lo": e[:-1], "bin_hi": e[1:],
+                                  "pdf": np.diff(np.r_[0, F]), "cdf": F}))
+    a = np.linspace(-3, 3, 61)
+    rows.append(pd.DataFrame({"constraint": constraint, "quantity": "A", "bin_lo": a[:-1], "bin_hi": a[1:],
+                              "pdf": 1 / 6, "cdf": (a[1:] + 3) / 6}))
+    text = pd.concat(rows).to_csv(index=False)
+    if drop_last_values:
+        text = text.rstrip("\n").rsplit(",", 2)[0] + "\n"
+    Path(path).write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("make,what", [
+    (lambda p: p, "cannot read the IFC table"),                                     # missing file
+    (lambda p: (p.write_text("not,a\n1,2\n"), p)[1], "lacks columns"),              # wrong columns
+    (lambda p: (p.write_bytes(b"\x00\xff\xfe garbage"), p)[1], "IFC table"),        # not text
+    (lambda p: _ifc_table(p, drop_last_values=True), "line 331"),                   # truncated mid-row
+    # (header on line 1, then 3 x 90 angle rows and 60 A rows: the last row is line 1 + 330 = 331)
+    (lambda p: _ifc_table(p, constraint="none"), "constraint 'both'"),              # no 'both' rows
+])
+def test_missing_or_malformed_ifc_table_is_an_error_naming_the_file(tmp_path, capsys, previous, make, what):
+    """Reason: a missing or malformed --ifc exited 0 with the KS distances silently null."""
+    out, before = previous
+    ifc_csv = make(tmp_path / "distributions.csv")
+    rc, err = postproc(capsys, "analyse", "--pairs", FIX / "pairs.dump", "--atoms", FIX / "atoms.dump",
+                       "--out", out, "--ifc", ifc_csv)
+    assert rc == 2 and "distributions.csv" in err and what in err, err
+    assert tree(out) == before
+
+
+def test_analysis_without_ifc_still_works(tmp_path, capsys):
+    """Reason: --ifc stays optional: without it the KS distances to IFC are left out, with a note."""
+    rc, err = postproc(capsys, "analyse", "--pairs", FIX / "pairs.dump", "--atoms", FIX / "atoms.dump",
+                       "--out", tmp_path / "o", "--n-boot", "5")
+    assert rc == 0, err
+    s = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert "unavailable" in s["ifc"] and s["quantities"]["alpha"]["ks_ifc_both"] is None
+
+
+@pytest.mark.parametrize("step,what", [("inf", "not a finite number"), ("nan", "not a finite number"),
+                                       ("-inf", "not a finite number")])
+def test_ifc_nonfinite_step_is_refused(tmp_path, capsys, step, what):
+    """Reason: `python -m ifc --step inf` exited 0 with no configurations."""
+    out = tmp_path / "ifc"
+    out.mkdir()
+    (out / "summary.json").write_text("{}\n")
+    before = tree(out)
+    rc, err = ifc(capsys, f"--step={step}", "--out", out, "--no-figures")
+    assert rc == 2 and "--step" in err and what in err
+    assert tree(out) == before
+
+
+def test_ifc_step_without_any_configuration_is_refused(tmp_path, capsys):
+    """Reason: a step of 360 gives grids with no admissible configuration; numbers of empty sets were
+    written as if they were results (alpha50 = 90)."""
+    out = tmp_path / "ifc"
+    out.mkdir()
+    (out / "summary.json").write_text("{}\n")
+    before = tree(out)
+    rc, err = ifc(capsys, "--step", "360", "--out", out, "--no-figures")
+    assert rc == 2 and "--step 360" in err and "no admissible configuration" in err
+    assert tree(out) == before
+
+
+def test_var_the_deck_does_not_declare_is_refused_with_close_matches(capsys, previous_run):
+    """Reason: a typo (`spi` for `psi`) ran with the deck's default."""
+    out, before = previous_run
+    rc, err = run_py(capsys, "--engine", "lammps", "--scene", "hopper", "--out", out, "--var", "spi", "30")
+    assert rc == 1 and "--var spi" in err and "in.hopper" in err and "did you mean psi" in err
+    assert tree(out) == before
+
+
+def test_var_inputs_dir_is_reserved_for_the_launcher(capsys, previous_run):
+    """Reason: inputs_dir is where the decks include repository files from; only the launcher sets it."""
+    out, before = previous_run
+    rc, err = run_py(capsys, "--engine", "lammps", "--scene", "hopper", "--out", out, "--var", "inputs_dir", "/tmp")
+    assert rc == 1 and "inputs_dir" in err and "launcher" in err
+    assert tree(out) == before
+
+
+def test_var_given_twice_is_refused(capsys, previous_run):
+    """Reason: the last of two values won silently."""
+    out, before = previous_run
+    rc, err = run_py(capsys, "--engine", "lammps", "--scene", "hopper", "--out", out,
+                     "--var", "psi", "30", "--var", "psi", "45")
+    assert rc == 1 and "--var psi" in err and "more than once" in err
+    assert tree(out) == before
+
+
+@pytest.mark.parametrize("value", ["/tmp/results", "../results", "results/../../x", "-rf", "results//x"])
+def test_results_dir_outside_the_working_directory_is_refused(tmp_path, capsys, value):
+    """Reason: the schema says relative, but an absolute path or `..` passed its pattern."""
+    rc, err = configcheck_main(capsys, "--config", bad_config(tmp_path, {"results_dir": value}), "--preset", "tiny")
+    assert rc == 1 and "presets.tiny.results_dir" in err
+
+
+def test_results_dir_relative_is_accepted(tmp_path, capsys):
+    """Reason: the positive control of the results_dir pattern (nested relative folders pass)."""
+    rc, err = configcheck_main(capsys, "--config", bad_config(tmp_path, {"results_dir": "results/tiny_2.b"}),
+                               "--preset", "tiny")
+    assert rc == 0, err
+
+
+# ===================================================== class 5: messages, not tracebacks
+def test_unreadable_pair_file_is_named(open_tmp):
+    """Reason: an unreadable input gave a PermissionError traceback."""
+    d = fixture_copy(open_tmp)
+    d.chmod(0o755)
+    (d / "pairs.dump").chmod(0o000)
+    res = unprivileged([sys.executable, "-m", "postproc", "analyse", "--pairs", d / "pairs.dump",
+                        "--atoms", d / "atoms.dump", "--out", open_tmp / "o"])
+    assert res.returncode == 2 and "pairs.dump" in res.stderr and "ermission denied" in res.stderr, res.stderr
+    assert "Traceback" not in res.stderr and not (open_tmp / "o").exists()
+
+
+def test_read_only_output_folder_of_postproc_is_named_before_the_work(open_tmp):
+    """Reason: a read-only output folder gave a PermissionError traceback (after the work)."""
+    ro = open_tmp / "ro"
+    ro.mkdir()
+    ro.chmod(0o555)
+    res = unprivileged([sys.executable, "-m", "postproc", "analyse", "--pairs", FIX / "pairs.dump",
+                        "--atoms", FIX / "atoms.dump", "--out", ro / "out"])
+    assert res.returncode == 2 and f"{ro}" in res.stderr and "cannot write" in res.stderr, res.stderr
+    assert "Traceback" not in res.stderr and list(ro.iterdir()) == []
+
+
+def test_read_only_output_folder_of_run_py_is_named_before_the_engine(open_tmp):
+    """Reason: run.py found a read-only folder only with a traceback; now before any engine starts."""
+    ro = open_tmp / "ro"
+    ro.mkdir()
+    ro.chmod(0o555)
+    res = unprivileged([sys.executable, ROOT / "inputs" / "run.py", "--engine", "lammps", "--scene", "shear",
+                        "--out", ro / "sim"])
+    assert res.returncode == 1 and "cannot write" in res.stderr and f"{ro}" in res.stderr, res.stderr
+    assert "Traceback" not in res.stderr and list(ro.iterdir()) == []
+
+
+def test_read_only_output_folder_of_ifc_is_named(open_tmp):
+    """Reason: the IFC command met the same PermissionError."""
+    ro = open_tmp / "ro"
+    ro.mkdir()
+    ro.chmod(0o555)
+    res = unprivileged([sys.executable, "-m", "ifc", "--step", "10", "--out", ro / "ifc", "--no-figures"])
+    assert res.returncode == 2 and f"{ro}" in res.stderr and "ermission denied" in res.stderr, res.stderr
+    assert "Traceback" not in res.stderr and list(ro.iterdir()) == []
+
+
+def test_unreadable_config_file_is_named(open_tmp):
+    """Reason: configcheck read the config with a bare read_text (a traceback)."""
+    cfg = open_tmp / "config.yaml"
+    cfg.write_text((ROOT / "config.yaml").read_text())
+    cfg.chmod(0o000)
+    res = unprivileged([sys.executable, ROOT / "rules" / "scripts" / "configcheck.py", "--config", cfg])
+    assert res.returncode == 1 and f"{cfg}" in res.stderr and "cannot read" in res.stderr, res.stderr
+    assert "Traceback" not in res.stderr
+
+
+def test_postproc_out_that_is_a_file_is_refused_at_once(tmp_path, capsys):
+    """Reason: --out naming an existing file gave a FileExistsError traceback."""
+    out = tmp_path / "summary.txt"
+    out.write_text("keep")
+    rc, err = postproc(capsys, "analyse", "--pairs", FIX / "pairs.dump", "--atoms", FIX / "atoms.dump", "--out", out)
+    assert rc == 2 and f"--out {out}" in err and "not a folder" in err
+    assert out.read_text() == "keep"
+
+
+def test_run_py_out_that_is_a_file_is_refused_before_the_simulation(tmp_path, capsys):
+    """Reason: run.py found it only after the whole simulation, stranding the result in .tmp-*."""
+    out = tmp_path / "sim"
+    out.write_text("keep")
+    t0 = time.time()
+    rc, err = run_py(capsys, "--engine", "lammps", "--scene", "hopper", "--out", out)
+    assert rc == 1 and f"--out {out}" in err and "not a folder" in err
+    assert time.time() - t0 < 10 and out.read_text() == "keep" and not list(tmp_path.glob("sim.tmp-*"))
+
+
+def test_ifc_out_that_is_a_file_is_refused(tmp_path, capsys):
+    """Reason: the same for `python -m ifc`."""
+    out = tmp_path / "ifc"
+    out.write_text("keep")
+    rc, err = ifc(capsys, "--step", "10", "--out", out, "--no-figures")
+    assert rc == 2 and f"--out {out}" in err and out.read_text() == "keep"
+
+
+@pytest.mark.parametrize("value", ["0", "-5", "two"])
+def test_n_boot_below_one_is_refused(capsys, previous, value):
+    """Reason: `--n-boot 0` raised IndexError deep in the bootstrap; negative values too."""
+    out, before = previous
+    rc, err = postproc(capsys, "analyse", "--pairs", FIX / "pairs.dump", "--atoms", FIX / "atoms.dump",
+                       "--out", out, f"--n-boot={value}")
+    assert rc == 2 and "--n-boot" in err
+    assert tree(out) == before
+
+
+def test_n_boot_below_one_is_refused_by_the_options_too():
+    """Reason: the library path refuses it as well, naming the option."""
+    from postproc.pipeline import Options
+    with pytest.raises(ValueError, match="--n-boot"):
+        Options(n_boot=0).resolved()
+
+
+@pytest.mark.parametrize("option,value,what", [
+    ("--pair-keywords", "[pos, id]", "not JSON"),
+    ("--pair-keywords", '{"pos": 1}', "JSON list of names"),
+    ("--pair-columns", "id_i id_j", "not JSON"),
+])
+def test_pair_layout_option_that_is_not_a_json_list_is_named(capsys, previous, option, value, what):
+    """Reason: a --pair-keywords that was not JSON gave a JSONDecodeError without the option's name."""
+    out, before = previous
+    rc, err = postproc(capsys, "analyse", "--pairs", FIX / "pairs.dump", "--atoms", FIX / "atoms.dump",
+                       "--out", out, option, value)
+    assert rc == 2 and option in err and what in err
+    assert tree(out) == before
+
+
+@pytest.fixture
+def comparison(tmp_path, good_analysis):
+    """(analysis folder, IFC table, previous fig4.png + table, its bytes) for `postproc compare`."""
+    ana = tmp_path / "analysis"
+    shutil.copytree(good_analysis, ana)
+    ifc_csv = _ifc_table(tmp_path / "distributions.csv")
+    fig = tmp_path / "compare"
+    fig.mkdir()
+    (fig / "fig4.png").write_bytes(b"\x89PNG previous")
+    (fig / "table.csv").write_text("case\nprevious\n")
+    return ana, ifc_csv, fig, tree(fig)
+
+
+def _compare(capsys, ana, ifc_csv, fig):
+    return postproc(capsys, "compare", "--analyses", ana, "--labels", "x", "--ifc", ifc_csv,
+                    "--out", fig / "fig4.png", "--table", fig / "table.csv")
+
+
+def test_compare_on_a_cdfs_file_cut_mid_line_names_file_and_line(capsys, comparison):
+    """Reason: a truncated cdfs.csv gave a traceback (or silently short curves)."""
+    ana, ifc_csv, fig, before = comparison
+    text = (ana / "cdfs.csv").read_text()
+    (ana / "cdfs.csv").write_text(text[: len(text) // 2].rsplit(",", 2)[0] + "\n")
+    rc, err = _compare(capsys, ana, ifc_csv, fig)
+    assert rc == 2 and "cdfs.csv, line" in err and "truncated" in err
+    assert tree(fig) == before
+
+
+def test_compare_on_a_cdfs_file_cut_at_a_line_boundary_names_the_quantity(capsys, comparison):
+    """Reason: a cut at a line boundary leaves valid-looking rows; the grid check finds the missing ones."""
+    ana, ifc_csv, fig, before = comparison
+    lines = (ana / "cdfs.csv").read_text().splitlines(keepends=True)
+    (ana / "cdfs.csv").write_text("".join(lines[:300]))
+    rc, err = _compare(capsys, ana, ifc_csv, fig)
+    assert rc == 2 and "cdfs.csv" in err and "quantity" in err and "rows" in err
+    assert tree(fig) == before
+
+
+def test_compare_on_an_empty_summary_names_the_file(capsys, comparison):
+    """Reason: an empty summary.json gave 'Expecting value: line 1 column 1' without the file."""
+    ana, ifc_csv, fig, before = comparison
+    (ana / "summary.json").write_text("")
+    rc, err = _compare(capsys, ana, ifc_csv, fig)
+    assert rc == 2 and "summary.json, line 1" in err and "empty" in err
+    assert tree(fig) == before
+
+
+def test_compare_on_a_summary_without_its_keys_names_the_key(capsys, comparison):
+    """Reason: a summary of another shape gave a KeyError traceback."""
+    ana, ifc_csv, fig, before = comparison
+    s = json.loads((ana / "summary.json").read_text())
+    del s["quantities"]["alpha"]["alpha50_deg"]
+    (ana / "summary.json").write_text(json.dumps(s))
+    rc, err = _compare(capsys, ana, ifc_csv, fig)
+    assert rc == 2 and "summary.json" in err and "alpha50_deg" in err
+    assert tree(fig) == before
+
+
+def test_yaml_syntax_error_is_named_with_file_and_line_by_configcheck(tmp_path, capsys):
+    """Reason: configcheck printed a yaml traceback."""
+    cfg = tmp_path / "config.yaml"
+    cfg.write_text("preset: tiny\npresets:\n  tiny: {results_dir: results/tiny\n  paper: {}\n")
+    rc, err = configcheck_main(capsys, "--config", cfg)
+    assert rc == 1 and f"{cfg}:4:" in err and "not valid YAML" in err
+
+
+@pytest.mark.workflow
+def test_yaml_syntax_error_is_named_with_file_and_line_by_the_workflow(tmp_path):
+    """Reason: snakemake said only 'Config file is not valid JSON or YAML'; the workflow's own config
+    (config.yaml beside the Snakefile) is now read first and reported with file and line."""
+    repo = tmp_path / "repo"
+    for name in ("Snakefile", "config.yaml"):
+        shutil.copy(ROOT / name, repo / name) if repo.exists() else (repo.mkdir(), shutil.copy(ROOT / name, repo / name))
+    for folder in ("rules", "inputs", "postproc", "ifc"):
+        shutil.copytree(ROOT / folder, repo / folder, ignore=shutil.ignore_patterns("__pycache__"))
+    lines = (repo / "config.yaml").read_text().splitlines(keepends=True)
+    k = next(i for i, line in enumerate(lines) if "kn_hat:" in line)
+    lines[k] = lines[k].replace("kn_hat: ", "kn_hat: [")
+    (repo / "config.yaml").write_text("".join(lines))
+    proc = subprocess.run([sys.executable, "-m", "snakemake", "-s", str(repo / "Snakefile"), "-d", str(tmp_path / "wd"),
+                           "-n"], capture_output=True, text=True, timeout=240)
+    out = proc.stdout + proc.stderr
+    assert proc.returncode != 0 and f"{repo / 'config.yaml'}:" in out and "not valid YAML" in out, out[-3000:]
+
+
+@pytest.mark.parametrize("step", ["1e-9", "0.01"])
+def test_ifc_step_too_fine_for_the_memory_is_refused_with_the_figure(tmp_path, capsys, step):
+    """Reason: `--step 1e-9` died with a numpy memory-error traceback and 0.01 tried to run; the memory is
+    estimated first (measured ~900 B per grid cell: 0.01 deg = 36000^2 cells ~ 1.2 TB) and refused."""
+    rc, err = ifc(capsys, "--step", step, "--out", tmp_path / "ifc", "--no-figures")
+    assert rc == 2 and f"--step {float(step):g}" in err and "GB of memory" in err and "available" in err
+    gb = float(err.split("needs about ")[1].split(" GB")[0])
+    cells = (360 / float(step)) ** 2
+    assert gb == pytest.approx((200e6 + 900 * cells) / 1e9, rel=1e-2)
+    assert not (tmp_path / "ifc").exists()
+
+
+def test_ifc_memory_estimate_covers_the_measured_peak():
+    """Reason: the estimate must not be below what a run takes (step 1 measured at 296 MB peak RSS,
+    step 0.5 at 651 MB, with --no-figures; figures of map step 0.5 add ~8 MB at step 1)."""
+    from ifc.__main__ import memory_estimate
+    assert memory_estimate(1.0, None) >= 0.95 * 296e6 and memory_estimate(0.5, None) >= 0.95 * 651e6
+    assert memory_estimate(1.0, 0.5) >= 0.95 * 304e6
+
+
+def test_missing_launcher_is_refused_before_anything_starts(tmp_path, capsys, previous_run):
+    """Reason: a missing launcher gave FileNotFoundError after creating .tmp-*, with no move to .failed."""
+    out, before = previous_run
+    rc, err = run_py(capsys, "--engine", "lammps", "--scene", "shear", "--out", out, "--launcher", "no-such-mpirun -x")
+    assert rc == 1 and "'no-such-mpirun' not found" in err
+    assert tree(out) == before and not list(tmp_path.glob("sim.tmp-*")) and not list(tmp_path.glob("sim.failed"))
+
+
+@pytest.mark.engine
+def test_launcher_that_cannot_start_moves_the_run_to_failed(tmp_path, capsys):
+    """Reason: when the program exists but cannot be started, the run is moved to .failed with the reason."""
+    fake = tmp_path / "bin" / "fake-mpirun"
+    fake.parent.mkdir()
+    fake.write_text("#!/no/such/interpreter\n")
+    fake.chmod(0o755)
+    out = tmp_path / "sim"
+    with pytest.raises(launcher.DeckError, match="could not start"):
+        launcher.run_deck("lammps", "collision", out, {}, launcher=str(fake), deck=probe_deck(tmp_path), quiet=True)
+    assert not out.exists() and not list(tmp_path.glob("sim.tmp-*"))
+    assert json.loads((tmp_path / "sim.failed" / "meta.json").read_text())["ok"] is False
+
+
+@pytest.mark.parametrize("np_value", ["0", "-2"])
+def test_rank_count_below_one_is_refused(capsys, previous_run, np_value):
+    """Reason: --np 0 reached mpiexec."""
+    out, before = previous_run
+    rc, err = run_py(capsys, "--engine", "lammps", "--scene", "shear", "--out", out, f"--np={np_value}")
+    assert rc == 1 and "--np" in err
+    assert tree(out) == before
+
+
+# ===================================================== class 6: resources
+def test_rank_count_is_the_jobs_threads_not_the_configured_tasks():
+    """Reason: `snakemake --cores 1` still started 2 ranks (tasks: 2 ignored the core limit); the command
+    takes the job's threads, which snakemake caps at --cores."""
+    C = configcheck.resolve(CONFIG, "paper")
+    assert C["resources"]["lammps"]["tasks"] == 2
+    params = NS(engine="lammps", scene="shear", launcher=workflow_lib.launcher(C, "lammps"),
+                deck_vars=workflow_lib.var_args(C, "lammps", "shear", 1, ROOT / "inputs"))
+    cmd = workflow_lib.simulate_command(NS(launcher="run.py"), NS(sim="out"), params, 1)
+    assert cmd[cmd.index("--np") + 1] == "1"
+
+
+@pytest.mark.workflow
+def test_cores_one_caps_the_simulation_threads(tmp_path):
+    """Reason: snakemake's own plan for the paper preset (tasks: 2): 2 threads with --cores 2, 1 with --cores 1."""
+    target = "results/sim/lammps/hopper30/seed1"
+    rc2, out2 = snakemake(["-n", "--cores", "2", "--config", "preset=paper", "--", target], tmp_path / "wd")
+    rc1, out1 = snakemake(["-n", "--cores", "1", "--config", "preset=paper", "--", target], tmp_path / "wd")
+    assert rc2 == 0 and rc1 == 0, out1[-2000:] + out2[-2000:]
+    assert "threads: 2" in out2 and "threads: 2" not in out1
+
+
+@pytest.mark.workflow
+@pytest.mark.engine
+def test_cores_one_runs_one_rank(tmp_path):
+    """Reason: the real run: tasks: 2 under `--cores 1` starts one MPI rank (meta.json ntasks, the -n 1)."""
+    extra = tmp_path / "ranks.yaml"
+    extra.write_text(yaml.safe_dump({"presets": {"tiny": {"resources": {"lammps": {"tasks": 2}}}}}))
+    target = "results/tiny/sim/lammps/shear/seed1"
+    rc, out = snakemake(["--cores", "1", "--config", "preset=tiny", "--configfile", ROOT / "config.yaml", extra,
+                         "--", target], tmp_path / "wd", timeout=600)
+    assert rc == 0, out[-4000:]
+    meta = json.loads((tmp_path / "wd" / target / "meta.json").read_text())
+    assert meta["ntasks"] == 1 and meta["command"][meta["command"].index("-n") + 1] == "1"
