@@ -1,7 +1,9 @@
 """Command line: ``python -m ifc --step 1 --out DIR [--sampling nodes|centred]``.
 
-Writes DIR/distributions.csv, DIR/summary.json, DIR/fig2.png, DIR/fig3.png (each file written to a
-temporary name and renamed; summary.json is written last, so its presence marks a complete run).
+Writes DIR/distributions.csv, DIR/summary.json, DIR/fig2.png, DIR/fig3.png: built in a sibling
+scratch folder and published as one set (``postproc.atomic.publish_files``: the folder is swapped,
+so a reader sees the previous four files or the new four, never a mix).  Every option is checked
+before the model runs, the memory a grid needs included.
 """
 from __future__ import annotations
 
@@ -9,6 +11,7 @@ import argparse
 import json
 import math
 import os
+import shutil
 import sys
 import tempfile
 import time
@@ -123,12 +126,13 @@ def main(argv=None) -> int:
         print(f"python -m ifc: error: --out {a.out}: exists and is not a folder", file=sys.stderr)
         return 2
     try:
-        os.makedirs(a.out, exist_ok=True)
+        os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)
     except OSError as exc:
         print(f"python -m ifc: error: --out {a.out}: {exc.strerror or exc}", file=sys.stderr)
         return 2
-    if not os.access(a.out, os.W_OK | os.X_OK):
-        print(f"python -m ifc: error: --out {a.out}: cannot write into it (permission denied)", file=sys.stderr)
+    parent = os.path.dirname(os.path.abspath(a.out))
+    if not os.access(parent, os.W_OK | os.X_OK):
+        print(f"python -m ifc: error: --out {a.out}: cannot write into {parent} (permission denied)", file=sys.stderr)
         return 2
     t0 = time.perf_counter()
     res = run_model(a.step, a.sampling, angle_bin=a.angle_bin, A_bin=a.A_bin,
@@ -140,20 +144,36 @@ def main(argv=None) -> int:
               f"pair in the set(s) {', '.join(empty)}; no distribution can be formed (use a finer step, e.g. <= 10)",
               file=sys.stderr)
         return 2
-    _atomic_write_text(os.path.join(a.out, "distributions.csv"), res.table.to_csv(index=False))
-    if not a.no_figures:
-        insets = {"beta": {}}
-        edges = np.logspace(-3, np.log10(90), 40)
-        for name, s in res.samples.items():
-            b = np.abs(s.beta[s.beta_ok])
-            h, _ = np.histogram(b, bins=edges)
-            insets["beta"][name] = (np.sqrt(edges[:-1] * edges[1:]), h / (b.size * np.diff(edges)))
-        figure2(os.path.join(a.out, "fig2.png"), map_step=a.map_step,
-                min_separation=a.min_separation)
-        figure3(os.path.join(a.out, "fig3.png"), res.table, insets)
-    summary = dict(res.summary)
-    summary["seconds"] = time.perf_counter() - t0
-    _atomic_write_text(os.path.join(a.out, "summary.json"), json.dumps(summary, indent=2) + "\n")
+    from postproc import atomic
+
+    out = os.path.abspath(a.out)
+    scratch = os.path.join(os.path.dirname(out), f".{os.path.basename(out)}.tmp-{os.getpid()}")
+    atomic.remove_stale(os.path.dirname(out), f".{os.path.basename(out)}.tmp-")
+    os.makedirs(scratch, exist_ok=True)
+    try:
+        _atomic_write_text(os.path.join(scratch, "distributions.csv"), res.table.to_csv(index=False))
+        names = ["distributions.csv", "summary.json"]
+        if not a.no_figures:
+            insets = {"beta": {}}
+            edges = np.logspace(-3, np.log10(90), 40)
+            for name, s in res.samples.items():
+                b = np.abs(s.beta[s.beta_ok])
+                h, _ = np.histogram(b, bins=edges)
+                insets["beta"][name] = (np.sqrt(edges[:-1] * edges[1:]), h / (b.size * np.diff(edges)))
+            figure2(os.path.join(scratch, "fig2.png"), map_step=a.map_step,
+                    min_separation=a.min_separation)
+            figure3(os.path.join(scratch, "fig3.png"), res.table, insets)
+            names += ["fig2.png", "fig3.png"]
+        summary = dict(res.summary)
+        summary["seconds"] = time.perf_counter() - t0
+        _atomic_write_text(os.path.join(scratch, "summary.json"), json.dumps(summary, indent=2) + "\n")
+        try:
+            atomic.publish_files({n: os.path.join(scratch, n) for n in names}, out)
+        except atomic.PublishError as exc:
+            print(f"python -m ifc: error: {exc}", file=sys.stderr)
+            return 2
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
     print(json.dumps({k: summary[k] for k in ("step", "sampling", "seconds")}))
     return 0
 

@@ -1121,3 +1121,20 @@ def test_cores_one_runs_one_rank(tmp_path):
     assert rc == 0, out[-4000:]
     meta = json.loads((tmp_path / "wd" / target / "meta.json").read_text())
     assert meta["ntasks"] == 1 and meta["command"][meta["command"].index("-n") + 1] == "1"
+
+
+def test_ifc_failure_while_writing_keeps_the_previous_set(tmp_path, capsys, monkeypatch):
+    """Reason: the IFC command wrote its four files one by one into --out (an old summary.json beside a new
+    distributions.csv after a failure); it now builds the set aside and swaps it in whole."""
+    from ifc import figures
+    out = tmp_path / "ifc"
+    assert ifc(capsys, "--step", "10", "--out", out, "--sampling", "nodes")[0] == 0
+    before = tree(out)
+    assert sorted(before) == ["distributions.csv", "fig2.png", "fig3.png", "summary.json"]
+
+    def broken(*args, **kw):
+        raise RuntimeError("figure failed")
+    monkeypatch.setattr(figures, "figure3", broken)
+    with pytest.raises(RuntimeError):
+        ifc(capsys, "--step", "5", "--out", out, "--sampling", "nodes")
+    assert tree(out) == before and not [p for p in tmp_path.iterdir() if atomic.is_scratch(p.name)]

@@ -50,13 +50,19 @@ def main(argv=None) -> int:
     except ValueError as exc:
         print(f"analyse_sim.py: {exc}", file=sys.stderr)
         return 1
+    try:
+        layout = layout_args(meta)
+    except (json.JSONDecodeError, TypeError) as exc:
+        print(f"analyse_sim.py: {sim / 'meta.json'}: pair_keywords / pair_columns are not JSON lists ({exc})",
+              file=sys.stderr)
+        return 1
     window = scene.analysis_window(meta.get("deck_meta") or {})
     window_args = [] if window is None or "--y-window" in rest else ["--y-window", repr(window[0]), repr(window[1])]
     funnel = scene.funnel_of(meta)
     funnel_args = [] if funnel is None or "--funnel" in rest else [
         "--funnel", *(repr(v) for v in (funnel.outlet_y, funnel.psi_deg, funnel.opening, funnel.wall_top_y))]
     cmd = [sys.executable, "-m", "postproc", "analyse", "--pairs", *map(str, pairs), "--atoms", *map(str, atoms),
-           *layout_args(meta), *window_args, *funnel_args, *rest]
+           *layout, *window_args, *funnel_args, *rest]
     return subprocess.call(cmd)
 
 
