@@ -3,7 +3,7 @@
 #   snakemake --profile profiles/slurm --configfile profiles/slurm/resources.yaml --config preset=paper
 #
 # Every job becomes one sbatch job.  Simulations ask for `resources.<engine>.tasks` MPI ranks, one CPU
-# each, `runtime` and `mem_mb` from config.yaml, and launch with `{resources.mpi} -n {resources.tasks}`;
+# each, `runtime` and `mem_mb` from config.yaml, and launch with `{resources.mpi} -n <the job's threads>`;
 # resources.yaml sets launchers that work inside the plugin's job steps (srun for LAMMPS).  Add
 # `slurm_partition` / `slurm_account` under default-resources if your cluster needs them.  Without
 # SLURM accounting (no sacct) add `--slurm-status-command squeue`; on a small test cluster
