@@ -104,7 +104,9 @@ def engine_command(engine: str, ntasks: int, launcher: str | None) -> list[str]:
         exe = shutil.which("liggghts")
         if exe is None:
             raise DeckError("LIGGGHTS executable 'liggghts' not found (apt-get install liggghts)")
-        default_launcher = ["/usr/bin/mpirun", "--allow-run-as-root", "--oversubscribe"]
+        # --bind-to none: OpenMPI binds the ranks of every job to the cores from core 0, so two jobs
+        # side by side would share core 0
+        default_launcher = ["/usr/bin/mpirun", "--allow-run-as-root", "--oversubscribe", "--bind-to", "none"]
     else:
         raise DeckError(f"unknown engine {engine!r}; known: {', '.join(ENGINES)}")
     if launcher is not None:

@@ -76,3 +76,17 @@ def test_python_view_of_physics_in_matches_the_engines(tmp_path):
     assert phys.tc == pytest.approx(meta["deck_meta"]["tc"], rel=1e-12)
     assert phys.rho == pytest.approx(meta["deck_meta"]["rho"], rel=1e-12)
     assert phys.shear_rate(8.23e-6) == pytest.approx(5.955e-3, rel=1e-3)
+
+
+def test_liggghts_ranks_are_not_bound_to_core_0():
+    """Reason: OpenMPI's mpirun binds a job's ranks to cores counted from core 0 (its documented
+    default for np <= 2), so two LIGGGHTS jobs side by side shared core 0 and ran at half speed;
+    the default launcher says --bind-to none, and one rank runs without a launcher at all."""
+    import shutil
+
+    from run import engine_command
+    if shutil.which("liggghts") is None:
+        pytest.skip("LIGGGHTS not installed")
+    two = engine_command("liggghts", 2, None)
+    assert two[:1] == ["/usr/bin/mpirun"] and two[two.index("--bind-to") + 1] == "none", two
+    assert engine_command("liggghts", 1, None) == [shutil.which("liggghts")]

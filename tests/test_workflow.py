@@ -126,9 +126,10 @@ def test_deck_parameters_reach_the_launcher_as_vars():
     name = lambda key: workflow_lib.deck_name(key, declared)  # noqa: E731  (LIGGGHTS names may differ)
     guard = "--var dt_frac_max 0.05" if "dt_max_frac" not in declared else "--var dt_max_frac 0.05"
     for text in ("--var psi 30.0", f"--var {name('n_particles')} 5000", f"--var {name('steps_transient')} 400000",
-                 guard, "--launcher /usr/bin/mpirun --allow-run-as-root --oversubscribe --np 2"):
+                 guard, "--np 2"):
         assert text in liggghts, (text, liggghts)
-    assert re.search(r"--launcher \S+/mpiexec --np 2", lammps), lammps
+    # `mpi: auto` leaves the launcher to run.py (its engine's own; none for one rank)
+    assert "--launcher" not in lammps and "--launcher" not in liggghts, (lammps, liggghts)
 
 
 def test_every_schema_key_has_type_description_unit_default_and_bounds():

@@ -10,12 +10,6 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "inputs"))
 import deckvars  # noqa: E402  (inputs/deckvars.py: the decks' variables and their kinds)
 
-# The two MPI stacks are kept apart: LAMMPS (PyPI wheel) uses the venv's MPICH mpiexec (next to
-# the python that runs snakemake), LIGGGHTS (Debian) uses OpenMPI's mpirun.
-DEFAULT_LAUNCHER = {
-    "lammps": os.path.join(os.path.dirname(sys.executable), "mpiexec"),
-    "liggghts": "/usr/bin/mpirun --allow-run-as-root --oversubscribe",
-}
 # The decks' timestep guard: LAMMPS reads allow_large_timestep and dt_max_frac, LIGGGHTS
 # dt_frac_max.  The workflow passes the schema's limit (DT_FRAC_LIMIT, = the `then` bound of
 # physics.dt_frac in the schema), raised to DT_FRAC_HARD_LIMIT with physics.allow_large_timestep.
@@ -207,9 +201,9 @@ def var_args(C, engine, case, seed, inputs_dir):
 
 
 def launcher(C, engine):
-    """MPI launcher command of one engine (`auto` = the engine's own)."""
-    value = C["resources"][engine]["mpi"]
-    return DEFAULT_LAUNCHER[engine] if value == "auto" else value
+    """MPI launcher command of one engine as configured; ``auto`` leaves the choice to
+    inputs/run.py (its engine's own launcher, none for one rank)."""
+    return C["resources"][engine]["mpi"]
 
 
 def runs(C):
@@ -307,7 +301,8 @@ def simulate_command(inputs, outputs, params, threads):
     variables of ``params.deck_vars`` and ``threads`` MPI ranks (snakemake caps a job's threads at
     --cores, so `--cores 1` runs one rank)."""
     return [sys.executable, inputs.launcher, "--engine", params.engine, "--scene", params.scene,
-            "--out", outputs.sim, "--launcher", params.launcher, "--np", str(int(threads)), *params.deck_vars]
+            "--out", outputs.sim, *([] if params.launcher == "auto" else ["--launcher", params.launcher]),
+            "--np", str(int(threads)), *params.deck_vars]
 
 
 def scratch_of(path):
