@@ -221,10 +221,6 @@ def _all(rows, test) -> bool | None:
     return all(test(r) for r in vals)
 
 
-def _quantile_of_curve(curve: pd.DataFrame, p: float) -> float:
-    return stats.quantile(curve["x"].to_numpy(float), curve["cdf"].to_numpy(float), p)
-
-
 def pairwise_ks(view: View, quantity: str):
     """The largest KS distance of P(quantity) between two cases of one engine and seed, over the
     output grid of cdfs.csv, with the pair; one row per (engine, seed)."""
@@ -376,11 +372,7 @@ def _ifc_homogeneity(view: View) -> Outcome:
         return Outcome(None, "IFC curves unavailable", [])
     grid = cdfs.FINE_EDGES["A"]
     a50_ifc = stats.quantile(grid, model(grid), 0.5)
-    rows = []
-    for eng, seed, case, run in view.runs():
-        r = _row(view, eng, seed, case, run, "A.A50", _quantile_of_curve(run.curve("A"), 0.5))
-        r["reference"] = a50_ifc
-        rows.append(r)
+    rows = _per_case(view, "A", "A50", None, reference=lambda run: a50_ifc)
     ok = _all(rows, lambda r: abs(a50_ifc) < abs(r["value"]))
     return Outcome(ok, f"median A (IFC 'both' {a50_ifc:.3f}): " + _case_texts(rows), rows)
 

@@ -877,6 +877,7 @@ def _summarise(pooled, tot, sizes_all, asym_all, shift_all, per_snap, opts, meta
             d["delta50_deg"] = _nan_to_none(pc.quantile(0.5))
             d["delta50_ci95_deg"] = stats.interval([pc.quantile(0.5, f) for f in reps])
         if q == "A":
+            d["A50"] = _nan_to_none(pc.quantile(0.5))
             d.update(_a_statistics(pc, opts.n_boot, opts.seed))
         q_out[q] = d
     forces = {"n_loaded_contacts": 0, "fn_median": None, "fn_median_ci95": [None, None],

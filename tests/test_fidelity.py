@@ -25,7 +25,7 @@ def curves(delta_shift=0.0):
 
 def summary(tensile=0.0, peak=26.5, mu=0.5, alpha50=40.0, jump=0.1, fn=30.0):
     return {"quantities": {
-        "A": {"P_A_below_m1.01": tensile, "P_A_below_m1.01_ci95": [tensile, tensile], "jump_at_m1": jump,
+        "A": {"A50": -0.6, "P_A_below_m1.01": tensile, "P_A_below_m1.01_ci95": [tensile, tensile], "jump_at_m1": jump,
               "jump_at_m1_ci95": [jump, jump], "P_A_below_m3": 0.0, "P_A_below_m3_ci95": [0.0, 0.0]},
         "alpha": {"alpha50_deg": alpha50, "alpha50_ci95_deg": [alpha50 - 0.5, alpha50 + 0.5],
                   "alpha_peak_deg": peak, "alpha_peak_ci95_deg": [peak, peak],
