@@ -16,11 +16,15 @@ min_version("9.0")
 configfile: os.path.join(workflow.basedir, "config.yaml")
 
 
+report: "rules/report/workflow.rst"
+
+
 include: "rules/common.smk"
 include: "rules/ifc.smk"
 include: "rules/simulate.smk"
 include: "rules/analyse.smk"
 include: "rules/fidelity.smk"
+include: "rules/pictures.smk"
 include: "rules/report.smk"
 include: "rules/speed_accuracy_lib.smk"
 include: "rules/speed_accuracy.smk"

@@ -9,6 +9,8 @@ d_p = m = g = 1, lengths in d_p, forces in m g, times in sqrt(d_p/g).
 * :func:`analysis_window`: the y range where no artificial force acts (postproc ``--y-window``);
 * :class:`Funnel`, :func:`funnel_of` and :func:`pile_surface`: a static hopper's funnel and
   the top of its dense pile in one snapshot (postproc ``--pile-phi``);
+* :func:`hopper_funnel`: the funnel of a hopper or (at its mean position) a shaken hopper;
+* :func:`pair_names`: the pair-dump columns a deck declared;
 * :func:`shear_state`: the 2D pressure and inertial number of a sheared run's sampled window.
 """
 from __future__ import annotations
@@ -107,6 +109,14 @@ def funnel_of(meta: dict) -> Funnel | None:
     shaken hopper's funnel moves, the shear has none)."""
     if meta.get("scene") != "hopper":
         return None
+    return hopper_funnel(meta)
+
+
+def hopper_funnel(meta: dict) -> Funnel | None:
+    """The funnel of a hopper run, or of a shaken hopper at the walls' mean position (from the
+    deck's DECK_META facts in ``meta``); None when the deck declares no hopper geometry."""
+    if meta.get("scene") not in ("hopper", "shaken"):
+        return None
     deck = meta.get("deck_meta") or {}
     g = _geometry(deck)
     if g is not None:                                                            # LAMMPS
@@ -114,6 +124,17 @@ def funnel_of(meta: dict) -> Funnel | None:
     if {"outlet_y", "wall_top_y", "psi", "opening"} <= set(deck):              # LIGGGHTS
         return Funnel(float(deck["outlet_y"]), float(deck["psi"]), float(deck["opening"]), float(deck["wall_top_y"]))
     return None
+
+
+def pair_names(meta: dict) -> list[str]:
+    """Column names of the run's pair dumps, from its DECK_META ``pair_columns`` (LAMMPS) or
+    ``pair_keywords`` (LIGGGHTS, engine order: :func:`postproc.readers.pair_columns`)."""
+    from . import readers
+    deck = meta.get("deck_meta") or {}
+    keywords, columns = deck.get("pair_keywords"), deck.get("pair_columns")
+    keywords = json.loads(keywords) if isinstance(keywords, str) else keywords
+    columns = json.loads(columns) if isinstance(columns, str) else columns
+    return readers.pair_columns("lammps" if columns else "liggghts", keywords=keywords, columns=columns)
 
 
 def pile_surface(y: np.ndarray, radius: np.ndarray, funnel: Funnel, phi_min: float,

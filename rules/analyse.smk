@@ -46,8 +46,8 @@ rule compare:
         ifc=rules.ifc.output.distributions,
         publish=repo_file("rules", "scripts", "publish.py"),
     output:
-        fig4=f"{R}/compare/fig4.png",
-        table=f"{R}/compare/table.csv",
+        fig4=report(f"{R}/compare/fig4.png", caption="report/fig4.rst", category="Fig. 4"),
+        table=report(f"{R}/compare/table.csv", caption="report/table.rst", category="Fig. 4"),
     params:
         analyses=lambda wc, input: " ".join(os.path.dirname(p) for p in input.cdfs),
         labels=" ".join(f"{c}/{e}/s{s}" for e, c, s in wl.runs(C)),

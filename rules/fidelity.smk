@@ -34,7 +34,7 @@ rule fidelity:
         ifc_summary=rules.ifc.output.summary,
         ifc_distributions=rules.ifc.output.distributions,
     output:
-        statements=f"{R}/fidelity/statements.csv",
+        statements=report(f"{R}/fidelity/statements.csv", caption="report/statements.rst", category="Fidelity"),
         values=f"{R}/fidelity/values.csv",
         section=f"{R}/fidelity/statements.md",
     params:

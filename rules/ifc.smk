@@ -10,8 +10,8 @@ rule ifc:
     output:
         distributions=f"{R}/ifc/distributions.csv",
         summary=f"{R}/ifc/summary.json",
-        fig2=f"{R}/ifc/fig2.png",
-        fig3=f"{R}/ifc/fig3.png",
+        fig2=report(f"{R}/ifc/fig2.png", caption="report/fig2.rst", category="IFC model"),
+        fig3=report(f"{R}/ifc/fig3.png", caption="report/fig3.rst", category="IFC model"),
     params:
         step=C["ifc"]["step"],
         sampling=C["ifc"]["sampling"],

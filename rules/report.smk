@@ -14,8 +14,10 @@ rule report:
         contacts=all_analyses("contacts.parquet"),
         sims=all_sims(),
         fidelity=rules.fidelity.output.section,
+        pictures=wl.pictures(C, R),
+        contact_checks=all_analyses("contact_check.json"),
     output:
-        report=f"{R}/report.md",
+        report=report(f"{R}/report.md", caption="report/report_md.rst", category="Report"),
     params:
         results=lambda wc, output: os.path.dirname(output.report),
         preset=PRESET,

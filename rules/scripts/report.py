@@ -201,6 +201,20 @@ def discover_runs(results: Path) -> list[tuple[str, str, str, Path]]:
 
 
 # ---------------------------------------------------------------- the report
+def scene_pictures(results: Path, rel) -> list[str]:
+    """Markdown lines linking every picture under ``pictures/<engine>/<case>/seed<k>/`` (scene.png,
+    profile.png); ``rel`` maps a path to the link target."""
+    pictures = sorted(results.glob("pictures/*/*/seed*/*.png"))
+    if not pictures:
+        return []
+    lines = ["## Scenes (Fig. 4(a)) and hopper profiles", ""]
+    for p in pictures:
+        engine, case, seed = p.parts[-4], p.parts[-3], p.parts[-2]
+        what = "scene" if p.stem == "scene" else "height profile"
+        lines += [f"### {case} / {engine} / {seed}: {what}", "", f"![{case} {engine} {what}]({rel(p)})", ""]
+    return lines
+
+
 def build_report(results: Path, out: Path, settings: dict | None = None, preset: str = "?",
                  root: Path | None = None) -> str:
     """Write ``out`` (atomically) and return its text."""
@@ -252,6 +266,7 @@ def build_report(results: Path, out: Path, settings: dict | None = None, preset:
                         ("Fig. 4 — simulations against the IFC model: P(A), p(δ), p(α), P(δ), P(α)",
                          compare_dir / "fig4.png")]:
         L += [f"### {title}", "", f"![{title}]({rel(path)})" if path.exists() else "(missing)", ""]
+    L += scene_pictures(results, rel)
 
     # --- the paper's numbers
     rows = []

@@ -207,6 +207,17 @@ def runs(C):
     return [(e, c, s) for c in C["cases"] for e in case_engines(C, c) for s in C["seeds"]]
 
 
+def pictures(C, results):
+    """Every picture of the run matrix under ``results``: scene.png of each run, profile.png of
+    each hopper and shaken-hopper run (rules/pictures.smk)."""
+    out = []
+    for e, c, s in runs(C):
+        out.append(f"{results}/pictures/{e}/{c}/seed{s}/scene.png")
+        if scene_of(C, c) in ("hopper", "shaken"):
+            out.append(f"{results}/pictures/{e}/{c}/seed{s}/profile.png")
+    return out
+
+
 def lever_runs(C):
     """(engine, lever, seed) of the fidelity study's lever runs."""
     return [(e, c, s) for c in levers(C) for e in case_engines(C, c) for s in C["seeds"]]
