@@ -1,4 +1,4 @@
-# Two entry points (see README.md):  `make reproduce`  and  `make test`.
+# Entry points (see README.md):  `make reproduce`, `make test`, `make validate` and `make report`.
 # Both set up everything they need on a fresh Debian machine: a virtual environment from the
 # pinned requirements.txt and the Debian packages (LIGGGHTS + OpenMPI; SLURM + munge for the
 # cluster test).  Nothing has to be installed by hand.
@@ -12,7 +12,7 @@ APT_TEST := slurm-wlm munge
 comma    := ,
 space    := $(empty) $(empty)
 
-.PHONY: setup system-deps test-deps reproduce test preset-check clean-venv
+.PHONY: setup system-deps test-deps reproduce report test validate preset-check clean-venv
 
 $(VENV)/.installed: requirements.txt
 	python3 -m venv $(VENV)
@@ -45,10 +45,22 @@ setup: system-deps $(VENV)/.installed postproc/_fastparse.so postproc/_kernels.s
 reproduce: setup
 	$(PY) rules/scripts/configcheck.py --preset $(PRESET)
 	$(VENV)/bin/snakemake --cores $(CORES) --config preset=$(PRESET) --rerun-incomplete --keep-going
+	$(MAKE) --no-print-directory report PRESET=$(PRESET)
 	@echo "reproduce: done -> $$($(PY) rules/scripts/configcheck.py --preset $(PRESET) --results-dir)/report.md"
 
+# Snakemake's self-contained HTML report of a finished `make reproduce` (every registered figure and table with
+# its caption from rules/report/, the workflow graph, run times): results/<preset>/report.html.
+report: setup
+	$(VENV)/bin/snakemake --config preset=$(PRESET) --report \
+	  "$$($(PY) rules/scripts/configcheck.py --preset $(PRESET) --results-dir)/report.html"
+
+# Unit, exact and tiny-engine tests (pytest marker `validate` left out).
 test: setup test-deps
-	$(PY) -m pytest -q -ra tests
+	$(PY) -m pytest -q -ra -m "not validate" tests
+
+# The fresh quick-preset reproductions held against stored paper-scale numbers (marker `validate`).
+validate: setup test-deps
+	$(PY) -m pytest -q -ra -m validate tests
 
 # Is `quick` inside the noise band of the paper-scale run?  Builds (if needed) the paper-scale and
 # quick analyses of CHECK_CASES with LAMMPS, then compares them: results/speed_accuracy/presets.{csv,png}.

@@ -57,8 +57,8 @@ from postproc.chains import find_chains, qualifying_contacts  # noqa: E402
 from postproc.dumpwrite import ATOM_COLUMNS, atoms_array, format_snapshot  # noqa: E402
 from postproc.geometry import Box  # noqa: E402
 
-# shared/ sits beside the repository; POSTPROC_PEER_DIR (the force-chain-finder folder) overrides
-PEER = Path(os.environ.get("POSTPROC_PEER_DIR", ROOT.parent / "shared" / "peer" / "force-chain-finder")) \
+# the vendored copy (tests/fixtures/peer); POSTPROC_PEER_DIR (a force-chain-finder folder) overrides
+PEER = Path(os.environ.get("POSTPROC_PEER_DIR", ROOT / "tests" / "fixtures" / "peer")) \
     / "compression_2d" / "post"
 KW = ["pos", "id", "force", "delta"]
 

@@ -81,14 +81,16 @@ class HopperFlow(AnalysisBase):
     Results (after :meth:`run`), with n_f frames and n_b bins of ``bin_height``:
 
     * ``edges`` (n_b + 1,) heights h of the bin edges; ``width`` (n_b,) funnel width at the bin centre;
-    * ``count``, ``phi``, ``vy``, ``speed``, ``z``, each (n_f, n_b): grains, area fraction (disk
-      areas pi R^2 over the funnel area of the bin), mean v_y, mean |v|, mean contacts per grain
-      (NaN where a bin is empty);
+    * ``count``, ``phi``, ``vy``, ``speed``, ``z``, ``stressed``, each (n_f, n_b): grains, area
+      fraction (disk areas pi R^2 over the funnel area of the bin), mean v_y, mean |v|, mean
+      contacts per grain, share of grains with >= 2 contacts (NaN where a bin is empty);
     * ``profile``: dict of the same quantities averaged over the frames (n_b,) (count-weighted
-      for vy, speed and z);
+      for vy, speed, z and stressed);
     * ``steps``, ``times`` (n_f,); ``n_funnel`` (n_f,) grains with 0 < h < wall top;
       ``n_stream`` below the outlet, ``n_above`` above the wall tops; ``pile_surface`` (n_f,) h of
       the top of the dense pile (:func:`postproc.scene.pile_surface` at ``pile_phi``);
+      ``n_pile``, ``z_pile``, ``stressed_pile`` (n_f,): grains below it (0 < h < surface), their
+      mean contacts and share with >= 2 contacts;
     * ``outflow`` (n_f,): grains per unit time through the outlet, sum(-v_y) / s over the grains
       in the slab |h| < s/2 (s = ``OUTFLOW_SLAB``); ``discharge``: its mean over the frames;
     * ``steadiness``: the least-squares slope of n_funnel against time, the fitted change over the
@@ -129,6 +131,8 @@ class HopperFlow(AnalysisBase):
         self._vy = np.zeros((n_f, n_b))
         self._speed = np.zeros((n_f, n_b))
         self._z = np.zeros((n_f, n_b))
+        self._stressed = np.zeros((n_f, n_b))
+        self._pile_stats = np.zeros((n_f, 3))     # grains, contacts, grains with >= 2 contacts in the pile
         self._n = np.zeros((n_f, 3))             # stream, funnel, above the wall tops
         self._outflow = np.zeros(n_f)
         self._pile = np.zeros(n_f)
@@ -150,12 +154,16 @@ class HopperFlow(AnalysisBase):
         if self.pair_files is not None:
             z = contacts_per_grain(self.pair_files[ts.frame], self._ids, self.pair_names)
             self._z[k] = np.bincount(b, weights=z, minlength=n_b)
+            self._stressed[k] = np.bincount(b, weights=(z >= 2).astype(float), minlength=n_b)
         top = self.funnel.wall_top_y - self.funnel.outlet_y
         self._n[k] = (np.count_nonzero(h < 0), np.count_nonzero((h > 0) & (h < top)), np.count_nonzero(h > top))
         slab = np.abs(h) < 0.5 * OUTFLOW_SLAB
         self._outflow[k] = float(np.sum(-v[slab, 1])) / OUTFLOW_SLAB
         self._pile[k] = scene.pile_surface(y, r, self.funnel, self.pile_phi, self.box_width,
                                            self.bin_height) - self.funnel.outlet_y
+        if self.pair_files is not None:
+            in_pile = (h > 0) & (h < self._pile[k])
+            self._pile_stats[k] = (np.count_nonzero(in_pile), z[in_pile].sum(), np.count_nonzero(z[in_pile] >= 2))
         self._steps[k] = int(ts.data.get("step", ts.frame))
 
     def _conclude(self):
@@ -167,12 +175,19 @@ class HopperFlow(AnalysisBase):
             res.phi = np.where(self.bin_area > 0, self._area / self.bin_area, np.nan)
             res.vy, res.speed = per(self._vy), per(self._speed)
             res.z = per(self._z) if self.pair_files is not None else np.full_like(self._count, np.nan)
+            res.stressed = per(self._stressed) if self.pair_files is not None else np.full_like(self._count, np.nan)
             tot = self._count.sum(axis=0)
             mean_of = lambda s: np.where(tot > 0, s.sum(axis=0) / tot, np.nan)  # noqa: E731
             res.profile = {"h_lo": self.edges[:-1], "h_hi": self.edges[1:], "count": self._count.mean(axis=0),
                            "phi": np.nanmean(res.phi, axis=0) if len(res.phi) else res.phi,
                            "vy": mean_of(self._vy), "speed": mean_of(self._speed),
-                           "z": mean_of(self._z) if self.pair_files is not None else np.full(len(tot), np.nan)}
+                           "z": mean_of(self._z) if self.pair_files is not None else np.full(len(tot), np.nan),
+                           "stressed": mean_of(self._stressed) if self.pair_files is not None
+                           else np.full(len(tot), np.nan)}
+            n_pile = self._pile_stats[:, 0]
+            res.n_pile = n_pile
+            res.z_pile = np.where(n_pile > 0, self._pile_stats[:, 1] / n_pile, np.nan)
+            res.stressed_pile = np.where(n_pile > 0, self._pile_stats[:, 2] / n_pile, np.nan)
         res.steps = self._steps
         res.times = self._steps * self.dt
         res.n_stream, res.n_funnel, res.n_above = self._n[:, 0], self._n[:, 1], self._n[:, 2]
@@ -201,9 +216,9 @@ def steadiness(times: np.ndarray, n: np.ndarray, max_drift: float = STEADY_DRIFT
     return out
 
 
-def run_flow(sim, pile_phi: float = 0.7, bin_height: float = PROFILE_BIN) -> HopperFlow | None:
-    """:class:`HopperFlow` run over every atoms dump of a hopper or shaken-hopper run folder (the
-    shaken hopper's funnel at its mean position); None for other scenes."""
+def run_flow(sim, pile_phi: float = 0.7, bin_height: float = PROFILE_BIN, last: int | None = None) -> HopperFlow | None:
+    """:class:`HopperFlow` run over the atoms dumps of a hopper or shaken-hopper run folder (every
+    one, or the ``last`` ones; the shaken hopper's funnel at its mean position); None for other scenes."""
     sim = Path(sim)
     meta = scene.read_run_meta(sim)
     funnel = scene.hopper_funnel(meta)
@@ -220,7 +235,7 @@ def run_flow(sim, pile_phi: float = 0.7, bin_height: float = PROFILE_BIN) -> Hop
     dt = float(deck.get("dt", 1.0))
     flow = HopperFlow(universe(atoms, dt), funnel, [dump_origin(p) for p in atoms], pairs, names,
                       dt=dt, bin_height=bin_height, pile_phi=pile_phi)
-    return flow.run()
+    return flow.run(start=max(0, len(atoms) - last) if last else None)
 
 
 def flow_summary(flow: HopperFlow) -> dict:
@@ -231,4 +246,6 @@ def flow_summary(flow: HopperFlow) -> dict:
             "outlet_y": flow.funnel.outlet_y, "wall_top_h": flow.funnel.wall_top_y - flow.funnel.outlet_y,
             "n_funnel_mean": mean(r.n_funnel), "n_stream_mean": mean(r.n_stream), "n_above_mean": mean(r.n_above),
             "n_funnel": [int(v) for v in r.n_funnel], "pile_surface_h_mean": mean(r.pile_surface),
+            "n_pile_mean": mean(r.n_pile), "z_pile_mean": float(np.nanmean(r.z_pile)) if np.isfinite(r.z_pile).any()
+            else float("nan"),
             "discharge": r.discharge, "outflow": [float(v) for v in r.outflow], "steadiness": r.steadiness}

@@ -189,8 +189,8 @@ def scene_picture(sim, analysis, out, step: int | None = None, title: str | None
         fig.colorbar(sm, ax=ax, shrink=0.8, label="|σ₂| (minor principal stress) [m g / d_p²]")
     ax.set_title(title or f"{meta.get('engine', '?')} {meta.get('scene', '?')}, step {step}: {len(ids)} grains, "
                  f"{n_lines} chain contacts", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(out, dpi=dpi)
+    fig.subplots_adjust(left=0.1, right=0.97, bottom=0.08, top=0.94)   # no tight_layout: it draws once more
+    fig.savefig(out, dpi=dpi, pil_kwargs={"compress_level": 3})
     plt.close(fig)
     return {"step": int(step), "grains": int(len(ids)), "coloured": int(loaded.sum()), "chain_contacts": n_lines}
 
@@ -244,4 +244,4 @@ def profile_picture(flow, meta: dict, out, title: str | None = None, dpi: int = 
 def profile_table(flow) -> pd.DataFrame:
     """The frame-averaged profile of a finished :class:`postproc.flow.HopperFlow` as a table."""
     p = flow.results.profile
-    return pd.DataFrame({k: p[k] for k in ("h_lo", "h_hi", "count", "phi", "vy", "speed", "z")})
+    return pd.DataFrame({k: p[k] for k in ("h_lo", "h_hi", "count", "phi", "vy", "speed", "z", "stressed")})

@@ -412,3 +412,41 @@ def test_large_timestep_detected_while_running(tmp_path):
     assert not (tmp_path / "blowup").exists()
     meta = json.loads((tmp_path / "blowup.failed" / "meta.json").read_text())
     assert meta["ok"] is False
+
+
+# ---------------------------------------------------------------- MDAnalysis and the contact check
+@pytest.mark.parametrize("scene", ["hopper", "shear"])
+def test_mdanalysis_reads_the_dumps_as_the_project_reader(runs, scene):
+    """Reason: MDAnalysis' LAMMPS dump reader (all atoms dumps as one trajectory, radius as an extra column)
+    gives the project reader's ids, positions, velocities, radii and box; the shear's box is tilted."""
+    from trajectory_support import assert_mdanalysis_reads_as_the_project_reader
+    out, _ = runs(scene)
+    tilt = assert_mdanalysis_reads_as_the_project_reader(out)
+    assert (tilt > 0) == (scene == "shear")
+
+
+@pytest.mark.parametrize("scene", ["hopper", "shaken", "shear"])
+def test_contact_check_finds_exactly_the_dumped_pairs(runs, scene):
+    """Reason: the float64 search over periodic (and Lees-Edwards) images finds exactly the engine's pairs
+    with the same branch vectors, given the one-step tilt lag of the forces (a dump would otherwise differ)."""
+    from postproc import contact_check
+    out, _ = runs(scene)
+    result = contact_check.check_run(out)
+    assert result["ok"], result["problem"]
+    assert result["pairs_dumped"] == result["pairs_found"] > 0 and result["marginal"] == 0
+    assert result["max_branch_error"] < 1e-7
+    assert (result["tilt_lag"] > 0) == (scene == "shear")
+
+
+@pytest.mark.parametrize("how", ["missing", "apart"])
+def test_corrupted_pair_dump_fails_the_contact_check_naming_the_pair(runs, tmp_path, how):
+    """Reason: a pair dump that lost a contact, or holds two grains far apart, fails with that pair named."""
+    from postproc import contact_check
+    from trajectory_support import corrupted_copy
+    out, _ = runs("shear")
+    bad, (a, b) = corrupted_copy(out, tmp_path / "bad", how)
+    result = contact_check.check_run(bad)
+    assert not result["ok"]
+    named = {f"{a}-{b}", f"{b}-{a}"}
+    assert any(n in result["problem"] for n in named), result["problem"]
+    assert ("not in the pair dump" if how == "missing" else "do not touch") in result["problem"]

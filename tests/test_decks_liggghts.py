@@ -475,3 +475,40 @@ def test_too_large_timestep_detected_dynamically(tmp_path):
     assert not (tmp_path / "out").exists()
     failure = json.loads((tmp_path / "out.failed" / "meta.json").read_text())["failure"]
     assert any("DECK_FAILED" in r or "deck reported" in r for r in failure)
+
+
+# --------------------------------------------------------------------------------------------
+# MDAnalysis and the contact check on real LIGGGHTS dumps
+# --------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("scene,variables", [("hopper", TINY_HOPPER), ("shear", TINY_SHEAR)])
+def test_mdanalysis_reads_the_dumps_as_the_project_reader(runs, scene, variables):
+    """Reason: MDAnalysis' LAMMPS dump reader reads LIGGGHTS' atoms dumps as one trajectory with the project
+    reader's ids, positions, velocities, radii and (untilted) box."""
+    from trajectory_support import assert_mdanalysis_reads_as_the_project_reader
+    out, _ = runs(scene, scene, variables)
+    assert assert_mdanalysis_reads_as_the_project_reader(out) == 0.0
+
+
+@pytest.mark.parametrize("scene,variables", [("hopper", TINY_HOPPER), ("shaken", TINY_SHAKEN),
+                                             ("shear", TINY_SHEAR)])
+def test_contact_check_finds_exactly_the_dumped_pairs(runs, scene, variables):
+    """Reason: the float64 search (box edges from DECK_META, the header has 6 digits) finds exactly the
+    engine's pairs, their branch vectors and overlaps (the 'delta' column)."""
+    from postproc import contact_check
+    out, _ = runs(scene, scene, variables)
+    result = contact_check.check_run(out)
+    assert result["ok"], result["problem"]
+    assert result["pairs_dumped"] == result["pairs_found"] > 0 and result["marginal"] == 0
+    assert result["max_branch_error"] < 1e-7 and result["max_overlap_error"] < 1e-7
+
+
+@pytest.mark.parametrize("how", ["missing", "apart"])
+def test_corrupted_pair_dump_fails_the_contact_check_naming_the_pair(runs, tmp_path, how):
+    """Reason: a LIGGGHTS pair dump that lost a contact, or holds two grains far apart, fails naming the pair."""
+    from postproc import contact_check
+    from trajectory_support import corrupted_copy
+    out, _ = runs("hopper", "hopper", TINY_HOPPER)
+    bad, (a, b) = corrupted_copy(out, tmp_path / "bad", how)
+    result = contact_check.check_run(bad)
+    assert not result["ok"]
+    assert any(n in result["problem"] for n in (f"{a}-{b}", f"{b}-{a}")), result["problem"]

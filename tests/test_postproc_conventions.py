@@ -179,11 +179,9 @@ def test_shear_state_mean_pressure_and_inertial_number(tmp_path):
     assert st["inertial_number"] == pytest.approx(0.01 * math.sqrt(4 / math.pi / 200.0))
 
 
-PEER = Path(os.environ.get("POSTPROC_PEER_DIR",
-                           Path(__file__).resolve().parents[2] / "shared" / "peer" / "force-chain-finder"))
+PEER = Path(os.environ.get("POSTPROC_PEER_DIR", Path(__file__).resolve().parent / "fixtures" / "peer"))
 
 
-@pytest.mark.skipif(not PEER.is_dir(), reason="peer data not present")
 @pytest.mark.parametrize("rule", ["3d", "in-plane"])
 @pytest.mark.parametrize("T", [500, 2000])
 def test_sigma1_rules_match_the_tools_principal_stresses(rule, T):

@@ -1,4 +1,4 @@
-"""--layout fcf against the Force Chain Finder's own output (../shared/peer, see its README).
+"""--layout fcf against the Force Chain Finder's own output (tests/fixtures/peer, see its README).
 
 Tolerances: the tool prints 6 significant digits, so minor stress is compared to 2e-5
 relative and minor axes to 1 - |cos| <= 1e-5; chain membership by the Jaccard index of
@@ -12,10 +12,8 @@ import pytest
 
 from postproc.peer import compare_with_fcf
 
-# shared/ sits beside the repository (as in development and CI); POSTPROC_PEER_DIR overrides
-PEER = Path(os.environ.get("POSTPROC_PEER_DIR",
-                           Path(__file__).resolve().parents[2] / "shared" / "peer" / "force-chain-finder"))
-pytestmark = pytest.mark.skipif(not PEER.is_dir(), reason="peer data not present")
+# the vendored copy (tests/fixtures/peer, see its README); POSTPROC_PEER_DIR overrides
+PEER = Path(os.environ.get("POSTPROC_PEER_DIR", Path(__file__).resolve().parent / "fixtures" / "peer"))
 
 
 @pytest.mark.parametrize("T", [0, 500, 1000, 1500, 2000])
@@ -66,3 +64,13 @@ def test_fabricated_alpha_pi_2_explained(tmp_path):
     r2 = compare_with_fcf(str(p), str(f / "test_1.liggghts"), csv, 90.0)
     assert r2["jaccard"] == 1.0
     assert r2["max_rel_minor_stress"] <= 2e-5 and r2["max_axis_1_minus_cos"] <= 1e-5
+
+
+def test_vendored_peer_subset_is_small_and_licensed():
+    """Reason: the vendored copy keeps its GPL-3.0 licence and names its source; no file over 2 MB, all under 1 MB."""
+    files = [p for p in PEER.rglob("*") if p.is_file()]
+    sizes = [p.stat().st_size for p in files]
+    assert max(sizes) < 2 * 2**20 and sum(sizes) < 2**20, (max(sizes), sum(sizes))
+    assert "GNU GENERAL PUBLIC LICENSE" in (PEER / "COPYING").read_text()[:200]
+    readme = (PEER / "README.md").read_text()
+    assert "Particles-Research/Force_Chain_Finder_Public" in readme and "2b92ae1" in readme

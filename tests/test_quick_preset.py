@@ -114,6 +114,7 @@ def test_config_quick_preset_is_the_validated_one(fix):
                      f"(key: (config, validated)) {bad}; run `{fix['workflow_target']}` after changing it")
 
 
+@pytest.mark.validate
 @pytest.mark.skipif(shutil.which("lmp", path=str(Path(sys.executable).parent)) is None and shutil.which("lmp") is None,
                     reason="LAMMPS (lmp) not installed")
 def test_fresh_quick_run_reproduces_reference_cdfs(fix, tmp_path):

@@ -115,6 +115,7 @@ def test_config_quick_preset_is_the_validated_one(fix, name):
                      f"(key: (config, validated)) {bad}; regenerate it with `{fix['command']}` after changing it")
 
 
+@pytest.mark.validate
 @pytest.mark.skipif(shutil.which("lmp", path=str(Path(sys.executable).parent)) is None and shutil.which("lmp") is None,
                     reason="LAMMPS (lmp) not installed")
 def test_fresh_quick_run_reproduces_reference_cdfs(case, tmp_path):
