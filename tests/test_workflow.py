@@ -84,12 +84,15 @@ def test_lint_is_clean(tmp_path):
 
 
 def test_dry_run_of_the_paper_workflow_has_the_whole_matrix(tmp_path):
-    """5 cases x 2 engines x 1 seed: 10 simulations, 10 analyses, one IFC, compare and report."""
+    """5 cases x 2 engines x 1 seed: 10 analyses, contact checks and scene pictures, 8 hopper profiles (3 hoppers
+    + the shaken one, 2 engines), one IFC, compare and report; the simulations include the fidelity levers."""
     rc, out = snakemake(["-n", "--config", "preset=paper"], tmp_path, timeout=120)
     assert rc == 0, out[-3000:]
     counts = job_counts(out)
-    assert counts == {"all": 1, "analyse": 10, "compare": 1, "ifc": 1, "report": 1, "simulate": 10,
-                      "total": 24}, counts
+    expected = {"all": 1, "analyse": 10, "compare": 1, "ifc": 1, "report": 1, "contact_check": 10,
+                "scene_picture": 10, "flow_profile": 8}
+    assert {k: counts.get(k) for k in expected} == expected, counts
+    assert counts["simulate"] >= 10, counts
     assert not (tmp_path / "results").exists(), "a dry run must not create outputs"
 
 
@@ -249,9 +252,17 @@ def test_tiny_end_to_end_produces_every_figure_and_the_report(tiny_run):
             assert (window is None) == (case == "shear" and engine == "lammps"), (engine, case, window)
             assert (res / "logs" / "simulate" / engine / case / "seed1.log").stat().st_size > 0
             assert (res / "benchmarks" / "simulate" / engine / case / "seed1.tsv").is_file()
+            check = json.loads((ana / "contact_check.json").read_text())
+            assert check["ok"] and check["pairs_dumped"] == check["pairs_found"], (engine, case, check["problem"])
+            pictures = res / "pictures" / engine / case / "seed1"
+            assert (pictures / "scene.png").read_bytes()[:8] == PNG_MAGIC, pictures
+            if case != "shear":
+                assert (pictures / "profile.png").read_bytes()[:8] == PNG_MAGIC, pictures
+                assert json.loads((pictures / "flow.json").read_text())["frames"] >= 2
     report = (res / "report.md").read_text()
     links = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", report)
-    assert len(links) == 3 and all((res / link).is_file() for link in links), links
+    n_pictures = len(CASES) * len(ENGINES) + (len(CASES) - 1) * len(ENGINES)
+    assert len(links) == 3 + n_pictures and all((res / link).is_file() for link in links), links
     assert "The paper's numbers next to the reproduced ones" in report
     for engine in ENGINES:
         for case in CASES:
@@ -259,6 +270,26 @@ def test_tiny_end_to_end_produces_every_figure_and_the_report(tiny_run):
     table = pd.read_csv(res / "compare" / "table.csv")
     assert len(table) == len(CASES) * len(ENGINES)
     assert not list(res.rglob("*.tmp")) and not list(res.rglob(".scratch")), "scratch files left behind"
+
+
+def test_snakemake_report_html_holds_every_figure(tiny_run):
+    """Reason: `snakemake --report` (make report) on the finished tiny run writes one self-contained HTML file
+    that embeds every registered figure: Figs. 2-4 and each run's scene and hopper profile."""
+    workdir, rc, _ = tiny_run
+    assert rc == 0
+    html = workdir / "results" / "tiny" / "report.html"
+    rc, out = snakemake(["--config", "preset=tiny", "--report", str(html)], workdir, timeout=300)
+    assert rc == 0 and html.is_file(), out[-3000:]
+    text = html.read_text(errors="replace")
+    res = workdir / "results" / "tiny"
+    figures = [res / "ifc" / "fig2.png", res / "ifc" / "fig3.png", res / "compare" / "fig4.png"]
+    figures += sorted(res.glob("pictures/*/*/seed1/*.png"))
+    assert len(figures) == 3 + len(CASES) * len(ENGINES) + (len(CASES) - 1) * len(ENGINES)
+    import base64
+    for fig in figures:
+        encoded = base64.b64encode(fig.read_bytes()).decode()
+        assert encoded[:2000] in text, f"{fig} is not embedded in {html}"
+    assert "Scenes (Fig. 4(a))" in text and "Hopper profiles" in text
 
 
 def test_hopper_analysis_window_is_the_funnel_of_each_deck():
@@ -293,7 +324,9 @@ def test_one_changed_parameter_reruns_only_what_it_affects(tiny_run, tmp_path):
                         workdir, timeout=120)
     assert rc == 0, out[-3000:]
     counts = job_counts(out)
-    assert counts == {"all": 1, "analyse": 2, "compare": 1, "report": 1, "simulate": 2, "total": 7}, counts
+    expected = {"all": 1, "analyse": 2, "compare": 1, "report": 1, "simulate": 2, "contact_check": 2,
+                "scene_picture": 2, "flow_profile": 2}
+    assert {k: counts.get(k) for k in expected} == expected and "ifc" not in counts, counts
     rerun = set(re.findall(r"output: results/tiny/sim/(\w+)/(\w+)/seed1", out))
     assert rerun == {("liggghts", "hopper30"), ("lammps", "hopper30")}, rerun
 
