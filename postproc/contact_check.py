@@ -42,7 +42,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from . import readers, scene
-from .geometry import Box
+from .geometry import Box, minimum_image
 
 DIGITS_REL = 1e-9         # relative rounding of a value printed with %.10g, doubled [-]
 
@@ -182,7 +182,6 @@ def _dumped_branch(pairs: readers.Snapshot, box: Box, dim: int) -> np.ndarray | 
         b = np.stack([pairs.col("dx"), pairs.col("dy"),
                       pairs.col("dz") if "dz" in cols else np.zeros(len(pairs.data))], axis=1)
     elif "xi" in cols:
-        from .geometry import minimum_image
         xi = np.stack([pairs.col(c) for c in ("xi", "yi", "zi")], axis=1)
         xj = np.stack([pairs.col(c) for c in ("xj", "yj", "zj")], axis=1)
         b = minimum_image(xi - xj, box, copy=False)
@@ -247,7 +246,6 @@ def check_snapshot(atoms: readers.Snapshot, pairs: readers.Snapshot, dim: int = 
     # dumped but not found: how far apart are they (R_i + R_j - d < 0), by the minimum image
     absent = first[~in_found]
     if len(absent):
-        from .geometry import minimum_image
         b = minimum_image(pos[lo_k[absent]] - pos[hi_k[absent]], box)
         b[:, dim:] = 0.0
         gap = radius[lo_k[absent]] + radius[hi_k[absent]] - np.linalg.norm(b, axis=1)
