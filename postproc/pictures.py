@@ -245,3 +245,29 @@ def profile_table(flow) -> pd.DataFrame:
     """The frame-averaged profile of a finished :class:`postproc.flow.HopperFlow` as a table."""
     p = flow.results.profile
     return pd.DataFrame({k: p[k] for k in ("h_lo", "h_hi", "count", "phi", "vy", "speed", "z", "stressed")})
+
+
+def synthetic_scene(folder, n: int = 5000, seed: int = 1) -> tuple[Path, Path]:
+    """A run folder with one atoms dump of ``n`` random grains in a sheared (xy = 5) periodic box of side
+    sqrt(n) d_p and an analysis folder (particles.parquet, 2 n chain contacts) for timing and testing the
+    scene picture; returns (sim, analysis)."""
+    import json
+    from .dumpwrite import format_snapshot
+    folder = Path(folder)
+    rng = np.random.default_rng(seed)
+    side = math.sqrt(n)
+    box = Box(np.array([0.0, 0.0, -0.5]), np.array([side, side, 0.5]), xy=5.0)
+    xy = rng.uniform(0, side, (n, 2))
+    rows = np.c_[np.arange(1, n + 1), np.ones(n), xy, np.zeros(n), rng.choice([0.475, 0.5, 0.525], n)]
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "atoms.100.dump").write_text(format_snapshot(100, box, ["id", "type", "x", "y", "z", "radius"], rows))
+    (folder / "meta.json").write_text(json.dumps({"engine": "lammps", "scene": "shear", "deck_meta": {}}))
+    ana = folder / "analysis"
+    ana.mkdir(exist_ok=True)
+    pd.DataFrame({"snapshot": 100, "id": np.arange(1, n + 1), "sigma2": -rng.lognormal(5, 1, n),
+                  "rattler": rng.random(n) < 0.1}).to_parquet(ana / "particles.parquet")
+    i = rng.integers(1, n + 1, 2 * n)
+    j = np.where(i < n, i + 1, i - 1)
+    pd.DataFrame({"snapshot": 100, "i": i, "j": j, "fn": rng.lognormal(5, 1, 2 * n),
+                  "in_chain": True}).to_parquet(ana / "contacts.parquet")
+    return folder, ana

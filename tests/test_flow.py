@@ -2,7 +2,6 @@
 hopper trajectory whose profile is computed by hand, and the picture of 5000 grains."""
 import json
 import math
-import time
 
 import numpy as np
 import pytest
@@ -79,27 +78,19 @@ def test_profile_and_scene_pictures_are_written(tmp_path):
     assert segs[0] == pytest.approx(np.array([[5.0, 0.0], [25.0, 20.0]]))
 
 
-def test_5000_grains_render_in_seconds(tmp_path):
-    """Reason: the scene picture of 5000 grains with 10000 chain contacts takes well under 10 s (one
-    EllipseCollection, one LineCollection)."""
-    import pandas as pd
-    rng = np.random.default_rng(1)
-    n, side = 5000, 70.0
-    box = Box(np.array([0.0, 0.0, -0.5]), np.array([side, side, 0.5]), xy=5.0)
-    xy = rng.uniform(0, side, (n, 2))
-    rows = np.c_[np.arange(1, n + 1), np.ones(n), xy, np.zeros((n, 4)), rng.choice([0.475, 0.5, 0.525], n)]
-    (tmp_path / "atoms.100.dump").write_text(format_snapshot(100, box, COLS, rows))
-    (tmp_path / "meta.json").write_text(json.dumps({"engine": "lammps", "scene": "shear", "deck_meta": {}}))
-    ana = tmp_path / "analysis"
-    ana.mkdir()
-    pd.DataFrame({"snapshot": 100, "id": np.arange(1, n + 1), "sigma2": -rng.lognormal(5, 1, n),
-                  "rattler": rng.random(n) < 0.1}).to_parquet(ana / "particles.parquet")
-    i = rng.integers(1, n + 1, 2 * n)
-    pd.DataFrame({"snapshot": 100, "i": i, "j": np.minimum(i + 1, n), "fn": rng.lognormal(5, 1, 2 * n),
-                  "in_chain": True}).to_parquet(ana / "contacts.parquet")
-    t0 = time.perf_counter()
-    drawn = pictures.scene_picture(tmp_path, ana, tmp_path / "scene.png")
-    seconds = time.perf_counter() - t0
-    assert drawn["grains"] == n and drawn["chain_contacts"] == 2 * n
-    assert seconds < 10.0, seconds
-    print(f"5000 grains rendered in {seconds:.2f} s")
+def test_5000_grains_draw_as_one_collection_each(tmp_path, monkeypatch):
+    """Reason: 5000 grains and 10^4 chain contacts (synthetic_scene) are drawn as one EllipseCollection of 5000
+    disks and one LineCollection of >= 10^4 segments, what keeps the picture at seconds (timed by
+    benchmarks/picture_bench.py, no timed assert here)."""
+    from matplotlib.collections import EllipseCollection, LineCollection
+    sim, ana = pictures.synthetic_scene(tmp_path, n=5000)
+    figures = []
+    monkeypatch.setattr(pictures.plt, "close", lambda fig: figures.append(fig))
+    drawn = pictures.scene_picture(sim, ana, tmp_path / "scene.png")
+    assert drawn["grains"] == 5000 and drawn["chain_contacts"] == 10000
+    cols = figures[0].axes[0].collections
+    disks = [c for c in cols if isinstance(c, EllipseCollection)]
+    lines = [c for c in cols if isinstance(c, LineCollection)]
+    assert len(disks) == 1 and len(disks[0].get_offsets()) == 5000
+    assert len(lines) == 1 and len(lines[0].get_segments()) >= 10000
+    assert (tmp_path / "scene.png").read_bytes()[:4] == b"\x89PNG"
