@@ -210,7 +210,8 @@ def test_large_timestep_needs_the_explicit_override(tmp_path):
                          str(extra)], tmp_path / "wd", timeout=120)
     assert rc == 0, out[-3000:]
     cmds = [c for c in re.split(r"\n\s*\n", out) if "inputs/run.py" in c]
-    assert len(cmds) == 10
+    C = configcheck.resolve(yaml.safe_load((ROOT / "config.yaml").read_text()), "tiny")
+    assert len(cmds) == len(workflow_lib.runs(C)) + len(workflow_lib.lever_runs(C))   # the matrix and the levers
     for cmd in cmds:
         assert "--var dt_frac 0.2" in cmd, cmd
         assert ("--var allow_large_timestep true" in cmd and "--var dt_max_frac 0.64" in cmd) or \
