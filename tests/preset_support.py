@@ -1,17 +1,23 @@
 """Shared by the quick-preset tests (tests/test_quick_preset*.py): the workflow's own resolution of a
-preset, the comparison of its deck settings with a validated run, and a fresh LAMMPS run analysed the
-way the workflow does."""
+preset, the comparison of its deck settings with a validated run, the stored reference of an engine
+(or the intended skip when it is not stored yet), and a fresh run of either engine analysed the way the
+workflow does."""
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "rules" / "scripts"))
 sys.path.insert(0, str(ROOT / "inputs"))
+sys.path.insert(0, str(ROOT / "benchmarks"))
 sys.path.insert(0, str(ROOT))
+
+ENGINES = ("lammps", "liggghts")
 
 
 def resolved_preset(name: str) -> dict:
@@ -24,24 +30,62 @@ def resolved_preset(name: str) -> dict:
     return resolve(cfg)
 
 
-def settings_mismatch(got: dict, validated: dict) -> dict:
-    """{key: (config, validated)} for every key of ``got`` whose value differs (rtol 1e-9)."""
-    want = {k: float(validated[k]) for k in got}
+def deck_names(engine: str) -> dict:
+    """Canonical (config.yaml) deck variable -> the name ``engine``'s decks use."""
+    import speed_accuracy as sa
+    return sa.deck_names(engine)
+
+
+def settings_mismatch(got: dict, validated: dict, engine: str = "lammps") -> dict:
+    """{key: (config, validated)} for every canonical key of ``got`` whose value differs (rtol 1e-9) from
+    the validated run's deck variables (named as ``engine``'s decks name them)."""
+    names = deck_names(engine)
+    want = {k: float(validated[names.get(k, k)]) for k in got}
     return {k: (got[k], want[k]) for k in got if not np.isclose(got[k], want[k], rtol=1e-9)}
 
 
-def run_and_analyse(scene: str, deck_vars: dict, tmp: Path) -> Path:
-    """Run ``scene`` in LAMMPS on 1 rank with ``deck_vars`` and analyse its dumps with postproc (2D,
-    10 bootstrap replicas); returns the analysis directory."""
+def missing_reference(what: str, fixture: Path) -> str:
+    """The (intended, tests/suite_policy.py) skip reason of an engine without a stored reference."""
+    return (f"no stored LIGGGHTS paper-scale reference for {what} in {fixture.name} "
+            f"(the LIGGGHTS reference runs are not yet made)")
+
+
+def stored_case(fixture: Path, engine: str, what: str, pick) -> dict:
+    """``pick(fixture JSON)`` for ``engine``, or an intended skip when that engine's reference is not
+    stored (a LAMMPS reference must be there: its absence fails)."""
+    data = json.loads(fixture.read_text()) if fixture.is_file() else None
+    entry = pick(data) if data is not None else None
+    if entry is None:
+        if engine == "lammps":
+            pytest.fail(f"{fixture}: the LAMMPS reference for {what} is missing")
+        pytest.skip(missing_reference(what, fixture))
+    return entry
+
+
+def deck_vars(run: dict, engine: str) -> dict:
+    """The deck variables a stored run was made with (preset_check stores them as ``<engine>_deck_vars``,
+    speed_accuracy as ``lammps_deck_vars`` next to its settings' engine)."""
+    if f"{engine}_deck_vars" in run:
+        return run[f"{engine}_deck_vars"]
+    if run.get("settings", {}).get("engine", "lammps") == engine and "lammps_deck_vars" in run:
+        return run["lammps_deck_vars"]
+    raise KeyError(f"stored run has no deck variables for {engine}")
+
+
+def run_and_analyse(scene: str, variables: dict, tmp: Path, engine: str = "lammps") -> Path:
+    """Run ``scene`` in ``engine`` on 1 rank with the deck variables ``variables`` and analyse its dumps with
+    postproc (2D, 10 bootstrap replicas, the workflow's layout and window); returns the analysis directory."""
     from postproc.pipeline import Options, analyse
+    from postproc.scene import analysis_window              # the workflow's window (hoppers: the funnel)
     from run import run_deck
     out = tmp / "quick"
-    meta = run_deck("lammps", scene, out, {k: str(x) for k, x in deck_vars.items()}, ntasks=1, quiet=True)
+    meta = run_deck(engine, scene, out, {k: str(x) for k, x in variables.items()}, ntasks=1, quiet=True)
     key = lambda f: int(f.name.split(".")[1])  # noqa: E731
     pairs = [str(f) for f in sorted(out.glob("pairs.*.dump"), key=key)]
     atoms = [str(f) for f in sorted(out.glob("atoms.*.dump"), key=key)]
-    from postproc.scene import analysis_window              # the workflow's window (hoppers: the funnel)
-    analyse(pairs, atoms, str(tmp / "an"), Options(layout="lammps", dim=2, n_boot=10,
-                                                   pair_columns=meta["deck_meta"].get("pair_columns"),
-                                                   y_window=analysis_window(meta["deck_meta"])))
+    deck = meta["deck_meta"]
+    analyse(pairs, atoms, str(tmp / "an"), Options(layout=engine, dim=2, n_boot=10,
+                                                   pair_columns=deck.get("pair_columns"),
+                                                   pair_keywords=deck.get("pair_keywords"),
+                                                   y_window=analysis_window(deck)))
     return tmp / "an"

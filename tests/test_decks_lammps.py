@@ -11,7 +11,6 @@ from __future__ import annotations
 import json
 import math
 import re
-import shutil
 import sys
 from pathlib import Path
 
@@ -24,9 +23,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "inputs"))
 from run import DeckError, run_deck  # noqa: E402
 
-pytestmark = pytest.mark.skipif(
-    shutil.which("lmp", path=str(Path(sys.executable).parent)) is None and shutil.which("lmp") is None,
-    reason="LAMMPS 'lmp' not installed")
+from engines import marks  # noqa: E402
+
+pytestmark = marks("lammps")          # every test here starts LAMMPS
 
 # paper contact model (inputs/common/physics.in defaults)
 KN, GAMMA_N, DT_FRAC = 1.0e6, 317.0, 0.01

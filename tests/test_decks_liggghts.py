@@ -9,7 +9,6 @@ from __future__ import annotations
 import json
 import math
 import re
-import shutil
 import sys
 from pathlib import Path
 
@@ -21,7 +20,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "inputs"))
 from run import DeckError, run_deck  # noqa: E402
 
-pytestmark = pytest.mark.skipif(shutil.which("liggghts") is None, reason="liggghts not installed")
+from engines import uses  # noqa: E402  (every test but the two pure-Python geometry ones starts LIGGGHTS)
 
 KN, GN = 1.0e6, 317.0
 TC = math.pi / math.sqrt(2.0 * KN - GN ** 2 / 4.0)          # two unit-mass spheres
@@ -154,6 +153,7 @@ def test_make_geometry_reports_bad_input(tmp_path):
 # --------------------------------------------------------------------------------------------
 # physics: two-sphere head-on collision
 # --------------------------------------------------------------------------------------------
+@uses("liggghts")
 def test_collision_duration_and_restitution_match_theory(runs):
     """t_c and e of a head-on collision of two unit spheres equal the paper's formulas within 1 %."""
     out, meta = runs("collision", "collision", {"v_rel": 1.0})
@@ -172,6 +172,7 @@ def test_collision_duration_and_restitution_match_theory(runs):
     assert meta["deck_meta"]["tc"] == pytest.approx(TC, rel=1e-9)
 
 
+@uses("liggghts")
 def test_collision_pair_dump_columns_and_force_sign(runs):
     """Per-contact columns follow DECK_META; 'force' is the force ON i (repulsive: points from j to i)."""
     out, meta = runs("collision", "collision", {"v_rel": 1.0})
@@ -214,6 +215,7 @@ def check_atoms_dump(path: Path, natoms: int) -> np.ndarray:
 
 @pytest.mark.parametrize("scene,variables", [("hopper", TINY_HOPPER), ("shaken", TINY_SHAKEN),
                                              ("shear", TINY_SHEAR)])
+@uses("liggghts")
 def test_scene_runs_and_dumps_parse(runs, scene, variables):
     """Tiny scene: dumps at the configured steps, N grains, exact equimolar mixture, time series."""
     out, meta = runs(scene, scene, variables)
@@ -241,6 +243,7 @@ def test_scene_runs_and_dumps_parse(runs, scene, variables):
         assert np.mean(series[:, 5]) < 0, "shear stress pxy should oppose the imposed shear"
 
 
+@uses("liggghts")
 def test_shaken_walls_move(runs):
     """Shaken hopper: the exported wall mesh (wallmesh.<step>.stl) sits at y_w(0) + A sin(2 pi t/T),
     and the wall-contact points lie on the displaced walls."""
@@ -270,6 +273,7 @@ TINY_SHAKEN_LAUNCH = dict(TINY_HOPPER, amplitude=2.0, period_tc=640.0, steps_fil
                           steps_sample=20000, dump_every=2000, series_every=2000)
 
 
+@uses("liggghts")
 def test_shaken_lid_stops_launched_grains_below_the_top(runs):
     """in.shaken's lid (head_lid 1): grains thrown above the wall tops rise there freely (not braked
     below the head zone) but are stopped within the head zone, several d_p below the periodic top, and
@@ -294,6 +298,7 @@ def test_shaken_lid_stops_launched_grains_below_the_top(runs):
     assert upward_wraps == 0
 
 
+@uses("liggghts")
 def test_hopper_speed_cap_group_is_exact(runs):
     """The speed caps act only on a group of grains near their zones, re-drawn before every chunk
     (hopper_scene.in, hop_cap_refresh.in).  Over a discharge that carries grains through the drop
@@ -315,6 +320,7 @@ def test_hopper_speed_cap_group_is_exact(runs):
 # --------------------------------------------------------------------------------------------
 # periodic boundaries: contacts across them carry the right branch vector
 # --------------------------------------------------------------------------------------------
+@uses("liggghts")
 def test_shear_contacts_across_periodic_boundary(runs):
     """Tiny shear: every contact's min-image branch vector satisfies |b| = r_i + r_j - delta, fn || b;
     contacts across the x-periodic boundary exist (LIGGGHTS shear uses rough walls in y)."""
@@ -400,6 +406,7 @@ def run_fixture(tmp_path: Path, tilt: float, triclinic: bool):
     return meta, head, pairs
 
 
+@uses("liggghts")
 def test_fixture_contact_across_each_periodic_boundary(tmp_path):
     """Orthogonal periodic box: a contact inside, across x, across y and across the corner are all
     seen (delta = 5e-4, periodic flag set) and the min-image branch vector is the true one."""
@@ -418,6 +425,7 @@ def test_fixture_contact_across_each_periodic_boundary(tmp_path):
     assert np.all(np.einsum("ij,ij->i", fn, b) < 0)
 
 
+@uses("liggghts")
 def test_liggghts_triclinic_box_has_no_periodic_contacts(tmp_path):
     """Engine fact behind the rough-wall shear: Debian LIGGGHTS 3.8 builds NO ghost atoms in a
     triclinic box (prism), so no contact across any periodic boundary exists (here: tilt 2.5, only
@@ -434,6 +442,7 @@ def test_liggghts_triclinic_box_has_no_periodic_contacts(tmp_path):
 # --------------------------------------------------------------------------------------------
 # MPI: same scene on 1 and 2 ranks
 # --------------------------------------------------------------------------------------------
+@uses("liggghts")
 def test_one_and_two_ranks_agree_statistically(runs):
     """Tiny shear on 1 and 2 MPI ranks: same N and mixture; normal-force distributions agree (KS)."""
     out1, _ = runs("shear", "shear", TINY_SHEAR)
@@ -458,6 +467,7 @@ def test_one_and_two_ranks_agree_statistically(runs):
 # --------------------------------------------------------------------------------------------
 # instability detection
 # --------------------------------------------------------------------------------------------
+@uses("liggghts")
 def test_static_timestep_guard_reports(tmp_path):
     """dt/t_c above dt_frac_max is refused before any step, with a DECK_FAILED reason."""
     with pytest.raises(DeckError, match="timestep too large"):
@@ -465,6 +475,7 @@ def test_static_timestep_guard_reports(tmp_path):
     assert not (tmp_path / "out").exists() and (tmp_path / "out.failed").is_dir()
 
 
+@uses("liggghts")
 def test_too_large_timestep_detected_dynamically(tmp_path):
     """With the guard lifted, dt = 0.7 t_c (beyond Verlet stability) blows up the dense packing:
     the run stops with DECK_FAILED (overlap or speed), no complete-looking output."""

@@ -3,6 +3,7 @@ import json
 
 import pytest
 
+from engines import needs, uses
 from run import DeckError, run_deck
 
 ENGINES = ["lammps", "liggghts"]
@@ -14,7 +15,7 @@ def _deck(tmp_path, body):
     return deck
 
 
-@pytest.mark.engine
+@uses("lammps")
 def test_negative_value_reaches_the_lammps_deck(tmp_path):
     """Reason: every deck parameter travels as -var; LAMMPS takes negative numbers there as values."""
     deck = _deck(tmp_path, 'variable twice equal 2*${shift}\nprint "DECK_META twice ${twice}"\n'
@@ -34,7 +35,7 @@ def test_negative_value_is_refused_for_liggghts_before_running(tmp_path):
 
 
 @pytest.mark.engine
-@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize("engine", [pytest.param(e, marks=needs(e)) for e in ENGINES])
 def test_physics_include_gives_the_same_tc_in_both_engines(tmp_path, engine):
     """Reason: t_c is defined once (inputs/common/physics.in) and must evaluate identically in both engines."""
     deck = _deck(tmp_path, 'print "DECK_META tc ${tc}"\nprint "DECK_META dt ${dt}"\nprint DECK_DONE\n')
@@ -44,7 +45,7 @@ def test_physics_include_gives_the_same_tc_in_both_engines(tmp_path, engine):
 
 
 @pytest.mark.engine
-@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize("engine", [pytest.param(e, marks=needs(e)) for e in ENGINES])
 @pytest.mark.parametrize("body,reason", [
     ('print "DECK_FAILED: overlap 0.9 d_p > overlap_max"\nprint DECK_DONE\n', "overlap 0.9"),
     ('print "no completion marker"\n', "DECK_DONE"),
@@ -66,6 +67,7 @@ def test_bad_variable_name_is_refused_before_running(tmp_path):
     assert not (tmp_path / "out").exists() and not list(tmp_path.glob("out.tmp-*"))
 
 
+@uses("lammps")
 def test_python_view_of_physics_in_matches_the_engines(tmp_path):
     """Reason: inputs/physics.py reads physics.in's defaults; its t_c must equal the one LAMMPS evaluates."""
     from physics import contact_physics

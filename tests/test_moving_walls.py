@@ -16,17 +16,17 @@ paper's contact model from inputs/common/physics.in):
 from __future__ import annotations
 
 import math
-import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-LMP = shutil.which("lmp", path=str(Path(sys.executable).parent)) or shutil.which("lmp")
-pytestmark = pytest.mark.skipif(LMP is None, reason="LAMMPS (lmp) not installed")
+from engines import exe, marks  # noqa: E402
+
+LMP = exe("lammps")
+pytestmark = marks("lammps")          # every test here starts LAMMPS
 
 KN, GAMMA_N = 1.0e6, 317.0
 DT = 0.01 * math.pi / math.sqrt(2.0 * KN - GAMMA_N ** 2 / 4.0)

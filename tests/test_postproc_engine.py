@@ -9,7 +9,6 @@ the applied force by one history increment (measured ~1 % of |ft| here); at setu
 """
 import json
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,7 +17,10 @@ from postproc import readers, stress
 from postproc.geometry import minimum_image
 from postproc.pipeline import Options, analyse, atoms_from_snapshot, contacts_from_snapshot
 
-LMP = Path(__file__).resolve().parents[1] / ".venv" / "bin" / "lmp"
+from engines import exe, marks  # noqa: E402
+
+LMP = exe("lammps")
+pytestmark = marks("lammps")          # every test here uses the module's LAMMPS run
 
 DECK = """
 units lj
@@ -55,11 +57,9 @@ run 0
 
 @pytest.fixture(scope="module")
 def lammps_run(tmp_path_factory):
-    if not LMP.exists():
-        pytest.skip("LAMMPS binary .venv/bin/lmp not present")
     d = tmp_path_factory.mktemp("lmp")
     (d / "in.deck").write_text(DECK)
-    subprocess.run([str(LMP), "-in", "in.deck", "-log", "none", "-screen", "none"], cwd=d,
+    subprocess.run([LMP, "-in", "in.deck", "-log", "none", "-screen", "none"], cwd=d,
                    check=True, timeout=120)
     (d / "meta.json").write_text(json.dumps({"pair_columns": readers.LAMMPS_PAIR_COLUMNS, "dimension": 2}))
     return d

@@ -1,4 +1,4 @@
-"""Hold the `quick` preset honest (issue 6).
+"""Hold the `quick` preset honest: the sheared packing against its paper-scale reference.
 
 tests/fixtures/speed_accuracy/quick_vs_reference.json stores the reference run's summary numbers
 (quantiles of P(A), P(delta), P(alpha) and its bootstrap noise floor) and the validated quick
@@ -18,15 +18,17 @@ seed scatter.  Measured: the quick setting (N = 5000, paper rate, dt = 0.02 t_c,
 and P(alpha).  (With the former rest start: 818 CPU s, KS 0.014 / 0.012 / 0.012 against floors 0.036 / 0.019 /
 0.027, seed scatter 0.006 / 0.008 / 0.008.)
 
-The tests: the fixture is complete; its stored quick run lies inside the band for every quantity;
-config.yaml's quick preset (shear scene, LAMMPS) is exactly the checked setting; and a fresh quick run
-(LAMMPS shear, one rank, 802 s in a clean-clone CI run) reproduces the stored quick run's CDFs at the reference's quantiles
-within the bootstrap floor, and the reference's within the band.
+The tests, per engine: config.yaml's quick preset (shear scene) is exactly the checked setting, and that
+setting's stored record is complete (monotone quantiles, finite floors, band = max(floor, seed scatter)) and
+inside the band for every quantity at less than 1/1.5 of the reference's CPU; and a fresh quick run (shear,
+one rank; LAMMPS: 802 s in a clean-clone CI run) reproduces the stored quick run's CDFs at the reference's
+quantiles within the bootstrap floor, and the reference's within the band.  LAMMPS's record is
+quick_vs_reference.json; a LIGGGHTS one, made by the same command with the LIGGGHTS reference, goes to
+quick_vs_reference_liggghts.json, and until it exists the LIGGGHTS cases skip with the intended reason
+of tests/suite_policy.py.
 """
 from __future__ import annotations
 
-import json
-import shutil
 import sys
 from pathlib import Path
 
@@ -34,10 +36,13 @@ import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-FIXTURE = ROOT / "tests" / "fixtures" / "speed_accuracy" / "quick_vs_reference.json"
+FIXTURES = {"lammps": ROOT / "tests" / "fixtures" / "speed_accuracy" / "quick_vs_reference.json",
+            "liggghts": ROOT / "tests" / "fixtures" / "speed_accuracy" / "quick_vs_reference_liggghts.json"}
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "inputs"))
-from preset_support import resolved_preset, run_and_analyse, settings_mismatch  # noqa: E402
+from engines import marks  # noqa: E402
+from preset_support import (ENGINES, deck_vars, resolved_preset, run_and_analyse,  # noqa: E402
+                            settings_mismatch, stored_case)
 
 QUANTITIES = ("A", "delta", "alpha")
 INSIDE = QUANTITIES              # quantities the quick preset is claimed to reproduce at paper scale
@@ -56,71 +61,64 @@ def grid_cdf(values: np.ndarray, q: str):
     return lambda x: float(np.interp(x, e, F))
 
 
-@pytest.fixture(scope="module")
-def fix():
-    return json.loads(FIXTURE.read_text())
+def stored(engine: str) -> dict:
+    """The engine's stored record (reference + quick run), or the intended skip when not stored yet."""
+    return stored_case(FIXTURES[engine], engine, "shear", lambda d: d)
 
 
-def test_fixture_records_how_it_was_made(fix):
-    """The fixture names its command, its reference (labelled as affordable or paper scale), and
-    monotone quantiles with finite floors for every quantity."""
+def check_record(fix: dict) -> None:
+    """The stored record is complete and its quick run is inside the band: it names its command and its
+    (paper-scale) reference; every quantity has monotone quantiles and finite floors; band = max(floor,
+    seed scatter) with a recorded seed scatter; KS(quick, reference) <= band; and the quick run costs less
+    than 1/1.5 of the reference's CPU."""
     assert "speed_accuracy.py" in fix["command"] and "--levers" in fix["command"]
     assert "speed_accuracy_fixture" in fix["workflow_target"]
     label = fix["reference"]["label"]
-    assert ("NOT paper scale" in label) or ("paper scale" in label and fix["reference"]["settings"]["n_particles"] >= 5000)
+    assert "paper scale" in label and fix["reference"]["settings"]["n_particles"] >= 5000, label
+    assert fix["quick"]["status"] == "ok"
+    assert fix["quick"]["cpu_s"] * 1.5 < fix["reference"]["cpu_s"]
     for part in ("reference", "quick"):
         for q in QUANTITIES:
             qs = fix[part]["quantities"][q]["quantiles"]
             vals = [qs[k] for k in sorted(qs, key=float)]
             assert np.all(np.diff(vals) >= 0), (part, q, vals)
             assert 0 < fix[part]["quantities"][q]["q95_boot_ks"] < 0.5
+    for q in QUANTITIES:
+        d = fix["quick"]["quantities"][q]
+        assert d["seed_scatter"] is not None and d["seed_scatter"] > 0, d
+        assert 0 < d["floor"] < 0.5
+        assert d["band"] == pytest.approx(max(d["floor"], d["seed_scatter"]))
+        if q in INSIDE:
+            assert d["ks_to_reference"] <= d["band"], (q, d)
 
 
-@pytest.mark.parametrize("q", INSIDE)
-def test_stored_quick_run_is_inside_the_band(fix, q):
-    """The checked quick run: KS to the reference <= band = max(bootstrap floor, seed scatter); and it
-    costs less than 1/1.5 of the reference's CPU (as the hopper quick runs)."""
-    assert fix["quick"]["status"] == "ok"
-    d = fix["quick"]["quantities"][q]
-    assert d["band"] >= d["floor"]
-    assert d["ks_to_reference"] <= d["band"], (q, d)
-    assert fix["quick"]["cpu_s"] * 1.5 < fix["reference"]["cpu_s"]
-
-
-@pytest.mark.parametrize("q", QUANTITIES)
-def test_band_is_the_larger_of_floor_and_seed_scatter(fix, q):
-    """Seed scatter at paper scale (KS between the runs from two random packings) is recorded, and the band
-    the quick run is held to is max(bootstrap floor, seed scatter): whichever of the two limits what one
-    paper-scale run can resolve (for the jammed shear it is the packing, not the snapshot noise)."""
-    d = fix["quick"]["quantities"][q]
-    assert d["seed_scatter"] is not None and d["seed_scatter"] > 0, d
-    assert 0 < d["floor"] < 0.5
-    assert d["band"] == pytest.approx(max(d["floor"], d["seed_scatter"]))
-
-
-def test_config_quick_preset_is_the_validated_one(fix):
-    """config.yaml presets.quick (shear scene and physics.dt_frac) equals the settings the fixture
-    validated; otherwise regenerate the fixture (its 'workflow_target') after changing the preset."""
+@pytest.mark.parametrize("engine", ENGINES)
+def test_config_quick_preset_is_the_validated_one(engine):
+    """Reason: config.yaml presets.quick (shear scene and physics.dt_frac), as the workflow resolves it,
+    equals the settings of the stored quick run, and that run is a complete record inside the band
+    (check_record); otherwise regenerate the fixture (its 'workflow_target') after changing the preset."""
+    fix = stored(engine)
+    check_record(fix)
     quick = resolved_preset("quick")
-    v = fix["quick"]["lammps_deck_vars"]
+    v = deck_vars(fix["quick"], engine)
     got = {"dt_frac": float(quick["physics"]["dt_frac"]),
            **{k: float(quick["scenes"]["shear"][k]) for k in
               ("n_particles", "gdot_hat", "steps_compress", "steps_relax", "steps_transient", "steps_sample",
                "dump_every") if k in quick["scenes"]["shear"]}}
     missing = [k for k in ("steps_relax",) if k not in got]
     assert not missing, f"config.yaml scenes.shear lacks {missing}: the deck default would differ from the validated run"
-    bad = settings_mismatch(got, v)
-    assert not bad, (f"config.yaml quick preset differs from the validated settings in {FIXTURE.name} "
+    bad = settings_mismatch(got, v, engine)
+    assert not bad, (f"config.yaml quick preset differs from the validated settings in {FIXTURES[engine].name} "
                      f"(key: (config, validated)) {bad}; run `{fix['workflow_target']}` after changing it")
 
 
-@pytest.mark.skipif(shutil.which("lmp", path=str(Path(sys.executable).parent)) is None and shutil.which("lmp") is None,
-                    reason="LAMMPS (lmp) not installed")
-def test_fresh_quick_run_reproduces_reference_cdfs(fix, tmp_path):
-    """Run the validated quick setting now (LAMMPS shear) and compare its ECDFs at the reference's
-    stored quantiles: |F_quick(x_p) - p| <= the stored band (a KS-type bound at 5 points; a run
-    inside the band satisfies it)."""
-    an = run_and_analyse("shear", fix["quick"]["lammps_deck_vars"], tmp_path)
+@pytest.mark.parametrize("engine", [pytest.param(e, marks=marks(e)) for e in ENGINES])
+def test_fresh_quick_run_reproduces_reference_cdfs(engine, tmp_path):
+    """Reason: the validated quick setting run now (shear, one rank) has ECDFs at the reference's stored
+    quantiles within the stored band (|F_quick(x_p) - p| <= band, a KS-type bound at 5 points), and at the
+    stored quick run's quantiles within the two-sample floor sqrt(2) q95."""
+    fix = stored(engine)
+    an = run_and_analyse("shear", deck_vars(fix["quick"], engine), tmp_path, engine)
     import pandas as pd
     P = pd.read_parquet(an / "particles.parquet", columns=["A", "rattler"])
     C = pd.read_parquet(an / "contacts.parquet", columns=["delta", "alpha"])
@@ -142,6 +140,6 @@ def test_fresh_quick_run_reproduces_reference_cdfs(fix, tmp_path):
         for p, xq in fix["quick"]["quantities"][q]["quantiles"].items():
             F = F_at(xq)
             assert abs(F - float(p)) <= np.sqrt(2.0) * floor_self, (q, p, xq, F, floor_self)  # two-sample floor
-    print("\nquantity  p     x_ref      F_quick(x_ref)")
+    print(f"\n{engine}: quantity  p     x_ref      F_quick(x_ref)")
     for q, p, xp, F in report:
         print(f"{q:8s} {p:.2f}  {xp:9.4f}  {F:.4f}")

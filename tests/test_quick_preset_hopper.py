@@ -16,15 +16,17 @@ Measured (KS in P(A) / P(delta) / P(alpha) against the floors): psi 60 0.018 / 0
 0.014 / 0.013 / 0.014 (with the psi 60 sample length it was 0.018 / 0.009 / 0.016, A and alpha outside), at
 1.6-2.3x less CPU.
 
-The tests: the fixture is complete and covers every hopper scene; each stored quick run is cheaper than its
-paper run and lies inside the floor for every quantity; config.yaml's quick preset (hopper scene + case overrides, LAMMPS) is exactly the checked
-setting; and a fresh quick run (LAMMPS hopper60, ~5 min of CPU) reproduces the stored quick run's CDFs at
-its own quantiles within the two-sample floor, and the paper run's within the floor.
+The tests: every hopper case of config.yaml's quick preset has a stored LAMMPS check; per stored case,
+the quick preset (hopper scene + case overrides, as the workflow resolves it) is exactly the checked setting
+and that setting's record is complete, cheaper than its paper run and inside the floor for every quantity;
+and, per engine, a fresh quick run (hopper60, ~5 min of CPU in LAMMPS) reproduces the stored quick run's CDFs
+at its own quantiles within the two-sample floor, and the paper run's within the floor.  A LIGGGHTS case is
+stored by the same command with ``--engines liggghts`` (key ``liggghts/<case>``); until it is, the LIGGGHTS
+fresh run skips with the intended reason of tests/suite_policy.py.
 """
 from __future__ import annotations
 
 import json
-import shutil
 import sys
 from pathlib import Path
 
@@ -36,18 +38,19 @@ FIXTURE = ROOT / "tests" / "fixtures" / "speed_accuracy" / "hopper_quick_vs_pape
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "inputs"))
 sys.path.insert(0, str(ROOT / "benchmarks"))
-from preset_support import resolved_preset, run_and_analyse, settings_mismatch  # noqa: E402
+from engines import marks  # noqa: E402
+from preset_support import (ENGINES, deck_vars, resolved_preset, run_and_analyse,  # noqa: E402
+                            settings_mismatch, stored_case)
 
 QUANTITIES = ("A", "delta", "alpha")
-CASE = "lammps/hopper60"            # the case a fresh run re-checks (~5 min of CPU)
-CASES = sorted(json.loads(FIXTURE.read_text())["cases"])   # every checked hopper case (lammps/<case>)
+FRESH_CASE = "hopper60"             # the case a fresh run re-checks (~5 min of CPU)
+CASES = sorted(json.loads(FIXTURE.read_text())["cases"])   # every checked hopper case (<engine>/<case>)
 CHECKED_KEYS = ("n_particles", "wall_length", "opening", "steps_transient", "steps_sample", "dump_every")
 SCENE_KEYS = {"shaken": ("amplitude", "period_tc")}      # further keys checked per scene
-# measured shortfalls of the quick preset (README "Speed against accuracy"), each a strict xfail; none since
-# psi 30 samples 4e5 steps (with 2e5 it was 1.3x / 1.1x outside in P(A) / P(alpha))
+# measured shortfalls of the quick preset (README "Speed against accuracy"): (case, quantity) pairs whose
+# stored quick run must be OUTSIDE the floor (a strict expectation, like a strict xfail); none since psi 30
+# samples 4e5 steps (with 2e5 it was 1.3x / 1.1x outside in P(A) / P(alpha))
 SHORTFALLS: set[tuple[str, str]] = set()
-INSIDE_CASES = [pytest.param(n, q, marks=pytest.mark.xfail(strict=True, reason="measured shortfall, see README"))
-                if (n, q) in SHORTFALLS else (n, q) for n in CASES for q in QUANTITIES]
 
 
 @pytest.fixture(scope="module")
@@ -55,76 +58,73 @@ def fix():
     return json.loads(FIXTURE.read_text())
 
 
-@pytest.fixture(scope="module")
-def case(fix):
-    return fix["cases"][CASE]
-
-
-def test_fixture_covers_every_hopper_scene(fix):
-    """The stored check covers the three hopper angles and the shaken hopper of the quick preset."""
-    assert set(CASES) >= {"lammps/hopper60", "lammps/hopper45", "lammps/hopper30", "lammps/shaken"}, CASES
-
-
-@pytest.mark.parametrize("name", CASES)
-def test_fixture_records_how_it_was_made(fix, name):
-    """The fixture names its command and workflow target, its reference is paper scale (N >= 5000,
-    dt = 0.01 t_c), and every quantity has monotone quantiles and a finite floor."""
+def check_record(fix: dict, name: str) -> None:
+    """The stored case is complete and inside the floor: the fixture names its command and workflow target;
+    the reference is paper scale (N >= 5000, dt = 0.01 t_c); every quantity of both runs has 5 monotone
+    quantiles, a finite q95 and n > 100; floor = sqrt(q95_quick^2 + q95_paper^2); KS(quick, paper) <= floor
+    (outside for a listed shortfall); and the quick run costs less than 1/1.5 of the paper run's CPU."""
     case = fix["cases"][name]
+    engine = name.split("/", 1)[0]
     assert "preset_check.py" in fix["command"] and "--fixture" in fix["command"]
     assert "preset-check" in fix["workflow_target"] and fix["rule"] and fix["generated_utc"]
-    paper = case["paper"]["lammps_deck_vars"]
-    assert float(paper["n_particles"]) >= 5000
+    paper = deck_vars(case["paper"], engine)
+    assert float(paper["n_particles" if engine == "lammps" else "natoms"]) >= 5000
     assert np.isclose(float(paper["dt_frac"]), 0.01)
+    assert case["paper"]["cpu_s"] / case["quick"]["cpu_s"] > 1.5
     for part in ("paper", "quick"):
         assert case[part]["snapshots"] >= 2 and case[part]["cpu_s"] > 0
         for q in QUANTITIES:
             d = case[part]["quantities"][q]
-            qs = d["quantiles"]
-            vals = [qs[k] for k in sorted(qs, key=float)]
+            vals = [d["quantiles"][k] for k in sorted(d["quantiles"], key=float)]
             assert len(vals) == 5 and np.all(np.diff(vals) >= 0), (part, q, vals)
             assert 0 < d["q95_boot_ks"] < 0.5 and d["n"] > 100, (part, q, d)
+    for q in QUANTITIES:
+        d = case["quick"]["quantities"][q]
+        floor = np.hypot(d["q95_boot_ks"], case["paper"]["quantities"][q]["q95_boot_ks"])
+        assert np.isclose(d["floor"], floor, rtol=1e-9)
+        inside = d["ks_to_reference"] <= d["floor"]
+        assert d["inside"] == inside
+        assert inside != ((name.split("/", 1)[1], q) in SHORTFALLS), (name, q, d)
 
 
-@pytest.mark.parametrize("name,q", INSIDE_CASES)
-def test_stored_quick_run_is_inside_the_floor(fix, name, q):
-    """The checked quick run: KS to the paper run <= floor = sqrt(q95_quick^2 + q95_paper^2), and it
-    costs less than 1/1.5 of the paper run's CPU."""
-    case = fix["cases"][name]
-    d = case["quick"]["quantities"][q]
-    floor = np.hypot(d["q95_boot_ks"], case["paper"]["quantities"][q]["q95_boot_ks"])
-    assert np.isclose(d["floor"], floor, rtol=1e-9)
-    assert case["paper"]["cpu_s"] / case["quick"]["cpu_s"] > 1.5
-    assert d["inside"] and d["ks_to_reference"] <= d["floor"], (q, d)
+def test_every_quick_hopper_case_has_a_stored_check(fix):
+    """Reason: each hopper/shaken case of config.yaml's quick preset, as the workflow resolves it, has a stored
+    LAMMPS check in the fixture (a new case without one would go unchecked)."""
+    quick = resolved_preset("quick")
+    wanted = {f"lammps/{n}" for n, c in quick["cases"].items() if c["scene"] in ("hopper", "shaken")}
+    assert wanted and wanted <= set(CASES), sorted(wanted - set(CASES))
 
 
 @pytest.mark.parametrize("name", CASES)
 def test_config_quick_preset_is_the_validated_one(fix, name):
-    """config.yaml presets.quick (the case's scene with its overrides, and physics.dt_frac) equals the
-    settings the fixture validated; otherwise regenerate the fixture (its 'command', after building both
-    runs with its 'workflow_target') after changing the preset."""
+    """Reason: config.yaml presets.quick (the case's scene with its overrides, and physics.dt_frac) equals the
+    settings of the stored quick run, and that run is a complete record inside the floor (check_record);
+    otherwise regenerate the fixture (its 'command', after building both runs with its 'workflow_target')."""
+    check_record(fix, name)
+    engine, case_name = name.split("/", 1)
     case = fix["cases"][name]
     quick = resolved_preset("quick")
-    c = quick["cases"][name.split("/", 1)[1]]
+    c = quick["cases"][case_name]
     scene = {**quick["scenes"][c["scene"]], **(c.get("vars") or {})}
     keys = CHECKED_KEYS + ("psi",) + SCENE_KEYS.get(c["scene"], ())
     missing = [k for k in keys if k not in scene]
     assert not missing, f"config.yaml scenes.{c['scene']} lacks {missing}: the deck default would differ from the validated run"
     got = {"dt_frac": float(quick["physics"]["dt_frac"]), **{k: float(scene[k]) for k in keys}}
-    bad = settings_mismatch(got, case["quick"]["lammps_deck_vars"])
+    bad = settings_mismatch(got, deck_vars(case["quick"], engine), engine)
     assert not bad, (f"config.yaml quick preset differs from the validated settings in {FIXTURE.name} "
                      f"(key: (config, validated)) {bad}; regenerate it with `{fix['command']}` after changing it")
 
 
-@pytest.mark.skipif(shutil.which("lmp", path=str(Path(sys.executable).parent)) is None and shutil.which("lmp") is None,
-                    reason="LAMMPS (lmp) not installed")
-def test_fresh_quick_run_reproduces_reference_cdfs(case, tmp_path):
-    """Run the validated quick setting now (LAMMPS hopper60) and compare its ECDFs (the samples
-    preset_check compares: speed_accuracy.load_samples) at the paper run's stored quantiles:
-    |F_fresh(x_p) - p| <= floor (a KS-type bound at 5 points; a run inside the floor satisfies it);
-    and at the stored quick run's quantiles within the two-sample floor sqrt(2) q95_quick."""
+@pytest.mark.parametrize("engine", [pytest.param(e, marks=marks(e)) for e in ENGINES])
+def test_fresh_quick_run_reproduces_reference_cdfs(fix, engine, tmp_path):
+    """Reason: the validated quick setting of hopper60 run now has ECDFs (the samples preset_check compares:
+    speed_accuracy.load_samples) at the paper run's stored quantiles within the floor (|F_fresh(x_p) - p| <=
+    floor, a KS-type bound at 5 points), and at the stored quick run's quantiles within sqrt(2) q95_quick."""
     import speed_accuracy as sa
     from postproc import cdfs
-    smp = sa.load_samples(run_and_analyse("hopper", case["quick"]["lammps_deck_vars"], tmp_path))
+    name = f"{engine}/{FRESH_CASE}"
+    case = stored_case(FIXTURE, engine, name, lambda d: d["cases"].get(name))
+    smp = sa.load_samples(run_and_analyse("hopper", deck_vars(case["quick"], engine), tmp_path, engine))
     # (non-rattler A, every contact's delta and alpha)
     assert len(smp.snapshots) == case["quick"]["snapshots"]
     report, bad = [], []
@@ -141,7 +141,7 @@ def test_fresh_quick_run_reproduces_reference_cdfs(case, tmp_path):
                 bad.append(("paper", q, p, xp, Fp, floor))
             if abs(Fq - float(p)) > floor_self:  # reproducibility of the preset itself (two-sample floor)
                 bad.append(("quick", q, p, xq, Fq, floor_self))
-    print("\nquantity  p     x_paper    F_fresh  floor    x_quick    F_fresh  sqrt2*q95")
+    print(f"\n{name}: quantity  p     x_paper    F_fresh  floor    x_quick    F_fresh  sqrt2*q95")
     for q, p, xp, Fp, fl, xq, Fq, fs in report:
         print(f"{q:8s} {p:.2f}  {xp:9.4f}  {Fp:.4f}   {fl:.4f}  {xq:9.4f}  {Fq:.4f}   {fs:.4f}")
     assert not bad, bad

@@ -18,7 +18,6 @@ Engine runs here are tiny (100 grains, a few thousand steps, ~1 s of CPU each).
 from __future__ import annotations
 
 import math
-import shutil
 import sys
 from pathlib import Path
 
@@ -107,14 +106,12 @@ def _tiny_shear(engine: str, dt_frac: float, override: bool) -> dict:
     return v
 
 
-needs_lammps = pytest.mark.skipif(shutil.which("lmp", path=str(Path(sys.executable).parent)) is None
-                                  and shutil.which("lmp") is None, reason="LAMMPS (lmp) not installed")
-needs_liggghts = pytest.mark.skipif(shutil.which("liggghts") is None, reason="LIGGGHTS not installed")
+from engines import marks, uses  # noqa: E402
 
 
 @pytest.mark.parametrize("engine, name", [
-    pytest.param("lammps", "dt_max_frac", marks=needs_lammps),
-    pytest.param("liggghts", "dt_max_frac|dt_frac_max", marks=needs_liggghts)])
+    pytest.param("lammps", "dt_max_frac", marks=marks("lammps")),
+    pytest.param("liggghts", "dt_max_frac|dt_frac_max", marks=marks("liggghts"))])
 def test_deck_refuses_large_timestep_without_override(tmp_path, engine, name):
     """dt = 0.06 t_c (above the 0.05 guard) without the override: refused, message names the limit."""
     from run import DeckError
@@ -124,8 +121,8 @@ def test_deck_refuses_large_timestep_without_override(tmp_path, engine, name):
 
 
 @pytest.mark.parametrize("engine, ok_dt, bad_dt, detector", [
-    pytest.param("lammps", 0.3, 0.55, "unstable run halted", marks=needs_lammps),
-    pytest.param("liggghts", 0.3, 0.55, "overlap", marks=needs_liggghts)])
+    pytest.param("lammps", 0.3, 0.55, "unstable run halted", marks=marks("lammps")),
+    pytest.param("liggghts", 0.3, 0.55, "overlap", marks=marks("liggghts"))])
 def test_packing_beyond_its_stability_limit_stops_with_clear_error(tmp_path, engine, ok_dt, bad_dt, detector):
     """Override on: below the measured limit the tiny packing runs; above it the deck's run-time
     check stops it (DECK_FAILED naming the check) and nothing is published under the output name."""
@@ -139,7 +136,7 @@ def test_packing_beyond_its_stability_limit_stops_with_clear_error(tmp_path, eng
     assert not (tmp_path / "bad").exists(), "a failed run must not leave outputs under the final name"
 
 
-@needs_lammps
+@uses("lammps")
 def test_two_body_collision_gains_energy_beyond_half_tc(tmp_path):
     """One contact is too short-lived for a run-time check: at dt = 0.6 t_c the pair leaves faster
     than it came (restitution > 1, measured 2.4), at 0.01 t_c e is the analytic 0.7016 within 1 %.

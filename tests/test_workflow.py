@@ -228,6 +228,7 @@ def tiny_run():
         shutil.rmtree(workdir, ignore_errors=True)
 
 
+@pytest.mark.engine          # the tiny preset's simulations (snakemake starts both engines)
 def test_tiny_end_to_end_produces_every_figure_and_the_report(tiny_run):
     workdir, rc, out = tiny_run
     assert rc == 0, out[-8000:]
@@ -277,6 +278,7 @@ def test_hopper_analysis_window_is_the_funnel_of_each_deck():
     assert analysis_window({"wall_inner_y": 6.48, "wall_speed": 3.86}) == pytest.approx((-6.48, 6.48))
 
 
+@pytest.mark.engine          # the tiny preset's simulations (snakemake starts both engines)
 def test_second_run_has_nothing_to_do(tiny_run):
     workdir, rc, _ = tiny_run
     assert rc == 0
@@ -284,6 +286,7 @@ def test_second_run_has_nothing_to_do(tiny_run):
     assert rc == 0 and "Nothing to be done" in out, out[-3000:]
 
 
+@pytest.mark.engine          # the tiny preset's simulations (snakemake starts both engines)
 def test_one_changed_parameter_reruns_only_what_it_affects(tiny_run, tmp_path):
     """psi of hopper30 changes: its 2 simulations + 2 analyses, then compare and report; not the IFC."""
     workdir, rc, _ = tiny_run
@@ -298,6 +301,7 @@ def test_one_changed_parameter_reruns_only_what_it_affects(tiny_run, tmp_path):
     assert rerun == {("liggghts", "hopper30"), ("lammps", "hopper30")}, rerun
 
 
+@pytest.mark.engine          # the tiny preset's simulations (snakemake starts both engines)
 def test_killed_run_resumes_with_rerun_incomplete_to_the_same_results(tiny_run):
     """Take one run (lammps/shear) back to "not done yet", start the workflow for its analysis and SIGKILL
     the whole process group while the simulation runs: nothing that looks complete is left; after the documented
