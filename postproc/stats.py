@@ -72,13 +72,18 @@ def quantile(edges: np.ndarray, cdf: np.ndarray, p: float) -> float:
 
 def peak(edges: np.ndarray, counts: np.ndarray, width: float) -> float:
     """Centre of the most populated bin of ``width`` (units of the edges) from fine ``counts``
-    (n_edges + 1, under/overflow at the ends, which never count); bins start at edges[0]; the
-    first of equal maxima wins; NaN when the bins hold nothing."""
+    (n_edges + 1, under/overflow at the ends); bins start at edges[0] and the first one is closed
+    there: the underflow count, which holds the values equal to edges[0] (the fine histogram files
+    v <= edges[0] there), counts in it, so the quantity must not lie below edges[0] (angles from 0:
+    alpha = 0 exactly is in the bin [0, width]); overflow never counts; the first of equal maxima
+    wins; NaN when the bins hold nothing."""
     step = edges[1] - edges[0]
     m = int(round(width / step))
     if m < 1 or abs(m * step - width) > 1e-9 * width:
         raise ValueError(f"peak bin width {width} is not a multiple of the grid step {step}")
-    inner = np.asarray(counts)[1:len(edges)]
+    c = np.asarray(counts)
+    inner = c[1:len(edges)].copy()
+    inner[0] += c[0]
     nb = len(inner) // m
     binned = inner[: nb * m].reshape(nb, m).sum(axis=1)
     if binned.sum() == 0:

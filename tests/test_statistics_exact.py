@@ -93,6 +93,8 @@ def test_alpha_peak_of_a_known_histogram():
     assert tie.peak() == pytest.approx(12.5)
     assert tie.peak(width=2.0) == pytest.approx(13.0)          # 2-deg bins (12, 14] -> centre 13
     assert math.isnan(pooled("alpha", []).peak())
+    # alpha = 0 exactly (a straight load path) lies in the first bin [0, 1], not outside the histogram
+    assert pooled("alpha", [0.0, 0.0, 0.4, 1.5]).peak() == pytest.approx(0.5)
 
 
 def test_alpha_peak_interval_spans_both_modes_of_a_two_type_sample():
@@ -284,7 +286,8 @@ def test_summary_ks_values_against_a_hand_ifc_table(tmp_path):
 # ------------------------------------------------------------------ stress magnitude ----
 def test_disk_stress_magnitude_of_a_straight_chain(tmp_path):
     """Reason: an inner disk of a chain pushed by F on both sides has sigma = -2 F R u u / (pi R^2), so
-    sigma2 = -2 F / (pi R) = -40/pi for F = 10, R = 0.5 (the disk AREA pi R^2, not 2 pi R^2), sigma1 = 0."""
+    sigma2 = -2 F / (pi R) = -40/pi for F = 10, R = 0.5 (the disk AREA pi R^2, not 2 pi R^2), sigma1 = 0;
+    all alpha are 0, so alpha50 is within the first 0.05-deg grid step and the alpha peak is the centre 0.5 of the first bin [0, 1]."""
     pos, R, pairs, f = cases.straight_chain(7, F=10.0, angle_deg=30.0)
     p, a = cases.write_case(tmp_path / "c", pos, R, pairs, f)
     s = analyse([p], [a], tmp_path / "o", Options(layout="liggghts", n_boot=10))
@@ -295,6 +298,10 @@ def test_disk_stress_magnitude_of_a_straight_chain(tmp_path):
     # an end disk has one contact: sigma2 = -F R / (pi R^2) (half, reported though it is a rattler)
     assert part.loc[1, "sigma2"] == pytest.approx(-10.0 / (np.pi * 0.5), rel=1e-12)
     assert s["conventions"]["volume"] == "disk"
+    # every contact's alpha is 0 up to rounding (at or just above 0): alpha50 lies in the first grid step and
+    # the peak is the first bin's centre
+    assert 0.0 <= s["quantities"]["alpha"]["alpha50_deg"] <= 0.05
+    assert s["quantities"]["alpha"]["alpha_peak_deg"] == pytest.approx(0.5)
 
 
 @pytest.mark.parametrize("t2,t3", [(100.0, 230.0), (135.0, 250.0)])
