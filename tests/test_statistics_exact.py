@@ -181,6 +181,24 @@ def _block_normal(rng, k=40, m=50, mean=45.0, sd_block=4.0, sd_within=10.0):
     return [mean + rng.normal(0, sd_block) + rng.normal(0, sd_within, m) for _ in range(k)]
 
 
+def test_bootstrap_band_of_one_sample_brackets_its_cdf():
+    """Reason: one seeded sample of 40 correlated blocks: wherever 0 < cdf < 1 the 95 % band (200
+    replicates) has lo <= cdf <= hi and hi > lo, the band is NaN-free, and at x = 45 its width is within a
+    factor 2 of 2 x 1.96 x the sd of F_n(45) over blocks (computed here from the block fractions)."""
+    rng = np.random.default_rng(7)
+    blocks = _block_normal(rng)
+    t = pooled("alpha", *blocks).table("c", n_boot=200, seed=3).set_index("x")
+    inner = t[(t.cdf > 0) & (t.cdf < 1)]
+    assert len(inner) > 50 and (inner.hi > inner.lo).all()
+    assert (inner.lo <= inner.cdf).all() and (inner.cdf <= inner.hi).all()
+    assert np.isfinite(t[["lo", "hi"]].to_numpy()).all()
+    # sd of the pooled F_n(45) over blocks: sd of the block fractions / sqrt(K) (the block bootstrap's target)
+    frac = np.array([(b <= 45.0).mean() for b in blocks])
+    sd = frac.std(ddof=0) / math.sqrt(len(blocks))
+    width = t.loc[45.0, "hi"] - t.loc[45.0, "lo"]
+    assert 0.5 * 2 * 1.96 * sd < width < 2.0 * 2 * 1.96 * sd, (width, sd)
+
+
 def test_bootstrap_bands_are_wide_and_cover_the_truth_at_the_stated_rate():
     """Reason: over 150 seeded samples of 40 correlated blocks the 95 % block-bootstrap band of the CDF
     (100 replicates) is wider than zero and covers the closed-form truth at x = 35 and 45 deg in 85-99 %
