@@ -1,4 +1,4 @@
-# Two entry points (see README.md):  `make reproduce`  and  `make test`.
+# Two entry points (see README.md):  `make reproduce`  and  `make test`  (and, for developers, `make mutation`).
 # Both set up everything they need on a fresh Debian machine: a virtual environment from the
 # pinned requirements.txt and the Debian packages (LIGGGHTS + OpenMPI; SLURM + munge for the
 # cluster test).  Nothing has to be installed by hand.
@@ -12,7 +12,7 @@ APT_TEST := slurm-wlm munge
 comma    := ,
 space    := $(empty) $(empty)
 
-.PHONY: setup system-deps test-deps reproduce test preset-check clean-venv
+.PHONY: setup system-deps test-deps reproduce test preset-check mutation clean-venv
 
 $(VENV)/.installed: requirements.txt
 	python3 -m venv $(VENV)
@@ -59,6 +59,33 @@ preset-check: setup
 	$(VENV)/bin/snakemake --cores $(CORES) --config preset=quick --rerun-incomplete \
 	  $(foreach c,$(CHECK_CASES),results/quick/analysis/lammps/$(c)/seed1/summary.json)
 	$(PY) benchmarks/preset_check.py --cases $(subst $(space),$(comma),$(strip $(CHECK_CASES))) --engines lammps
+
+# Mutation testing (not part of `make test` or CI; ~1-2 h on 2 cores, under nice): first the hand-written
+# one-line mutations of tests/mutation/listed.py, each of which must fail a fast test; then mutmut
+# (requirements-dev.txt, installed into $(DEV_TOOLS) without touching the venv; configuration in setup.cfg)
+# over the statistics and physics modules, module by module, against the fast tests.  Writes the
+# survivors with their diffs to tests/mutation/survivors.txt and the counts to
+# benchmarks/results/mutation.json; fails on a survivor that tests/mutation/equivalent.txt does not explain.
+DEV_TOOLS     ?= .dev-tools
+MUT_MODULES   ?= postproc.stats postproc.cdfs postproc.chains postproc.angles postproc.stress postproc.pipeline postproc.readers ifc.model
+MUT_CHILDREN  ?= $(CORES)
+# absolute paths: the tests run inside mutants/ and start subprocesses there; an unlisted skip must not
+# count as a killed mutant (SKIP_POLICY=warn)
+MUT_ENV       := PYTHONPATH=$(abspath $(DEV_TOOLS)) SKIP_POLICY=warn \
+                 POSTPROC_PEER_DIR=$${POSTPROC_PEER_DIR:-$(abspath ..)/shared/peer/force-chain-finder}
+
+$(DEV_TOOLS)/.installed: requirements-dev.txt $(VENV)/.installed
+	$(VENV)/bin/pip install -q --no-deps --target $(DEV_TOOLS) -r requirements-dev.txt
+	touch $@
+
+mutation: $(VENV)/.installed postproc/_fastparse.so postproc/_kernels.so $(DEV_TOOLS)/.installed
+	nice -n 19 $(PY) tests/mutation/listed.py --out tests/mutation/listed.json
+	rm -rf mutants
+	for m in $(MUT_MODULES); do \
+	  $(MUT_ENV) nice -n 19 $(PY) -m mutmut run --max-children $(MUT_CHILDREN) "$$m.*" || exit 1; \
+	done
+	$(MUT_ENV) $(PY) tests/mutation/report.py --listed tests/mutation/listed.json \
+	  --out benchmarks/results/mutation.json --survivors tests/mutation/survivors.txt
 
 clean-venv:
 	rm -rf $(VENV)

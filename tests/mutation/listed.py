@@ -74,7 +74,9 @@ def scratch_copy(dest: Path) -> Path:
 
 def run_tests(repo: Path, tests: list[str]) -> tuple[int, list[str], float]:
     """(pytest exit code, failing test ids, seconds) of ``tests`` in ``repo``."""
-    env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}
+    # the peer data where the tests in the repository find it; an unlisted skip must not count as a catch
+    peer = os.environ.get("POSTPROC_PEER_DIR", str(ROOT.parent / "shared" / "peer" / "force-chain-finder"))
+    env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1", "SKIP_POLICY": "warn", "POSTPROC_PEER_DIR": peer}
     t0 = time.perf_counter()
     proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-rf", "-p", "no:cacheprovider",
                            "-o", "addopts=", *tests], cwd=repo, capture_output=True, text=True, env=env)
