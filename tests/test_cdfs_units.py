@@ -1,0 +1,155 @@
+"""postproc.cdfs, function by function: the documented grids, the pooled histogram's CDF table, its edges
+and empties, and the IFC curves (expected values by hand or from numpy written here)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from postproc import cdfs, kernels
+
+
+def test_fine_and_output_grids_are_the_documented_ones():
+    """Reason: 0.005 in A on [-5, 3], 0.05 deg on [0, 90] for the angles, 0.005 in log10 f_n on [-8, 8];
+    cdfs.csv keeps every 10th edge (0.05 in A, 0.5 deg)."""
+    for q, lo, hi, step in (("A", -5.0, 3.0, 0.005), ("delta", 0.0, 90.0, 0.05), ("alpha", 0.0, 90.0, 0.05),
+                            ("beta", 0.0, 90.0, 0.05), ("log10_fn", -8.0, 8.0, 0.005)):
+        e = cdfs.FINE_EDGES[q]
+        assert (e[0], e[-1]) == (lo, hi), q
+        np.testing.assert_allclose(np.diff(e), step, rtol=1e-6, err_msg=q)
+    assert cdfs.OUTPUT_STRIDE == {"A": 10, "delta": 10, "alpha": 10, "beta": 10}
+    assert cdfs.QUANTITIES == ("A", "delta", "alpha", "beta")
+
+
+def test_table_rows_on_the_output_grid():
+    """Reason: the table has one row per output edge (181 for an angle, 161 for A) with the case and
+    quantity named, x = 0, 0.5, ... and cdf = the ECDF there (hand: [5, 20, 20, 80] -> 0.25 at 19.5,
+    0.75 at 20, 1 from 80)."""
+    pc = cdfs.PooledCDF("alpha")
+    pc.add(np.array([5.0, 20.0, 20.0, 80.0]))
+    t = pc.table("hand", n_boot=20)
+    assert list(t.columns) == ["case", "quantity", "x", "cdf", "lo", "hi"]
+    assert len(t) == 181 and (t.case == "hand").all() and (t.quantity == "alpha").all()
+    np.testing.assert_allclose(t.x, np.arange(0, 90.01, 0.5))
+    c = t.set_index("x").cdf
+    assert (c[4.5], c[5.0], c[19.5], c[20.0], c[79.5], c[80.0]) == (0.0, 0.25, 0.25, 0.75, 0.75, 1.0)
+    # one block: every replicate is the sample, so the band is the cdf itself
+    np.testing.assert_allclose(t.lo, t.cdf)
+    np.testing.assert_allclose(t.hi, t.cdf)
+    a = cdfs.PooledCDF("A")
+    a.add(np.array([-1.0]))
+    ta = a.table("a", n_boot=5)
+    assert len(ta) == 161 and ta.x.iloc[0] == -5.0 and ta.x.iloc[-1] == 3.0
+
+
+def test_cdf_at_an_edge_and_refusal_off_the_grid():
+    """Reason: P(alpha <= 20) = 3/4 for [5, 20, 20, 80]; 20.01 is no grid edge and is refused by name;
+    counts given explicitly are used instead of the pooled ones."""
+    pc = cdfs.PooledCDF("alpha")
+    pc.add(np.array([5.0, 20.0, 20.0, 80.0]))
+    assert pc.cdf_at(20.0) == pytest.approx(0.75)
+    assert pc.cdf_at(0.0) == 0.0 and pc.cdf_at(90.0) == 1.0
+    with pytest.raises(ValueError, match="20.01 is not an edge of the alpha grid"):
+        pc.cdf_at(20.01)
+    other = cdfs.fine_counts(np.array([30.0]), "alpha")
+    assert pc.cdf_at(20.0, other) == 0.0
+
+
+def test_empty_pooled_cdf():
+    """Reason: nothing added -> n = 0, zero counts of the grid's length, zero bootstrap histograms, NaN
+    quantile and KS."""
+    pc = cdfs.PooledCDF("delta")
+    assert pc.n == 0 and pc.counts.shape == (1802,) and not pc.counts.any()
+    bc = pc.bootstrap_counts(n_boot=7)
+    assert bc.shape == (7, 1802) and not bc.any()
+    assert math.isnan(pc.quantile(0.5))
+    assert math.isnan(pc.ks(lambda x: x / 90))
+
+
+def test_blocks_are_snapshots_and_counts_add_up():
+    """Reason: each add() is one block; the pooled counts are their sum; the bootstrap draws whole blocks
+    (a replicate's total is a sum of block sizes: hand, sizes 1 and 3 -> totals in {2, 4, 6})."""
+    pc = cdfs.PooledCDF("alpha")
+    pc.add(np.array([10.0]))
+    pc.add(np.array([20.0, 30.0, 40.0]))
+    assert len(pc.blocks) == 2 and pc.n == 4
+    tot = pc.bootstrap_counts(n_boot=200, seed=1).sum(axis=1)
+    assert set(np.unique(tot)) == {2.0, 4.0, 6.0}
+    boot = pc.bootstrap(n_boot=50, seed=2)
+    assert boot.shape == (50, 1801)
+    np.testing.assert_allclose(boot[:, -1], 1.0)
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_add_parts_equals_add_of_the_masked_concatenation(monkeypatch, compiled):
+    """Reason: add_parts((values, mask, take_abs), ...) counts |values|[mask] (or values[mask]) of every part
+    as one block, with and without the compiled loop; NaN is skipped."""
+    if not compiled:
+        monkeypatch.setattr(kernels, "available", lambda: False)
+    elif not kernels.available():
+        pytest.skip("compiled loops not built")
+    v1 = np.array([-30.0, 10.0, np.nan, 45.0])
+    m1 = np.array([True, True, True, False])
+    v2 = np.array([-89.0, 5.0])
+    pc = cdfs.PooledCDF("beta")
+    pc.add_parts([(v1, m1, True), (v2, None, True)])
+    want = np.histogram([30.0, 10.0, 89.0, 5.0], bins=[0, 7.5, 20, 40, 90])[0]
+    got = np.add.reduceat(pc.counts[1:-1], [0, 150, 400, 800])
+    np.testing.assert_array_equal(got, want)
+    assert len(pc.blocks) == 1 and pc.n == 4
+    d = cdfs.PooledCDF("delta")
+    d.add_parts([(np.array([3.0, 4.0]), np.array([False, True]), False)])
+    assert d.n == 1 and d.cdf_at(4.0) == 1.0 and d.cdf_at(3.95) == 0.0
+
+
+def test_ks_without_a_model_is_undefined():
+    """Reason: no model curve (A has no uniform-beta baseline) -> NaN, not 0."""
+    pc = cdfs.PooledCDF("A")
+    pc.add(np.array([-1.0, 0.5]))
+    assert math.isnan(pc.ks(None))
+
+
+def _ifc_table(path=None):
+    e = np.arange(0.0, 91.0, 1.0)
+    df = pd.DataFrame({"constraint": "both", "quantity": "alpha", "bin_lo": e[:-1], "bin_hi": e[1:],
+                       "pdf": np.diff((e / 90) ** 2), "cdf": (e[1:] / 90) ** 2})
+    other = df.assign(constraint="angles", cdf=e[1:] / 90)
+    df = pd.concat([other, df])
+    if path is not None:
+        df.to_csv(path, index=False)
+    return df
+
+
+def test_ifc_cdf_is_piecewise_linear_through_the_bin_edges(tmp_path):
+    """Reason: the IFC CDF is 0 at the first bin_lo, the tabulated cdf at each bin_hi and linear between
+    (hand: at 10.5 deg, halfway between (10/90)^2 and (11/90)^2), 0 below and 1 above the table; the
+    constraint set is selected; a missing set or quantity gives None."""
+    _ifc_table(tmp_path / "ifc.csv")
+    df = cdfs.load_ifc(str(tmp_path / "ifc.csv"))
+    F = cdfs.ifc_cdf(df, "alpha", "both")
+    assert F(10.5) == pytest.approx(0.5 * ((10 / 90) ** 2 + (11 / 90) ** 2))
+    assert F(0.0) == 0.0 and F(-3.0) == 0.0 and F(90.0) == pytest.approx(1.0) and F(200.0) == 1.0
+    assert cdfs.ifc_cdf(df, "alpha", "angles")(45.0) == pytest.approx(0.5)
+    assert cdfs.ifc_cdf(df, "delta", "both") is None
+    assert cdfs.ifc_cdf(None, "alpha") is None
+
+
+def test_load_ifc_refuses_a_table_without_its_columns(tmp_path):
+    """Reason: a malformed IFC table is an error naming the file and the missing columns, not a silent None."""
+    p = tmp_path / "bad.csv"
+    _ifc_table().drop(columns=["cdf", "pdf"]).to_csv(p, index=False)
+    with pytest.raises(ValueError, match=r"bad.csv: IFC table lacks columns \['pdf', 'cdf'\]"):
+        cdfs.load_ifc(str(p))
+
+
+def test_load_ifc_without_a_table_runs_the_model():
+    """Reason: with no CSV the IFC package's distributions() (here on a coarse 15-deg grid) gives the table:
+    every column, the four quantities, and each 'both' CDF ending at 1."""
+    df = cdfs.load_ifc(None, step=15.0)
+    assert set(cdfs.IFC_COLUMNS) <= set(df.columns)
+    both = df[df.constraint == "both"]
+    assert set(both.quantity) == {"beta", "A", "delta", "alpha"}
+    for q, d in both.groupby("quantity"):
+        assert d.sort_values("bin_hi").cdf.iloc[-1] == pytest.approx(1.0), q
