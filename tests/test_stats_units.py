@@ -3,6 +3,7 @@ written here (the statistics every comparison rests on; mutation testing showed 
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -86,6 +87,12 @@ def test_peak_bins_from_the_first_edge():
     empty = np.zeros(len(e) + 1)
     empty[-1] = 9
     assert math.isnan(stats.peak(e, empty, 1.0))
+    # bins one grid step wide: the underflow (values equal to edges[0]) is the first step's, (10, 10.5] -> 10.25
+    c4 = np.zeros(len(e) + 1)
+    c4[0], c4[2] = 2, 3                              # 2 at 10 exactly, 3 in (10.5, 11]
+    assert stats.peak(e, c4, 0.5) == pytest.approx(10.75)
+    c4[1] = 2                                        # 2 more in (10, 10.5]: the first step holds 4
+    assert stats.peak(e, c4, 0.5) == pytest.approx(10.25)
     # a last partial bin is dropped: 1.5-wide bins over 8 steps of 0.5 -> 2 full bins of 3 steps
     c3 = np.zeros(len(e) + 1)
     c3[1:len(e)] = [0, 0, 0, 1, 0, 0, 5, 5]
@@ -109,11 +116,27 @@ def test_ratio_interval_of_per_block_counts():
     assert r == pytest.approx(6 / 20)
     assert 0.25 <= ci[0] < ci[1] <= 0.375
     r90, ci90 = stats.ratio_interval([1, 2, 3], [4, 8, 8], n_boot=500, level=0.9)
-    assert ci[0] <= ci90[0] <= ci90[1] <= ci[1]
+    assert ci[0] <= ci90[0] <= ci90[1] <= ci[1] and ci90[1] - ci90[0] < ci[1] - ci[0]
+    # reproducible for a seed, the default seed is 0, and another seed draws other replicates
+    num, den = [1, 5, 0, 3, 2, 7], [6, 9, 4, 8, 5, 9]
+    assert stats.ratio_interval(num, den, n_boot=300) == stats.ratio_interval(num, den, n_boot=300, seed=0)
+    assert stats.ratio_interval(num, den, n_boot=300, seed=5) == stats.ratio_interval(num, den, n_boot=300, seed=5)
+    assert stats.ratio_interval(num, den, n_boot=300, seed=5)[1] != stats.ratio_interval(num, den, n_boot=300)[1]
     r, ci = stats.ratio_interval([2, 2, 2], [8, 8, 8], n_boot=50)
     assert r == pytest.approx(0.25) and ci == pytest.approx([0.25, 0.25])
     assert stats.ratio_interval([0, 0], [0, 0], n_boot=10) == (None, [None, None])
     assert stats.ratio_interval([1], [1], n_boot=10)[0] == 1.0
+
+
+def test_ratio_interval_is_silent_when_a_replicate_has_no_denominator():
+    """Reason: a replicate drawing only empty blocks divides by 0 (1/0 and 0/0); that replicate is dropped
+    from the interval without a RuntimeWarning (warnings are errors here)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        r, ci = stats.ratio_interval([1, 0, 1], [2, 0, 0], n_boot=400)
+        r2, ci2 = stats.ratio_interval([1, 0], [2, 0], n_boot=400)
+    assert r == pytest.approx(1.0) and r2 == pytest.approx(0.5)
+    assert all(v is not None and math.isfinite(v) for v in ci + ci2)
 
 
 def test_two_sample_floor_is_the_quadrature_sum():
@@ -132,6 +155,9 @@ def test_fit_slope_against_scipy_linregress():
     ref = sps.linregress(x, y)
     s, se = stats.fit_slope(np.r_[x, np.nan], np.r_[y, 1.0])
     assert (s, se) == pytest.approx((ref.slope, ref.stderr), rel=1e-9)
+    x3, y3 = [0.0, 1.0, 2.0], [0.0, 2.0, 1.0]          # three points: the first with a standard error
+    ref3 = sps.linregress(x3, y3)
+    assert stats.fit_slope(x3, y3) == pytest.approx((ref3.slope, ref3.stderr), rel=1e-12)
     s2, se2 = stats.fit_slope([0, 2], [1, 5])
     assert s2 == pytest.approx(2.0) and math.isnan(se2)
     assert all(math.isnan(v) for v in stats.fit_slope([1.0], [2.0]))
