@@ -88,7 +88,9 @@ def main(argv=None) -> int:
     counts = {s: sum(1 for v in states.values() if v == s) for s in sorted(set(states.values()))}
     killed = counts.get("killed", 0) + counts.get("timeout", 0)
     n_eq = len(survived) - len(unexplained)
-    scored = len(states) - counts.get("no tests", 0) - counts.get("skipped", 0)
+    scored = killed + counts.get("survived", 0)          # mutants run against covering tests
+    for d in per_module.values():
+        d["complete"] = "not checked" not in d
     result = {
         "command": a.command,
         "tool": "mutmut 3.8.1 (requirements-dev.txt), configuration in setup.cfg",
@@ -97,7 +99,9 @@ def main(argv=None) -> int:
                     "cpus": os.cpu_count()},
         "counts": {**counts, "total": len(states), "equivalent": n_eq, "survived_unexplained": len(unexplained)},
         "score": {"killed_over_non_equivalent": killed / max(scored - n_eq, 1),
-                  "definition": "(killed + timeout) / (mutants with covering tests - equivalent survivors)"},
+                  "definition": "(killed + timeout) / (killed + timeout + survived - equivalent survivors), "
+                                "over the mutants that were run ('not checked' ones are not in it)"},
+        "modules_not_complete": sorted(m for m, d in per_module.items() if not d["complete"]),
         "per_module": per_module,
         "unexplained_survivors": unexplained,
         "equivalent_not_surviving": stale,
