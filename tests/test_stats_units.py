@@ -21,6 +21,7 @@ def test_block_weights_are_multinomial_resamples_of_whole_blocks():
     np.testing.assert_array_equal(w.sum(axis=1), 5.0)
     np.testing.assert_allclose(w.mean(axis=0), 1.0, atol=0.06)      # sd of a mean weight: sqrt(0.8/4000)
     assert np.array_equal(w, stats.block_weights(5, 4000, seed=3))
+    assert np.array_equal(stats.block_weights(5, 50), stats.block_weights(5, 50, seed=0))     # default seed 0
     assert not np.array_equal(w, stats.block_weights(5, 4000, seed=4))
     one = stats.block_weights(3, 1)
     assert one.shape == (1, 3) and one.sum() == 3.0
@@ -105,6 +106,8 @@ def test_ks_distance_is_the_sup_of_the_difference():
     assert stats.ks_distance([0.1, 0.1, 0.9], [0.0, 0.4, 1.0]) == pytest.approx(0.3)
     assert math.isnan(stats.ks_distance([0.0, np.nan], [0.0, 1.0]))
     assert math.isnan(stats.ks_distance([0.0, 1.0], [np.nan, 1.0]))
+    assert math.isnan(stats.ks_distance([0.0, np.inf], [0.0, 1.0]))      # undefined, not an infinite distance
+    assert math.isnan(stats.ks_distance([0.0, 1.0], [0.0, -np.inf]))
     assert math.isnan(stats.ks_distance([], []))
 
 
