@@ -80,12 +80,14 @@ $(DEV_TOOLS)/.installed: requirements-dev.txt $(VENV)/.installed
 
 mutation: $(VENV)/.installed postproc/_fastparse.so postproc/_kernels.so $(DEV_TOOLS)/.installed
 	nice -n 19 $(PY) tests/mutation/listed.py --out tests/mutation/listed.json
-	rm -rf mutants
+	rm -rf mutants mutation-logs && mkdir mutation-logs
 	for m in $(MUT_MODULES); do \
-	  $(MUT_ENV) nice -n 19 $(PY) -m mutmut run --max-children $(MUT_CHILDREN) "$$m.*" || exit 1; \
+	  $(MUT_ENV) nice -n 19 $(PY) -m mutmut run --max-children $(MUT_CHILDREN) "$$m.*" > mutation-logs/$$m.log 2>&1 \
+	    || { tail -50 mutation-logs/$$m.log; exit 1; }; \
 	done
 	$(MUT_ENV) $(PY) tests/mutation/report.py --listed tests/mutation/listed.json \
-	  --out benchmarks/results/mutation.json --survivors tests/mutation/survivors.txt
+	  --out benchmarks/results/mutation.json --survivors tests/mutation/survivors.txt \
+	  --logs $(foreach m,$(MUT_MODULES),mutation-logs/$(m).log)
 
 clean-venv:
 	rm -rf $(VENV)

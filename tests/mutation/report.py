@@ -16,7 +16,6 @@ import argparse
 import json
 import os
 import platform
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -54,9 +53,27 @@ def mutant_states() -> dict[str, str]:
     return states
 
 
+def states_from_logs(paths) -> dict[str, str]:
+    """{mutant name: status} from the result lines (``<emoji> <mutant name>``) of ``mutmut run`` outputs,
+    later files winning.  mutmut resets the stored results of a module when it is run again for some of its
+    mutants, so the logs of every run are the complete record."""
+    import re
+    from mutmut.stats import emoji_by_status
+    status_by_emoji = {e: st for st, e in emoji_by_status.items()}
+    line = re.compile(r"^(\S+) ((?:postproc|ifc)\.\S+__mutmut_\d+)$")
+    out = {}
+    for path in paths:
+        for raw in Path(path).read_text(errors="replace").replace("\r", "\n").splitlines():
+            m = line.match(raw.strip())
+            if m and m.group(1) in status_by_emoji:
+                out[m.group(2)] = status_by_emoji[m.group(1)]
+    return out
+
+
 def diff_of(name: str) -> str:
-    r = subprocess.run([sys.executable, "-m", "mutmut", "show", name], cwd=ROOT, capture_output=True, text=True)
-    return r.stdout.strip()
+    """The mutant's diff against the original (what ``mutmut show NAME`` prints)."""
+    from mutmut.__main__ import find_mutant, get_diff_for_mutant
+    return get_diff_for_mutant(name, path=find_mutant(name).path).strip()
 
 
 def module_of(name: str) -> str:
@@ -69,8 +86,10 @@ def main(argv=None) -> int:
     ap.add_argument("--survivors", required=True)
     ap.add_argument("--listed", default=None, help="tests/mutation/listed.py's JSON, folded into --out")
     ap.add_argument("--command", default="make mutation")
+    ap.add_argument("--logs", nargs="*", default=[], help="outputs of the `mutmut run`s, in run order")
     a = ap.parse_args(argv)
     states = mutant_states()
+    states.update(states_from_logs(a.logs))
     equivalent = load_equivalent()
     survived = sorted(k for k, s in states.items() if s == "survived")
     unexplained = [k for k in survived if k not in equivalent]
