@@ -48,7 +48,9 @@ def test_cdf_from_counts_includes_under_and_overflow():
     """Reason: counts [1, 2, 0, 1] on 3 edges (underflow first, overflow last): F = [1, 3, 3] / 4; a zero
     total gives NaN; batches of histograms are handled row by row."""
     np.testing.assert_allclose(stats.cdf_from_counts(np.array([1, 2, 0, 1])), [0.25, 0.75, 0.75])
-    assert np.isnan(stats.cdf_from_counts(np.zeros(4))).all()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")               # an empty histogram is NaN without a RuntimeWarning
+        assert np.isnan(stats.cdf_from_counts(np.zeros(4))).all()
     F = stats.cdf_from_counts(np.array([[1, 2, 0, 1], [0, 0, 2, 2]]))
     np.testing.assert_allclose(F, [[0.25, 0.75, 0.75], [0.0, 0.0, 0.5]])
 
