@@ -1,6 +1,8 @@
 """postproc.chains and postproc.angles, function by function, on hand-made contact sets and axes."""
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -38,8 +40,14 @@ def test_above_mean_keeps_contacts_between_strong_particles_only():
     q3 = chains.qualifying_contacts(i, j, alpha, stressed, 90.0, minor_stress=np.array([3.0, 3.0, 3.0, 0.0]),
                                     above_mean=True)
     assert not q3.any()
-    none = chains.qualifying_contacts(i, j, alpha, np.zeros(4, bool), 90.0, minor_stress=mag, above_mean=True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")               # no mean of an empty selection is taken
+        none = chains.qualifying_contacts(i, j, alpha, np.zeros(4, bool), 90.0, minor_stress=mag, above_mean=True)
     assert not none.any()
+    # the filter adds to the alpha test, it does not replace it: the strong pair 2-2 at alpha 40 fails alpha_max 30
+    q40 = chains.qualifying_contacts(i, j, np.array([0.0, 0.0, 0.0, 40.0]), stressed, 30.0, minor_stress=mag,
+                                     above_mean=True)
+    assert not q40.any()
 
 
 def test_find_chains_drops_small_components_and_numbers_by_smallest_id():
@@ -78,6 +86,15 @@ def test_chain_numbering_with_ids_not_increasing_along_the_index():
     assert ch.chain_id.tolist() == [1, 1, 1, -1, -1, 0, 0, 0]
 
 
+def test_chain_numbering_when_the_first_id_is_smallest_but_ids_do_not_increase():
+    """Reason: ids [1, 50, 60, 65, 20, 30, 40, 70, 80] with chains X = {0, 7, 8}, Y = {1, 2, 3}, Z = {4, 5, 6}:
+    numbered by smallest id X (1), Z (20), Y (50), not by first index (X, Y, Z)."""
+    ids = np.array([1, 50, 60, 65, 20, 30, 40, 70, 80])
+    i, j = np.array([0, 7, 1, 2, 4, 5]), np.array([7, 8, 2, 3, 5, 6])
+    ch = chains.find_chains(9, i, j, np.ones(6, bool), ids)
+    assert ch.chain_id.tolist() == [0, 2, 2, 2, 1, 1, 1, 0, 0]
+
+
 # ------------------------------------------------------------------------------ angles ----
 @pytest.mark.parametrize("x,want", [(0.0, 0.0), (45.0, 45.0), (89.9, 89.9), (90.0, -90.0), (-90.0, -90.0),
                                     (135.0, -45.0), (-135.0, 45.0), (180.0, 0.0), (270.0, -90.0), (-1.0, -1.0)])
@@ -87,12 +104,25 @@ def test_wrap_acute_scalar_and_array(x, want):
     assert angles.wrap_acute(np.array([x]))[0] == pytest.approx(want, abs=1e-12)
 
 
+def test_wrap_acute_folds_the_rounded_top_end_into_the_range():
+    """Reason: for the angle just below -90 (nextafter), y = angle + 90 = -1.4e-14 and y mod 180 rounds to
+    180: the result must be folded to -90, inside [-90, 90), for a scalar and an array alike."""
+    x = np.nextafter(-90.0, -np.inf)
+    assert angles.wrap_acute(x) == -90.0
+    assert angles.wrap_acute(np.array([x, 0.0]))[0] == -90.0
+
+
 def test_line_angle_2d_signs_and_the_perpendicular_case():
     """Reason: from n = +x: an axis at +30 deg -> +30 (counter-clockwise positive), at -30 -> -30, along
-    +-y (n . u = 0) -> -90 (the +90 end is folded), along -x -> 0 (a line, not a direction)."""
+    +-y (n . u = 0, also exactly, without a warning) -> -90 (the +90 end is folded), along -x -> 0 (a line,
+    not a direction)."""
     n = np.ones(5), np.zeros(5)
     t = np.radians([30.0, -30.0, 90.0, -90.0, 180.0])
     got = angles.line_angle_2d(n[0], n[1], np.cos(t), np.sin(t))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")               # n . u = 0 exactly divides by zero, silently
+        exact = angles.line_angle_2d(np.ones(2), np.zeros(2), np.array([0.0, 0.0]), np.array([1.0, -1.0]))
+    np.testing.assert_allclose(exact, [-90.0, -90.0])
     np.testing.assert_allclose(got, [30.0, -30.0, -90.0, -90.0, 0.0], atol=1e-9)
 
 
