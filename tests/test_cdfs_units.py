@@ -153,3 +153,88 @@ def test_load_ifc_without_a_table_runs_the_model():
     assert set(both.quantity) == {"beta", "A", "delta", "alpha"}
     for q, d in both.groupby("quantity"):
         assert d.sort_values("bin_hi").cdf.iloc[-1] == pytest.approx(1.0), q
+
+
+def _two_blocks():
+    pc = cdfs.PooledCDF("alpha")
+    rng = np.random.default_rng(11)
+    for k in range(12):
+        pc.add(rng.uniform(0, 90, 30) * (0.6 if k % 2 else 1.0))
+    return pc
+
+
+def test_bootstrap_defaults_and_seeds():
+    """Reason: 200 replicates and seed 0 by default (the pipeline's n_boot and seed), the same replicates for
+    a seed, other ones for another seed, in the counts, the CDFs and the table's band."""
+    pc = _two_blocks()
+    assert pc.bootstrap_counts().shape == (200, 1802)
+    np.testing.assert_array_equal(pc.bootstrap_counts(), pc.bootstrap_counts(200, 0))
+    np.testing.assert_array_equal(pc.bootstrap_counts(30, 3), pc.bootstrap_counts(30, 3))
+    assert not np.array_equal(pc.bootstrap_counts(30, 3), pc.bootstrap_counts(30, 0))
+    assert pc.bootstrap().shape == (200, 1801)
+    np.testing.assert_array_equal(pc.bootstrap(), pc.bootstrap(200, 0))
+    np.testing.assert_array_equal(pc.bootstrap(30, 3), pc.bootstrap(30, 3))
+    assert not np.array_equal(pc.bootstrap(30, 3), pc.bootstrap(30, 0))
+    pd.testing.assert_frame_equal(pc.table("c"), pc.table("c", 200, 0))
+    pd.testing.assert_frame_equal(pc.table("c", 30, 3), pc.table("c", 30, 3))
+    assert not pc.table("c", 30, 3).lo.equals(pc.table("c", 30, 0).lo)
+
+
+def test_table_band_is_the_2p5_and_97p5_percentiles_of_the_replicates():
+    """Reason: lo / hi are the 2.5th / 97.5th percentiles (numpy, here) of the replicate CDFs at each output
+    edge; an empty table's band is float NaN (as cdfs.csv stores it), not None."""
+    pc = _two_blocks()
+    t = pc.table("c", 100, 4)
+    k = np.arange(0, 1801, 10)
+    bs = pc.bootstrap(100, 4)[:, k]
+    np.testing.assert_allclose(t.lo, np.percentile(bs, 2.5, axis=0), atol=1e-15)
+    np.testing.assert_allclose(t.hi, np.percentile(bs, 97.5, axis=0), atol=1e-15)
+    e = cdfs.PooledCDF("alpha").table("e")
+    assert e.lo.dtype == float and e.hi.dtype == float
+
+
+def test_cdf_at_tolerance_is_relative_above_one():
+    """Reason: x within 1e-9 x max(1, |x|) of an edge is that edge (20 + 5e-9 is the edge 20); 0.05 + 1.5e-9
+    is not an edge (tolerance 1e-9 below 1)."""
+    pc = cdfs.PooledCDF("alpha")
+    pc.add(np.array([5.0, 20.0, 20.0, 80.0]))
+    assert pc.cdf_at(20.0 + 5e-9) == pytest.approx(0.75)
+    with pytest.raises(ValueError, match="not an edge"):
+        pc.cdf_at(0.05 + 1.5e-9)
+
+
+def test_quantile_of_a_given_cdf_and_ks_of_one_value():
+    """Reason: quantile(p, cdf) uses the CDF it is given (hand: all mass at 30 -> 29.975), not the pooled
+    one; one value at 45 against x/90 has KS 1/2 (hand: the jump 0 -> 1 at 45 against 0.5)."""
+    pc = cdfs.PooledCDF("alpha")
+    pc.add(np.array([5.0, 20.0, 20.0, 80.0]))
+    other = cdfs.PooledCDF("alpha")
+    other.add(np.array([30.0]))
+    assert pc.quantile(0.5, other.cdf_at_edges()) == pytest.approx(29.975)
+    one = cdfs.PooledCDF("alpha")
+    one.add(np.array([45.0]))
+    assert one.ks(lambda x: np.asarray(x) / 90.0) == pytest.approx(0.5)
+
+
+def test_add_parts_without_the_compiled_loop_never_calls_it(monkeypatch):
+    """Reason: with the compiled loop unavailable the numpy path runs (the loop is never called), and it
+    takes |v| only where asked: A = -2 stays -2."""
+    monkeypatch.setattr(kernels, "available", lambda: False)
+
+    def refuse(*a, **k):
+        raise AssertionError("compiled loop called")
+    monkeypatch.setattr(kernels, "fine_counts", refuse)
+    a = cdfs.PooledCDF("A")
+    a.add_parts([(np.array([-2.0, 0.5]), None, False)])
+    assert a.cdf_at(-2.0) == pytest.approx(0.5) and a.cdf_at(-2.005) == 0.0
+
+
+def test_ifc_cdf_default_set_first_bin_and_clipping():
+    """Reason: the default constraint set is 'both'; the curve starts at 0 at the first bin's lower edge (hand:
+    at 0.5 deg it is half of (1/90)^2); above the table it is 1 even when the table stops short of 1."""
+    df = _ifc_table()
+    F = cdfs.ifc_cdf(df, "alpha")
+    assert F(45.0) == pytest.approx(0.25)
+    assert F(0.5) == pytest.approx(0.5 * (1 / 90) ** 2, rel=1e-9)
+    short = df[df.constraint == "both"].assign(cdf=lambda d: 0.98 * d.cdf)
+    assert cdfs.ifc_cdf(short, "alpha")(200.0) == 1.0
