@@ -60,7 +60,8 @@ preset-check: setup
 	  $(foreach c,$(CHECK_CASES),results/quick/analysis/lammps/$(c)/seed1/summary.json)
 	$(PY) benchmarks/preset_check.py --cases $(subst $(space),$(comma),$(strip $(CHECK_CASES))) --engines lammps
 
-# Mutation testing (not part of `make test` or CI; ~1-2 h on 2 cores, under nice): first the hand-written
+# Mutation testing (not part of `make test` or CI; ~6000 mutants, many hours on 2 cores: postproc.stats's 287
+# took 70 min on a loaded 2-core machine; MUT_MODULES=postproc.stats runs one module): first the hand-written
 # one-line mutations of tests/mutation/listed.py, each of which must fail a fast test; then mutmut
 # (requirements-dev.txt, installed into $(DEV_TOOLS) without touching the venv; configuration in setup.cfg)
 # over the statistics and physics modules, module by module, against the fast tests.  Writes the
