@@ -88,7 +88,7 @@ mutation: $(VENV)/.installed postproc/_fastparse.so postproc/_kernels.so $(DEV_T
 	done
 	$(MUT_ENV) $(PY) tests/mutation/report.py --listed tests/mutation/listed.json \
 	  --out benchmarks/results/mutation.json --survivors tests/mutation/survivors.txt \
-	  --logs $(foreach m,$(MUT_MODULES),mutation-logs/$(m).log)
+	  --results-out tests/mutation/results.txt --logs $(foreach m,$(MUT_MODULES),mutation-logs/$(m).log)
 
 clean-venv:
 	rm -rf $(VENV)

@@ -87,6 +87,8 @@ def main(argv=None) -> int:
     ap.add_argument("--listed", default=None, help="tests/mutation/listed.py's JSON, folded into --out")
     ap.add_argument("--command", default="make mutation")
     ap.add_argument("--logs", nargs="*", default=[], help="outputs of the `mutmut run`s, in run order")
+    ap.add_argument("--results-out", default=None,
+                    help="write '<emoji> <mutant>' per mutant run (readable again with --logs)")
     a = ap.parse_args(argv)
     states = mutant_states()
     states.update(states_from_logs(a.logs))
@@ -127,6 +129,14 @@ def main(argv=None) -> int:
     }
     if a.listed and Path(a.listed).exists():
         result["listed_mutations"] = json.loads(Path(a.listed).read_text())
+    if a.results_out:
+        from mutmut.stats import emoji_by_status
+        with open(a.results_out, "w") as f:
+            f.write("# status of every mutant run (tests/mutation/report.py --results-out); "
+                    + ", ".join(f"{e} {st}" for st, e in emoji_by_status.items()) + "\n")
+            for k in sorted(states):
+                if states[k] != "not checked":
+                    f.write(f"{emoji_by_status.get(states[k], '?')} {k}\n")
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
     Path(a.out).write_text(json.dumps(result, indent=2) + "\n")
     print(json.dumps(result["counts"]), f"score {result['score']['killed_over_non_equivalent']:.3f}")
