@@ -238,3 +238,16 @@ def test_ifc_cdf_default_set_first_bin_and_clipping():
     assert F(0.5) == pytest.approx(0.5 * (1 / 90) ** 2, rel=1e-9)
     short = df[df.constraint == "both"].assign(cdf=lambda d: 0.98 * d.cdf)
     assert cdfs.ifc_cdf(short, "alpha")(200.0) == 1.0
+
+
+def test_numpy_fine_counts_have_the_documented_shape_and_type(monkeypatch):
+    """Reason: without the compiled loop, fine_counts returns (len(edges) + 1,) int64 counts (underflow first,
+    overflow last) even when the last bins are empty, equal to the compiled loop's."""
+    want = cdfs.fine_counts(np.array([10.0, -1.0, 95.0]), "alpha") if kernels.available() else None
+    monkeypatch.setattr(kernels, "available", lambda: False)
+    c = cdfs.fine_counts(np.array([10.0]), "alpha")
+    assert c.shape == (1802,) and c.dtype == np.int64 and c[200] == 1 and c.sum() == 1
+    c3 = cdfs.fine_counts(np.array([10.0, -1.0, 95.0]), "alpha")
+    assert (c3[0], c3[200], c3[-1]) == (1, 1, 1)
+    if want is not None:
+        np.testing.assert_array_equal(c3, want)
