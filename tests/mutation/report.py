@@ -77,7 +77,9 @@ def diff_of(name: str) -> str:
 
 
 def module_of(name: str) -> str:
-    return name.split(".x_")[0].split(".x\u01c1")[0].rsplit("__mutmut_", 1)[0].rsplit(".", 1)[0]
+    """'postproc.stats' of 'postproc.stats.x_quantile__mutmut_3' (or of a method's 'postproc.cdfs.x\u01c1...')."""
+    import re
+    return re.split(r"\.x(?:_|\u01c1)", name, maxsplit=1)[0]
 
 
 def main(argv=None) -> int:
