@@ -121,7 +121,8 @@ def main(argv=None) -> int:
         "machine": {"platform": platform.platform(), "python": platform.python_version(),
                     "cpus": os.cpu_count()},
         "counts": {**counts, "total": len(states), "equivalent": n_eq, "survived_unexplained": len(unexplained)},
-        "score": {"killed_over_non_equivalent": killed / max(scored - n_eq, 1),
+        "score": {"killed_over_run": killed / max(scored, 1),
+                  "killed_over_non_equivalent": killed / max(scored - n_eq, 1),
                   "definition": "(killed + timeout) / (killed + timeout + survived - equivalent survivors), "
                                 "over the mutants that were run ('not checked' ones are not in it)"},
         "modules_not_complete": sorted(m for m, d in per_module.items() if not d["complete"]),
