@@ -10,6 +10,8 @@ text between the markers is replaced by the table NAME made from:
 * ``fidelity``: ``benchmarks/results/fidelity_quick/statements.csv`` and ``run.json`` (a copy of
   ``results/quick/fidelity/`` from ``snakemake --cores 2 fidelity --config preset=quick``);
 * ``quick_cost``: the cost of every run of that study (``run.json``);
+* ``fill``: the hopper fill lever's flow state (``flow_lammps_<run>.json``, written by
+  ``rules/scripts/pictures.py profile SIM --json``) and alpha50;
 * ``quick_vs_paper``: ``tests/fixtures/speed_accuracy/*.json`` (``make preset-check`` and
   ``snakemake speed_accuracy_fixture``).
 """
@@ -85,7 +87,25 @@ def quick_vs_paper_table() -> str:
     return "\n".join(lines) + "\n"
 
 
-TABLES = {"fidelity": fidelity_table, "quick_cost": quick_cost_table, "quick_vs_paper": quick_vs_paper_table}
+def fill_table() -> str:
+    """The hopper fill lever: the flow state of the LAMMPS hopper psi = 60 with 5000 and 8000 grains
+    (``flow_lammps_<run>.json``, postproc.flow.HopperFlow over the sampled window) and its alpha50
+    under the main convention (values.csv)."""
+    record = json.loads((FIDELITY / "run.json").read_text())
+    values = pd.read_csv(FIDELITY / "values.csv")
+    lines = ["| run | grains | pile surface h [d_p] (wall tops 77.9) | grains in the funnel | drift over the sample "
+             "| α50, main convention |", "|---|---|---|---|---|---|"]
+    for run, grains in (("hopper60", 5000), ("hopper60_full", 8000)):
+        flow = json.loads((FIDELITY / f"flow_lammps_{run}.json").read_text())
+        a50 = values[(values.statement == "alpha50_range") & (values.convention == record["main_convention"])
+                     & (values.engine == "lammps") & (values.run == run)]["value"]
+        lines.append(f"| {run} | {grains} | {_fmt(flow['pile_surface_h_mean'], 3)} | {_fmt(flow['n_funnel_mean'], 4)} | "
+                     f"{flow['steadiness']['drift']:.1%} | {_fmt(a50.iloc[0] if len(a50) else None, 3)}° |")
+    return "\n".join(lines) + "\n"
+
+
+TABLES = {"fidelity": fidelity_table, "quick_cost": quick_cost_table, "quick_vs_paper": quick_vs_paper_table,
+          "fill": fill_table}
 
 
 def render(text: str) -> str:
