@@ -51,7 +51,8 @@ _UNIT = re.compile(r"\[([^\]]*)\]\s*(?:\{\w+\})?\s*$")
 @dataclass(frozen=True)
 class DeckVariable:
     """One ``index`` variable: ``name``, ``default`` text, ``kind`` (see :data:`KINDS`),
-    ``unit`` (the comment's ``[...]``, '' if none), and where it is declared (``path``, 1-based ``line``)."""
+    ``unit`` (the comment's ``[...]``, '' if none), where it is declared (``path``, 1-based ``line``)
+    and ``description`` (the comment without its unit and kind tag, blanks collapsed)."""
 
     name: str
     default: str
@@ -59,6 +60,7 @@ class DeckVariable:
     unit: str
     path: str
     line: int
+    description: str = ""
 
     @property
     def where(self) -> str:
@@ -73,6 +75,11 @@ def infer_kind(default: str) -> str:
         if _PATTERNS[kind].match(default):
             return kind
     raise ValueError(f"default {default!r} has no kind (not an integer, number, boolean or word)")
+
+
+def description(comment: str) -> str:
+    """A declaration's comment without its trailing ``[unit]`` and ``{kind}``, blanks collapsed."""
+    return " ".join(_UNIT.sub("", _KIND_TAG.sub("", comment)).split())
 
 
 def check_value(kind: str, value) -> str | None:
@@ -126,7 +133,7 @@ def declared(deck, inputs_dir) -> dict[str, DeckVariable]:
                     raise ValueError(f"{path}:{k}: variable {name}: {exc}; state it as {{kind}}") from None
                 unit = _UNIT.search(comment)
                 out[name] = DeckVariable(name, default, kind, unit.group(1).strip() if unit else "",
-                                         str(path), k)
+                                         str(path), k, description(comment))
                 continue
             m = _INCLUDE.match(line)
             if m:
