@@ -1,7 +1,7 @@
 """Benchmark of postproc on large inputs made by tiling the peer's compression snapshot.
 
     .venv/bin/python benchmarks/postproc_bench.py [--n 50] [--chain-n 100] [--snapshot 2000]
-        [--reuse] [--repeats 3] [--baseline DIR | --compare-parsers | --compare-kernels]
+        [--reuse] [--repeats 3] [--baseline DIR | --compare-parsers | --compare-kernels] [--json PATH]
 
 * ``--compare-parsers``: the same tree run alternately with ``POSTPROC_PARSER=pyarrow`` (pyarrow's
   CSV reader as the fast path) and ``POSTPROC_PARSER=c`` (the compiled parser, postproc/_fastparse.c);
@@ -33,15 +33,23 @@
   memory, best of 3) plus chain detection alone, against parsing alone.
 * Chain detection alone (forward-backward test + connected components) on the N_c x N_c
   supercell's contact arrays.
+* ``--json PATH``: also writes a small result file (for example
+  ``benchmarks/results/postproc_bench.json``): the command, the date, the machine (CPUs, CPU
+  model, niceness, load average, Python / numpy / pyarrow / scipy versions), the input size and,
+  per code version, the medians over ``--repeats`` of the CPU seconds per stage, the end-to-end
+  contacts/s and the peak RSS, with chain detection alone.
 Results go to benchmarks/out/postproc/ (git-ignored) and are printed side by side with the
 goals of issue 4 and the reference numbers measured for the authors' C++ tool.
 """
 from __future__ import annotations
 
 import argparse
+import datetime
 import json
 import os
+import platform
 import resource
+import shlex
 import shutil
 import subprocess
 import sys
@@ -273,6 +281,64 @@ def _side_by_side(med: dict, n_pairs: int, n_atoms: int, repeats: int, what: str
     print(f"({n_pairs} contacts, {n_atoms} particles; base/cur > 1 means the current code is faster)")
 
 
+def machine_facts() -> dict:
+    """CPUs, CPU model, niceness, load average and library versions of the machine running this."""
+    model = None
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    import pyarrow
+    import scipy
+    return {"cpus": os.cpu_count(), "cpu_model": model or platform.processor() or None,
+            "platform": platform.platform(), "niceness": os.nice(0),
+            "child_pinned_to_cpu0": bool(shutil.which("taskset")),
+            "load_average_at_start_1_5_15min": [round(v, 2) for v in os.getloadavg()],
+            "python": platform.python_version(), "numpy": np.__version__,
+            "pyarrow": pyarrow.__version__, "scipy": scipy.__version__}
+
+
+def result_json(a, med: dict, versions, what: str, n_pairs: int, n_atoms: int, d: Path, c: dict,
+                machine: dict) -> dict:
+    """The small machine-readable result of ``--json``: medians over the repeats, CPU seconds on one core."""
+    def version(e: dict) -> dict:
+        s = e["cpu_seconds"]
+        return {"parser": e.get("parser"), "kernels": e.get("kernels"),
+                "cpu_seconds_per_stage": {k: round(v, 4) for k, v in s.items()},
+                "end_to_end_cpu_seconds": {"cold": round(e["cpu"], 4), "warm": round(e["warm_cpu"], 4)},
+                "of_which_kernel_cpu_seconds": {"cold": round(e["sys_cpu"], 4), "warm": round(e["warm_sys_cpu"], 4)},
+                "end_to_end_contacts_per_s": {"cold": round(n_pairs / e["cpu"]),
+                                              "warm": round(n_pairs / e["warm_cpu"])},
+                "parse_only_cpu_seconds": round(e["parse_cpu"], 4),
+                "non_parsing_over_parsing": round((s["total"] - s["parse"]) / s["parse"], 3),
+                "wall_seconds_child": round(e["wall"], 4),
+                "peak_rss_mb": round(e["maxrss_mb"])}
+    return {
+        "benchmark": "benchmarks/postproc_bench.py",
+        "command": "python benchmarks/postproc_bench.py " + shlex.join(sys.argv[1:]),
+        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "machine": machine,
+        "input": {"snapshot": a.snapshot, "supercell_n": a.n, "particles": n_atoms, "contacts": n_pairs,
+                  "atoms_text_bytes": (d / "atoms.dump").stat().st_size,
+                  "pairs_text_bytes": (d / "pairs.dump").stat().st_size, "alpha_max_deg": 90.0,
+                  "layout": "liggghts", "dim": 2},
+        "repeats": a.repeats,
+        "statistic": "median over the repeats; CPU seconds (process_time) of one child process pinned to "
+                     "one core; stages as summary.json cpu_seconds (total also holds the CDF tables, "
+                     "bootstrap and summary); cold = first pass of a fresh process, warm = a second pass",
+        "comparison": what if len(versions) > 1 else None,
+        "versions": {k: version(med[k]) for k, *_ in versions},
+        "chain_detection_alone": {"contacts": c["contacts"], "particles": c["particles"],
+                                  "statistic": "best of 3, CPU seconds",
+                                  **{k: {"cpu_seconds": round(c[k]["seconds"], 4),
+                                         "contacts_per_s": round(c[k]["contacts_per_s"])}
+                                     for k in ("alpha90", "alpha45")}},
+    }
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=50, help="supercell N for the end-to-end run (50 -> 1.04 M particles)")
@@ -287,7 +353,11 @@ def main():
                     help="time the pyarrow fast path (baseline) against the compiled parser (current), same code")
     ap.add_argument("--compare-kernels", action="store_true",
                     help="time the numpy analysis (baseline) against the compiled loops (current), same code")
+    ap.add_argument("--json", default=None, metavar="PATH",
+                    help="also write a small result file (command, date, machine, medians), "
+                         "e.g. benchmarks/results/postproc_bench.json")
     a = ap.parse_args()
+    machine = machine_facts()          # before the work: the load average the runs started under
     out = Path(a.out)
     d = out / f"supercell_{a.n}"
     t = time.perf_counter()
@@ -373,6 +443,11 @@ def main():
     res = {"n": a.n, "particles": n_atoms, "contacts": n_pairs, "end_to_end": e, "chain_only": c,
            "runs": runs}
     (out / "results.json").write_text(json.dumps(res, indent=2))
+    if a.json:
+        small = result_json(a, med, versions, what, n_pairs, n_atoms, d, c, machine)
+        Path(a.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(a.json).write_text(json.dumps(small, indent=2) + "\n")
+        print(f"wrote {a.json}")
     print(f"peak RSS of this driver (tiler + chain test): "
           f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
 
