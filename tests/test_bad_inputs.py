@@ -1112,7 +1112,8 @@ def test_cores_one_caps_the_simulation_threads(tmp_path):
 @pytest.mark.workflow
 @pytest.mark.engine
 def test_cores_one_runs_one_rank(tmp_path):
-    """Reason: the real run: tasks: 2 under `--cores 1` starts one MPI rank (meta.json ntasks, the -n 1)."""
+    """Reason: the real run: tasks: 2 under `--cores 1` starts one MPI rank (meta.json ntasks; with
+    `mpi: auto` a single rank runs the engine without a launcher, else with -n 1)."""
     extra = tmp_path / "ranks.yaml"
     extra.write_text(yaml.safe_dump({"presets": {"tiny": {"resources": {"lammps": {"tasks": 2}}}}}))
     target = "results/tiny/sim/lammps/shear/seed1"
@@ -1120,7 +1121,9 @@ def test_cores_one_runs_one_rank(tmp_path):
                          "--", target], tmp_path / "wd", timeout=600)
     assert rc == 0, out[-4000:]
     meta = json.loads((tmp_path / "wd" / target / "meta.json").read_text())
-    assert meta["ntasks"] == 1 and meta["command"][meta["command"].index("-n") + 1] == "1"
+    cmd = meta["command"]
+    assert meta["ntasks"] == 1 and ("-n" not in cmd or cmd[cmd.index("-n") + 1] == "1"), cmd
+    assert Path(cmd[0]).name == "lmp" or "-n" in cmd, cmd
 
 
 def test_ifc_failure_while_writing_keeps_the_previous_set(tmp_path, capsys, monkeypatch):
