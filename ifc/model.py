@@ -133,22 +133,37 @@ def single_histograms(s: SetSamples, angle_bin=DEFAULT_ANGLE_BIN, A_bin=DEFAULT_
 
 def pair_counts(s: SetSamples, angle_bin=DEFAULT_ANGLE_BIN, method="exact",
                 delta_resolution=DEFAULT_DELTA_RESOLUTION):
-    """Pooled-over-signs (delta_counts, alpha_counts) for a set.
+    """Pooled-over-signs (delta_counts, alpha_counts) for a set, shapes (90/angle_bin,).
 
     method: 'exact' (class prefix sums, exact), 'fft' (same alpha; delta by cloud-in-cell FFT,
     approximate) or 'bruteforce' (4D reference loop).
+
+    c < 0 with the same configurations as c > 0 (every set without a force constraint): the
+    swap rule moves beta1 and beta2 together, which changes beta1 + beta2 by 0 or +-180 and so
+    leaves every pair's delta unchanged (exactly: beta is on the 2**-24 deg lattice, where
+    beta -+ 90 and the sums are exact).  The exact method then reuses the c > 0 delta counts
+    and computes only alpha for c < 0.  The tests check this against the direct count.
     """
     nb = int(round(90.0 / angle_bin))
     d = np.zeros(nb)
     a = np.zeros(nb, np.int64)
+    positive = None                            # (PairSamples, delta counts) of c > 0
     for sign in s.cset.signs():
         ps = s.pair_samples(sign)
         if method in ("exact", "fft"):
-            dd, aa = pair_histograms_exact(ps, angle_bin, delta_resolution, delta_method=method)
+            mirror = (method == "exact" and sign < 0 and positive is not None
+                      and np.array_equal(ps.theta2, positive[0].theta2)
+                      and np.array_equal(ps.theta3, positive[0].theta3))
+            dd, aa = pair_histograms_exact(ps, angle_bin, delta_resolution,
+                                           delta_method=None if mirror else method)
+            if mirror:
+                dd = positive[1]
         elif method == "bruteforce":
             dd, aa = pair_histograms_bruteforce(ps, angle_bin)
         else:
             raise ValueError(f"method must be 'exact', 'fft' or 'bruteforce', got {method!r}")
+        if sign > 0:
+            positive = (ps, dd)
         d += dd
         a += aa
     return d, a

@@ -47,7 +47,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.fft
 
 from .constraints import TOL_DEG, pair_bounds
 
@@ -148,13 +147,14 @@ def _classes(samples: PairSamples):
 
 def pair_histograms_exact(samples: PairSamples, bin_width: float = 1.0,
                           delta_resolution: float = DEFAULT_DELTA_RESOLUTION,
-                          return_fine: bool = False, delta_method: str = "exact"):
+                          return_fine: bool = False, delta_method: str | None = "exact"):
     """Fast pair histograms via class prefix sums (see module docstring).
 
     Returns (delta_counts, alpha_counts) as arrays of shape (90/bin_width,) -- alpha int64 exact,
     delta float64 (exact integer counts for delta_method="exact", cloud-in-cell weights for
-    "fft"); delta_resolution is used by "fft" only.  With ``return_fine`` (fft)
-    also returns the fine delta weights of shape (M/2,) at delta = (k + 1/2) * delta_resolution.
+    "fft", None for delta_method=None: alpha only); delta_resolution is used by "fft" only.
+    With ``return_fine`` (fft) also returns the fine delta weights of shape (M/2,) at
+    delta = (k + 1/2) * delta_resolution.
     """
     nb = _n_bins(bin_width)
     M = 180.0 / delta_resolution
@@ -169,13 +169,6 @@ def pair_histograms_exact(samples: PairSamples, bin_width: float = 1.0,
         return (d_counts, a_counts, np.zeros(M // 2)) if return_fine else (d_counts, a_counts)
     ci, cj, bi, bj, nI, nJ = _classes(samples)
     beta = samples.beta
-    # cloud-in-cell weights on fine axis nodes q_k = (k + 1/4) w (mod 180): a beta value splits
-    # linearly between its two neighbouring nodes, so sums of two node positions are
-    # (K + 1/2) w and never fall on a delta bin edge
-    u = beta / delta_resolution - 0.25
-    k0 = np.floor(u).astype(np.int64)
-    frac = u - k0
-    k_lo, k_hi = np.mod(k0, M), np.mod(k0 + 1, M)
     m = angle_bin_index(np.abs(beta), bin_width, nb)                       # |beta| bin
 
     # ---- alpha: exact integer counts --------------------------------------------------------
@@ -187,11 +180,22 @@ def pair_histograms_exact(samples: PairSamples, bin_width: float = 1.0,
     CGa_lt = Ga.cumsum(2) - Ga                  # P1 with |beta| bin < m
     a_counts = (Ga * CSa + Sa * CGa_lt).sum((0, 1)).astype(np.int64)
 
+    if delta_method is None:
+        return (None, a_counts, None) if return_fine else (None, a_counts)
     if delta_method == "exact":
         d_counts = _delta_counts_sorted(beta, ci, cj, bi, bj, nI, nJ, np.linspace(0, 90, nb + 1))
         return (d_counts, a_counts, None) if return_fine else (d_counts, a_counts)
     if delta_method != "fft":
-        raise ValueError(f"delta_method must be 'exact' or 'fft', got {delta_method!r}")
+        raise ValueError(f"delta_method must be 'exact', 'fft' or None, got {delta_method!r}")
+    import scipy.fft  # noqa: PLC0415  (only the fft method needs it)
+
+    # cloud-in-cell weights on fine axis nodes q_k = (k + 1/4) w (mod 180): a beta value splits
+    # linearly between its two neighbouring nodes, so sums of two node positions are
+    # (K + 1/2) w and never fall on a delta bin edge
+    u = beta / delta_resolution - 0.25
+    k0 = np.floor(u).astype(np.int64)
+    frac = u - k0
+    k_lo, k_hi = np.mod(k0, M), np.mod(k0 + 1, M)
     # ---- delta: circular convolution on the fine axis grid, one FFT per class row ----------
     order2 = np.lexsort((bj, bi))
     acc = np.zeros(M // 2 + 1, dtype=complex)
@@ -387,12 +391,164 @@ class _LatticeAcc:
                 + np.bincount(np.clip(b_tie, 0, K - 1), tie_cnt, K))
 
 
-#: enumerated band pairs per vectorised block
-BAND_CHUNK = 1 << 22
-#: range of the number Q of remainder buckets per term (powers of two)
-MIN_BUCKETS, MAX_BUCKETS = 4, 65536
-#: Q ~ Q_FACTOR sqrt(nG nS) balances the tables against the band (measured on this machine)
-Q_FACTOR = 0.18
+#: pairs expanded per vectorised block when pairs are listed one by one (cache-sized)
+BAND_CHUNK = 1 << 16
+#: measured costs (ns) that choose between the exact prefix-count strategies (see
+#: :func:`_prefix_label_counts`): per (query, label) table entry, per multiply-add of the block
+#: product, per listed pair
+ROW_COST_NS, PRODUCT_COST_NS, PAIR_COST_NS = 4.0, 0.3, 8.0
+#: range of the number Q of remainder buckets of the RIV corner term (powers of two)
+MIN_BUCKETS, MAX_BUCKETS = 4, 32768
+#: largest (prefix, bucket, label) table of the RIV corner term, in entries
+MAX_PREFIX_TABLE = 1 << 22
+
+
+def _shifted_sum(labels, rows, n_out):
+    """Sum over k of rows[k] shifted by labels[k]: float (n_out,).
+
+    labels : int64 (n,);  rows : (n, L) counts by partner label, so that entry (k, a) adds to
+    label sum labels[k] + a.
+    """
+    L = rows.shape[1]
+    return np.bincount((labels[:, None] + np.arange(L)).ravel(), rows.ravel(), n_out)
+
+
+def _range_label_counts(a_own, lo, length, a_items, n_out):
+    """Label-sum counts of the listed pairs (k, j), j in [lo[k], lo[k] + length[k]).
+
+    a_own             : labels of the owners k, int64 (n,)
+    lo, length        : int64 (n,), a contiguous range of the item arrays per owner
+    a_items           : labels of the items, int64 (n_items,)
+    Returns float (n_out,).  Pairs are expanded in blocks of about :data:`BAND_CHUNK`.
+    """
+    out = np.zeros(n_out)
+    keep = length > 0
+    if not keep.any():
+        return out
+    a_own, lo, length = a_own[keep], lo[keep], length[keep]
+    ends = np.cumsum(length)
+    offset = lo - (ends - length)            # item index = pair index + offset of its owner
+    first = 0
+    while first < a_own.size:
+        last = max(int(np.searchsorted(ends, ends[first] - length[first] + BAND_CHUNK, "right")),
+                   first + 1)
+        ln = length[first:last]
+        p0 = int(ends[first] - length[first])
+        j = np.arange(p0, int(ends[last - 1])) + np.repeat(offset[first:last], ln)
+        out += np.bincount(np.repeat(a_own[first:last], ln) + a_items[j], minlength=n_out)
+        first = last
+    return out
+
+
+def _range_carry_counts(a_own, r_own, lo, length, a_items, r_items, W, n_out):
+    """Like :func:`_range_label_counts`, but only pairs with a carry: returns (ge, gt), the
+    label-sum counts of the listed pairs with r_own + r_item >= W and > W (float (n_out,))."""
+    ge, gt = np.zeros(n_out), np.zeros(n_out)
+    keep = length > 0
+    if not keep.any():
+        return ge, gt
+    a_own, r_own, lo, length = a_own[keep], r_own[keep], lo[keep], length[keep]
+    ends = np.cumsum(length)
+    offset = lo - (ends - length)
+    first = 0
+    while first < a_own.size:
+        last = max(int(np.searchsorted(ends, ends[first] - length[first] + BAND_CHUNK, "right")),
+                   first + 1)
+        ln = length[first:last]
+        p0 = int(ends[first] - length[first])
+        j = np.arange(p0, int(ends[last - 1])) + np.repeat(offset[first:last], ln)
+        ssum = np.repeat(r_own[first:last], ln) + r_items[j]
+        lab = np.repeat(a_own[first:last], ln) + a_items[j]
+        ge += np.bincount(lab[ssum >= W], minlength=n_out)
+        gt += np.bincount(lab[ssum > W], minlength=n_out)
+        first = last
+    return ge, gt
+
+
+def _prefix_label_counts(a_query, m, a_items, L, strategy=None):
+    """Exact label-sum counts of the pairs (k, j) with j < m[k]:  sum_k  e_{a_query[k]} (*)
+    hist(a_items[:m[k]]),  float (2L - 1,).
+
+    a_query : labels of the queries, int64 (nq,) in [0, L)
+    m       : prefix lengths, int64 (nq,) in [0, n]
+    a_items : labels of the items in their given order, int64 (n,) in [0, L)
+    strategy: None (cheapest by the cost model), "rows", "swap" or "blocks" (tests)
+
+    * rows   -- one prefix label histogram per query, (nq, L) table entries;
+    * swap   -- the same from the items' side, (n, L) entries: item j pairs with the queries
+                whose prefix is longer than j, a prefix of the queries ordered by m descending;
+    * blocks -- item prefixes at multiples of a block length b: one (L, L) product summed over
+                the n / b blocks, plus the < b pairs per query inside its last block, listed.
+    """
+    nq, n = a_query.size, a_items.size
+    n_out = 2 * L - 1
+    if nq == 0 or n == 0:
+        return np.zeros(n_out)
+    b = int(np.clip(np.sqrt(2.0 * L * L * n * PRODUCT_COST_NS / (nq * PAIR_COST_NS)), 1, n))
+    if strategy is None:
+        cost_rows = min(nq, n) * L * ROW_COST_NS
+        cost_blocks = L * L * (n / b + 1) * PRODUCT_COST_NS + nq * 0.5 * b * PAIR_COST_NS
+        strategy = "blocks" if cost_blocks < cost_rows else ("rows" if nq <= n else "swap")
+    if strategy == "swap":
+        order = np.argsort(-m, kind="stable")
+        longer = nq - np.cumsum(np.bincount(m, minlength=n + 1))[:n]     # #(m > j), j < n
+        return _prefix_rows(a_items, longer, a_query[order], L)
+    if strategy == "rows":
+        return _prefix_rows(a_query, m, a_items, L)
+    if strategy == "blocks":
+        return _prefix_blocks(a_query, m, a_items, L, b)
+    raise ValueError(f"unknown strategy {strategy!r}")
+
+
+#: queries per table of :func:`_prefix_rows` (table of ROW_CHUNK x L entries)
+ROW_CHUNK = 4096
+
+
+def _prefix_rows(a_query, m, a_items, L):
+    """Strategy "rows" of :func:`_prefix_label_counts` (same arguments and result).
+
+    Queries are sorted by m and handled ROW_CHUNK at a time: a query's prefix is the running
+    histogram up to the chunk's shortest prefix plus a row of the chunk's cumulative table over
+    the items up to its longest prefix, so the items are read once in all.
+    """
+    n_out = 2 * L - 1
+    out = np.zeros(n_out)
+    order = np.argsort(m, kind="stable")
+    ms, aq = m[order], a_query[order]
+    base = np.zeros(L)
+    done = 0                                               # base = hist(a_items[:done])
+    for c0 in range(0, ms.size, ROW_CHUNK):
+        mc, ac = ms[c0:c0 + ROW_CHUNK], aq[c0:c0 + ROW_CHUNK]
+        lo, hi = int(mc[0]), int(mc[-1])
+        base += np.bincount(a_items[done:lo], minlength=L)
+        done = lo
+        out += np.convolve(np.bincount(ac, minlength=L).astype(float), base)
+        if hi > lo:
+            # item lo + i lies in the prefix of the chunk's query q iff seg_i = #(mc <= lo + i) <= q
+            seg = np.cumsum(np.bincount(mc - lo, minlength=hi - lo + 1))[:hi - lo]
+            table = np.bincount(seg * L + a_items[lo:hi], minlength=(mc.size + 1) * L)
+            table = np.cumsum(table.reshape(mc.size + 1, L)[:mc.size], axis=0)
+            out += _shifted_sum(ac, table.astype(float), n_out)
+    return out
+
+
+def _prefix_blocks(a_query, m, a_items, L, b):
+    """Strategy "blocks" of :func:`_prefix_label_counts` with block length b (see there)."""
+    n_out = 2 * L - 1
+    n = a_items.size
+    nblk = n // b + 1
+    # prefix histograms at the block boundaries k b, k = 0 .. n // b
+    hb = np.bincount((np.arange(n) // b) * L + a_items, minlength=nblk * L).reshape(nblk, L)
+    pb = np.zeros((nblk, L))
+    np.cumsum(hb[:-1], axis=0, out=pb[1:])
+    kq = m // b
+    hq = np.bincount(kq * L + a_query, minlength=nblk * L).reshape(nblk, L).astype(float)
+    used = np.flatnonzero(hq.any(1) & pb.any(1))
+    # exact: integer-valued float64 products and sums stay far below 2**53; einsum keeps this
+    # single-threaded (no BLAS)
+    mat = np.einsum("ka,kb->ab", hq[used], pb[used], optimize=False)
+    out = np.bincount((np.arange(L)[:, None] + np.arange(L)).ravel(), mat.ravel(), n_out)
+    return out + _range_label_counts(a_query, kq * b, m - kq * b, a_items, n_out)
 
 
 def _lattice_term(acc, w, rG, aG, rS, aS, W):
@@ -400,68 +556,29 @@ def _lattice_term(acc, w, rG, aG, rS, aS, W):
 
     rG, aG : remainder r and label of the P1 group, int64 (nG,)
     rS, aS : remainder r (ascending) and label of S, int64 (nS,)
-    The remainders are cut into Q buckets u = floor(Q r / W).  A pair with u1 + u2 <= Q - 2
-    has r1 + r2 < W (no carry) and one with u1 + u2 >= Q + 1 has r1 + r2 > W (carry, no tie);
-    those are counted per bucket from (bucket, label) histograms, summed over
-    label1 + label2.  The pairs of the band u1 + u2 in {Q-1, Q} (a fraction ~2/Q of all
-    pairs, a contiguous range of the r-sorted S for each P1) are enumerated and compared
-    exactly.  Q balances the O(Q L) tables against the O(nG nS / Q) band.
+    The carry partners of a P1 with remainder r1 are the S with r2 >= W - r1, a suffix
+    S[p:] of the r-sorted S (p by binary search; the strict r2 > W - r1 starts at p' >= p).  So
+    #(carry) = #(all) - #(pairs with S[:p]) is an exact prefix count
+    (:func:`_prefix_label_counts`), and the ties S[p:p'] are listed.
     """
     nS, nG, L = rS.size, rG.size, acc.L
     if nS == 0 or nG == 0:
         return
-    Q = int(np.clip(2 ** np.round(np.log2(Q_FACTOR * np.sqrt(float(nG) * nS))),
-                    MIN_BUCKETS, MAX_BUCKETS))
-    hS = np.bincount(aS, minlength=L).astype(float)
-    acc.tot += w * np.convolve(np.bincount(aG, minlength=L).astype(float), hS)
+    n_out = 2 * L - 1
+    tot = np.convolve(np.bincount(aG, minlength=L).astype(float),
+                      np.bincount(aS, minlength=L).astype(float))
+    acc.tot += w * tot
     nzS = int(np.searchsorted(rS, 0, side="right"))   # rS sorted: r = 0 first
     if nzS and np.any(rG == 0):
         acc.zero += w * np.convolve(np.bincount(aG[rG == 0], minlength=L).astype(float),
                                     np.bincount(aS[:nzS], minlength=L).astype(float))
-    uG, uS = (rG * Q) // W, (rS * Q) // W                # int64, r < W <= 90 * 2**24
-    start = np.searchsorted(uS, np.arange(Q + 2))        # first S index with bucket >= v
-    # certain carries: partners with bucket v >= Q + 1 - u, label histograms of S suffixes
-    # (exact: float64 holds these integer counts)
-    pre = np.cumsum(np.bincount(uS * L + aS, minlength=Q * L).reshape(Q, L), axis=0)
-    # #(bucket >= Q + 1 - u) = total - #(bucket <= Q - u)   (zero once Q - u >= Q - 1)
-    if nG < 2 * Q:                                       # few P1: one shifted row each
-        rows = hS - pre[np.minimum(Q - uG, Q - 1)]
-        certain = np.bincount((aG[:, None] + np.arange(L)).ravel(), rows.ravel(), 2 * L - 1)
-    else:                                                # many P1: bucket histogram product
-        HG = np.bincount(uG * L + aG, minlength=Q * L).reshape(Q, L).astype(float)
-        mat = HG.T @ (hS - pre[np.minimum(Q - np.arange(Q), Q - 1)])
-        idx = (np.arange(L)[:, None] + np.arange(L)).ravel()
-        certain = np.bincount(idx, mat.ravel(), 2 * L - 1)
-    acc.ge += w * certain
-    acc.gt += w * certain
-    # band: v in {Q-1-u, Q-u}, a contiguous range [lo, hi) of the r-sorted S
-    lo, hi = start[Q - 1 - uG], start[Q + 1 - uG]
-    _enumerate_band(acc, w, np.arange(nG), lo, hi - lo, rG, aG, rS, aS, W)
-
-
-def _enumerate_band(acc, w, owner, lo, length, r1, a1, r2, a2, W):
-    """Exact carry/tie counts of the pairs (owner[k], r2[lo[k] : lo[k] + length[k]]).
-
-    owner, lo, length : int arrays (n,) -- P1 index and a contiguous range of the P2 arrays
-    r1, a1 / r2, a2   : remainders and labels of P1 / P2
-    Pairs are expanded in blocks of about :data:`BAND_CHUNK`.
-    """
-    L = acc.L
-    keep = length > 0
-    owner, lo, length = owner[keep], lo[keep], length[keep]
-    ends = np.cumsum(length)
-    first = 0
-    while first < owner.size:
-        last = int(np.searchsorted(ends, (ends[first] - length[first]) + BAND_CHUNK, "right"))
-        last = max(last, first + 1)
-        ln = length[first:last]
-        rep = np.repeat(owner[first:last], ln)
-        j = np.arange(int(ln.sum())) - np.repeat(np.cumsum(ln) - ln - lo[first:last], ln)
-        ssum = r1[rep] + r2[j]
-        lab = a1[rep] + a2[j]
-        acc.ge += w * np.bincount(lab[ssum >= W], minlength=2 * L - 1)
-        acc.gt += w * np.bincount(lab[ssum > W], minlength=2 * L - 1)
-        first = last
+    threshold = W - rG
+    p_ge = np.searchsorted(rS, threshold, side="left")
+    p_gt = np.searchsorted(rS, threshold, side="right")
+    no_carry = _prefix_label_counts(aG, p_ge, aS, L)
+    ties = _range_label_counts(aG, p_ge, p_gt - p_ge, aS, n_out)
+    acc.ge += w * (tot - no_carry)
+    acc.gt += w * (tot - no_carry - ties)
 
 
 def _lattice_prefix_term(acc, r1, a1, m1, r2, a2, W):
@@ -470,10 +587,12 @@ def _lattice_prefix_term(acc, r1, a1, m1, r2, a2, W):
     r1, a1, m1 : remainder, label and prefix length of the P1, int64 (n1,)
     r2, a2     : remainder and label of S in its given order, int64 (n2,)
     Used for the RIV corner D = {bi < ci, bj > cj}: with S = {bi < ci} ordered by bj
-    descending, D of every P1 of the group is a prefix.  Prefix label histograms per remainder
-    bucket come from one (segment, bucket, label) table, cut at the sorted prefix lengths; the
-    band pairs (bucket sum in {Q-1, Q}) are contiguous ranges once S is stably ordered by
-    bucket, and are enumerated.
+    descending, D of every P1 of the group is a prefix.  The remainders are cut into Q buckets
+    u = floor(Q r / W).  A P1 with threshold t = W - r1 has a certain carry, without tie, with
+    every partner of bucket u > floor(Q t / W), and none with those of lower buckets, so these
+    are counted from one (prefix, bucket, label) table; the partners of bucket floor(Q t / W)
+    in the prefix (a contiguous range once S is stably ordered by bucket) are listed and
+    compared exactly.
     """
     n1, n2, L = r1.size, r2.size, acc.L
     if n1 == 0 or n2 == 0:
@@ -481,40 +600,39 @@ def _lattice_prefix_term(acc, r1, a1, m1, r2, a2, W):
     pairs = float(m1.sum())
     if pairs == 0:
         return
+    n_out = 2 * L - 1
+    q_max = max(MAX_PREFIX_TABLE // ((n1 + 1) * L), 1)
     Q = int(np.clip(2 ** np.round(np.log2(max(np.sqrt(2.0 * pairs / ((n1 + 1) * L)), 1.0))),
-                    MIN_BUCKETS, MAX_BUCKETS))
-    u1, u2 = (r1 * Q) // W, (r2 * Q) // W
+                    MIN_BUCKETS, max(min(MAX_BUCKETS, q_max), MIN_BUCKETS)))
+    u2 = (r2 * Q) // W
+    band = ((W - r1) * Q) // W                                     # in [0, Q]
     k1 = np.empty(n1, np.int64)
     ms = np.sort(m1)
     k1[np.argsort(m1, kind="stable")] = np.arange(n1)
-    seg = np.searchsorted(ms, np.arange(n2), side="right")       # S[p] in prefix k iff k >= seg
+    seg = np.cumsum(np.bincount(ms, minlength=n2 + 1))[:n2]      # S[p] in prefix k iff k >= seg
     T = np.bincount((seg * Q + u2) * L + a2, minlength=(n1 + 1) * Q * L).reshape(n1 + 1, Q, L)
-    T = np.cumsum(T, axis=0)                                       # T[k] = prefix of length ms[k]
-    n_kv = T.sum(2)                                                # (n1 + 1, Q)
-    suf = np.zeros((n1 + 1, Q + 2, L))
-    suf[:, :Q] = np.cumsum(T[:, ::-1], axis=1)[:, ::-1]
+    np.cumsum(T, axis=0, out=T)                  # T[k, u] = prefix of length ms[k], bucket u
+    T = T[k1]                                    # the prefix of every P1, (n1, Q, L)
+    rows = np.arange(n1)
+    in_band = band < Q
+    vb = np.minimum(band, Q - 1)
+    length = np.where(in_band, T[rows, vb].sum(1), 0)         # prefix partners in bucket band
+    np.cumsum(T, axis=1, out=T)                  # T[k, v] = buckets <= v
+    total = T[:, -1]
+    acc.tot += _shifted_sum(a1, total, n_out)
+    certain = _shifted_sum(a1, total - T[rows, vb], n_out)    # buckets > band
     del T
-    idx = (a1[:, None] + np.arange(L)).ravel()
-    acc.tot += np.bincount(idx, suf[k1, 0].ravel(), 2 * L - 1)
-    certain = np.bincount(idx, suf[k1, Q + 1 - u1].ravel(), 2 * L - 1)
-    acc.ge += certain
-    acc.gt += certain
-    del suf
     z1, z2 = r1 == 0, r2 == 0
     if z1.any() and z2.any():
         Z = np.bincount(seg[z2] * L + a2[z2], minlength=(n1 + 1) * L).reshape(n1 + 1, L)
         Z = np.cumsum(Z, axis=0)
-        acc.zero += np.bincount((a1[z1][:, None] + np.arange(L)).ravel(), Z[k1[z1]].ravel(),
-                                2 * L - 1)
-    o = np.argsort(u2, kind="stable")
-    r2s, a2s = r2[o], a2[o]
-    block = np.searchsorted(u2[o], np.arange(Q + 1))
-    v1 = Q - 1 - u1
-    v2 = np.minimum(Q - u1, Q - 1)
-    owner = np.concatenate([np.arange(n1), np.arange(n1)])
-    lo = np.concatenate([block[v1], block[v2]])
-    length = np.concatenate([n_kv[k1, v1], np.where(u1 >= 1, n_kv[k1, v2], 0)])
-    _enumerate_band(acc, 1, owner, lo, length, r1, a1, r2s, a2s, W)
+        acc.zero += _shifted_sum(a1[z1], Z[k1[z1]].astype(float), n_out)
+    o = np.argsort(u2.astype(np.uint16), kind="stable")       # by bucket, then position in S
+    block = np.searchsorted(u2[o], np.arange(Q))
+    lo = block[vb]
+    ge, gt = _range_carry_counts(a1, r1, lo, length, a2[o], r2[o], W, n_out)
+    acc.ge += certain + ge
+    acc.gt += certain + gt
 
 
 def _lattice_terms(acc, lat, r_order, ci, cj, bi, bj, nJ):
