@@ -64,15 +64,15 @@ def parse_args(argv=None):
 
 def main(argv=None) -> int:
     a = parse_args(argv)
-    from .figures import figure2, figure3
-    from .model import run_model
+    from .model import run_model, tidy_csv
 
     os.makedirs(a.out, exist_ok=True)
     t0 = time.perf_counter()
     res = run_model(a.step, a.sampling, angle_bin=a.angle_bin, A_bin=a.A_bin,
                     min_separation=a.min_separation, tensile_cap=a.tensile_cap, method=a.method)
-    _atomic_write_text(os.path.join(a.out, "distributions.csv"), res.table.to_csv(index=False))
+    _atomic_write_text(os.path.join(a.out, "distributions.csv"), tidy_csv(res.columns))
     if not a.no_figures:
+        from .figures import figure2, figure3   # matplotlib only when figures are drawn
         insets = {"beta": {}}
         edges = np.logspace(-3, np.log10(90), 40)
         for name, s in res.samples.items():
@@ -80,8 +80,8 @@ def main(argv=None) -> int:
             h, _ = np.histogram(b, bins=edges)
             insets["beta"][name] = (np.sqrt(edges[:-1] * edges[1:]), h / (b.size * np.diff(edges)))
         figure2(os.path.join(a.out, "fig2.png"), map_step=a.map_step,
-                min_separation=a.min_separation)
-        figure3(os.path.join(a.out, "fig3.png"), res.table, insets)
+                min_separation=a.min_separation, conf=res.conf)
+        figure3(os.path.join(a.out, "fig3.png"), res.columns, insets)
     summary = dict(res.summary)
     summary["seconds"] = time.perf_counter() - t0
     _atomic_write_text(os.path.join(a.out, "summary.json"), json.dumps(summary, indent=2) + "\n")

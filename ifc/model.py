@@ -27,9 +27,9 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
-import pandas as pd
 
 from . import constraints as cs
 from . import equilibrium as eq
@@ -99,14 +99,42 @@ def set_samples(conf: cs.Configurations, cset: cs.ConstraintSet) -> SetSamples:
     return SetSamples(cset, *cat, grid=conf.grid, n_excluded=n_exc)
 
 
-def _tidy(constraint, quantity, edges, counts):
+#: columns of the tidy table, in order
+TIDY_COLUMNS = ("constraint", "quantity", "bin_lo", "bin_hi", "pdf", "cdf")
+
+
+def _tidy(constraint, quantity, edges, counts) -> dict:
+    """One (constraint, quantity) block of the tidy table as columns {name: array (n,)}."""
     counts = np.asarray(counts, float)
     total = counts.sum()
     width = np.diff(edges)
     pdf = counts / (total * width) if total > 0 else np.zeros_like(counts)
     cdf = np.cumsum(counts) / total if total > 0 else np.zeros_like(counts)
-    return pd.DataFrame({"constraint": constraint, "quantity": quantity, "bin_lo": edges[:-1],
-                         "bin_hi": edges[1:], "pdf": pdf, "cdf": cdf})
+    n = counts.size
+    return {"constraint": np.full(n, constraint, dtype=object),
+            "quantity": np.full(n, quantity, dtype=object), "bin_lo": edges[:-1],
+            "bin_hi": edges[1:], "pdf": pdf, "cdf": cdf}
+
+
+def _concat(blocks) -> dict:
+    """Tidy blocks (see :func:`_tidy`) stacked into one table of columns."""
+    return {c: np.concatenate([b[c] for b in blocks]) for c in TIDY_COLUMNS}
+
+
+def tidy_frame(columns: dict):
+    """The tidy columns as a pandas.DataFrame (pandas is imported here, on first use)."""
+    import pandas as pd  # noqa: PLC0415
+
+    return pd.DataFrame({c: (list(columns[c]) if columns[c].dtype == object else columns[c])
+                         for c in TIDY_COLUMNS})
+
+
+def tidy_csv(columns: dict) -> str:
+    """CSV text of the tidy columns, byte-identical to ``tidy_frame(columns).to_csv(index=False)``
+    (floats in their shortest round-trip form, as pandas writes them; tested)."""
+    rows = zip(*(columns[c].tolist() for c in TIDY_COLUMNS))
+    return ",".join(TIDY_COLUMNS) + "\n" + "".join(
+        f"{c},{q},{lo!r},{hi!r},{p!r},{cd!r}\n" for c, q, lo, hi, p, cd in rows)
 
 
 def angle_edges(bin_width: float = DEFAULT_ANGLE_BIN) -> np.ndarray:
@@ -183,12 +211,20 @@ def crossing(edges, cdf, level=0.5) -> float:
 
 @dataclass
 class ModelResult:
-    """Output of :func:`run_model`: tidy table, summary dict and the per-set samples."""
+    """Output of :func:`run_model`: tidy table, summary dict and the per-set samples.
 
-    table: pd.DataFrame
+    columns : the tidy table as {column: array (n_rows,)} (see :data:`TIDY_COLUMNS`)
+    table   : the same as a pandas.DataFrame, built on first access
+    """
+
+    columns: dict
     summary: dict
     samples: dict
     conf: cs.Configurations
+
+    @cached_property
+    def table(self):
+        return tidy_frame(self.columns)
 
 
 def run_model(step: float = 1.0, sampling: str = "centred", sets=None,
@@ -224,8 +260,8 @@ def run_model(step: float = 1.0, sampling: str = "centred", sets=None,
             "A_min": float(np.min(s.A)) if s.A.size else None,
             "A_max": float(np.max(s.A)) if s.A.size else None,
             "alpha_peak_deg": float(0.5 * (eang[:-1] + eang[1:])[int(np.argmax(alc))]),
-            "alpha50_deg": crossing(eang, t_al["cdf"].to_numpy()),
-            "delta50_deg": crossing(eang, t_de["cdf"].to_numpy()),
+            "alpha50_deg": crossing(eang, t_al["cdf"]),
+            "delta50_deg": crossing(eang, t_de["cdf"]),
             "n_configs": int(s.A.size),
             "n_configs_beta": int(np.count_nonzero(s.beta_ok)),
             "n_pairs": int(round(float(np.sum(alc)))),
@@ -235,7 +271,7 @@ def run_model(step: float = 1.0, sampling: str = "centred", sets=None,
             "tensile_cap": cset.tensile_cap,
             "seconds": time.perf_counter() - ts,
         }
-    table = pd.concat(tables, ignore_index=True)
+    columns = _concat(tables)
     summary["step"] = step
     summary["sampling"] = sampling
     summary["method"] = method
@@ -243,15 +279,15 @@ def run_model(step: float = 1.0, sampling: str = "centred", sets=None,
     summary["angle_bin_deg"] = angle_bin
     summary["A_bin"] = A_bin
     summary["seconds"] = time.perf_counter() - t0
-    return ModelResult(table, summary, samples, conf)
+    return ModelResult(columns, summary, samples, conf)
 
 
-def distributions(step: float = 1.0, sampling: str = "centred", **kw) -> pd.DataFrame:
+def distributions(step: float = 1.0, sampling: str = "centred", **kw):
     """Tidy table constraint, quantity, bin_lo, bin_hi, pdf, cdf (see module docstring)."""
     return run_model(step, sampling, **kw).table
 
 
-def uniform_beta_baseline(n: int = 3600, angle_bin: float = DEFAULT_ANGLE_BIN) -> pd.DataFrame:
+def uniform_beta_baseline(n: int = 3600, angle_bin: float = DEFAULT_ANGLE_BIN):
     """P(delta), P(alpha) for beta1, beta2 ~ U(-90, 90] through the same exact pair code.
 
     Returns the tidy layout with constraint = "uniform_beta" and quantities delta, alpha; the
@@ -259,5 +295,5 @@ def uniform_beta_baseline(n: int = 3600, angle_bin: float = DEFAULT_ANGLE_BIN) -
     """
     d, a = pair_histograms_exact(uniform_beta_samples(n), angle_bin)
     e = angle_edges(angle_bin)
-    return pd.concat([_tidy("uniform_beta", "delta", e, d), _tidy("uniform_beta", "alpha", e, a)],
-                     ignore_index=True)
+    return tidy_frame(_concat([_tidy("uniform_beta", "delta", e, d),
+                               _tidy("uniform_beta", "alpha", e, a)]))
