@@ -109,8 +109,8 @@ def test_exact_chunked_equals_unchunked(monkeypatch):
 
 @pytest.mark.parametrize("n_buckets, band_chunk", [(4, 1 << 22), (1024, 5000)])
 def test_lattice_bucket_extremes_equal_bruteforce(monkeypatch, n_buckets, band_chunk):
-    """The lattice delta count with 4 remainder buckets (half of all pairs in the enumerated
-    band) and with 1024 buckets and small band blocks: still identical to the brute force
+    """The RIV corner term with 4 remainder buckets (a quarter of its pairs listed and compared)
+    and with 1024 buckets and small listing blocks: still identical to the brute force
     (node grids: on-lattice ties such as beta = 45, 90 and r = 0 remainders)."""
     import ifc.pairs as pairs
     monkeypatch.setattr(pairs, "MIN_BUCKETS", n_buckets)
