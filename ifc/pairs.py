@@ -31,10 +31,14 @@ Two methods give the same histograms:
   x 2**24 every beta * 2**24 = n W + r splits exactly into a bin label n and a remainder
   0 <= r < W, and beta1 + beta2 = (n1 + n2 + carry) W + (r1 + r2 - carry W) with
   carry = [r1 + r2 >= W]: the delta bin of a pair needs only n1 + n2, the carry and the ties
-  r1 + r2 in {0, W}.  The carry is settled per remainder bucket (Q buckets) from label
-  histograms, and only the pairs whose bucket sum is Q-1 or Q are enumerated and compared
-  (:func:`_lattice_term`, :func:`_lattice_prefix_term`).  The counts equal the brute force
-  exactly (tested).  beta off that lattice falls back to 2 x (#delta bins) binary searches per
+  r1 + r2 in {0, W}.  For a P1 against a set S sorted by r, the carry partners are the
+  suffix {r2 >= W - r1} found by binary search, so the carry counts are exact prefix label
+  counts (:func:`_lattice_term`, :func:`_prefix_label_counts`: per-query tables, or block
+  prefixes with one (L, L) product and the few pairs inside a block listed, whichever a cost
+  model says is cheaper; no BLAS).  The RIV corner, a different prefix of S for every P1,
+  uses (prefix, remainder bucket, label) tables and lists and compares only the partners in the
+  bucket of W - r1 (:func:`_lattice_prefix_term`).  The counts equal the brute force exactly
+  (tested).  beta off that lattice falls back to 2 x (#delta bins) binary searches per
   P1 in sorted beta arrays (:func:`_delta_all_A_B_sorted` and the D table).
   ``delta_method="fft"`` is a faster approximation: beta is spread cloud-in-cell onto a fine
   axis grid of width ``delta_resolution`` and the class-wise circular convolutions are summed
