@@ -1,8 +1,11 @@
 """Side-by-side CPU time of the whole `python -m ifc` command: an older tree against this one.
 
     .venv/bin/python benchmarks/ifc_command_bench.py --old OLD_ROOT [--old-commit REV]
-        [--step 0.5] [--repeats 5] [--callgrind-step 2] [--no-callgrind]
+        [--step 0.5] [--repeats 5] [--callgrind-step 2 [1 ...]] [--no-callgrind]
         [--out benchmarks/results/ifc_command.json]
+
+With --repeats 0 the timing series are skipped and those already in --out are kept (to add
+instruction counts at another step to an existing result).
 
 OLD_ROOT is a work tree holding the older `ifc` package (with --old-commit REV and no such
 directory, it is made by `git worktree add OLD_ROOT REV`).  Each run is a fresh child process,
@@ -126,7 +129,7 @@ def main(argv=None) -> int:
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--single-blas-repeats", type=int, default=5,
                    help="repeats of the OPENBLAS_NUM_THREADS=1 series (0: skip)")
-    p.add_argument("--callgrind-step", type=float, default=2.0)
+    p.add_argument("--callgrind-step", type=float, nargs="+", default=[2.0])
     p.add_argument("--no-callgrind", action="store_true")
     p.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "ifc_command.json")
     a = p.parse_args(argv)
@@ -139,9 +142,10 @@ def main(argv=None) -> int:
                              capture_output=True).stdout.strip()
     new_rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, text=True,
                              capture_output=True).stdout.strip()
-    dirty = bool(subprocess.run(["git", "status", "--porcelain", "--", "ifc"], cwd=ROOT,
+    dirty = bool(subprocess.run(["git", "status", "--porcelain", "--", "ifc/*.py"], cwd=ROOT,
                                 text=True, capture_output=True).stdout.strip())
     trees = {"old": old, "new": ROOT}
+    previous = json.loads(a.out.read_text()) if a.repeats == 0 and a.out.exists() else {}
     result = {
         "command": f"nice -n 19 python -m ifc --step {a.step} --out DIR",
         "benchmark": "benchmarks/ifc_command_bench.py " + " ".join(argv or sys.argv[1:]),
@@ -150,25 +154,34 @@ def main(argv=None) -> int:
         "machine": machine_facts(), "load_average_start": list(os.getloadavg()),
         "timing": "child CPU seconds (user + sys, os.wait4), median of the repeats, ABBA order",
     }
+    if previous:
+        result = dict(previous, callgrind_update={k: result[k] for k in
+                                                  ("benchmark", "date", "new_tree")})
     with tempfile.TemporaryDirectory(prefix="ifc_cmd_bench_") as tmp:
         work = Path(tmp)
         env = dict(os.environ)
-        print(f"ABBA series, step {a.step}, {a.repeats} repeats, environment as given", flush=True)
-        result["default_env"] = abba_series(trees, a.step, a.repeats, env, work)
-        if a.single_blas_repeats:
+        if a.repeats:
+            print(f"ABBA series, step {a.step}, {a.repeats} repeats, environment as given",
+                  flush=True)
+            result["default_env"] = abba_series(trees, a.step, a.repeats, env, work)
+        if a.repeats and a.single_blas_repeats:
             print("ABBA series with OPENBLAS_NUM_THREADS=1", flush=True)
             env1 = dict(env, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
             result["single_blas_thread"] = abba_series(trees, a.step, a.single_blas_repeats,
                                                        env1, work)
         if not a.no_callgrind and shutil.which("valgrind"):
-            print(f"callgrind, step {a.callgrind_step}", flush=True)
             env1 = dict(env, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
-            ir = {name: callgrind_instructions(tree, a.callgrind_step, env1, work)
-                  for name, tree in trees.items()}
-            result["callgrind"] = {"step": a.callgrind_step, "instructions": ir,
-                                   "old_over_new": ir["old"] / ir["new"],
-                                   "env": "OPENBLAS_NUM_THREADS=1"}
-    result["load_average_end"] = list(os.getloadavg())
+            runs = result.get("callgrind", [])
+            runs = runs if isinstance(runs, list) else [runs]
+            for cg_step in a.callgrind_step:
+                print(f"callgrind, step {cg_step}", flush=True)
+                ir = {name: callgrind_instructions(tree, cg_step, env1, work)
+                      for name, tree in trees.items()}
+                runs = [r for r in runs if r["step"] != cg_step] + [
+                    {"step": cg_step, "instructions": ir, "old_over_new": ir["old"] / ir["new"],
+                     "env": "OPENBLAS_NUM_THREADS=1"}]
+            result["callgrind"] = sorted(runs, key=lambda r: -r["step"])
+    (result["callgrind_update"] if previous else result)["load_average_end"] = list(os.getloadavg())
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text(json.dumps(result, indent=2) + "\n")
     print(json.dumps({k: result[k] for k in result if k in ("default_env", "callgrind")},
