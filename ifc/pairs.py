@@ -397,9 +397,9 @@ class _LatticeAcc:
 
 #: pairs expanded per vectorised block when pairs are listed one by one (cache-sized)
 BAND_CHUNK = 1 << 16
-#: measured costs (ns) that choose between the exact prefix-count strategies (see
-#: :func:`_prefix_label_counts`): per (query, label) table entry, per multiply-add of the block
-#: product, per listed pair
+#: approximate costs (ns) on the 2-core benchmark machine that choose between the exact
+#: prefix-count strategies (see :func:`_prefix_label_counts`): per (query, label) table entry,
+#: per multiply-add of the block product, per listed pair
 ROW_COST_NS, PRODUCT_COST_NS, PAIR_COST_NS = 4.0, 0.3, 8.0
 #: range of the number Q of remainder buckets of the RIV corner term (powers of two)
 MIN_BUCKETS, MAX_BUCKETS = 4, 32768
