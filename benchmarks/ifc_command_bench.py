@@ -171,6 +171,7 @@ def main(argv=None) -> int:
                                                        env1, work)
         if not a.no_callgrind and shutil.which("valgrind"):
             env1 = dict(env, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
+            result_new_tree = new_rev + (" (ifc modified)" if dirty else "")
             runs = result.get("callgrind", [])
             runs = runs if isinstance(runs, list) else [runs]
             for cg_step in a.callgrind_step:
@@ -179,7 +180,8 @@ def main(argv=None) -> int:
                       for name, tree in trees.items()}
                 runs = [r for r in runs if r["step"] != cg_step] + [
                     {"step": cg_step, "instructions": ir, "old_over_new": ir["old"] / ir["new"],
-                     "env": "OPENBLAS_NUM_THREADS=1"}]
+                     "env": "OPENBLAS_NUM_THREADS=1", "new_tree": result_new_tree,
+                     "date": datetime.datetime.now().isoformat(timespec="seconds")}]
             result["callgrind"] = sorted(runs, key=lambda r: -r["step"])
     (result["callgrind_update"] if previous else result)["load_average_end"] = list(os.getloadavg())
     a.out.parent.mkdir(parents=True, exist_ok=True)
