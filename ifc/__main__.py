@@ -119,8 +119,7 @@ def parse_args(argv=None):
 
 def main(argv=None) -> int:
     a = parse_args(argv)
-    from .figures import figure2, figure3
-    from .model import run_model
+    from .model import run_model, tidy_csv
 
     if os.path.lexists(a.out) and not os.path.isdir(a.out):
         print(f"python -m ifc: error: --out {a.out}: exists and is not a folder", file=sys.stderr)
@@ -151,9 +150,10 @@ def main(argv=None) -> int:
     atomic.remove_stale(os.path.dirname(out), f".{os.path.basename(out)}.tmp-")
     os.makedirs(scratch, exist_ok=True)
     try:
-        _atomic_write_text(os.path.join(scratch, "distributions.csv"), res.table.to_csv(index=False))
+        _atomic_write_text(os.path.join(scratch, "distributions.csv"), tidy_csv(res.columns))
         names = ["distributions.csv", "summary.json"]
         if not a.no_figures:
+            from .figures import figure2, figure3   # matplotlib only when figures are drawn
             insets = {"beta": {}}
             edges = np.logspace(-3, np.log10(90), 40)
             for name, s in res.samples.items():
@@ -161,8 +161,8 @@ def main(argv=None) -> int:
                 h, _ = np.histogram(b, bins=edges)
                 insets["beta"][name] = (np.sqrt(edges[:-1] * edges[1:]), h / (b.size * np.diff(edges)))
             figure2(os.path.join(scratch, "fig2.png"), map_step=a.map_step,
-                    min_separation=a.min_separation)
-            figure3(os.path.join(scratch, "fig3.png"), res.table, insets)
+                    min_separation=a.min_separation, conf=res.conf)
+            figure3(os.path.join(scratch, "fig3.png"), res.columns, insets)
             names += ["fig2.png", "fig3.png"]
         summary = dict(res.summary)
         summary["seconds"] = time.perf_counter() - t0
