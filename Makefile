@@ -45,16 +45,16 @@ setup: system-deps $(VENV)/.installed postproc/_fastparse.so postproc/_kernels.s
 # (PRESET=quick -> results/quick/report.md, PRESET=tiny -> results/tiny/report.md).  A killed run
 # resumes with the same command (after `$(VENV)/bin/snakemake --unlock` if it was SIGKILLed).
 reproduce: setup
-	$(PY) rules/scripts/configcheck.py --preset $(PRESET)
+	$(PY) -m rules.scripts.configcheck --preset $(PRESET)
 	$(VENV)/bin/snakemake --cores $(CORES) --config preset=$(PRESET) --rerun-incomplete --keep-going
 	$(MAKE) --no-print-directory report PRESET=$(PRESET)
-	@echo "reproduce: done -> $$($(PY) rules/scripts/configcheck.py --preset $(PRESET) --results-dir)/report.md"
+	@echo "reproduce: done -> $$($(PY) -m rules.scripts.configcheck --preset $(PRESET) --results-dir)/report.md"
 
 # Snakemake's self-contained HTML report of a finished `make reproduce` (every registered figure and table with
 # its caption from rules/report/, the workflow graph, run times): results/<preset>/report.html.
 report: setup
 	$(VENV)/bin/snakemake --config preset=$(PRESET) --report \
-	  "$$($(PY) rules/scripts/configcheck.py --preset $(PRESET) --results-dir)/report.html"
+	  "$$($(PY) -m rules.scripts.configcheck --preset $(PRESET) --results-dir)/report.html"
 
 # Unit, exact and tiny-engine tests (pytest marker `validate` left out).
 test: setup test-deps

@@ -7,15 +7,15 @@
 # Parameters live in config.yaml (checked against rules/schemas/config.schema.yaml before any job);
 # stages live in rules/*.smk.
 import os
-import sys
 
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import min_version
 
-min_version("9.0")
+# the project's packages (inputs, rules.scripts, postproc, ifc): installed by `make setup`, and
+# importable from this folder, which snakemake puts on sys.path
+from rules.scripts.configcheck import ConfigError, load_config
 
-sys.path.insert(0, os.path.join(workflow.basedir, "rules", "scripts"))
-from configcheck import ConfigError, load_config  # noqa: E402
+min_version("9.0")
 
 try:  # a YAML syntax error is reported with its file, line and column
     load_config(os.path.join(workflow.basedir, "config.yaml"))

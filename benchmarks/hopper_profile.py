@@ -23,9 +23,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from postproc import flow, pictures
+
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
-from postproc import flow, pictures  # noqa: E402
 
 
 def main(argv=None) -> int:

@@ -28,9 +28,6 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-# IFC_BENCH_ROOT: a directory holding another `ifc` package (e.g. a copy of an older version)
-# for the side-by-side comparison of --ab; default: this work tree
-sys.path.insert(0, os.environ.get("IFC_BENCH_ROOT", str(ROOT)))
 OUT = ROOT / "benchmarks" / "out"
 SETS = ("none", "angles", "forces", "both")
 
@@ -143,8 +140,11 @@ def monte_carlo(n_pairs, seed):
 
 
 def run(step, method, subset=0, seed=0, mc_pairs=0, root=None):
-    env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1",
-               IFC_BENCH_ROOT=str(root or ROOT))
+    """One measurement in a fresh single-thread worker process that imports the `ifc` package of
+    ``root`` (a folder holding it, e.g. a copy of an older version for --ab; default this tree),
+    first on its PYTHONPATH."""
+    env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
+    env["PYTHONPATH"] = os.pathsep.join([str(root or ROOT)] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
     cmd = [sys.executable, __file__, "--worker", str(step), method, str(subset), str(seed), str(mc_pairs)]
     r = subprocess.run(cmd, capture_output=True, text=True, env=env)
     if r.returncode != 0:

@@ -13,9 +13,9 @@ import tempfile
 import time
 from pathlib import Path
 
+from postproc import pictures
+
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
-from postproc import pictures  # noqa: E402
 
 
 def main(argv=None) -> int:

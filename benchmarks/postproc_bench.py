@@ -50,12 +50,12 @@ from pathlib import Path
 
 import numpy as np
 
+from postproc import readers
+from postproc.chains import find_chains, qualifying_contacts
+from postproc.dumpwrite import ATOM_COLUMNS, atoms_array, format_snapshot
+from postproc.geometry import Box
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-from postproc import readers  # noqa: E402
-from postproc.chains import find_chains, qualifying_contacts  # noqa: E402
-from postproc.dumpwrite import ATOM_COLUMNS, atoms_array, format_snapshot  # noqa: E402
-from postproc.geometry import Box  # noqa: E402
 
 # the vendored copy (tests/fixtures/peer); POSTPROC_PEER_DIR (a force-chain-finder folder) overrides
 PEER = Path(os.environ.get("POSTPROC_PEER_DIR", ROOT / "tests" / "fixtures" / "peer")) \
@@ -122,12 +122,12 @@ def write_supercell(T: int, N: int, d: Path):
     return len(atoms), len(pairs)
 
 
+# the child imports the postproc of the tree it runs in (end_to_end: working folder and PYTHONPATH)
 CHILD = r"""
 import json, os, resource, shutil, sys, time
 import numpy as np
-sys.path.insert(0, sys.argv[1])
 from postproc.pipeline import Options, analyse
-d = sys.argv[2]
+d = sys.argv[1]
 opts = Options(layout='liggghts', dim=2, alpha_max=90.0, case='supercell', n_boot=200)
 
 
@@ -204,13 +204,14 @@ def one_core_env():
 def end_to_end(d: Path, root: Path = ROOT, parser: str = "auto", kernels: str = "auto") -> dict:
     """One end-to-end child run; ``parser``: POSTPROC_PARSER for it (auto | c | pyarrow);
     ``kernels``: POSTPROC_KERNELS (auto | c | numpy)."""
-    cmd = [sys.executable, "-c", CHILD, str(root), str(d)]
+    cmd = [sys.executable, "-c", CHILD, str(Path(d).resolve())]
     if shutil.which("taskset"):
         cmd = ["taskset", "-c", "0"] + cmd
     env = one_core_env()
     env["POSTPROC_PARSER"] = parser
     env["POSTPROC_KERNELS"] = kernels
-    r = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    env["PYTHONPATH"] = os.pathsep.join([str(root)] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
+    r = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=root)
     if r.returncode:
         raise RuntimeError(f"end-to-end child failed (rc {r.returncode}):\n{r.stderr[-3000:]}")
     return json.loads(r.stdout.strip().splitlines()[-1])

@@ -47,16 +47,10 @@ import sys
 import time
 from pathlib import Path
 
-INPUTS_DIR = Path(__file__).resolve().parent
-if str(INPUTS_DIR) not in sys.path:
-    sys.path.insert(0, str(INPUTS_DIR))
-import deckvars  # noqa: E402  (inputs/deckvars.py)
+from inputs import deckvars
+from postproc import atomic
 
-try:
-    from postproc import atomic  # noqa: E402
-except ImportError:                     # run as `python inputs/run.py` without the repository on sys.path
-    sys.path.append(str(INPUTS_DIR.parent))
-    from postproc import atomic  # noqa: E402
+INPUTS_DIR = Path(__file__).resolve().parent
 ENGINES = ("lammps", "liggghts")
 SCENES = ("hopper", "shaken", "shear", "collision")
 _VAR_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
@@ -163,12 +157,12 @@ def parse_log(text: str) -> dict:
     return {"failed": failed, "errors": errors, "done": done, "meta": meta, "nonfinite": nonfinite[:5]}
 
 
-def check_variables(engine: str, deck: Path, variables: dict) -> None:
+def check_variables(engine: str, deck: Path, variables: dict, inputs_dir: Path = INPUTS_DIR) -> None:
     """Every ``--var`` against the deck's declarations (name declared, value of its kind), all
     problems in one DeckError."""
     problems = []
     try:
-        declared = deckvars.declared(deck, INPUTS_DIR)
+        declared = deckvars.declared(deck, inputs_dir)
     except ValueError as exc:
         raise DeckError(f"deck {deck}: {exc}") from None
     for name, value in variables.items():
@@ -205,32 +199,36 @@ def remove_stale_scratch(out: Path) -> None:
     atomic.remove_stale(out.parent, out.name + ".tmp-")
 
 
-def write_geometry_tool(run_dir: Path) -> Path:
-    """``run_dir/make_geometry``: runs inputs/make_geometry.py with this launcher's Python (both
-    paths quoted, arguments passed through), so a deck never names an interpreter."""
+def write_geometry_tool(run_dir: Path, inputs_dir: Path = INPUTS_DIR) -> Path:
+    """``run_dir/make_geometry``: runs ``inputs_dir``/make_geometry.py with this launcher's Python
+    (both paths quoted, arguments passed through), so a deck never names an interpreter."""
     tool = run_dir / GEOMETRY_TOOL
     tool.write_text("#!/bin/sh\n# written by inputs/run.py: the geometry generator with the launcher's Python\n"
-                    f"exec {shlex.quote(sys.executable)} {shlex.quote(str(INPUTS_DIR / 'make_geometry.py'))} \"$@\"\n")
+                    f"exec {shlex.quote(sys.executable)} {shlex.quote(str(inputs_dir / 'make_geometry.py'))} \"$@\"\n")
     tool.chmod(0o755)
     return tool
 
 
 def run_deck(engine: str, scene: str, out: Path, variables: dict[str, str], ntasks: int = 1,
-             launcher: str | None = None, deck: Path | None = None, quiet: bool = False) -> dict:
+             launcher: str | None = None, deck: Path | None = None, quiet: bool = False,
+             inputs_dir: Path | None = None) -> dict:
     """Run one deck; return the meta dict written to ``out/meta.json``.  Raises DeckError on failure
-    (bad input before anything starts; a failed run after it is moved to ``<out>.failed``)."""
+    (bad input before anything starts; a failed run after it is moved to ``<out>.failed``).
+    ``inputs_dir``: the folder of decks, includes and geometry generator to run from (default this
+    folder; benchmarks/speed_accuracy.py passes a frozen copy of it)."""
     if engine not in ENGINES:
         raise DeckError(f"unknown engine {engine!r}; known: {', '.join(ENGINES)}")
-    deck = Path(deck) if deck else INPUTS_DIR / engine / f"in.{scene}"
+    inputs_dir = INPUTS_DIR if inputs_dir is None else Path(inputs_dir).resolve()
+    deck = Path(deck) if deck else inputs_dir / engine / f"in.{scene}"
     if not deck.is_file():
         raise DeckError(f"deck not found: {deck} (engine={engine}, scene={scene})")
-    check_variables(engine, deck, variables)
+    check_variables(engine, deck, variables, inputs_dir)
     if isinstance(ntasks, bool) or not isinstance(ntasks, int) or ntasks < 1:
         raise DeckError(f"--np must be an integer >= 1, got {ntasks!r}")
     out = Path(out).resolve()
     check_out(out)
     cmd = engine_command(engine, ntasks, launcher) + ["-in", str(deck.resolve()), "-log", "log.engine",
-                                                       "-var", "inputs_dir", str(INPUTS_DIR)]
+                                                       "-var", "inputs_dir", str(inputs_dir)]
     for name, value in variables.items():
         cmd += ["-var", name, str(value)]
     tmp = out.with_name(out.name + f".tmp-{os.getpid()}")
@@ -241,7 +239,7 @@ def run_deck(engine: str, scene: str, out: Path, variables: dict[str, str], ntas
         remove_stale_scratch(out)
         shutil.rmtree(tmp, ignore_errors=True)
         tmp.mkdir()
-        tool = write_geometry_tool(tmp)
+        tool = write_geometry_tool(tmp, inputs_dir)
     except OSError as exc:
         raise DeckError(f"cannot prepare the run folder {tmp}: {exc.strerror or exc}") from None
     t0 = time.time()

@@ -1,14 +1,12 @@
 # Configuration: resolve the chosen preset and validate it before any job is built; helpers that
 # turn it into wildcards, deck variables and resources (the logic lives in scripts/workflow_lib.py).
 import os
-import sys
 
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
-sys.path.insert(0, os.path.join(workflow.basedir, "rules", "scripts"))
-import workflow_lib as wl  # noqa: E402
-from configcheck import ConfigError, resolve  # noqa: E402
+import rules.scripts.workflow_lib as wl
+from rules.scripts.configcheck import ConfigError, resolve
 
 try:
     # the preset, validated; every deck variable checked against its deck's declaration and kind

@@ -19,11 +19,10 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "inputs"))
-from run import DeckError, run_deck  # noqa: E402
+from engines import marks
+from inputs.run import DeckError, run_deck
 
-from engines import marks  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 pytestmark = marks("lammps")          # every test here starts LAMMPS
 

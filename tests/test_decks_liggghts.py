@@ -16,11 +16,10 @@ import numpy as np
 import pytest
 from scipy import stats
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "inputs"))
-from run import DeckError, run_deck  # noqa: E402
+from engines import uses  # every test but the two pure-Python geometry ones starts LIGGGHTS
+from inputs.run import DeckError, run_deck
 
-from engines import uses  # noqa: E402  (every test but the two pure-Python geometry ones starts LIGGGHTS)
+ROOT = Path(__file__).resolve().parents[1]
 
 KN, GN = 1.0e6, 317.0
 TC = math.pi / math.sqrt(2.0 * KN - GN ** 2 / 4.0)          # two unit-mass spheres
@@ -115,8 +114,7 @@ def runs(tmp_path_factory):
 def test_make_geometry_hopper_walls_and_packing(tmp_path):
     """psi = wall angle to the horizontal: STL rectangles end at y_out + L sin psi; the packing is
     exactly equimolar, inside the funnel and overlap-free (exact geometry, seeded RNG)."""
-    sys.path.insert(0, str(ROOT / "inputs"))
-    import make_geometry
+    from inputs import make_geometry
     rc = make_geometry.main(["hopper", "--out", str(tmp_path), "--natoms", "301", "--psi", "30",
                              "--wall-length", "20", "--opening", "8", "--seed", "7"])
     assert rc == 0
@@ -143,7 +141,7 @@ def test_make_geometry_hopper_walls_and_packing(tmp_path):
 
 def test_make_geometry_reports_bad_input(tmp_path):
     """A bad psi gives a clear message and a geometry.in that makes the deck print DECK_FAILED."""
-    import make_geometry
+    from inputs import make_geometry
     rc = make_geometry.main(["hopper", "--out", str(tmp_path), "--natoms", "10", "--psi", "95"])
     assert rc == 1
     text = (tmp_path / "geometry.in").read_text()
@@ -469,7 +467,7 @@ def test_one_and_two_ranks_agree_statistically(runs):
 # --------------------------------------------------------------------------------------------
 @uses("liggghts")
 def test_static_timestep_guard_reports(tmp_path):
-    """dt/t_c above dt_frac_max is refused before any step, with a DECK_FAILED reason."""
+    """dt/t_c above dt_max_frac is refused before any step, with a DECK_FAILED reason."""
     with pytest.raises(DeckError, match="timestep too large"):
         run_deck("liggghts", "collision", tmp_path / "out", {"dt_frac": "0.1"}, quiet=True)
     assert not (tmp_path / "out").exists() and (tmp_path / "out.failed").is_dir()

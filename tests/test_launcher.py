@@ -4,7 +4,7 @@ import json
 import pytest
 
 from engines import needs, uses
-from run import DeckError, run_deck
+from inputs.run import DeckError, run_deck
 
 ENGINES = ["lammps", "liggghts"]
 
@@ -70,7 +70,7 @@ def test_bad_variable_name_is_refused_before_running(tmp_path):
 @uses("lammps")
 def test_python_view_of_physics_in_matches_the_engines(tmp_path):
     """Reason: inputs/physics.py reads physics.in's defaults; its t_c must equal the one LAMMPS evaluates."""
-    from physics import contact_physics
+    from inputs.physics import contact_physics
 
     deck = _deck(tmp_path, 'print "DECK_META tc ${tc}"\nprint "DECK_META rho ${rho}"\nprint DECK_DONE\n')
     meta = run_deck("lammps", "collision", tmp_path / "out", {"dt_frac": "0.02"}, deck=deck, quiet=True)
@@ -86,7 +86,7 @@ def test_liggghts_ranks_are_not_bound_to_core_0():
     the default launcher says --bind-to none, and one rank runs without a launcher at all."""
     import shutil
 
-    from run import engine_command
+    from inputs.run import engine_command
     if shutil.which("liggghts") is None:
         pytest.skip("LIGGGHTS not installed")
     two = engine_command("liggghts", 2, None)

@@ -17,8 +17,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
-from postproc import atomic  # noqa: E402
+from postproc import atomic
 
 
 def main(argv=None) -> int:

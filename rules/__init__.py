@@ -1,0 +1,1 @@
+"""The Snakemake workflow's rules (``*.smk``); their Python helpers are :mod:`rules.scripts`."""
