@@ -7,30 +7,24 @@ P(delta), P(alpha) against the two-sample block-bootstrap floor, with the state 
 Each ``--run`` names a simulation directory (its meta.json gives the analysis window, e.g. the
 LIGGGHTS shear's rough-wall grains are left out; its stress.txt the pressure) and the postproc
 analysis of it (particles.parquet, contacts.parquet, summary.json).  Every pair of runs is compared
-with the statistics of benchmarks/speed_accuracy.py (stressed particles and the contacts between them;
-floor = sqrt(q95_a^2 + q95_b^2), q95 = 95th percentile of the KS of a snapshot-resampled replicate to
-its own run).  Per run it prints the medians, alpha at P = 0.5, P(A < -1.01), contacts per grain, the
-rattler fraction and the mean 2D pressure of the sampled window.  A missing file is an error naming it.
+with :mod:`postproc.samples` (stressed particles and the contacts between them; floor =
+sqrt(q95_a^2 + q95_b^2), q95 = 95th percentile of the KS of a snapshot-resampled replicate to its own
+run).  Per run it prints the medians, alpha at P = 0.5, P(A < -1.01), contacts per grain, the rattler
+fraction and the mean 2D pressure of the sampled window (:func:`postproc.scene.shear_state`).  A
+missing file is an error naming it.
 """
 from __future__ import annotations
 
 import argparse
 import itertools
 import json
-import math
 import sys
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "benchmarks"))
-sys.path.insert(0, str(ROOT / "rules" / "scripts"))
-import speed_accuracy as sa  # noqa: E402  (one implementation of the statistics)
-from analyse_sim import analysis_window  # noqa: E402
-
-QUANTITIES = ("A", "delta", "alpha")
+from postproc import samples, scene
+from postproc.samples import QUANTITIES
 
 
 def _need(path: Path) -> Path:
@@ -42,51 +36,30 @@ def _need(path: Path) -> Path:
 def run_state(label: str, sim: Path, adir: Path, n_boot: int) -> dict:
     meta = json.loads(_need(sim / "meta.json").read_text())
     deck = meta.get("deck_meta") or {}
-    window = analysis_window(deck)
-    samples = sa.load_samples(adir, window)
+    window = scene.analysis_window(deck)
+    smp = samples.load_samples(adir, window)
     summ = json.loads(_need(adir / "summary.json").read_text())
     P = pd.read_parquet(_need(adir / "particles.parquet"), columns=["y", "A", "rattler"])
     if window is not None:
         P = P[(P["y"] >= window[0]) & (P["y"] <= window[1])]
     stressed = P[~P["rattler"].astype(bool)]
     c = summ["counts"]
-    rec = {"label": label, "sim": str(sim), "analysis": str(adir), "snapshots": len(samples.snapshots),
+    rec = {"label": label, "sim": str(sim), "analysis": str(adir), "snapshots": len(smp.snapshots),
            "contacts_per_grain": c["contacts"] / max(c["particles"], 1),
            "rattler_fraction": float(P["rattler"].astype(bool).mean()) if len(P) else float("nan"),
            "P_A_below_m1.01": float((stressed["A"] < -1.01).mean()) if len(stressed) else float("nan"),
-           "pressure_2d": _mean_pressure(sim), "samples": samples}
+           "pressure_2d": scene.shear_state(sim)["pressure_2d"], "samples": smp}
     for q in QUANTITIES:
-        rec[f"{q}50"] = samples.quantile(q, 0.5)
-        rec[f"q95_{q}"] = samples.boot_q95(q, n_boot, seed=0)
+        rec[f"{q}50"] = smp.quantile(q, 0.5)
+        rec[f"q95_{q}"] = smp.boot_q95(q, n_boot, seed=0)
     return rec
-
-
-def _mean_pressure(sim: Path) -> float:
-    """Mean 2D pressure (compression positive, [m g / d_p^0], force per length) over the sampled window,
-    from the run's stress.txt: LAMMPS columns P_xx P_yy (contact + kinetic, steps counted from the start
-    of the shear), LIGGGHTS columns pxx pyy (steps counted from the start of the deck: the window starts
-    steps_transient after the first row).  NaN without a stress.txt."""
-    meta = json.loads((sim / "meta.json").read_text())
-    f = sim / "stress.txt"
-    if not f.exists():
-        return float("nan")
-    arr = np.loadtxt(f, comments="#", ndmin=2)
-    if not len(arr):
-        return float("nan")
-    transient = float(meta["variables"].get("steps_transient", 0))
-    if meta["engine"] == "lammps":
-        sel = arr[arr[:, 0] > transient]
-        return float(np.mean(0.5 * (sel[:, 6] + sel[:, 7])))
-    sel = arr[arr[:, 0] > arr[0, 0] + transient]
-    return float(np.mean(0.5 * (sel[:, 3] + sel[:, 4])))
 
 
 def compare(a: dict, b: dict) -> dict:
     row = {"a": a["label"], "b": b["label"]}
     for q in QUANTITIES:
-        k = sa.ks(a["samples"], b["samples"], q)
-        floor = math.hypot(a[f"q95_{q}"], b[f"q95_{q}"])
-        row.update({f"ks_{q}": k, f"floor_{q}": floor, f"inside_{q}": bool(k <= floor)})
+        c = samples.compare(a["samples"], b["samples"], q, a[f"q95_{q}"], b[f"q95_{q}"])
+        row.update({f"ks_{q}": c["ks"], f"floor_{q}": c["floor"], f"inside_{q}": c["inside"]})
     return row
 
 

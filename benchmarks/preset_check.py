@@ -8,8 +8,8 @@ paper-scale cases first, e.g. `.venv/bin/snakemake --cores 2 results/analysis/la
 ``<preset dir>/analysis/<engine>/<case>/seed<k>/{particles,contacts}.parquet`` and the CPU time of each
 simulation from ``<preset dir>/benchmarks/simulate/<engine>/<case>/seed<k>.tsv``.
 
-Per case and quantity (A, delta, alpha; stressed particles and contacts between them, as in
-benchmarks/speed_accuracy.py): KS(quick, paper), the two-sample block-bootstrap floor
+Per case and quantity (A, delta, alpha; stressed particles and contacts between them,
+:func:`postproc.samples.load_samples`): KS(quick, paper), the two-sample block-bootstrap floor
 sqrt(q95_quick^2 + q95_paper^2) (q95 = 95th percentile of the KS of a snapshot-resampled replicate to its
 own run), whether KS <= floor, the medians, the contacts per grain and the fraction of rattlers (a dilute
 scene is not the paper's), and the CPU cost of both runs.  Writes ``<out>.csv`` and ``<out>.png``
@@ -39,16 +39,15 @@ from pathlib import Path
 
 import pandas as pd
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT / "benchmarks"))
-import speed_accuracy as sa  # noqa: E402  (Samples, load_samples, ks: one implementation of the statistics)
+from postproc import atomic, samples, scene
+from postproc.samples import QUANTITIES
 
-QUANTITIES = sa.QUANTITIES
+ROOT = Path(__file__).resolve().parent.parent
 FIXTURE_P = (0.05, 0.25, 0.5, 0.75, 0.95)       # quantiles stored in a --fixture
 FIXTURE_RULE = ("quick is inside for a quantity when KS(quick, paper) <= floor = sqrt(q95_quick^2 + q95_paper^2), "
                 "q95 = 95th percentile of the KS of a snapshot-block bootstrap replicate to its own run "
                 "({n_boot} replicates, seeds 0 paper / 1 quick); A over non-rattler particles, delta and alpha over every contact "
-                "(benchmarks/speed_accuracy.py load_samples), fine-grid ECDFs of postproc.cdfs")
+                "(postproc.samples.load_samples), fine-grid ECDFs of postproc.cdfs")
 
 
 def _cpu_seconds(preset_dir: Path, engine: str, case: str, seed: int) -> float:
@@ -58,7 +57,7 @@ def _cpu_seconds(preset_dir: Path, engine: str, case: str, seed: int) -> float:
     return float(pd.read_csv(f, sep="\t")["cpu_time"].iloc[0])
 
 
-def _samples(preset_dir: Path, engine: str, case: str, seed: int) -> tuple[sa.Samples, dict]:
+def _samples(preset_dir: Path, engine: str, case: str, seed: int) -> tuple[samples.Samples, dict]:
     adir = preset_dir / "analysis" / engine / case / f"seed{seed}"
     for name in ("particles.parquet", "contacts.parquet", "summary.json"):
         if not (adir / name).exists():
@@ -67,7 +66,7 @@ def _samples(preset_dir: Path, engine: str, case: str, seed: int) -> tuple[sa.Sa
     meta_f = preset_dir / "sim" / engine / case / f"seed{seed}" / "meta.json"
     deck = (json.loads(meta_f.read_text()).get("deck_meta") or {}) if meta_f.exists() else {}
     summ = json.loads((adir / "summary.json").read_text())
-    return sa.load_samples(adir, sa.analysis_window(deck)), summ
+    return samples.load_samples(adir, scene.analysis_window(deck)), summ
 
 
 def compare(paper: Path, quick: Path, engine: str, case: str, seed: int = 1, n_boot: int = 200) -> dict:
@@ -100,16 +99,16 @@ def _compare(paper: Path, quick: Path, engine: str, case: str, seed: int = 1, n_
     inside = True
     for q in QUANTITIES:
         qp, qq = sp.boot_q95(q, n_boot, seed=0), sq.boot_q95(q, n_boot, seed=1)
-        k = sa.ks(sq, sp, q)
-        floor = math.sqrt(qp**2 + qq**2)
-        row.update({f"ks_{q}": k, f"floor_{q}": floor, f"inside_{q}": bool(k <= floor),
+        c = samples.compare(sq, sp, q, qq, qp)
+        k, floor = c["ks"], c["floor"]
+        row.update({f"ks_{q}": k, f"floor_{q}": floor, f"inside_{q}": c["inside"],
                     f"n_{q}_paper": sp.n(q), f"n_{q}_quick": sq.n(q),
                     f"{q}50_paper": sp.quantile(q, 0.5), f"{q}50_quick": sq.quantile(q, 0.5)})
         inside = inside and k <= floor
         for tag, s, q95 in (("paper", sp, qp), ("quick", sq, qq)):
             stats[tag]["quantities"][q] = {"n": s.n(q), "q95_boot_ks": q95,
                                            "quantiles": {f"{p:g}": s.quantile(q, p) for p in FIXTURE_P}}
-        stats["quick"]["quantities"][q].update({"ks_to_reference": k, "floor": floor, "inside": bool(k <= floor)})
+        stats["quick"]["quantities"][q].update({"ks_to_reference": k, "floor": floor, "inside": c["inside"]})
     row["inside_band"] = bool(inside)
     return row, stats
 
@@ -219,14 +218,14 @@ def main(argv=None) -> int:
         fixture = _fixture(a, sys.argv[1:] if argv is None else list(argv), pairs, [st for _, st in done])
     df = pd.DataFrame(rows)
     a.out.parent.mkdir(parents=True, exist_ok=True)
-    sa.write_csv(df, a.out.with_suffix(".csv"))
+    atomic.write_text(a.out.with_suffix(".csv"), df.to_csv(index=False))
     plot(df, a.out.with_suffix(".png"))
     cols = ["engine", "case", "cpu_s_paper", "cpu_s_quick", "contacts_per_grain_paper", "contacts_per_grain_quick"] + \
            [f"{p}_{q}" for q in QUANTITIES for p in ("ks", "floor")] + ["inside_band"]
     with pd.option_context("display.width", 220, "display.max_columns", 30, "display.precision", 3):
         print(df[cols].to_string(index=False))
     if fixture is not None:
-        sa._atomic_json(Path(a.fixture), fixture)
+        atomic.write_text(Path(a.fixture), json.dumps(fixture, indent=2, default=float) + "\n")
         print(f"[preset_check] wrote {_rel(a.fixture)}")
     return 0
 

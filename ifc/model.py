@@ -31,6 +31,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+from postproc import stats
+
 from . import constraints as cs
 from . import equilibrium as eq
 from .pairs import (DEFAULT_DELTA_RESOLUTION, PairSamples, angle_bin_index,
@@ -155,15 +157,9 @@ def pair_counts(s: SetSamples, angle_bin=DEFAULT_ANGLE_BIN, method="exact",
 
 
 def crossing(edges, cdf, level=0.5) -> float:
-    """x where the piecewise-linear CDF (0 at edges[0], cdf[i] at edges[i+1]) reaches level."""
-    c = np.concatenate([[0.0], cdf])
-    i = int(np.searchsorted(c, level, side="left"))
-    if i == 0:
-        return float(edges[0])
-    if i >= c.size:
-        return float(edges[-1])
-    f = (level - c[i - 1]) / (c[i] - c[i - 1])
-    return float(edges[i - 1] + f * (edges[i] - edges[i - 1]))
+    """x where the piecewise-linear CDF (0 at edges[0], cdf[i] at edges[i+1]) reaches level:
+    :func:`postproc.stats.quantile` of that CDF on the bin edges."""
+    return stats.quantile(np.asarray(edges, float), np.concatenate([[0.0], cdf]), level)
 
 
 @dataclass

@@ -14,6 +14,8 @@ case 3 between its two renames, where ``dest`` is absent and the old set waits a
 ``<dest>.old-<pid>``: :func:`recover` (called by every publisher before it starts) puts it back.
 The old set is removed only once the new one is in place.
 
+:func:`write_text` writes one file the same way (temporary file and rename).
+
 Standard library only.
 """
 from __future__ import annotations
@@ -23,6 +25,7 @@ import errno
 import os
 import re
 import shutil
+import tempfile
 from pathlib import Path
 
 #: names of the scratch folders of this protocol: ``<name>.tmp-<pid>``, ``.<name>.new-<pid>``, ``<name>.old-<pid>``
@@ -126,6 +129,23 @@ def swap_in(new: Path, dest: Path) -> None:
 
 def _between_renames() -> None:
     """Hook between the two renames of step 3 (tests inject a failure here)."""
+
+
+def write_text(path, text: str, mode: int = 0o644) -> None:
+    """Write one file whole: ``text`` into a temporary file in ``path``'s folder (created if
+    needed), then renamed over ``path``, so a reader sees the old file or the new one; the
+    temporary file is removed if writing fails."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".tmp_", suffix=path.suffix, dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.chmod(tmp, mode)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
 
 
 class PublishError(ValueError):

@@ -75,7 +75,7 @@ class Options:
     use_ifc_model: bool = False     # import ifc and run its model (slow, ~40 s) when no CSV
     n_boot: int = 200
     seed: int = 0
-    isotropic_tol: float = 1e-2     # flag |sigma1 - sigma2| <= tol (|sigma1| + |sigma2|): axes ill-defined
+    isotropic_tol: float = stress.ISOTROPIC_TOL   # flag |sigma1 - sigma2| <= tol (|sigma1| + |sigma2|): axes ill-defined
     write_parquet: bool = True
     parquet_compression: str = "none"   # none | lz4 | snappy | zstd (none: fastest; lz4 ~4x smaller files)
     # (lo, hi) [dump length units]: analyse only particles with lo <= y <= hi and contacts between two of

@@ -11,7 +11,8 @@ d_p = m = g = 1, lengths in d_p, forces in m g, times in sqrt(d_p/g).
   the top of its dense pile in one snapshot (postproc ``--pile-phi``);
 * :func:`hopper_funnel`: the funnel of a hopper or (at its mean position) a shaken hopper;
 * :func:`pair_names`: the pair-dump columns a deck declared;
-* :func:`shear_state`: the 2D pressure and inertial number of a sheared run's sampled window.
+* :func:`shear_state`: the 2D pressure and inertial number (:func:`inertial_number`) of a
+  sheared run's sampled window.
 """
 from __future__ import annotations
 
@@ -158,6 +159,12 @@ def pile_surface(y: np.ndarray, radius: np.ndarray, funnel: Funnel, phi_min: flo
     return funnel.outlet_y + n_dense * bin_height
 
 
+def inertial_number(gdot: float, pressure_2d: float) -> float:
+    """I = gdot d_p sqrt(rho_2D / P) of a 2D flow: P force per length [m g / d_p^0], rho_2D = 4/pi
+    m/d_p^2 (:data:`AREAL_DENSITY`); NaN unless P > 0."""
+    return gdot * math.sqrt(AREAL_DENSITY / pressure_2d) if pressure_2d > 0 else float("nan")
+
+
 def shear_state(sim: str | Path) -> dict:
     """2D pressure P (force per length, compression positive [m g / d_p^0]) averaged over the
     sampled window of a sheared run, and the inertial number I = gdot d_p sqrt(rho_2D / P)
@@ -192,5 +199,5 @@ def shear_state(sim: str | Path) -> dict:
     gdot = float((meta.get("deck_meta") or {}).get("gdot", "nan"))
     P = float(np.mean(pressure)) if len(pressure) else float("nan")
     out.update(pressure_2d=P, gdot=gdot, rows=int(len(pressure)),
-               inertial_number=gdot * math.sqrt(AREAL_DENSITY / P) if P > 0 else float("nan"))
+               inertial_number=inertial_number(gdot, P))
     return out

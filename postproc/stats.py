@@ -5,7 +5,9 @@
 * the peak of a density from binned counts;
 * block bootstrap over snapshots: multinomial weights of whole blocks (snapshots), percentile
   intervals of any statistic, and ratios of per-block counts;
-* the two-sample noise floor of a KS distance from two bootstrap half-widths.
+* the noise floor of one run's KS distance (:func:`bootstrap_ks`) and the two-sample floor of
+  a KS distance between two runs from their floors (:func:`two_sample_floor`);
+* a least-squares slope with its standard error.
 
 Angles are in degrees wherever a caller passes angles; nothing here knows units.  A
 ``level`` is a central probability (0.95 = the 95 % interval, 2.5 and 97.5 percentiles).
@@ -111,9 +113,22 @@ def ratio_interval(numerators, denominators, n_boot: int, seed: int = 0, level: 
     return float(num.sum() / den.sum()), interval(reps, level)
 
 
+def bootstrap_ks(blocks, n_boot: int, seed: int = 0, level: float = LEVEL) -> float:
+    """One run's noise floor of a KS distance: the ``level`` quantile (0.95: the 95th percentile)
+    of sup |F_replicate - F| between the ECDF of a block-bootstrap replicate and the pooled ECDF.
+    ``blocks``: (n_blocks, n_edges + 1) histogram counts per block (snapshot), under/overflow at
+    the ends; NaN with fewer than two blocks."""
+    c = np.asarray(blocks, float)
+    if len(c) < 2:
+        return float("nan")
+    pooled = cdf_from_counts(c.sum(axis=0))
+    reps = cdf_from_counts(block_weights(len(c), n_boot, seed) @ c)
+    return float(np.percentile(np.abs(reps - pooled[None, :]).max(axis=1), 100.0 * level))
+
+
 def two_sample_floor(half_width_a: float, half_width_b: float) -> float:
     """Noise floor of a KS distance between two independent estimates, from their bootstrap
-    half-widths (quadrature sum)."""
+    half-widths or one-run floors (:func:`bootstrap_ks`): their quadrature sum."""
     return math.hypot(half_width_a, half_width_b)
 
 

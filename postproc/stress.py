@@ -33,6 +33,7 @@ from . import kernels
 FCF_IMAG_EPS = 1e-15      # the tool's threshold for a real eigenvalue
 FCF_MINOR_MAX = -1e-14    # the tool keeps a minor stress only below this
 REAL_REL_TOL = 1e-9       # an eigenvalue is real for sigma1 when |imag| <= this x its tensor's largest |eigenvalue|
+ISOTROPIC_TOL = 1e-2      # default tolerance of near_isotropic [-]
 TENSORS = ("symmetric", "unsymmetrised")
 SIGMA1_RULES = ("in-plane", "3d")
 
@@ -126,8 +127,16 @@ class Principal:
             return (self.sigma1 - self.sigma2) / (self.sigma1 + self.sigma2)
 
     def isotropic(self, tol: float) -> np.ndarray:
-        """(n,) bool: |sigma1 - sigma2| <= tol (|sigma1| + |sigma2|) (axes ill-defined)."""
-        return np.abs(self.sigma1 - self.sigma2) <= tol * (np.abs(self.sigma1) + np.abs(self.sigma2))
+        """(n,) bool: :func:`near_isotropic` of the principal stresses (axes ill-defined)."""
+        return near_isotropic(self.sigma1, self.sigma2, tol)
+
+
+def near_isotropic(sigma1: np.ndarray, sigma2: np.ndarray, tol: float = ISOTROPIC_TOL) -> np.ndarray:
+    """(n,) bool: |sigma1 - sigma2| <= tol (|sigma1| + |sigma2|), principal stresses too close for a
+    meaningful axis (|A| <= tol for stresses of one sign; never for stresses of both signs).  With
+    relative stress errors e the axis moves by ~e/|A| rad; the default 0.01 matches the ~1 % error
+    of LAMMPS' dumped tangential force, so an unflagged axis is good to about a degree or better."""
+    return np.abs(sigma1 - sigma2) <= tol * (np.abs(sigma1) + np.abs(sigma2))
 
 
 def antisymmetric_ratio(sig: np.ndarray) -> np.ndarray:

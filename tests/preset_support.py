@@ -5,17 +5,12 @@ workflow does."""
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT / "rules" / "scripts"))
-sys.path.insert(0, str(ROOT / "inputs"))
-sys.path.insert(0, str(ROOT / "benchmarks"))
-sys.path.insert(0, str(ROOT))
 
 ENGINES = ("lammps", "liggghts")
 
@@ -24,23 +19,16 @@ def resolved_preset(name: str) -> dict:
     """config.yaml's preset ``name`` as the workflow resolves it (configcheck.resolve: the preset merged
     onto the paper preset, schema defaults filled in)."""
     import yaml
-    from configcheck import resolve
+    from rules.scripts.configcheck import resolve
     cfg = yaml.safe_load((ROOT / "config.yaml").read_text())
     cfg["preset"] = name
     return resolve(cfg)
 
 
-def deck_names(engine: str) -> dict:
-    """Canonical (config.yaml) deck variable -> the name ``engine``'s decks use."""
-    import speed_accuracy as sa
-    return sa.deck_names(engine)
-
-
-def settings_mismatch(got: dict, validated: dict, engine: str = "lammps") -> dict:
-    """{key: (config, validated)} for every canonical key of ``got`` whose value differs (rtol 1e-9) from
-    the validated run's deck variables (named as ``engine``'s decks name them)."""
-    names = deck_names(engine)
-    want = {k: float(validated[names.get(k, k)]) for k in got}
+def settings_mismatch(got: dict, validated: dict) -> dict:
+    """{key: (config, validated)} for every config key of ``got`` whose value differs (rtol 1e-9) from
+    the validated run's deck variables (config keys are the decks' variable names)."""
+    want = {k: float(validated[k]) for k in got}
     return {k: (got[k], want[k]) for k in got if not np.isclose(got[k], want[k], rtol=1e-9)}
 
 
@@ -77,7 +65,7 @@ def run_and_analyse(scene: str, variables: dict, tmp: Path, engine: str = "lammp
     postproc (2D, 10 bootstrap replicas, the workflow's layout and window); returns the analysis directory."""
     from postproc.pipeline import Options, analyse
     from postproc.scene import analysis_window              # the workflow's window (hoppers: the funnel)
-    from run import run_deck
+    from inputs.run import run_deck
     out = tmp / "quick"
     meta = run_deck(engine, scene, out, {k: str(x) for k, x in variables.items()}, ntasks=1, quiet=True)
     key = lambda f: int(f.name.split(".")[1])  # noqa: E731

@@ -29,20 +29,16 @@ of tests/suite_policy.py.
 """
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from engines import marks
+from preset_support import ENGINES, deck_vars, resolved_preset, run_and_analyse, settings_mismatch, stored_case
 
 ROOT = Path(__file__).resolve().parent.parent
 FIXTURES = {"lammps": ROOT / "tests" / "fixtures" / "speed_accuracy" / "quick_vs_reference.json",
             "liggghts": ROOT / "tests" / "fixtures" / "speed_accuracy" / "quick_vs_reference_liggghts.json"}
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "inputs"))
-from engines import marks  # noqa: E402
-from preset_support import (ENGINES, deck_vars, resolved_preset, run_and_analyse,  # noqa: E402
-                            settings_mismatch, stored_case)
 
 QUANTITIES = ("A", "delta", "alpha")
 INSIDE = QUANTITIES              # quantities the quick preset is claimed to reproduce at paper scale
@@ -51,7 +47,7 @@ INSIDE = QUANTITIES              # quantities the quick preset is claimed to rep
 def grid_cdf(values: np.ndarray, q: str):
     """The CDF of ``values`` as the fixture's quantiles were made: counts on postproc's fine grid
     (cdfs.FINE_EDGES: 0.005 in A, 0.05 deg in angles), exact at the edges, linear between them
-    (speed_accuracy.Samples.quantile inverts exactly this).  The raw ECDF would not do: in the jammed
+    (postproc.samples.Samples.quantile inverts exactly this).  The raw ECDF would not do: in the jammed
     shear 6 % of the grains have A in the single bin (-1, -0.995], so the raw ECDF at the interpolated
     reference quantile x(0.1) is 0.126, not 0.1, for the reference run itself."""
     from postproc.cdfs import FINE_EDGES, fine_counts
@@ -107,7 +103,7 @@ def test_config_quick_preset_is_the_validated_one(engine):
                "dump_every") if k in quick["scenes"]["shear"]}}
     missing = [k for k in ("steps_relax",) if k not in got]
     assert not missing, f"config.yaml scenes.shear lacks {missing}: the deck default would differ from the validated run"
-    bad = settings_mismatch(got, v, engine)
+    bad = settings_mismatch(got, v)
     assert not bad, (f"config.yaml quick preset differs from the validated settings in {FIXTURES[engine].name} "
                      f"(key: (config, validated)) {bad}; run `{fix['workflow_target']}` after changing it")
 

@@ -27,20 +27,15 @@ fresh run skips with the intended reason of tests/suite_policy.py.
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from engines import marks
+from preset_support import ENGINES, deck_vars, resolved_preset, run_and_analyse, settings_mismatch, stored_case
 
 ROOT = Path(__file__).resolve().parent.parent
 FIXTURE = ROOT / "tests" / "fixtures" / "speed_accuracy" / "hopper_quick_vs_paper.json"
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "inputs"))
-sys.path.insert(0, str(ROOT / "benchmarks"))
-from engines import marks  # noqa: E402
-from preset_support import (ENGINES, deck_vars, resolved_preset, run_and_analyse,  # noqa: E402
-                            settings_mismatch, stored_case)
 
 QUANTITIES = ("A", "delta", "alpha")
 FRESH_CASE = "hopper60"             # the case a fresh run re-checks (~5 min of CPU)
@@ -68,7 +63,7 @@ def check_record(fix: dict, name: str) -> None:
     assert "preset_check.py" in fix["command"] and "--fixture" in fix["command"]
     assert "preset-check" in fix["workflow_target"] and fix["rule"] and fix["generated_utc"]
     paper = deck_vars(case["paper"], engine)
-    assert float(paper["n_particles" if engine == "lammps" else "natoms"]) >= 5000
+    assert float(paper["n_particles"]) >= 5000
     assert np.isclose(float(paper["dt_frac"]), 0.01)
     assert case["paper"]["cpu_s"] / case["quick"]["cpu_s"] > 1.5
     for part in ("paper", "quick"):
@@ -110,7 +105,7 @@ def test_config_quick_preset_is_the_validated_one(fix, name):
     missing = [k for k in keys if k not in scene]
     assert not missing, f"config.yaml scenes.{c['scene']} lacks {missing}: the deck default would differ from the validated run"
     got = {"dt_frac": float(quick["physics"]["dt_frac"]), **{k: float(scene[k]) for k in keys}}
-    bad = settings_mismatch(got, deck_vars(case["quick"], engine), engine)
+    bad = settings_mismatch(got, deck_vars(case["quick"], engine))
     assert not bad, (f"config.yaml quick preset differs from the validated settings in {FIXTURE.name} "
                      f"(key: (config, validated)) {bad}; regenerate it with `{fix['command']}` after changing it")
 
@@ -119,13 +114,12 @@ def test_config_quick_preset_is_the_validated_one(fix, name):
 @pytest.mark.parametrize("engine", [pytest.param(e, marks=marks(e)) for e in ENGINES])
 def test_fresh_quick_run_reproduces_reference_cdfs(fix, engine, tmp_path):
     """Reason: the validated quick setting of hopper60 run now has ECDFs (the samples preset_check compares:
-    speed_accuracy.load_samples) at the paper run's stored quantiles within the floor (|F_fresh(x_p) - p| <=
+    postproc.samples.load_samples) at the paper run's stored quantiles within the floor (|F_fresh(x_p) - p| <=
     floor, a KS-type bound at 5 points), and at the stored quick run's quantiles within sqrt(2) q95_quick."""
-    import speed_accuracy as sa
-    from postproc import cdfs
+    from postproc import cdfs, samples
     name = f"{engine}/{FRESH_CASE}"
     case = stored_case(FIXTURE, engine, name, lambda d: d["cases"].get(name))
-    smp = sa.load_samples(run_and_analyse("hopper", deck_vars(case["quick"], engine), tmp_path, engine))
+    smp = samples.load_samples(run_and_analyse("hopper", deck_vars(case["quick"], engine), tmp_path, engine))
     # (non-rattler A, every contact's delta and alpha)
     assert len(smp.snapshots) == case["quick"]["snapshots"]
     report, bad = [], []
