@@ -39,31 +39,19 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "inputs"))
-from run import DeckError, run_deck  # noqa: E402
+from inputs import deckvars
+from inputs.run import DeckError, run_deck
 
+ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "benchmarks" / "out" / "deck_bench"
 NEIGHS = re.compile(r"Ave neighs/atom = ([0-9.eE+-]+)")
-# config.yaml name -> alternative deck variable names (an engine's decks may use either)
-ALIASES = {"n_particles": ("n_particles", "natoms"),
-           "steps_transient": ("steps_transient", "ntransient"),
-           "steps_sample": ("steps_sample", "nsteps"),
-           "dump_every": ("dump_every",)}
 PAPER_DUMP_EVERY = 20000
 PAPER_STEPS = {"hopper": 800000, "shaken": 800000, "shear": 4000000}  # transient + sample
 
 
-def deck_names(engine: str) -> dict[str, str]:
-    """Map config names to the variable names an engine's decks actually declare."""
-    text = "\n".join(p.read_text(errors="replace") for p in (ROOT / "inputs" / engine).glob("*")
-                     if p.is_file())
-    names = {}
-    for key, options in ALIASES.items():
-        names[key] = next((o for o in options if re.search(rf"^variable\s+{o}\s+index", text, re.M)),
-                          options[0])
-    names["declared"] = set(re.findall(r"^variable\s+(\w+)\s+index", text, re.M))
-    return names
+def declared(engine: str, scene: str) -> set[str]:
+    """The variables ``inputs/<engine>/in.<scene>`` declares (with its includes)."""
+    return set(deckvars.declared(ROOT / "inputs" / engine / f"in.{scene}", ROOT / "inputs"))
 
 
 def child_cpu() -> float:
@@ -186,21 +174,19 @@ def run_scene(engine: str, scene: str, n: int, steps: int, ranks: int, dump_ever
               repeat: int = 1) -> tuple[float, float]:
     """(CPU rate, neighbours per atom) of one scene: `repeat` pairs of runs with steps - transient
     and twice as many sampled steps, otherwise identical (same seed, fill and transient); median."""
-    names = deck_names(engine)
+    names = declared(engine, scene)
     sample = steps - transient
     rates = []
     for k in [1, 2] * repeat:
         if k == 1:
             cpu = []
-        variables = {names["n_particles"]: n, names["steps_transient"]: transient,
-                     names["steps_sample"]: k * sample,
-                     names["dump_every"]: dump_every if dump_every > 0 else 10 ** 9}
+        variables = {"n_particles": n, "steps_transient": transient, "steps_sample": k * sample,
+                     "dump_every": dump_every if dump_every > 0 else 10 ** 9}
         # preparation stages (settling pour, compression), when a deck has them: keep them short
-        for name, value in (("steps_fill", fill), ("nfill", fill),
-                            ("steps_compress", 20000), ("steps_relax", 2000)):
-            if name in names["declared"]:
+        for name, value in (("steps_fill", fill), ("steps_compress", 20000), ("steps_relax", 2000)):
+            if name in names:
                 variables[name] = value
-        variables.update({k_: v_ for k_, v_ in (extra or {}).items() if k_ in names["declared"]})
+        variables.update({k_: v_ for k_, v_ in (extra or {}).items() if k_ in names})
         tag = f"{engine}_{scene}_n{n}_np{ranks}_d{dump_every}_s{k * sample}"
         cpu.append(timed(run_deck, engine, scene, OUT / tag, variables, ntasks=ranks, quiet=True))
         if k == 2:

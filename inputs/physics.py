@@ -1,9 +1,9 @@
 """Python view of ``inputs/common/physics.in`` -- the decks' one definition of the contact physics.
 
 The defaults are *read* from physics.in (its ``variable NAME index VALUE`` lines), so Python code
-(benchmarks, config checks) never restates k_n, gamma_n, mu or dt/t_c.  Units: d_p = m = g = 1.
+(benchmarks, config checks) never restates k_n, gamma_n, mu, dt/t_c or the timestep limits.  Units: d_p = m = g = 1.
 
-    >>> from physics import contact_physics
+    >>> from inputs.physics import contact_physics
     >>> round(contact_physics().tc, 7)
     0.0022355
 """
@@ -73,6 +73,22 @@ class ContactPhysics:
     def shear_rate(self, gdot_hat: float) -> float:
         """gdot from the paper's gdot / (k_n / (rho d_p^3))^(1/2) [sqrt(g/d_p)]."""
         return gdot_hat * math.sqrt(self.kn / (self.rho * self.dp**3))
+
+
+@dataclass(frozen=True)
+class TimestepLimits:
+    """The timestep limits of physics.in [dt/t_c]: ``guard`` (``dt_max_frac``), above which the
+    decks refuse to run unless ``allow_large_timestep`` is true, and ``hard``
+    (``dt_max_frac_hard``), the most the workflow accepts even then."""
+
+    guard: float
+    hard: float
+
+
+def timestep_limits() -> TimestepLimits:
+    """physics.in's ``dt_max_frac`` and ``dt_max_frac_hard``."""
+    d = index_defaults()
+    return TimestepLimits(guard=d["dt_max_frac"], hard=d["dt_max_frac_hard"])
 
 
 def contact_physics(**overrides: float) -> ContactPhysics:

@@ -14,7 +14,7 @@ rule simulate:
     params:
         engine=lambda wc: wc.engine,
         scene=lambda wc: wl.scene_of(C, wc.case),
-        deck_vars=lambda wc: wl.var_args(C, wc.engine, wc.case, wc.seed, repo_file("inputs")),
+        deck_vars=lambda wc: wl.var_args(C, wc.engine, wc.case, wc.seed),
         launcher=lambda wc: wl.launcher(C, wc.engine),
     threads: lambda wc: C["resources"][wc.engine]["tasks"]
     resources:

@@ -1,35 +1,17 @@
 # Parameters and helpers of rules/speed_accuracy.smk (kept apart: snakemake --lint wants rules and
-# functions in separate files).  Reads the optional top-level `speed_accuracy:` config section.
+# functions in separate files).  Reads the optional top-level `speed_accuracy:` config section; its
+# keys, units, bounds and defaults are the schema's $defs/speed_accuracy
+# (rules/schemas/config.schema.yaml), which also gives benchmarks/speed_accuracy.py its defaults.
 import os as _sa_os
 import sys as _sa_sys
 
-_SA_DEFAULTS = {
-    "levers": ["timestep", "timestep_x10", "particles", "particles_x3", "window", "rate", "engine", "seed", "ifc", "stability"],
-    "reference": "affordable",      # affordable | paper (N=5000, 2e6+2e6 steps: hours on 2 cores)
-    "ref_n": 400,                   # particles of the affordable reference [-]
-    "reference_seeds": [1, 2],      # packings pooled into the reference (first = lever base) [-]
-    "strain_transient": 0.25,       # shear strain before sampling [-] (paper: 0.266)
-    "strain_sample": 0.1,            # sampled shear strain [-] (paper: 0.266)
-    "snapshots": 20,                # snapshots in the sampled window [-]
-    "dt_values": [0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6],   # dt / t_c at the paper rate
-    "dt_values_fast": [0.005, 0.01, 0.02, 0.05],   # dt / t_c at engine_rate (0.005 t_c affordable there)
-    "particles": [200, 400, 1000],  # particle counts of the particles lever (paper rate) [-]
-    "particles_fast": [400, 1000],  # particle counts of the particles_x3 lever [-]
-    "particles_rate": 3,            # gdot / gdot_paper of the particles_x3 lever [-]
-    "rates": [1, 3, 10, 30],        # gdot / gdot_paper [-]
-    "seeds": [1, 2],                # packings of the seed lever (1 = the reference) [-]
-    "engine_rate": 10,              # gdot / gdot_paper of the engine lever (both engines) [-]
-    "ifc_steps": [5, 2, 1, 0.5],    # IFC grid steps [deg]
-    "n_boot": 200,                  # bootstrap replicates of the noise floor [-]
-    "np": 1,                        # MPI ranks per simulation (2 for the paper-scale reference) [-]
-    "quick": {                      # the quick setting (shear, LAMMPS) behind the fixture, checked at paper scale
-        "n": 5000, "dt": 0.02, "rate": 1, "strain_transient": 0.266, "strain_sample": 0.1, "snapshots": 20,
-    },
-    "fixture_reference": "paper",   # the fixture compares quick with the paper-scale reference (one packing)
-    "out": "results/speed_accuracy",
-    "work": "work/speed_accuracy",
-}
-SA = {**_SA_DEFAULTS, **(config.get("speed_accuracy") or {})}
+from rules.scripts.configcheck import ConfigError as _SAConfigError
+from rules.scripts.configcheck import speed_accuracy_config as _sa_config
+
+try:
+    SA = _sa_config(config)
+except _SAConfigError as exc:
+    raise WorkflowError(str(exc)) from None
 # the repository = the parent of this file's folder (rules/), whatever Snakefile includes it
 _SA_ROOT = _sa_os.path.dirname(_sa_os.path.abspath(str(workflow.current_basedir)))
 _SA_OUT = SA["out"].rstrip("/")

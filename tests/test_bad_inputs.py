@@ -22,15 +22,12 @@ import numpy as np
 import pytest
 import yaml
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "rules" / "scripts"))
-sys.path.insert(0, str(ROOT / "inputs"))
-import configcheck  # noqa: E402
-import deckvars  # noqa: E402
-import run as launcher  # noqa: E402
-import workflow_lib  # noqa: E402
+from inputs import deckvars
+from inputs import run as launcher
+from postproc import atomic
+from rules.scripts import configcheck, workflow_lib
 
-from postproc import atomic  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 FIX = ROOT / "tests" / "fixtures" / "postproc" / "lammps_chain"
 CONFIG = yaml.safe_load((ROOT / "config.yaml").read_text())
@@ -197,7 +194,7 @@ def test_simulate_command_is_an_argument_list_with_the_launcher_as_one_word():
     C = configcheck.resolve(configcheck.deep_merge(CONFIG, {"presets": {"tiny": {
         "resources": {"lammps": {"mpi": "srun --mpi=pmi2"}}}}}), "tiny")
     params = NS(engine="lammps", scene="shear", launcher=workflow_lib.launcher(C, "lammps"),
-                deck_vars=workflow_lib.var_args(C, "lammps", "shear", 1, ROOT / "inputs"))
+                deck_vars=workflow_lib.var_args(C, "lammps", "shear", 1))
     cmd = workflow_lib.simulate_command(NS(launcher="run.py"), NS(sim="out"), params, 1)
     assert isinstance(cmd, list) and cmd[cmd.index("--launcher") + 1] == "srun --mpi=pmi2"
     assert all(isinstance(a, str) for a in cmd)
@@ -1094,7 +1091,7 @@ def test_rank_count_is_the_jobs_threads_not_the_configured_tasks():
     C = configcheck.resolve(CONFIG, "paper")
     assert C["resources"]["lammps"]["tasks"] == 2
     params = NS(engine="lammps", scene="shear", launcher=workflow_lib.launcher(C, "lammps"),
-                deck_vars=workflow_lib.var_args(C, "lammps", "shear", 1, ROOT / "inputs"))
+                deck_vars=workflow_lib.var_args(C, "lammps", "shear", 1))
     cmd = workflow_lib.simulate_command(NS(launcher="run.py"), NS(sim="out"), params, 1)
     assert cmd[cmd.index("--np") + 1] == "1"
 

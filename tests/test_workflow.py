@@ -20,10 +20,9 @@ import pandas as pd
 import pytest
 import yaml
 
+from rules.scripts import configcheck, workflow_lib
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "rules" / "scripts"))
-import configcheck  # noqa: E402
-import workflow_lib  # noqa: E402
 
 SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile")]
 CASES = ("hopper30", "hopper45", "hopper60", "shaken", "shear")
@@ -105,7 +104,7 @@ def simulate_commands(C):
     for engine, case, seed in workflow_lib.runs(C):
         wc = NS(engine=engine, case=case, seed=seed)
         params = NS(engine=engine, scene=workflow_lib.scene_of(C, case), launcher=workflow_lib.launcher(C, engine),
-                    deck_vars=workflow_lib.var_args(C, engine, case, seed, ROOT / "inputs"))
+                    deck_vars=workflow_lib.var_args(C, engine, case, seed))
         cmd = workflow_lib.simulate_command(NS(launcher=str(ROOT / "inputs" / "run.py")),
                                             NS(sim=f"results/sim/{engine}/{case}/seed{seed}"), params,
                                             C["resources"][engine]["tasks"])
@@ -124,11 +123,8 @@ def test_deck_parameters_reach_the_launcher_as_vars():
                  "--var dt_frac 0.01", "--var n_particles 5000", "--var steps_transient 400000",
                  "--var allow_large_timestep false", "--np 2"):
         assert text in lammps, (text, lammps)
-    declared = workflow_lib.declared_variables(ROOT / "inputs" / "liggghts" / "in.hopper", ROOT / "inputs")
-    name = lambda key: workflow_lib.deck_name(key, declared)  # noqa: E731  (LIGGGHTS names may differ)
-    guard = "--var dt_frac_max 0.05" if "dt_max_frac" not in declared else "--var dt_max_frac 0.05"
-    for text in ("--var psi 30.0", f"--var {name('n_particles')} 5000", f"--var {name('steps_transient')} 400000",
-                 guard, "--np 2"):
+    for text in ("--var psi 30.0", "--var n_particles 5000", "--var steps_transient 400000",
+                 "--var allow_large_timestep false", "--var dt_max_frac 0.05", "--np 2"):
         assert text in liggghts, (text, liggghts)
     # `mpi: auto` leaves the launcher to run.py (its engine's own; none for one rank)
     assert "--launcher" not in lammps and "--launcher" not in liggghts, (lammps, liggghts)
@@ -155,6 +151,7 @@ def test_every_schema_key_has_type_description_unit_default_and_bounds():
     walk(schema, [])
     for name in ("hopper", "shaken", "shear"):
         walk(schema["$defs"][name], ["scenes", name])
+    walk(schema["$defs"]["speed_accuracy"], ["speed_accuracy"])
     assert len(leaves) > 30
     for key, node, required in leaves:
         assert "type" in node and node.get("description"), key
@@ -183,8 +180,34 @@ def test_presets_are_valid_and_schema_defaults_are_the_papers():
     assert bare["scenes"]["shear"]["phi"] == 0.82 and bare["scenes"]["shear"]["gdot_hat"] == 8.23e-6
     assert bare["scenes"]["shaken"]["amplitude"] == 8.0 and bare["scenes"]["shaken"]["period_tc"] == 640.0
     assert [bare["cases"][c].get("vars", {}).get("psi") for c in ("hopper30", "hopper45", "hopper60")] == [30, 45, 60]
-    assert workflow_lib.DT_FRAC_LIMIT == \
-        configcheck.load_schema()["properties"]["physics"]["then"]["properties"]["dt_frac"]["maximum"]
+
+
+def test_schema_timestep_bounds_are_the_physics_in_limits():
+    """The schema's bounds of physics.dt_frac restate inputs/common/physics.in's dt_max_frac and
+    dt_max_frac_hard (their one definition), which the workflow passes to the decks' guard."""
+    from inputs.physics import timestep_limits
+    physics = configcheck.load_schema()["properties"]["physics"]
+    limits = timestep_limits()
+    assert (limits.guard, limits.hard) == (0.05, 0.64)
+    assert physics["then"]["properties"]["dt_frac"]["maximum"] == limits.guard == workflow_lib.DT_FRAC_LIMIT
+    assert physics["properties"]["dt_frac"]["maximum"] == limits.hard == workflow_lib.DT_FRAC_HARD_LIMIT
+    for engine in ("lammps", "liggghts"):
+        declared = workflow_lib.deck_declarations(ROOT / "inputs" / engine / "in.shear", ROOT / "inputs")
+        assert declared["dt_max_frac"].path.endswith("common/physics.in"), declared["dt_max_frac"]
+
+
+def test_speed_accuracy_section_has_schema_defaults_and_named_errors():
+    """The top-level speed_accuracy section is filled from the schema's $defs/speed_accuracy (the one
+    set of defaults of rule speed_accuracy and of benchmarks/speed_accuracy.py) and a bad value is
+    refused naming its key and range."""
+    sa = configcheck.speed_accuracy_config({})
+    assert sa["ref_n"] == 400 and sa["n_boot"] == 200 and sa["quick"]["n"] == 5000
+    assert "quick" not in sa["levers"] and sa["fixture_reference"] == "paper"
+    assert configcheck.speed_accuracy_config({"speed_accuracy": {"quick": {"n": 400}}})["quick"]["dt"] == 0.02
+    with pytest.raises(configcheck.ConfigError, match=r"speed_accuracy\.quick\.dt = 5: .*<= 1\.0"):
+        configcheck.speed_accuracy_config({"speed_accuracy": {"quick": {"dt": 5}}})
+    with pytest.raises(configcheck.ConfigError, match=r"speed_accuracy\.levers\.0 = 'speed'"):
+        configcheck.speed_accuracy_config({"speed_accuracy": {"levers": ["speed"]}})
 
 
 def test_every_deck_variable_the_workflow_passes_is_declared_by_its_deck():
@@ -231,8 +254,7 @@ def test_large_timestep_needs_the_explicit_override():
     assert len(cmds) == 10
     for cmd in cmds.values():
         assert "--var dt_frac 0.2" in cmd, cmd
-        assert ("--var allow_large_timestep true" in cmd and "--var dt_max_frac 0.64" in cmd) or \
-            "--var dt_frac_max 0.64" in cmd, cmd
+        assert "--var allow_large_timestep true" in cmd and "--var dt_max_frac 0.64" in cmd, cmd
 
 
 # ------------------------------------------------------------------ the real tiny run (~2 min)

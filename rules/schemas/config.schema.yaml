@@ -71,6 +71,8 @@ properties:
         default: 0.5
         minimum: 0.0
         maximum: 2.0
+      # the bounds 0.05 (below, `then`) and 0.64 restate dt_max_frac and dt_max_frac_hard of
+      # inputs/common/physics.in, their one definition; tests/test_workflow.py checks they agree
       dt_frac:
         type: number
         description: >-
@@ -488,3 +490,183 @@ $defs:
         default: 2000
         minimum: 100
         maximum: 1000000
+  speed_accuracy:
+    # the top-level `speed_accuracy:` section of config.yaml (outside the presets), read by
+    # rules/speed_accuracy_lib.smk and, for its command-line defaults, benchmarks/speed_accuracy.py
+    # (both through configcheck.speed_accuracy_config)
+    type: object
+    description: "Speed against accuracy study (snakemake speed_accuracy, benchmarks/speed_accuracy.py): one sweep per lever, cost against the KS distance to a reference run."
+    default: {}
+    additionalProperties: false
+    properties:
+      levers:
+        type: array
+        description: "Levers swept by rule speed_accuracy, one CSV and chart each [-]; quick is the fixture rule's."
+        default: [timestep, timestep_x10, particles, particles_x3, window, rate, engine, seed, ifc, stability]
+        minItems: 1
+        uniqueItems: true
+        items:
+          type: string
+          enum: [timestep, timestep_x10, particles, particles_x3, window, rate, engine, seed, ifc, stability, quick]
+      reference:
+        type: string
+        description: "Reference run [-]: affordable (the paper's dt and rate at ref_n particles, the given strains) or paper (N = 5000, 2e6 + 2e6 steps: hours on 2 cores)."
+        default: affordable
+        enum: [affordable, paper]
+      ref_n:
+        type: integer
+        description: "Particles of the affordable reference [-]; 50 <= n <= 100000."
+        default: 400
+        minimum: 50
+        maximum: 100000
+      reference_seeds:
+        type: array
+        description: "Packings pooled into the affordable reference, the first is every lever's base [-]; the paper reference uses the first only."
+        default: [1, 2]
+        minItems: 1
+        uniqueItems: true
+        items: {type: integer, minimum: 1, maximum: 900000000}
+      strain_transient:
+        type: number
+        description: "Shear strain before sampling [-]; 0 < strain <= 10 (paper: 0.266)."
+        default: 0.25
+        exclusiveMinimum: 0.0
+        maximum: 10.0
+      strain_sample:
+        type: number
+        description: "Sampled shear strain [-]; 0 < strain <= 10 (paper: 0.266)."
+        default: 0.1
+        exclusiveMinimum: 0.0
+        maximum: 10.0
+      snapshots:
+        type: integer
+        description: "Snapshots in the sampled window [-]; 2 <= n <= 10000 (paper: 20)."
+        default: 20
+        minimum: 2
+        maximum: 10000
+      dt_values:
+        type: array
+        description: "dt / t_c of the timestep lever, at the paper rate [-]; each 0 < dt/t_c <= 1 (above physics.in's dt_max_frac the driver turns the decks' guard off)."
+        default: [0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6]
+        minItems: 1
+        items: {type: number, exclusiveMinimum: 0.0, maximum: 1.0}
+      dt_values_fast:
+        type: array
+        description: "dt / t_c of the timestep_x10 lever, at engine_rate [-]; each 0 < dt/t_c <= 1."
+        default: [0.005, 0.01, 0.02, 0.05]
+        minItems: 1
+        items: {type: number, exclusiveMinimum: 0.0, maximum: 1.0}
+      particles:
+        type: array
+        description: "Particle counts of the particles lever, at the paper rate [-]; each 50 <= n <= 100000."
+        default: [200, 400, 1000]
+        minItems: 1
+        items: {type: integer, minimum: 50, maximum: 100000}
+      particles_fast:
+        type: array
+        description: "Particle counts of the particles_x3 lever, at particles_rate [-]; each 50 <= n <= 100000."
+        default: [400, 1000]
+        minItems: 1
+        items: {type: integer, minimum: 50, maximum: 100000}
+      particles_rate:
+        type: number
+        description: "gdot / gdot_paper of the particles_x3 lever [-]; 0 < rate <= 1000."
+        default: 3
+        exclusiveMinimum: 0.0
+        maximum: 1000.0
+      rates:
+        type: array
+        description: "gdot / gdot_paper of the rate lever [-]; each 0 < rate <= 1000."
+        default: [1, 3, 10, 30]
+        minItems: 1
+        items: {type: number, exclusiveMinimum: 0.0, maximum: 1000.0}
+      seeds:
+        type: array
+        description: "Packings of the seed lever, 1 = the reference [-]."
+        default: [1, 2]
+        minItems: 1
+        uniqueItems: true
+        items: {type: integer, minimum: 1, maximum: 900000000}
+      engine_rate:
+        type: number
+        description: "gdot / gdot_paper of the engine and timestep_x10 levers, both engines at the same settings [-]; 0 < rate <= 1000."
+        default: 10
+        exclusiveMinimum: 0.0
+        maximum: 1000.0
+      ifc_steps:
+        type: array
+        description: "IFC grid steps of the ifc lever, the finest is its reference [deg]; each 0.1 <= step <= 10."
+        default: [5, 2, 1, 0.5]
+        minItems: 1
+        items: {type: number, minimum: 0.1, maximum: 10.0}
+      n_boot:
+        type: integer
+        description: "Bootstrap replicates of every noise floor [-]; 10 <= n_boot <= 100000."
+        default: 200
+        minimum: 10
+        maximum: 100000
+      np:
+        type: integer
+        description: "MPI ranks per simulation, 2 for the paper-scale reference [-]; 1 <= np <= 4096."
+        default: 1
+        minimum: 1
+        maximum: 4096
+      quick:
+        type: object
+        description: "The quick setting (LAMMPS shear) behind tests/fixtures/speed_accuracy/quick_vs_reference.json, compared with fixture_reference."
+        default: {}
+        additionalProperties: false
+        properties:
+          n:
+            type: integer
+            description: "Particles [-]; 50 <= n <= 100000."
+            default: 5000
+            minimum: 50
+            maximum: 100000
+          dt:
+            type: number
+            description: "dt / t_c [-]; 0 < dt/t_c <= 1."
+            default: 0.02
+            exclusiveMinimum: 0.0
+            maximum: 1.0
+          rate:
+            type: number
+            description: "gdot / gdot_paper [-]; 0 < rate <= 1000."
+            default: 1
+            exclusiveMinimum: 0.0
+            maximum: 1000.0
+          strain_transient:
+            type: number
+            description: "Shear strain before sampling [-]; 0 < strain <= 10."
+            default: 0.266
+            exclusiveMinimum: 0.0
+            maximum: 10.0
+          strain_sample:
+            type: number
+            description: "Sampled shear strain [-]; 0 < strain <= 10."
+            default: 0.1
+            exclusiveMinimum: 0.0
+            maximum: 10.0
+          snapshots:
+            type: integer
+            description: "Snapshots in the sampled window [-]; 2 <= n <= 10000."
+            default: 20
+            minimum: 2
+            maximum: 10000
+      fixture_reference:
+        type: string
+        description: "Reference of the fixture run [-]: paper (one packing at paper scale) or affordable."
+        default: paper
+        enum: [affordable, paper]
+      out:
+        type: string
+        description: "Folder of the CSVs, charts and reference.json, relative to the working directory [path]."
+        default: results/speed_accuracy
+        minLength: 1
+        pattern: "^[A-Za-z0-9_][A-Za-z0-9_.-]*(/[A-Za-z0-9_][A-Za-z0-9_.-]*)*/?$"
+      work:
+        type: string
+        description: "Folder of the cached runs and analyses, relative to the working directory [path]."
+        default: work/speed_accuracy
+        minLength: 1
+        pattern: "^[A-Za-z0-9_][A-Za-z0-9_.-]*(/[A-Za-z0-9_][A-Za-z0-9_.-]*)*/?$"

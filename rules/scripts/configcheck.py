@@ -28,9 +28,9 @@ from pathlib import Path
 import jsonschema
 import yaml
 
+from inputs.physics import critical_gamma, index_defaults  # reads inputs/common/physics.in
+
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parents[1] / "inputs"))
-from physics import critical_gamma, index_defaults  # noqa: E402  (reads inputs/common/physics.in)
 
 SCHEMA_PATH = HERE.parent / "schemas" / "config.schema.yaml"
 INPUTS_DIR = HERE.parents[1] / "inputs"
@@ -291,7 +291,7 @@ def resolve(config: dict, preset: str | None = None, defaults: bool = True, inpu
             _, in_preset = _get(raw, key.split("."))
             messages.append(f"config key presets.{preset if in_preset else BASE_PRESET}.{key} {problem}")
     if not messages and inputs_dir is not None:
-        import workflow_lib  # noqa: PLC0415  (same folder; needs the filled preset)
+        from rules.scripts import workflow_lib  # noqa: PLC0415  (lazy: only the deck check needs it)
         for key, problem in workflow_lib.deck_variable_problems(fill_defaults(copy.deepcopy(cfg), schema, schema),
                                                                  inputs_dir):
             _, in_preset = _get(raw, key.split(" ")[0].split("."))
@@ -299,6 +299,26 @@ def resolve(config: dict, preset: str | None = None, defaults: bool = True, inpu
     if messages:
         raise ConfigError("invalid configuration (preset %r):\n  " % preset + "\n  ".join(dict.fromkeys(messages)))
     return fill_defaults(cfg, schema, schema) if defaults else cfg
+
+
+def speed_accuracy_config(config: dict) -> dict:
+    """The top-level ``speed_accuracy:`` section of ``config`` (absent: {}) with the defaults of the
+    schema's ``$defs/speed_accuracy`` filled in; ConfigError naming ``speed_accuracy.<key>`` and its
+    range when a value is out of it.  The one set of defaults of rule speed_accuracy and of
+    benchmarks/speed_accuracy.py's command line."""
+    section = copy.deepcopy(config.get("speed_accuracy") or {})
+    schema = load_schema()
+    node = schema["$defs"]["speed_accuracy"]
+    if not isinstance(section, dict):
+        raise ConfigError(f"config key speed_accuracy = {section!r}: must be a mapping of keys")
+    messages = [f"config key speed_accuracy.{key} = {value}: not a finite number"
+                for key, value in nonfinite_keys(section)]
+    for err in sorted(Validator(node).iter_errors(section), key=lambda e: list(map(str, e.absolute_path))):
+        path = ".".join(["speed_accuracy", *map(str, err.absolute_path)])
+        messages.append(f"config key {path} = {err.instance!r}: {err.message}; allowed: {_allowed(err.schema)}")
+    if messages:
+        raise ConfigError("invalid configuration:\n  " + "\n  ".join(messages))
+    return fill_defaults(section, node, schema)
 
 
 def main(argv=None) -> int:

@@ -7,27 +7,16 @@ import os
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "inputs"))
-import deckvars  # noqa: E402  (inputs/deckvars.py: the decks' variables and their kinds)
+from inputs import deckvars  # the decks' variables and their kinds
+from inputs.physics import timestep_limits
 
-# The decks' timestep guard: LAMMPS reads allow_large_timestep and dt_max_frac, LIGGGHTS
-# dt_frac_max.  The workflow passes the schema's limit (DT_FRAC_LIMIT, = the `then` bound of
-# physics.dt_frac in the schema), raised to DT_FRAC_HARD_LIMIT with physics.allow_large_timestep.
-DT_FRAC_LIMIT = 0.05
-DT_FRAC_HARD_LIMIT = 0.64
+# The decks' timestep guard reads allow_large_timestep and dt_max_frac.  The workflow passes
+# DT_FRAC_LIMIT, raised to DT_FRAC_HARD_LIMIT with physics.allow_large_timestep; both are
+# defined once, in inputs/common/physics.in (dt_max_frac, dt_max_frac_hard).
+DT_FRAC_LIMIT = timestep_limits().guard
+DT_FRAC_HARD_LIMIT = timestep_limits().hard
 PHYSICS_DECK_KEYS = ("kn_hat", "gn_hat", "mu", "dt_frac")
-# Config keys follow the LAMMPS decks.  Where a deck declares a parameter under another name (the
-# LIGGGHTS decks did: natoms, ntransient, ...), the first name the deck declares is used, so config
-# and decks stay joined while the decks converge on one set of names.
-ALIASES = {
-    "n_particles": ("natoms",),
-    "steps_transient": ("ntransient",),
-    "steps_sample": ("nsteps",),
-    "steps_compress": ("ncompress",),
-    "amplitude": ("shm_amplitude",),
-    "period_tc": ("shm_period_tc",),
-    "gdot_hat": ("shear_rate_hat",),
-}
+# Config keys are the decks' variable names (both engines' decks declare the same names).
 
 
 def setup_job_environment(root):
@@ -84,28 +73,16 @@ def deck_path(inputs_dir, engine, scene):
     return Path(inputs_dir) / engine / f"in.{scene}"
 
 
-def deck_name(key, declared):
-    """The deck variable a config key goes to: the key itself or its first declared alias."""
-    if key in declared:
-        return key
-    return next((a for a in ALIASES.get(key, ()) if a in declared), key)
-
-
-def deck_vars(C, engine, case, seed, inputs_dir):
+def deck_vars(C, engine, case, seed):
     """Every deck variable of one simulation, {deck variable: value}, in a fixed order: physics,
     timestep guard, scene + case parameters, engine-only extras, seed."""
-    declared = declared_variables(deck_path(inputs_dir, engine, scene_of(C, case)), inputs_dir)
     ph = case_physics(C, case)
     out = {k: ph[k] for k in PHYSICS_DECK_KEYS}
-    limit = DT_FRAC_HARD_LIMIT if ph["allow_large_timestep"] else DT_FRAC_LIMIT
-    if "dt_frac_max" in declared and "dt_max_frac" not in declared:
-        out["dt_frac_max"] = limit  # older LIGGGHTS guard: a limit only
-    else:
-        out["allow_large_timestep"] = "true" if ph["allow_large_timestep"] else "false"
-        out["dt_max_frac"] = limit
+    out["allow_large_timestep"] = "true" if ph["allow_large_timestep"] else "false"
+    out["dt_max_frac"] = DT_FRAC_HARD_LIMIT if ph["allow_large_timestep"] else DT_FRAC_LIMIT
     params = case_params(C, case)
     extras = params.pop("engine_vars", {}) or {}
-    out.update({deck_name(k, declared): v for k, v in params.items()})
+    out.update(params)
     out.update(extras.get(engine) or {})
     out["seed"] = int(seed)
     return out
@@ -118,9 +95,9 @@ def config_key_of(C, engine, case, name):
             where = "cases" if case in C["cases"] else "fidelity.levers"
             return f"{where}.{case}.physics.{name}"
         return f"physics.{name}"
-    if name in ("allow_large_timestep", "dt_max_frac", "dt_frac_max"):
+    if name in ("allow_large_timestep", "dt_max_frac"):
         return f"physics.allow_large_timestep (timestep guard -var {name})"
-    key = next((k for k, aliases in ALIASES.items() if name in aliases), name)
+    key = name
     scene = scene_of(C, case)
     if key in (case_def(C, case).get("vars") or {}):
         return f"{'cases' if case in C['cases'] else 'fidelity.levers'}.{case}.vars.{key}"
@@ -166,7 +143,7 @@ def deck_variable_problems(C, inputs_dir):
         if not deck.is_file():
             continue  # reported by snakemake as a missing input of the simulate job
         declared = deck_declarations(deck, inputs_dir)
-        for name, value in deck_vars(C, engine, case, seed, inputs_dir).items():
+        for name, value in deck_vars(C, engine, case, seed).items():
             key = config_key_of(C, engine, case, name)
             if name not in declared:
                 problems.append((key, f"reaches deck {deck} as -var {name}, but the deck declares no "
@@ -192,10 +169,10 @@ def format_value(v):
     return repr(v) if isinstance(v, float) else str(v)
 
 
-def var_args(C, engine, case, seed, inputs_dir):
+def var_args(C, engine, case, seed):
     """`--var NAME VALUE ...` for inputs/run.py (an argument list), which passes each as `-var NAME VALUE`."""
     out = []
-    for k, v in deck_vars(C, engine, case, seed, inputs_dir).items():
+    for k, v in deck_vars(C, engine, case, seed).items():
         out += ["--var", k, format_value(v)]
     return out
 
