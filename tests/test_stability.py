@@ -1,4 +1,4 @@
-"""Stability where the methods fail (issue 6): each failure is caught, with a clear message.
+"""Stability where the methods fail: each failure is caught, with a clear message.
 
 * DEM timestep: the velocity-Verlet amplification of one damped contact (exact analysis: the
   limit is dt = 2/omega_0 undamped, 0.566 t_c with the paper's damping), the decks' static guard
@@ -6,28 +6,26 @@
   stops with DECK_FAILED and leaves no output that looks complete, and the two-body collision,
   where no run-time check can fire, creates energy (restitution > 1) beyond ~0.5 t_c -- the reason
   the static guard exists.  Measured limits (benchmarks/speed_accuracy.py --levers stability):
-  N=100 packings of both engines run at 0.40 t_c and are stopped at 0.45 (decks a821c6ea39; an
-  earlier LIGGGHTS deck already failed at 0.30); the two-body collision gains energy (e > 1) from
-  0.5 t_c in LAMMPS and 0.3 t_c in LIGGGHTS, and no run-time check catches that.
+  N=100 packings of both engines run at 0.40 t_c and are stopped at 0.45; the two-body collision
+  gains energy (e > 1) from 0.5 t_c in LAMMPS and 0.3 t_c in LIGGGHTS, and no run-time check
+  catches that.
 * IFC near the singular lines: finite, documented results; histograms converge under refinement.
-* Principal axes near isotropic stress: beta is undefined there; the IFC model flags it
-  (status 'isotropic'), postproc has no flag (reported; see near_isotropic_fraction).
+* Principal axes near isotropic stress: beta is undefined there; the IFC model flags it (status
+  'isotropic'), postproc flags |sigma1 - sigma2| <= tol (|sigma1| + |sigma2|)
+  (postproc.stress.near_isotropic; summary.json counts.fraction_near_isotropic).
 * Corrupt dumps are rejected before any analysis.
 Engine runs here are tiny (100 grains, a few thousand steps, ~1 s of CPU each).
 """
 from __future__ import annotations
 
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from engines import marks, uses
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "inputs"))
-sys.path.insert(0, str(ROOT / "benchmarks"))
 
 KN, GN = 1.0e6, 317.0
 TC = math.pi / math.sqrt(2 * KN - GN**2 / 4)          # collision time of two m = 1 grains
@@ -89,32 +87,29 @@ def test_paper_damping_lowers_the_limit_to_0p57_tc():
 
 # ------------------------------------------------------------------------ engine runs ----
 def _run(engine, scene, out, variables):
-    from run import run_deck
+    from inputs.run import run_deck
     return run_deck(engine, scene, out, {k: str(v) for k, v in variables.items()}, ntasks=1, quiet=True)
 
 
 def _tiny_shear(engine: str, dt_frac: float, override: bool) -> dict:
     """Tiny sheared packing: 100 grains over the same physical time at any dt (0.45 of
     compression, then a shear strain of 0.006 at the paper rate)."""
-    import speed_accuracy as sa
-    st = sa.Settings(engine=engine, n_particles=100, dt_frac=dt_frac, strain_transient=0.004,
-                     strain_sample=0.002, n_snapshots=2)
+    from inputs.shear import ShearRun
+    st = ShearRun(engine=engine, n_particles=100, dt_frac=dt_frac, strain_transient=0.004,
+                  strain_sample=0.002, n_snapshots=2)
     v = st.engine_vars()
     if not override:
-        for k in ("allow_large_timestep", "dt_max_frac", "dt_frac_max"):
+        for k in ("allow_large_timestep", "dt_max_frac"):
             v.pop(k, None)
     return v
 
 
-from engines import marks, uses  # noqa: E402
-
-
 @pytest.mark.parametrize("engine, name", [
     pytest.param("lammps", "dt_max_frac", marks=marks("lammps")),
-    pytest.param("liggghts", "dt_max_frac|dt_frac_max", marks=marks("liggghts"))])
+    pytest.param("liggghts", "dt_max_frac", marks=marks("liggghts"))])
 def test_deck_refuses_large_timestep_without_override(tmp_path, engine, name):
     """dt = 0.06 t_c (above the 0.05 guard) without the override: refused, message names the limit."""
-    from run import DeckError
+    from inputs.run import DeckError
     with pytest.raises(DeckError, match=name):
         _run(engine, "shear", tmp_path / "out", _tiny_shear(engine, 0.06, override=False))
     assert not (tmp_path / "out").exists()
@@ -126,7 +121,7 @@ def test_deck_refuses_large_timestep_without_override(tmp_path, engine, name):
 def test_packing_beyond_its_stability_limit_stops_with_clear_error(tmp_path, engine, ok_dt, bad_dt, detector):
     """Override on: below the measured limit the tiny packing runs; above it the deck's run-time
     check stops it (DECK_FAILED naming the check) and nothing is published under the output name."""
-    from run import DeckError
+    from inputs.run import DeckError
     meta = _run(engine, "shear", tmp_path / "ok", _tiny_shear(engine, ok_dt, override=True))
     assert meta["ok"] and list((tmp_path / "ok").glob("pairs.*.dump"))
     with pytest.raises(DeckError, match=detector) as err:
@@ -157,8 +152,7 @@ def test_config_refuses_large_timestep_unless_overridden():
     """config.yaml validation (workflow's configcheck): dt/t_c = 0.2 refused naming the key,
     accepted with physics.allow_large_timestep."""
     yaml = pytest.importorskip("yaml")
-    sys.path.insert(0, str(ROOT / "rules" / "scripts"))
-    configcheck = pytest.importorskip("configcheck")
+    from rules.scripts import configcheck
     cfg = yaml.safe_load((ROOT / "config.yaml").read_text())
     bad = {**cfg, "presets": {**cfg["presets"], "tiny": {**cfg["presets"]["tiny"], "physics": {"dt_frac": 0.2}}}}
     with pytest.raises(configcheck.ConfigError, match="dt_frac"):
@@ -213,12 +207,11 @@ def test_ifc_histograms_converge_under_refinement():
 def test_beta_near_isotropic_stress_is_flagged_not_random():
     """IFC: at (120, 240) the state is 'isotropic' (A = 0 kept, beta excluded), and a point 1e-6 deg
     away has a definite beta.  postproc: its principal_symmetric returns an axis even for an
-    exactly isotropic tensor; sa.near_isotropic flags |A| below a tolerance, and the axes of
+    exactly isotropic tensor; stress.near_isotropic flags |A| below a tolerance, and the axes of
     seeded near-isotropic tensors are indeed random (uniform), those of anisotropic ones are not."""
     eq = pytest.importorskip("ifc.equilibrium")
     st = eq.solve_disk(np.array([120.0]), np.array([240.0]))
     assert st.status[0] == eq.ISOTROPIC and st.A[0] == 0.0 and np.isnan(st.beta[0])
-    import speed_accuracy as sa
     from postproc import stress
     rng = np.random.default_rng(7)
     n = 4000
@@ -233,7 +226,7 @@ def test_beta_near_isotropic_stress_is_flagged_not_random():
         axis = getattr(pr, "minor_axis", None)
         axis = pr.axis if axis is None else axis
         ang = np.degrees(np.arctan2(axis[:, 1], axis[:, 0])) % 180.0
-        flagged = sa.near_isotropic(pr.sigma1, pr.sigma2)
+        flagged = stress.near_isotropic(pr.sigma1, pr.sigma2)
         hist, _ = np.histogram(ang, bins=18, range=(0, 180))
         if expect_random:
             assert flagged.mean() == 1.0
@@ -241,11 +234,10 @@ def test_beta_near_isotropic_stress_is_flagged_not_random():
         else:
             assert flagged.mean() == 0.0
             assert (np.abs(axis[:, 1]) > 0.999).mean() > 0.99   # one direction: the y axis
-        # postproc's own flag (|sigma1 - sigma2| <= tol (|sigma1| + |sigma2|)) is the same screen
-        # for these compressive tensors, whichever implementation computes it
-        own = stress.principal_symmetric(sig, isotropic_tol=sa.ISOTROPY_TOL)
+        # the flag the analysis computes with the axes (compiled kernel or numpy) is the same screen
+        own = stress.principal_symmetric(sig, isotropic_tol=stress.ISOTROPIC_TOL)
         assert np.array_equal(own.near_isotropic, flagged)
-        assert np.array_equal(pr.isotropic(sa.ISOTROPY_TOL), flagged)
+        assert np.array_equal(pr.isotropic(stress.ISOTROPIC_TOL), flagged)
 
 
 # --------------------------------------------------------------------------- corrupt dumps ----
