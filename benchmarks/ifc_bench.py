@@ -40,7 +40,6 @@ def worker(step, method, subset, seed, mc_pairs):
     """Run one measurement; print JSON {set: {cpu, delta, alpha, ...}, peak_mb}."""
     from ifc import constraints as cs
     from ifc.model import pair_counts, set_samples
-    from ifc.pairs import PairSamples, pair_histograms_bruteforce
 
     out = {}
     if method == "mc":

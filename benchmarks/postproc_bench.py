@@ -223,7 +223,6 @@ def chain_only(T: int, N: int, repeats: int = 3) -> dict:
     n = len(atoms)
     rng = np.random.default_rng(0)
     ids = atoms[:, 0].astype(np.int64)
-    lut = {}
     order = np.argsort(ids)
     i = order[np.searchsorted(ids[order], pairs[:, 6].astype(np.int64))]
     j = order[np.searchsorted(ids[order], pairs[:, 7].astype(np.int64))]

@@ -33,7 +33,7 @@ returned by :func:`pair_bounds` as plain bounds for every P1 configuration.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass
 
 import numpy as np
 

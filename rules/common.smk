@@ -21,7 +21,6 @@ PRESET = config.get("preset", "paper")
 ROOT = workflow.basedir  # the repository; outputs go below the working directory
 R = C["results_dir"].rstrip("/")
 ENGINES = C["engines"]
-SEEDS = C["seeds"]
 CASES = C["cases"]
 SOFTWARE = "envs/pipeline.yaml"  # documents the software; the Makefile's venv is what runs here
 

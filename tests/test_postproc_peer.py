@@ -7,7 +7,6 @@ search and our connected components select the same particles)."""
 import os
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from postproc.peer import compare_with_fcf

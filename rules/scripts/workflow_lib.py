@@ -108,17 +108,10 @@ def config_key_of(C, engine, case, name):
     return f"(workflow) {name}"
 
 
-def declared_variables(deck, inputs_dir):
-    """Names of the `index` variables a deck declares, following its `include`s of repository files
-    (a frozenset; empty when the deck does not exist).
-
-    Includes of files the deck writes at run time (e.g. `include geometry.in`) are skipped.
-    """
-    return frozenset(deck_declarations(deck, inputs_dir))
-
-
 def deck_declarations(deck, inputs_dir):
-    """{name: deckvars.DeckVariable} of a deck (empty when the deck does not exist)."""
+    """{name: deckvars.DeckVariable} of the `index` variables a deck declares, following its
+    `include`s of repository files (empty when the deck does not exist; includes of files the deck
+    writes at run time, e.g. `include geometry.in`, are skipped)."""
     return _declared(str(Path(deck).resolve()), str(Path(inputs_dir).resolve()), _mtimes(inputs_dir))
 
 
