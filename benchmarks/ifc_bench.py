@@ -1,4 +1,4 @@
-"""Speed vs accuracy of the IFC pair statistics (issue 2).
+"""Speed vs accuracy of the IFC pair statistics.
 
 For grid steps 2, 1, 0.5 (and 0.25 unless --no-quarter) deg, cell-centred sampling, prints per
 constraint set the CPU seconds of the exact method, the FFT approximation and the 4D brute force,

@@ -39,7 +39,7 @@
   per code version, the medians over ``--repeats`` of the CPU seconds per stage, the end-to-end
   contacts/s and the peak RSS, with chain detection alone.
 Results go to benchmarks/out/postproc/ (git-ignored) and are printed side by side with the
-goals of issue 4 and the reference numbers measured for the authors' C++ tool.
+speed goals and the reference numbers measured for the authors' C++ tool.
 """
 from __future__ import annotations
 
@@ -417,7 +417,7 @@ def main():
         rt = f"{v / tool:9.1f}" if tool else f"{'-':>9s}"
         print(f"{name:42s} {v:12.4g} {gs} {rg} {ts} {rt}")
     print("(for 'non-parsing / parsing' the meas/goal column is goal/measured: >= 1 meets the goal;"
-          " tool = authors' C++ tool as measured in issue 4: 73-87 k contacts/s whole file, "
+          " tool = authors' C++ tool as measured on this machine: 73-87 k contacts/s whole file, "
           "1.7-2.8 M contacts/s chain search, stack overflow at 259 k particles with alpha = pi/2)")
     print(f"\n1 M-particle case: {n_atoms} particles at alpha_max = 90 deg ran without a crash; "
           f"wall {e['wall']:.1f} s, CPU {e['cpu']:.1f} s (CPU: parse {s['parse']:.1f} s, compute {s['compute']:.1f} s, "

@@ -1,4 +1,4 @@
-# Speed against accuracy (issue 6): one chart + CSV per lever, and the fixture that holds the `quick`
+# Speed against accuracy: one chart + CSV per lever, and the fixture that holds the `quick`
 # preset honest.  Self-contained: include it from the Snakefile (`include: "rules/speed_accuracy.smk"`);
 # it reads only the optional top-level `speed_accuracy:` section of config.yaml (defaults below).
 #
