@@ -19,10 +19,9 @@ import re
 import sys
 from pathlib import Path
 
+from inputs import deckvars
+
 INPUTS_DIR = Path(__file__).resolve().parent
-if str(INPUTS_DIR) not in sys.path:
-    sys.path.insert(0, str(INPUTS_DIR))
-import deckvars  # noqa: E402  (inputs/deckvars.py)
 
 ENGINES = ("lammps", "liggghts")
 SCENES = ("hopper", "shaken", "shear", "collision")

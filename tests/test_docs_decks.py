@@ -5,8 +5,7 @@ from pathlib import Path
 
 import pytest
 
-import deck_tables
-import deckvars
+from inputs import deck_tables, deckvars
 
 ROOT = Path(__file__).resolve().parent.parent
 INPUTS = ROOT / "inputs"
