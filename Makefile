@@ -13,7 +13,7 @@ APT_TEST := slurm-wlm munge
 comma    := ,
 space    := $(empty) $(empty)
 
-.PHONY: setup system-deps test-deps reproduce report test validate preset-check mutation clean-venv
+.PHONY: setup system-deps test-deps reproduce report lint test validate preset-check mutation clean-venv
 
 $(VENV)/.installed: requirements.txt pyproject.toml
 	python3 -m venv $(VENV)
@@ -56,8 +56,15 @@ report: setup
 	$(VENV)/bin/snakemake --config preset=$(PRESET) --report \
 	  "$$($(PY) -m rules.scripts.configcheck --preset $(PRESET) --results-dir)/report.html"
 
-# Unit, exact and tiny-engine tests (pytest marker `validate` left out).
-test: setup test-deps
+# The tree is clean under the linter and both formatters (configuration in pyproject.toml).
+# `ruff format . && ruff check --fix . && snakefmt Snakefile rules` makes it so.
+lint: $(VENV)/.installed
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/snakefmt --check Snakefile rules
+
+# Lint, then the unit, exact and tiny-engine tests (pytest marker `validate` left out).
+test: setup test-deps lint
 	$(PY) -m pytest -q -ra -m "not validate" tests
 
 # The fresh quick-preset reproductions held against stored paper-scale numbers (marker `validate`).

@@ -28,6 +28,7 @@ Columns: rate [particle-steps per CPU second], vs_bare = rate / bare-packing rat
 --dump-every) / rate(no dumps) (goal <= 0.10), out@20000 = the same cost per snapshot
 scaled to dump_every = 20000 (config.yaml), paper_h* = CPU hours of the paper-scale run.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -144,8 +145,9 @@ def bare_deck(engine: str, n: int, steps: int, where: Path) -> Path:
     where.mkdir(parents=True, exist_ok=True)
     pos, types, lx, ly = hex_packing(n)
     extra = "" if engine == "lammps" else " units box"
-    (where / "atoms.in").write_text("".join(f"create_atoms {t} single {x:.6f} {y:.6f} 0.0{extra}\n"
-                                            for (x, y), t in zip(pos, types)))
+    (where / "atoms.in").write_text(
+        "".join(f"create_atoms {t} single {x:.6f} {y:.6f} 0.0{extra}\n" for (x, y), t in zip(pos, types))
+    )
     template = BARE_LAMMPS if engine == "lammps" else BARE_LIGGGHTS
     deck = where / f"in.bare_{engine}"
     deck.write_text(template.format(lx=lx - 0.25, ly=ly - 0.25, steps=steps))
@@ -169,9 +171,18 @@ def run_bare(engine: str, n: int, steps: int, ranks: int, repeat: int = 1) -> tu
     return median(rates), neighbours(out / "log.engine")
 
 
-def run_scene(engine: str, scene: str, n: int, steps: int, ranks: int, dump_every: int,
-              transient: int, fill: int, extra: dict[str, str] | None = None,
-              repeat: int = 1) -> tuple[float, float]:
+def run_scene(
+    engine: str,
+    scene: str,
+    n: int,
+    steps: int,
+    ranks: int,
+    dump_every: int,
+    transient: int,
+    fill: int,
+    extra: dict[str, str] | None = None,
+    repeat: int = 1,
+) -> tuple[float, float]:
     """(CPU rate, neighbours per atom) of one scene: `repeat` pairs of runs with steps - transient
     and twice as many sampled steps, otherwise identical (same seed, fill and transient); median."""
     names = declared(engine, scene)
@@ -180,8 +191,12 @@ def run_scene(engine: str, scene: str, n: int, steps: int, ranks: int, dump_ever
     for k in [1, 2] * repeat:
         if k == 1:
             cpu = []
-        variables = {"n_particles": n, "steps_transient": transient, "steps_sample": k * sample,
-                     "dump_every": dump_every if dump_every > 0 else 10 ** 9}
+        variables = {
+            "n_particles": n,
+            "steps_transient": transient,
+            "steps_sample": k * sample,
+            "dump_every": dump_every if dump_every > 0 else 10**9,
+        }
         # preparation stages (settling pour, compression), when a deck has them: keep them short
         for name, value in (("steps_fill", fill), ("steps_compress", 20000), ("steps_relax", 2000)):
             if name in names:
@@ -197,19 +212,29 @@ def run_scene(engine: str, scene: str, n: int, steps: int, ranks: int, dump_ever
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--n", type=int, default=1000, help="particles per scene")
-    ap.add_argument("--steps", type=int, default=6000,
-                    help="transient + sampled steps of the shorter run of each pair")
+    ap.add_argument("--steps", type=int, default=6000, help="transient + sampled steps of the shorter run of each pair")
     ap.add_argument("--transient", type=int, default=None, help="transient steps (default: steps/3)")
-    ap.add_argument("--fill", type=int, default=None,
-                    help="settling steps of decks with a fill stage (default: the transient)")
+    ap.add_argument(
+        "--fill", type=int, default=None, help="settling steps of decks with a fill stage (default: the transient)"
+    )
     ap.add_argument("--ranks", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--engines", nargs="+", default=["lammps", "liggghts"])
     ap.add_argument("--scenes", nargs="+", default=["hopper", "shaken", "shear"])
     ap.add_argument("--dump-every", type=int, default=1000, help="dump interval of the 'with output' run")
-    ap.add_argument("--repeat", type=int, default=1,
-                    help="pairs of runs per configuration (median rate; CPU time is noisy on shared cores)")
-    ap.add_argument("--var", nargs=2, action="append", default=[], metavar=("NAME", "VALUE"),
-                    help="scene deck variable (e.g. --var wall_length 40.2), passed where a deck declares it")
+    ap.add_argument(
+        "--repeat",
+        type=int,
+        default=1,
+        help="pairs of runs per configuration (median rate; CPU time is noisy on shared cores)",
+    )
+    ap.add_argument(
+        "--var",
+        nargs=2,
+        action="append",
+        default=[],
+        metavar=("NAME", "VALUE"),
+        help="scene deck variable (e.g. --var wall_length 40.2), passed where a deck declares it",
+    )
     args = ap.parse_args(argv)
     extra = dict(args.var)
     transient = args.steps // 3 if args.transient is None else args.transient
@@ -234,10 +259,12 @@ def main(argv=None) -> int:
             rows.append((engine, "bare", ranks, bare, 1.0, bare_nb, float("nan"), float("nan"), float("nan")))
             for scene in scenes:
                 try:
-                    quiet_rate, nb = run_scene(engine, scene, args.n, args.steps, ranks, 0, transient, fill,
-                                               extra, args.repeat)
-                    dump_rate, _ = run_scene(engine, scene, args.n, args.steps, ranks, args.dump_every,
-                                             transient, fill, extra, args.repeat)
+                    quiet_rate, nb = run_scene(
+                        engine, scene, args.n, args.steps, ranks, 0, transient, fill, extra, args.repeat
+                    )
+                    dump_rate, _ = run_scene(
+                        engine, scene, args.n, args.steps, ranks, args.dump_every, transient, fill, extra, args.repeat
+                    )
                 except DeckError as exc:
                     print(f"# {engine} {scene} np{ranks} failed: {exc}")
                     continue
@@ -245,17 +272,25 @@ def main(argv=None) -> int:
                 cost_paper = cost * args.dump_every / PAPER_DUMP_EVERY
                 hours = PAPER_STEPS[scene] * 5000 / quiet_rate / 3600.0
                 rows.append((engine, scene, ranks, quiet_rate, quiet_rate / bare, nb, cost, cost_paper, hours))
-    print(f"\n# N = {args.n}; {args.repeat} pair(s) of runs of {transient} + {sample} and {transient} + {2 * sample} steps "
-          f"(fill {fill} where a deck has one), dumps every {args.dump_every} steps in the "
-          f"'with output' runs; {' '.join(f'{k}={v}' for k, v in extra.items()) or 'deck geometry'}; "
-          f"wall time {time.time() - t0:.0f} s")
-    print(f"{'engine':9s} {'scene':7s} {'np':>2s} {'rate[p-steps/cpu-s]':>19s} {'vs_bare':>8s} {'neigh':>6s} "
-          f"{'out_cost':>9s} {'out@20000':>9s} {'paper_h*':>9s}")
+    print(
+        f"\n# N = {args.n}; {args.repeat} pair(s) of runs of {transient} + {sample} and {transient} + {2 * sample} steps "
+        f"(fill {fill} where a deck has one), dumps every {args.dump_every} steps in the "
+        f"'with output' runs; {' '.join(f'{k}={v}' for k, v in extra.items()) or 'deck geometry'}; "
+        f"wall time {time.time() - t0:.0f} s"
+    )
+    print(
+        f"{'engine':9s} {'scene':7s} {'np':>2s} {'rate[p-steps/cpu-s]':>19s} {'vs_bare':>8s} {'neigh':>6s} "
+        f"{'out_cost':>9s} {'out@20000':>9s} {'paper_h*':>9s}"
+    )
     for engine, scene, ranks, rate, ratio, nb, cost, cost_paper, hours in rows:
-        print(f"{engine:9s} {scene:7s} {ranks:2d} {rate:19.4g} {ratio:8.2f} {nb:6.2f} {cost:9.1%} "
-              f"{cost_paper:9.2%} {hours:9.2f}")
-    print("# paper_h*: CPU hours (all ranks) of the paper-scale run (N=5000; hopper/shaken 8e5 steps, "
-          "shear 4e6 steps) at this rate -- meaningful when --n 5000")
+        print(
+            f"{engine:9s} {scene:7s} {ranks:2d} {rate:19.4g} {ratio:8.2f} {nb:6.2f} {cost:9.1%} "
+            f"{cost_paper:9.2%} {hours:9.2f}"
+        )
+    print(
+        "# paper_h*: CPU hours (all ranks) of the paper-scale run (N=5000; hopper/shaken 8e5 steps, "
+        "shear 4e6 steps) at this rate -- meaningful when --n 5000"
+    )
     return 0
 
 

@@ -13,6 +13,7 @@ run).  Per run it prints the medians, alpha at P = 0.5, P(A < -1.01), contacts p
 fraction and the mean 2D pressure of the sampled window (:func:`postproc.scene.shear_state`).  A
 missing file is an error naming it.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -44,11 +45,17 @@ def run_state(label: str, sim: Path, adir: Path, n_boot: int) -> dict:
         P = P[(P["y"] >= window[0]) & (P["y"] <= window[1])]
     stressed = P[~P["rattler"].astype(bool)]
     c = summ["counts"]
-    rec = {"label": label, "sim": str(sim), "analysis": str(adir), "snapshots": len(smp.snapshots),
-           "contacts_per_grain": c["contacts"] / max(c["particles"], 1),
-           "rattler_fraction": float(P["rattler"].astype(bool).mean()) if len(P) else float("nan"),
-           "P_A_below_m1.01": float((stressed["A"] < -1.01).mean()) if len(stressed) else float("nan"),
-           "pressure_2d": scene.shear_state(sim)["pressure_2d"], "samples": smp}
+    rec = {
+        "label": label,
+        "sim": str(sim),
+        "analysis": str(adir),
+        "snapshots": len(smp.snapshots),
+        "contacts_per_grain": c["contacts"] / max(c["particles"], 1),
+        "rattler_fraction": float(P["rattler"].astype(bool).mean()) if len(P) else float("nan"),
+        "P_A_below_m1.01": float((stressed["A"] < -1.01).mean()) if len(stressed) else float("nan"),
+        "pressure_2d": scene.shear_state(sim)["pressure_2d"],
+        "samples": smp,
+    }
     for q in QUANTITIES:
         rec[f"{q}50"] = smp.quantile(q, 0.5)
         rec[f"q95_{q}"] = smp.boot_q95(q, n_boot, seed=0)
@@ -72,17 +79,23 @@ def main(argv=None) -> int:
     if len(a.run) < 2:
         ap.error("give at least two --run")
     runs = [run_state(lab, Path(s), Path(d), a.n_boot) for lab, s, d in a.run]
-    print(f"{'run':24s} {'snaps':>5s} {'P_2d':>8s} {'Z/2':>6s} {'ratt':>6s} {'A<-1.01':>8s} "
-          f"{'A50':>7s} {'delta50':>8s} {'alpha50':>8s}")
+    print(
+        f"{'run':24s} {'snaps':>5s} {'P_2d':>8s} {'Z/2':>6s} {'ratt':>6s} {'A<-1.01':>8s} "
+        f"{'A50':>7s} {'delta50':>8s} {'alpha50':>8s}"
+    )
     for r in runs:
-        print(f"{r['label']:24s} {r['snapshots']:5d} {r['pressure_2d']:8.1f} {r['contacts_per_grain']:6.2f} "
-              f"{r['rattler_fraction']:6.2f} {r['P_A_below_m1.01']:8.3f} {r['A50']:7.3f} {r['delta50']:8.2f} "
-              f"{r['alpha50']:8.2f}")
+        print(
+            f"{r['label']:24s} {r['snapshots']:5d} {r['pressure_2d']:8.1f} {r['contacts_per_grain']:6.2f} "
+            f"{r['rattler_fraction']:6.2f} {r['P_A_below_m1.01']:8.3f} {r['A50']:7.3f} {r['delta50']:8.2f} "
+            f"{r['alpha50']:8.2f}"
+        )
     rows = [compare(x, y) for x, y in itertools.combinations(runs, 2)]
     print(f"\n{'pair':44s} " + " ".join(f"{'KS ' + q:>9s} {'floor':>6s}" for q in QUANTITIES))
     for r in rows:
-        print(f"{r['a'] + ' vs ' + r['b']:44s} " + " ".join(
-            f"{r['ks_' + q]:9.3f} {r['floor_' + q]:6.3f}" for q in QUANTITIES))
+        print(
+            f"{r['a'] + ' vs ' + r['b']:44s} "
+            + " ".join(f"{r['ks_' + q]:9.3f} {r['floor_' + q]:6.3f}" for q in QUANTITIES)
+        )
     if a.out:
         a.out.parent.mkdir(parents=True, exist_ok=True)
         state = pd.DataFrame([{k: v for k, v in r.items() if k != "samples"} for r in runs])

@@ -13,6 +13,7 @@ funnel and above the wall tops, the pile surface (top of the contiguous bins wit
 from the outlet up), the grains, Z and >= 2-contact share in the pile, and the outflow through the outlet.
 Means over the snapshots; +- is the standard deviation between snapshots.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -36,7 +37,7 @@ def main(argv=None) -> int:
     ap.add_argument("--phi-pile", type=float, default=0.7, help="area fraction that counts as pile")
     ap.add_argument("--csv", type=Path, default=None, help="write the profiles (all runs) to this CSV")
     args = ap.parse_args(argv)
-    warnings.simplefilter("ignore", RuntimeWarning)    # NaN means of an empty pile print as nan
+    warnings.simplefilter("ignore", RuntimeWarning)  # NaN means of an empty pile print as nan
     tables = []
     for run in args.runs:
         f = flow.run_flow(run, pile_phi=args.phi_pile, bin_height=args.bin, last=args.last)
@@ -46,15 +47,19 @@ def main(argv=None) -> int:
         n = int(r.count[0].sum())
         sd = lambda a: float(np.nanstd(a, ddof=1)) if len(a) > 1 else 0.0  # noqa: E731
         prof = pictures.profile_table(f)
-        print(f"\n{run}  (snapshots {r.steps[0]}..{r.steps[-1]}, N = {n}, wall top h = "
-              f"{f.funnel.wall_top_y - f.funnel.outlet_y:.1f})")
+        print(
+            f"\n{run}  (snapshots {r.steps[0]}..{r.steps[-1]}, N = {n}, wall top h = "
+            f"{f.funnel.wall_top_y - f.funnel.outlet_y:.1f})"
+        )
         print(prof.to_string(index=False, float_format=lambda v: f"{v:.3g}"))
-        print(f"stream (h < 0) {np.mean(r.n_stream):.0f} ({np.mean(r.n_stream) / n:.1%}), funnel "
-              f"{np.mean(r.n_funnel):.0f} ({np.mean(r.n_funnel) / n:.1%} +- {sd(r.n_funnel) / n:.1%}), above the walls "
-              f"{np.mean(r.n_above):.0f}; pile surface h = {np.mean(r.pile_surface):.0f} (phi >= {args.phi_pile} below), "
-              f"pile {np.mean(r.n_pile):.0f} grains ({np.mean(r.n_pile) / n:.1%}), Z in the pile "
-              f"{np.nanmean(r.z_pile):.2f} +- {sd(r.z_pile):.2f}, >= 2 contacts {np.nanmean(r.stressed_pile):.1%}; "
-              f"outflow {r.discharge:.3g} per sqrt(d_p/g); funnel drift {r.steadiness['drift']:+.1%}")
+        print(
+            f"stream (h < 0) {np.mean(r.n_stream):.0f} ({np.mean(r.n_stream) / n:.1%}), funnel "
+            f"{np.mean(r.n_funnel):.0f} ({np.mean(r.n_funnel) / n:.1%} +- {sd(r.n_funnel) / n:.1%}), above the walls "
+            f"{np.mean(r.n_above):.0f}; pile surface h = {np.mean(r.pile_surface):.0f} (phi >= {args.phi_pile} below), "
+            f"pile {np.mean(r.n_pile):.0f} grains ({np.mean(r.n_pile) / n:.1%}), Z in the pile "
+            f"{np.nanmean(r.z_pile):.2f} +- {sd(r.z_pile):.2f}, >= 2 contacts {np.nanmean(r.stressed_pile):.1%}; "
+            f"outflow {r.discharge:.3g} per sqrt(d_p/g); funnel drift {r.steadiness['drift']:+.1%}"
+        )
         prof.insert(0, "run", str(run))
         tables.append(prof)
     if args.csv:

@@ -14,6 +14,7 @@ Each measurement runs in a fresh subprocess (one core: OMP/BLAS threads = 1) so 
 per run.  Usage:  .venv/bin/python benchmarks/ifc_bench.py [--no-quarter] [--quick]
                 [--ab OLD_ROOT [--repeats 3]]   (side by side with an older `ifc` copy)
 """
+
 from __future__ import annotations
 
 import argparse
@@ -74,8 +75,7 @@ def worker(step, method, subset, seed, mc_pairs):
             continue
         d, a = pair_counts(s, 1.0, method)
         cpu = time.process_time() - t0
-        out[name] = {"cpu": cpu, "extrapolated": False, "delta": list(map(float, d)),
-                     "alpha": list(map(float, a))}
+        out[name] = {"cpu": cpu, "extrapolated": False, "delta": list(map(float, d)), "alpha": list(map(float, a))}
     out["peak_mb"] = _peak_mb()
     print(json.dumps(out))
 
@@ -84,6 +84,7 @@ def _bruteforce_rows(ps, rows):
     """The brute-force loop of ifc.pairs restricted to the given P1 rows."""
     from ifc.constraints import TOL_DEG, pair_bounds
     from ifc.pairs import angle_bin_index, misalignment, screening_angle
+
     d = np.zeros(90, np.int64)
     a = np.zeros(90, np.int64)
     t2, t3, b = ps.theta2, ps.theta3, ps.beta
@@ -100,6 +101,7 @@ def monte_carlo(n_pairs, seed):
     from ifc import constraints as cs
     from ifc import equilibrium as eq
     from ifc.pairs import angle_bin_index, misalignment, screening_angle
+
     rng = np.random.default_rng(seed)
     out = {}
     for name, cset in cs.standard_sets().items():
@@ -133,8 +135,12 @@ def monte_carlo(n_pairs, seed):
             d += np.bincount(angle_bin_index(misalignment(b1, b2), 1.0, 90), minlength=90)
             a += np.bincount(angle_bin_index(screening_angle(b1, b2), 1.0, 90), minlength=90)
             got += take
-        out[name] = {"cpu": time.process_time() - t0, "extrapolated": False,
-                     "delta": list(map(float, d)), "alpha": list(map(float, a))}
+        out[name] = {
+            "cpu": time.process_time() - t0,
+            "extrapolated": False,
+            "delta": list(map(float, d)),
+            "alpha": list(map(float, a)),
+        }
     return out
 
 
@@ -143,7 +149,9 @@ def run(step, method, subset=0, seed=0, mc_pairs=0, root=None):
     ``root`` (a folder holding it, e.g. a copy of an older version for --ab; default this tree),
     first on its PYTHONPATH."""
     env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
-    env["PYTHONPATH"] = os.pathsep.join([str(root or ROOT)] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
+    env["PYTHONPATH"] = os.pathsep.join(
+        [str(root or ROOT)] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]
+    )
     cmd = [sys.executable, __file__, "--worker", str(step), method, str(subset), str(seed), str(mc_pairs)]
     r = subprocess.run(cmd, capture_output=True, text=True, env=env)
     if r.returncode != 0:
@@ -158,32 +166,45 @@ def ab_compare(old_root, steps=(2.0, 1.0, 0.5), repeats=3, brute_step=1.0):
     the median CPU seconds per set, the old/new ratio, whether the delta and alpha counts are
     identical, and the brute force (P1 subset, extrapolated) over the new median at brute_step.
     """
-    rows = [f"{'step':>5} {'set':>7} {'old s (med)':>12} {'new s (med)':>12} {'old/new':>8} "
-            f"{'identical':>9}   runs old | new"]
+    rows = [
+        f"{'step':>5} {'set':>7} {'old s (med)':>12} {'new s (med)':>12} {'old/new':>8} "
+        f"{'identical':>9}   runs old | new"
+    ]
     for st in steps:
         old, new = [], []
         for _ in range(repeats):
             old.append(run(st, "exact", root=old_root))
             new.append(run(st, "exact"))
         for name in SETS + ("ALL",):
+
             def cpu(r):
-                return sum(r[x]["cpu"] for x in SETS) if name == "ALL" else r[name]["cpu"]
+                return sum(r[x]["cpu"] for x in SETS) if name == "ALL" else r[name]["cpu"]  # noqa: B023  (used in this pass)
+
             mo = float(np.median([cpu(r) for r in old]))
             mn = float(np.median([cpu(r) for r in new]))
-            same = "-" if name == "ALL" else str(all(
-                old[0][name][q] == r[name][q] for r in new + old for q in ("delta", "alpha")))
-            rows.append(f"{st:5.2f} {name:>7} {mo:12.3f} {mn:12.3f} {mo / mn:8.1f} {same:>9}   "
-                        + " ".join(f"{cpu(r):.2f}" for r in old) + " | "
-                        + " ".join(f"{cpu(r):.2f}" for r in new))
-        rows.append(f"{st:5.2f} peak MB old {max(r['peak_mb'] for r in old):.0f}, "
-                    f"new {max(r['peak_mb'] for r in new):.0f}")
+            same = (
+                "-"
+                if name == "ALL"
+                else str(all(old[0][name][q] == r[name][q] for r in new + old for q in ("delta", "alpha")))
+            )
+            rows.append(
+                f"{st:5.2f} {name:>7} {mo:12.3f} {mn:12.3f} {mo / mn:8.1f} {same:>9}   "
+                + " ".join(f"{cpu(r):.2f}" for r in old)
+                + " | "
+                + " ".join(f"{cpu(r):.2f}" for r in new)
+            )
+        rows.append(
+            f"{st:5.2f} peak MB old {max(r['peak_mb'] for r in old):.0f}, new {max(r['peak_mb'] for r in new):.0f}"
+        )
         print("\n".join(rows[-6:]), flush=True)
         if st == brute_step:
             bf = run(st, "bruteforce", subset=int(3000 * st * st))
             med_new = {name: float(np.median([r[name]["cpu"] for r in new])) for name in SETS}
             for name in SETS:
-                rows.append(f"{st:5.2f} {name:>7} brute ~{bf[name]['cpu']:.1f} s (subset "
-                            f"{bf[name]['fraction']:.3f}), brute/new {bf[name]['cpu'] / med_new[name]:.0f}")
+                rows.append(
+                    f"{st:5.2f} {name:>7} brute ~{bf[name]['cpu']:.1f} s (subset "
+                    f"{bf[name]['fraction']:.3f}), brute/new {bf[name]['cpu'] / med_new[name]:.0f}"
+                )
             tb = sum(bf[x]["cpu"] for x in SETS)
             rows.append(f"{st:5.2f}     ALL brute ~{tb:.1f} s, brute/new {tb / sum(med_new.values()):.0f}")
             print("\n".join(rows[-5:]), flush=True)
@@ -198,6 +219,7 @@ def plateau_check(steps=(1.0, 0.5, 0.25), angle_bin=1.0):
     counts.  Prints one line per (step, sampling).
     """
     from ifc.model import run_model
+
     for step in steps:
         for sampling in ("nodes", "centred"):
             r = run_model(step, sampling, sets=["both"], angle_bin=angle_bin)
@@ -211,11 +233,13 @@ def plateau_check(steps=(1.0, 0.5, 0.25), angle_bin=1.0):
             per5 = int(round(5.0 / angle_bin))
             c5 = pl[: pl.size // per5 * per5].reshape(-1, per5).mean(1)
             d5 = c5 / c5.mean() - 1
-            print(f"{step:5.2f}° {sampling:8s} 1°-bin dev {dev.min():+.3f} (at {x[dev.argmin()]:.1f}) "
-                  f"/ {dev.max():+.3f} (at {x[dev.argmax()]:.1f}); linear trend end/start "
-                  f"{fit[-1] / fit[0]:.2f}; scatter about trend rms {res.std():.3f}, "
-                  f"max {np.abs(res).max():.3f}; 5°-bin dev {d5.min():+.3f} / {d5.max():+.3f}",
-                  flush=True)
+            print(
+                f"{step:5.2f}° {sampling:8s} 1°-bin dev {dev.min():+.3f} (at {x[dev.argmin()]:.1f}) "
+                f"/ {dev.max():+.3f} (at {x[dev.argmax()]:.1f}); linear trend end/start "
+                f"{fit[-1] / fit[0]:.2f}; scatter about trend rms {res.std():.3f}, "
+                f"max {np.abs(res).max():.3f}; 5°-bin dev {d5.min():+.3f} / {d5.max():+.3f}",
+                flush=True,
+            )
 
 
 def tv(p, q):
@@ -226,24 +250,29 @@ def tv(p, q):
 def convergence(steps=(2.0, 1.0, 0.5), method="exact"):
     """Markdown table of the headline numbers vs grid step for both samplings."""
     from ifc.model import run_model
+
     keys = ("A_min", "A_max", "alpha_peak_deg", "alpha50_deg", "delta50_deg")
-    rows = ["| set | quantity | " + " | ".join(f"{st:g}° {sa}" for sa in ("nodes", "centred")
-                                             for st in steps) + " |",
-            "|---|---|" + "---|" * (2 * len(steps))]
-    res = {(st, sa): run_model(st, sa, method=method).summary for sa in ("nodes", "centred")
-           for st in steps}
+    rows = [
+        "| set | quantity | " + " | ".join(f"{st:g}° {sa}" for sa in ("nodes", "centred") for st in steps) + " |",
+        "|---|---|" + "---|" * (2 * len(steps)),
+    ]
+    res = {(st, sa): run_model(st, sa, method=method).summary for sa in ("nodes", "centred") for st in steps}
     for name in SETS:
         for k in keys:
             vals = [res[(st, sa)][name][k] for sa in ("nodes", "centred") for st in steps]
             rows.append(f"| {name} | {k} | " + " | ".join(f"{v:.4g}" for v in vals) + " |")
-    rows.append("| all | seconds | " + " | ".join(f"{res[(st, sa)]['seconds']:.1f}"
-                                                  for sa in ("nodes", "centred") for st in steps) + " |")
+    rows.append(
+        "| all | seconds | "
+        + " | ".join(f"{res[(st, sa)]['seconds']:.1f}" for sa in ("nodes", "centred") for st in steps)
+        + " |"
+    )
     print("\n".join(rows))
 
 
 def paper_checks(step=0.5, sampling="centred"):
     """Measured figures behind the paper's verbal statements (README section 'vs the paper')."""
     from ifc.model import run_model
+
     r = run_model(step, sampling)
     t = r.table
 
@@ -278,36 +307,47 @@ def paper_checks(step=0.5, sampling="centred"):
     m = (xa >= 5) & (xa <= 70)
     fit = np.polyfit(xa[m], pa[m], 1)
     out["none_alpha_linear_fit_5_70_(slope,intercept,max_rel_resid)"] = (
-        fit[0], fit[1], float(np.max(np.abs(np.polyval(fit, xa[m]) / pa[m] - 1))))
+        fit[0],
+        fit[1],
+        float(np.max(np.abs(np.polyval(fit, xa[m]) / pa[m] - 1))),
+    )
     for name in SETS:
-        out[f"{name}_summary"] = {k: r.summary[name][k] for k in
-                                  ("A_min", "A_max", "alpha_peak_deg", "alpha50_deg", "delta50_deg")}
+        out[f"{name}_summary"] = {
+            k: r.summary[name][k] for k in ("A_min", "A_max", "alpha_peak_deg", "alpha50_deg", "delta50_deg")
+        }
     for k, v in out.items():
         print(f"{k}: {v}")
 
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--paper", action="store_true",
-                    help="only print the measured figures behind the paper's wording (0.5 deg)")
-    ap.add_argument("--convergence", action="store_true",
-                    help="only print the grid-convergence table of the headline numbers")
+    ap.add_argument(
+        "--paper", action="store_true", help="only print the measured figures behind the paper's wording (0.5 deg)"
+    )
+    ap.add_argument(
+        "--convergence", action="store_true", help="only print the grid-convergence table of the headline numbers"
+    )
     ap.add_argument("--no-quarter", action="store_true", help="skip the 0.25 deg grid")
     ap.add_argument("--quick", action="store_true", help="steps 2 and 1 only")
-    ap.add_argument("--brute-budget", type=float, default=60.0,
-                    help="run the brute force in full only if its estimate is below this (CPU s/set)")
-    ap.add_argument("--ab", metavar="OLD_ROOT",
-                    help="only compare the exact method of OLD_ROOT/ifc with this tree, side by side")
+    ap.add_argument(
+        "--brute-budget",
+        type=float,
+        default=60.0,
+        help="run the brute force in full only if its estimate is below this (CPU s/set)",
+    )
+    ap.add_argument(
+        "--ab", metavar="OLD_ROOT", help="only compare the exact method of OLD_ROOT/ifc with this tree, side by side"
+    )
     ap.add_argument("--repeats", type=int, default=3, help="runs per version for --ab (median)")
-    ap.add_argument("--plateau", action="store_true",
-                    help="only print the p(alpha) plateau check under 'both' (1, 0.5, 0.25 deg)")
+    ap.add_argument(
+        "--plateau", action="store_true", help="only print the p(alpha) plateau check under 'both' (1, 0.5, 0.25 deg)"
+    )
     a = ap.parse_args()
     if a.plateau:
         plateau_check()
         return
     if a.ab:
-        ab_compare(Path(a.ab).resolve(), steps=[2.0, 1.0] if a.quick else [2.0, 1.0, 0.5],
-                   repeats=a.repeats)
+        ab_compare(Path(a.ab).resolve(), steps=[2.0, 1.0] if a.quick else [2.0, 1.0, 0.5], repeats=a.repeats)
         return
     if a.convergence:
         convergence()
@@ -320,8 +360,11 @@ def main():
     for st in steps:
         res[(st, "exact")] = run(st, "exact")
         res[(st, "fft")] = run(st, "fft")
-        print(f"step {st}: exact {sum(res[(st, 'exact')][s]['cpu'] for s in SETS):.2f} s, "
-              f"fft {sum(res[(st, 'fft')][s]['cpu'] for s in SETS):.2f} s", flush=True)
+        print(
+            f"step {st}: exact {sum(res[(st, 'exact')][s]['cpu'] for s in SETS):.2f} s, "
+            f"fft {sum(res[(st, 'fft')][s]['cpu'] for s in SETS):.2f} s",
+            flush=True,
+        )
     for st in steps:
         # brute force: full at 2 deg, P1 subsets (extrapolated) at finer grids
         if st >= 2.0:
@@ -333,8 +376,10 @@ def main():
     ref = res[(finest, "exact")]
 
     lines = []
-    hdr = (f"{'step':>5} {'set':>7} {'exact s':>8} {'fft s':>7} {'brute s':>9} {'brute/exact':>11} "
-           f"{'TVd exact':>10} {'TVd fft':>9} {'TVd fft-ex':>10} {'TVa exact':>10}")
+    hdr = (
+        f"{'step':>5} {'set':>7} {'exact s':>8} {'fft s':>7} {'brute s':>9} {'brute/exact':>11} "
+        f"{'TVd exact':>10} {'TVd fft':>9} {'TVd fft-ex':>10} {'TVa exact':>10}"
+    )
     lines.append(hdr)
     for st in steps:
         ex, ff = res[(st, "exact")], res[(st, "fft")]
@@ -343,20 +388,26 @@ def main():
             b = bf[s] if bf else None
             bs = "-" if b is None else (("~" if b["extrapolated"] else "") + f"{b['cpu']:.1f}")
             ratio = "-" if b is None else f"{b['cpu'] / ex[s]['cpu']:.0f}"
-            lines.append(f"{st:5.2f} {s:>7} {ex[s]['cpu']:8.2f} {ff[s]['cpu']:7.2f} {bs:>9} {ratio:>11} "
-                         f"{tv(ex[s]['delta'], ref[s]['delta']):10.2e} {tv(ff[s]['delta'], ref[s]['delta']):9.2e} "
-                         f"{tv(ff[s]['delta'], ex[s]['delta']):10.2e} {tv(ex[s]['alpha'], ref[s]['alpha']):10.2e}")
+            lines.append(
+                f"{st:5.2f} {s:>7} {ex[s]['cpu']:8.2f} {ff[s]['cpu']:7.2f} {bs:>9} {ratio:>11} "
+                f"{tv(ex[s]['delta'], ref[s]['delta']):10.2e} {tv(ff[s]['delta'], ref[s]['delta']):9.2e} "
+                f"{tv(ff[s]['delta'], ex[s]['delta']):10.2e} {tv(ex[s]['alpha'], ref[s]['alpha']):10.2e}"
+            )
         tot = lambda r: sum(r[s]["cpu"] for s in SETS)  # noqa: E731
-        lines.append(f"{st:5.2f} {'ALL':>7} {tot(ex):8.2f} {tot(ff):7.2f} "
-                     f"{('~' if bf and any(bf[s]['extrapolated'] for s in SETS) else '') + (f'{tot(bf):.1f}' if bf else '-'):>9} "
-                     f"{(f'{tot(bf) / tot(ex):.0f}' if bf else '-'):>11}   peak MB exact {ex['peak_mb']:.0f}, "
-                     f"fft {ff['peak_mb']:.0f}" + (f", brute {bf['peak_mb']:.0f}" if bf else ""))
+        lines.append(
+            f"{st:5.2f} {'ALL':>7} {tot(ex):8.2f} {tot(ff):7.2f} "
+            f"{('~' if bf and any(bf[s]['extrapolated'] for s in SETS) else '') + (f'{tot(bf):.1f}' if bf else '-'):>9} "
+            f"{(f'{tot(bf) / tot(ex):.0f}' if bf else '-'):>11}   peak MB exact {ex['peak_mb']:.0f}, "
+            f"fft {ff['peak_mb']:.0f}" + (f", brute {bf['peak_mb']:.0f}" if bf else "")
+        )
     lines.append("")
     lines.append(f"Monte Carlo (continuous angles, rejection), TV of delta vs exact {finest} deg grid:")
     for n, r in mc.items():
-        lines.append(f"  {n:>9} pairs/set: {sum(r[s]['cpu'] for s in SETS):7.2f} s, TV delta "
-                     + ", ".join(f"{s} {tv(r[s]['delta'], ref[s]['delta']):.1e}" for s in SETS)
-                     + f", peak MB {r['peak_mb']:.0f}")
+        lines.append(
+            f"  {n:>9} pairs/set: {sum(r[s]['cpu'] for s in SETS):7.2f} s, TV delta "
+            + ", ".join(f"{s} {tv(r[s]['delta'], ref[s]['delta']):.1e}" for s in SETS)
+            + f", peak MB {r['peak_mb']:.0f}"
+        )
     print("\n".join(lines))
 
     OUT.mkdir(parents=True, exist_ok=True)
@@ -367,8 +418,10 @@ def main():
     os.replace(tmp, OUT / "ifc_bench.json")
 
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     worst = lambda r: max(tv(r[s]["delta"], ref[s]["delta"]) for s in SETS)  # noqa: E731
     for method, mk in (("exact", "o-"), ("fft", "s-"), ("bruteforce", "^--")):
@@ -377,7 +430,7 @@ def main():
             if (st, method) not in res or st == finest:
                 continue
             r = res[(st, method)]
-            acc = res[(st, "exact")] if method == "bruteforce" else r   # brute = exact histograms
+            acc = res[(st, "exact")] if method == "bruteforce" else r  # brute = exact histograms
             pts.append((sum(r[s]["cpu"] for s in SETS), worst(acc), st))
         if pts:
             x, y, lab = zip(*pts)
@@ -393,6 +446,7 @@ def main():
     ax.legend()
     fig.tight_layout()
     from ifc.figures import save_figure
+
     save_figure(fig, OUT / "ifc_speed_accuracy.png", dpi=120)
     print(f"wrote {OUT / 'ifc_speed_accuracy.png'}")
 

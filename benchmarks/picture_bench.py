@@ -4,6 +4,7 @@ contacts (postproc.pictures.synthetic_scene), median of --repeat runs after one 
 
     .venv/bin/python benchmarks/picture_bench.py [--n 5000] [--repeat 3]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -25,15 +26,17 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         sim, ana = pictures.synthetic_scene(Path(tmp), args.n)
-        pictures.scene_picture(sim, ana, Path(tmp) / "scene.png")          # warm-up (imports, font cache)
+        pictures.scene_picture(sim, ana, Path(tmp) / "scene.png")  # warm-up (imports, font cache)
         cpu, wall = [], []
         for _ in range(args.repeat):
             c0, w0 = time.process_time(), time.perf_counter()
             pictures.scene_picture(sim, ana, Path(tmp) / "scene.png")
             cpu.append(time.process_time() - c0)
             wall.append(time.perf_counter() - w0)
-    print(f"scene picture of {args.n} grains, {2 * args.n} chain contacts: CPU {statistics.median(cpu):.2f} s, "
-          f"wall {statistics.median(wall):.2f} s (median of {args.repeat})")
+    print(
+        f"scene picture of {args.n} grains, {2 * args.n} chain contacts: CPU {statistics.median(cpu):.2f} s, "
+        f"wall {statistics.median(wall):.2f} s (median of {args.repeat})"
+    )
     return 0
 
 

@@ -41,6 +41,7 @@
 Results go to benchmarks/out/postproc/ (git-ignored) and are printed side by side with the
 speed goals and the reference numbers measured for the authors' C++ tool.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -66,8 +67,7 @@ from postproc.geometry import Box
 ROOT = Path(__file__).resolve().parents[1]
 
 # the vendored copy (tests/fixtures/peer); POSTPROC_PEER_DIR (a force-chain-finder folder) overrides
-PEER = Path(os.environ.get("POSTPROC_PEER_DIR", ROOT / "tests" / "fixtures" / "peer")) \
-    / "compression_2d" / "post"
+PEER = Path(os.environ.get("POSTPROC_PEER_DIR", ROOT / "tests" / "fixtures" / "peer")) / "compression_2d" / "post"
 KW = ["pos", "id", "force", "delta"]
 
 
@@ -92,10 +92,10 @@ def tile(T: int, N: int):
     i = lut[c["id_i"].astype(int)]
     j = lut[c["id_j"].astype(int)]
     d = pos[j] - pos[i]
-    shift = np.round(d[:, :2] / L[:2]).astype(int)            # image of j used by the contact
+    shift = np.round(d[:, :2] / L[:2]).astype(int)  # image of j used by the contact
     n0, m0 = len(ids), len(i)
     a, b = np.meshgrid(np.arange(N), np.arange(N), indexing="ij")
-    a, b = a.ravel(), b.ravel()                                 # copy index (a, b)
+    a, b = a.ravel(), b.ravel()  # copy index (a, b)
     copy = a * N + b
     offs = np.c_[a * L[0], b * L[1], np.zeros(len(a))]
     P = (pos[None, :, :] + offs[:, None, :]).reshape(-1, 3)
@@ -124,8 +124,17 @@ def write_supercell(T: int, N: int, d: Path):
     atoms, pairs, box, cols = tile(T, N)
     d.mkdir(parents=True, exist_ok=True)
     (d / "atoms.dump").write_text(format_snapshot(T, box, ATOM_COLUMNS, atoms, float_format="%.6g"))
-    (d / "pairs.dump").write_text(format_snapshot(T, box, cols, pairs, kind="entries", float_format="%.6g",
-                                                  header_names=[f"c_3[{k + 1}]" for k in range(len(cols))]))
+    (d / "pairs.dump").write_text(
+        format_snapshot(
+            T,
+            box,
+            cols,
+            pairs,
+            kind="entries",
+            float_format="%.6g",
+            header_names=[f"c_3[{k + 1}]" for k in range(len(cols))],
+        )
+    )
     (d / "meta.json").write_text(json.dumps({"pair_keywords": KW, "dimension": 2}))
     return len(atoms), len(pairs)
 
@@ -251,9 +260,21 @@ def chain_only(T: int, N: int, repeats: int = 3) -> dict:
 def _median_run(rs: list[dict]) -> dict:
     """Element-wise median of the numeric fields of several end-to-end results."""
     out = dict(rs[-1])
-    for k in ("wall", "cpu", "sys_cpu", "page_faults", "warm_cpu", "warm_sys_cpu", "warm_page_faults",
-              "parse_only", "parse_cpu", "raw_write_cpu", "raw_write_bytes", "parquet_write_cpu",
-              "maxrss_mb"):
+    for k in (
+        "wall",
+        "cpu",
+        "sys_cpu",
+        "page_faults",
+        "warm_cpu",
+        "warm_sys_cpu",
+        "warm_page_faults",
+        "parse_only",
+        "parse_cpu",
+        "raw_write_cpu",
+        "raw_write_bytes",
+        "parquet_write_cpu",
+        "maxrss_mb",
+    ):
         out[k] = float(np.median([r[k] for r in rs]))
     for k in ("seconds", "cpu_seconds", "warm_cpu_seconds"):
         out[k] = {q: float(np.median([r[k][q] for r in rs])) for q in rs[0][k]}
@@ -267,6 +288,7 @@ def _side_by_side(med: dict, n_pairs: int, n_atoms: int, repeats: int, what: str
 
     def row(name, vb, vc, fmt="10.3f"):
         print(f"{name:34s} {vb:{fmt}} {vc:{fmt}} {vb / vc if vc else float('nan'):9.2f}")
+
     for q in ("parse", "compute", "write", "total"):
         row(f"analyse CPU s: {q}", b["cpu_seconds"][q], c["cpu_seconds"][q])
     row("parse-only CPU s (both files)", b["parse_cpu"], c["parse_cpu"])
@@ -276,8 +298,10 @@ def _side_by_side(med: dict, n_pairs: int, n_atoms: int, repeats: int, what: str
     row("peak RSS MB", b["maxrss_mb"], c["maxrss_mb"], "10.0f")
     for lab, e in (("baseline", b), ("current", c)):
         s = e["cpu_seconds"]
-        print(f"  {lab:9s} (parser {e.get('parser', '?')}, kernels {e.get('kernels', 'numpy')}): {n_pairs / e['cpu']:.3g} contacts/s end to end (CPU), "
-              f"non-parsing/parsing = {(s['total'] - s['parse']) / s['parse']:.2f}")
+        print(
+            f"  {lab:9s} (parser {e.get('parser', '?')}, kernels {e.get('kernels', 'numpy')}): {n_pairs / e['cpu']:.3g} contacts/s end to end (CPU), "
+            f"non-parsing/parsing = {(s['total'] - s['parse']) / s['parse']:.2f}"
+        )
     print(f"({n_pairs} contacts, {n_atoms} particles; base/cur > 1 means the current code is faster)")
 
 
@@ -293,49 +317,70 @@ def machine_facts() -> dict:
         pass
     import pyarrow
     import scipy
-    return {"cpus": os.cpu_count(), "cpu_model": model or platform.processor() or None,
-            "platform": platform.platform(), "niceness": os.nice(0),
-            "child_pinned_to_cpu0": bool(shutil.which("taskset")),
-            "load_average_at_start_1_5_15min": [round(v, 2) for v in os.getloadavg()],
-            "python": platform.python_version(), "numpy": np.__version__,
-            "pyarrow": pyarrow.__version__, "scipy": scipy.__version__}
+
+    return {
+        "cpus": os.cpu_count(),
+        "cpu_model": model or platform.processor() or None,
+        "platform": platform.platform(),
+        "niceness": os.nice(0),
+        "child_pinned_to_cpu0": bool(shutil.which("taskset")),
+        "load_average_at_start_1_5_15min": [round(v, 2) for v in os.getloadavg()],
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "pyarrow": pyarrow.__version__,
+        "scipy": scipy.__version__,
+    }
 
 
-def result_json(a, med: dict, versions, what: str, n_pairs: int, n_atoms: int, d: Path, c: dict,
-                machine: dict) -> dict:
+def result_json(a, med: dict, versions, what: str, n_pairs: int, n_atoms: int, d: Path, c: dict, machine: dict) -> dict:
     """The small machine-readable result of ``--json``: medians over the repeats, CPU seconds on one core."""
+
     def version(e: dict) -> dict:
         s = e["cpu_seconds"]
-        return {"parser": e.get("parser"), "kernels": e.get("kernels"),
-                "cpu_seconds_per_stage": {k: round(v, 4) for k, v in s.items()},
-                "end_to_end_cpu_seconds": {"cold": round(e["cpu"], 4), "warm": round(e["warm_cpu"], 4)},
-                "of_which_kernel_cpu_seconds": {"cold": round(e["sys_cpu"], 4), "warm": round(e["warm_sys_cpu"], 4)},
-                "end_to_end_contacts_per_s": {"cold": round(n_pairs / e["cpu"]),
-                                              "warm": round(n_pairs / e["warm_cpu"])},
-                "parse_only_cpu_seconds": round(e["parse_cpu"], 4),
-                "non_parsing_over_parsing": round((s["total"] - s["parse"]) / s["parse"], 3),
-                "wall_seconds_child": round(e["wall"], 4),
-                "peak_rss_mb": round(e["maxrss_mb"])}
+        return {
+            "parser": e.get("parser"),
+            "kernels": e.get("kernels"),
+            "cpu_seconds_per_stage": {k: round(v, 4) for k, v in s.items()},
+            "end_to_end_cpu_seconds": {"cold": round(e["cpu"], 4), "warm": round(e["warm_cpu"], 4)},
+            "of_which_kernel_cpu_seconds": {"cold": round(e["sys_cpu"], 4), "warm": round(e["warm_sys_cpu"], 4)},
+            "end_to_end_contacts_per_s": {"cold": round(n_pairs / e["cpu"]), "warm": round(n_pairs / e["warm_cpu"])},
+            "parse_only_cpu_seconds": round(e["parse_cpu"], 4),
+            "non_parsing_over_parsing": round((s["total"] - s["parse"]) / s["parse"], 3),
+            "wall_seconds_child": round(e["wall"], 4),
+            "peak_rss_mb": round(e["maxrss_mb"]),
+        }
+
     return {
         "benchmark": "benchmarks/postproc_bench.py",
         "command": "python benchmarks/postproc_bench.py " + shlex.join(sys.argv[1:]),
-        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         "machine": machine,
-        "input": {"snapshot": a.snapshot, "supercell_n": a.n, "particles": n_atoms, "contacts": n_pairs,
-                  "atoms_text_bytes": (d / "atoms.dump").stat().st_size,
-                  "pairs_text_bytes": (d / "pairs.dump").stat().st_size, "alpha_max_deg": 90.0,
-                  "layout": "liggghts", "dim": 2},
+        "input": {
+            "snapshot": a.snapshot,
+            "supercell_n": a.n,
+            "particles": n_atoms,
+            "contacts": n_pairs,
+            "atoms_text_bytes": (d / "atoms.dump").stat().st_size,
+            "pairs_text_bytes": (d / "pairs.dump").stat().st_size,
+            "alpha_max_deg": 90.0,
+            "layout": "liggghts",
+            "dim": 2,
+        },
         "repeats": a.repeats,
         "statistic": "median over the repeats; CPU seconds (process_time) of one child process pinned to "
-                     "one core; stages as summary.json cpu_seconds (total also holds the CDF tables, "
-                     "bootstrap and summary); cold = first pass of a fresh process, warm = a second pass",
+        "one core; stages as summary.json cpu_seconds (total also holds the CDF tables, "
+        "bootstrap and summary); cold = first pass of a fresh process, warm = a second pass",
         "comparison": what if len(versions) > 1 else None,
         "versions": {k: version(med[k]) for k, *_ in versions},
-        "chain_detection_alone": {"contacts": c["contacts"], "particles": c["particles"],
-                                  "statistic": "best of 3, CPU seconds",
-                                  **{k: {"cpu_seconds": round(c[k]["seconds"], 4),
-                                         "contacts_per_s": round(c[k]["contacts_per_s"])}
-                                     for k in ("alpha90", "alpha45")}},
+        "chain_detection_alone": {
+            "contacts": c["contacts"],
+            "particles": c["particles"],
+            "statistic": "best of 3, CPU seconds",
+            **{
+                k: {"cpu_seconds": round(c[k]["seconds"], 4), "contacts_per_s": round(c[k]["contacts_per_s"])}
+                for k in ("alpha90", "alpha45")
+            },
+        },
     }
 
 
@@ -347,17 +392,26 @@ def main():
     ap.add_argument("--reuse", action="store_true", help="reuse an existing supercell text dump")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "out" / "postproc"))
     ap.add_argument("--repeats", type=int, default=1, help="end-to-end runs per code version (medians)")
-    ap.add_argument("--baseline", default=None,
-                    help="directory holding an older postproc package to time side by side")
-    ap.add_argument("--compare-parsers", action="store_true",
-                    help="time the pyarrow fast path (baseline) against the compiled parser (current), same code")
-    ap.add_argument("--compare-kernels", action="store_true",
-                    help="time the numpy analysis (baseline) against the compiled loops (current), same code")
-    ap.add_argument("--json", default=None, metavar="PATH",
-                    help="also write a small result file (command, date, machine, medians), "
-                         "e.g. benchmarks/results/postproc_bench.json")
+    ap.add_argument("--baseline", default=None, help="directory holding an older postproc package to time side by side")
+    ap.add_argument(
+        "--compare-parsers",
+        action="store_true",
+        help="time the pyarrow fast path (baseline) against the compiled parser (current), same code",
+    )
+    ap.add_argument(
+        "--compare-kernels",
+        action="store_true",
+        help="time the numpy analysis (baseline) against the compiled loops (current), same code",
+    )
+    ap.add_argument(
+        "--json",
+        default=None,
+        metavar="PATH",
+        help="also write a small result file (command, date, machine, medians), "
+        "e.g. benchmarks/results/postproc_bench.json",
+    )
     a = ap.parse_args()
-    machine = machine_facts()          # before the work: the load average the runs started under
+    machine = machine_facts()  # before the work: the load average the runs started under
     out = Path(a.out)
     d = out / f"supercell_{a.n}"
     t = time.perf_counter()
@@ -367,8 +421,10 @@ def main():
     else:
         n_atoms, n_pairs = write_supercell(a.snapshot, a.n, d)
     t_write = time.perf_counter() - t
-    print(f"tiled peer snapshot T={a.snapshot} into {a.n}x{a.n}: {n_atoms} particles, {n_pairs} contacts "
-          f"({t_write:.1f} s to write/read the text)")
+    print(
+        f"tiled peer snapshot T={a.snapshot} into {a.n}x{a.n}: {n_atoms} particles, {n_pairs} contacts "
+        f"({t_write:.1f} s to write/read the text)"
+    )
     if sum(map(bool, (a.baseline, a.compare_parsers, a.compare_kernels))) > 1:
         ap.error("--baseline, --compare-parsers and --compare-kernels are exclusive")
     if a.compare_parsers:
@@ -379,21 +435,22 @@ def main():
         what = "baseline = numpy analysis, current = compiled loops (postproc/_kernels.c)"
     else:
         versions = [("current", ROOT, "auto", "auto")] + (
-            [("baseline", Path(a.baseline), "auto", "auto")] if a.baseline else [])
+            [("baseline", Path(a.baseline), "auto", "auto")] if a.baseline else []
+        )
         what = f"baseline = {a.baseline}, current = this tree"
     runs = {k: [] for k, *_ in versions}
     for r in range(a.repeats):
         # interleaved, so both versions see the same load, and in alternating order (ABBA...): a run
         # that follows another child can differ from the first (identical parse code measured 0.115
         # vs 0.149 s median with a fixed order)
-        for k, root, parser, kern in (versions if r % 2 == 0 else versions[::-1]):
+        for k, root, parser, kern in versions if r % 2 == 0 else versions[::-1]:
             runs[k].append(end_to_end(d, root, parser, kern))
     med = {k: _median_run(v) for k, v in runs.items()}
     if len(versions) > 1:
         _side_by_side(med, n_pairs, n_atoms, a.repeats, what)
     e = med["current"]
-    s = e["cpu_seconds"]          # CPU time: the machine is shared, wall time is not reliable
-    nonparse = s["total"] - s["parse"]                  # everything except reading + parsing
+    s = e["cpu_seconds"]  # CPU time: the machine is shared, wall time is not reliable
+    nonparse = s["total"] - s["parse"]  # everything except reading + parsing
     c = chain_only(a.snapshot, a.chain_n)
     w = e["warm_cpu_seconds"]
     rows = [
@@ -416,40 +473,53 @@ def main():
         ts = f"{tool:10.3g}" if tool else f"{'-':>10s}"
         rt = f"{v / tool:9.1f}" if tool else f"{'-':>9s}"
         print(f"{name:42s} {v:12.4g} {gs} {rg} {ts} {rt}")
-    print("(for 'non-parsing / parsing' the meas/goal column is goal/measured: >= 1 meets the goal;"
-          " tool = authors' C++ tool as measured on this machine: 73-87 k contacts/s whole file, "
-          "1.7-2.8 M contacts/s chain search, stack overflow at 259 k particles with alpha = pi/2)")
-    print(f"\n1 M-particle case: {n_atoms} particles at alpha_max = 90 deg ran without a crash; "
-          f"wall {e['wall']:.1f} s, CPU {e['cpu']:.1f} s (CPU: parse {s['parse']:.1f} s, compute {s['compute']:.1f} s, "
-          f"write {s['write']:.1f} s, CDFs+summary {s['total'] - s['parse'] - s['compute'] - s['write']:.1f} s), chains {e['counts']['chains']}, "
-          f"fraction in chains {e['counts']['fraction_in_chains']:.3f}; peak RSS {e['maxrss_mb']:.0f} MB")
+    print(
+        "(for 'non-parsing / parsing' the meas/goal column is goal/measured: >= 1 meets the goal;"
+        " tool = authors' C++ tool as measured on this machine: 73-87 k contacts/s whole file, "
+        "1.7-2.8 M contacts/s chain search, stack overflow at 259 k particles with alpha = pi/2)"
+    )
+    print(
+        f"\n1 M-particle case: {n_atoms} particles at alpha_max = 90 deg ran without a crash; "
+        f"wall {e['wall']:.1f} s, CPU {e['cpu']:.1f} s (CPU: parse {s['parse']:.1f} s, compute {s['compute']:.1f} s, "
+        f"write {s['write']:.1f} s, CDFs+summary {s['total'] - s['parse'] - s['compute'] - s['write']:.1f} s), chains {e['counts']['chains']}, "
+        f"fraction in chains {e['counts']['fraction_in_chains']:.3f}; peak RSS {e['maxrss_mb']:.0f} MB"
+    )
     budget = n_pairs / 2e6
     floor = e["parse_cpu"] + e["raw_write_cpu"]
-    print(f"cold pass: {e['sys_cpu']:.2f} s of the CPU time in the kernel, {e['page_faults']:.0f} page faults; "
-          f"warm pass: {e['warm_sys_cpu']:.2f} s, {e['warm_page_faults']:.0f}")
-    print(f"floors: parsing alone {e['parse_cpu']:.3f} s + writing the output columns as raw bytes "
-          f"({e['raw_write_bytes'] / 1e6:.0f} MB, one write() per column) {e['raw_write_cpu']:.3f} s = {floor:.3f} s "
-          f"against the {budget:.3f} s that 2e6 contacts/s allows ({floor / budget:.2f}x the budget before any analysis)")
+    print(
+        f"cold pass: {e['sys_cpu']:.2f} s of the CPU time in the kernel, {e['page_faults']:.0f} page faults; "
+        f"warm pass: {e['warm_sys_cpu']:.2f} s, {e['warm_page_faults']:.0f}"
+    )
+    print(
+        f"floors: parsing alone {e['parse_cpu']:.3f} s + writing the output columns as raw bytes "
+        f"({e['raw_write_bytes'] / 1e6:.0f} MB, one write() per column) {e['raw_write_cpu']:.3f} s = {floor:.3f} s "
+        f"against the {budget:.3f} s that 2e6 contacts/s allows ({floor / budget:.2f}x the budget before any analysis)"
+    )
     # the two stages the issue fixes the tool for (parquet output, scipy.sparse.csgraph chains),
     # each timed alone: a floor for the non-parsing work whatever the analysis costs
-    chain_s = n_pairs / c["alpha90"]["contacts_per_s"]          # at this supercell's size
+    chain_s = n_pairs / c["alpha90"]["contacts_per_s"]  # at this supercell's size
     lib_floor = e["parquet_write_cpu"] + chain_s
-    print(f"floors of the non-parsing work: the parquet writer alone on the two output tables (from memory, "
-          f"best of 3) {e['parquet_write_cpu']:.3f} s + chain detection alone ({n_pairs} contacts at the rate "
-          f"below) {chain_s:.3f} s = {lib_floor:.3f} s = {lib_floor / e['parse_cpu']:.2f}x parsing alone, before "
-          f"stress, axes and angles; with parsing: {(lib_floor + e['parse_cpu']) / budget:.2f}x the budget")
-    print(f"chain detection alone on {c['contacts']} contacts / {c['particles']} particles: "
-          f"{c['alpha90']['seconds']:.3f} s (alpha 90), {c['alpha45']['seconds']:.3f} s (alpha 45) CPU, best of 3")
-    res = {"n": a.n, "particles": n_atoms, "contacts": n_pairs, "end_to_end": e, "chain_only": c,
-           "runs": runs}
+    print(
+        f"floors of the non-parsing work: the parquet writer alone on the two output tables (from memory, "
+        f"best of 3) {e['parquet_write_cpu']:.3f} s + chain detection alone ({n_pairs} contacts at the rate "
+        f"below) {chain_s:.3f} s = {lib_floor:.3f} s = {lib_floor / e['parse_cpu']:.2f}x parsing alone, before "
+        f"stress, axes and angles; with parsing: {(lib_floor + e['parse_cpu']) / budget:.2f}x the budget"
+    )
+    print(
+        f"chain detection alone on {c['contacts']} contacts / {c['particles']} particles: "
+        f"{c['alpha90']['seconds']:.3f} s (alpha 90), {c['alpha45']['seconds']:.3f} s (alpha 45) CPU, best of 3"
+    )
+    res = {"n": a.n, "particles": n_atoms, "contacts": n_pairs, "end_to_end": e, "chain_only": c, "runs": runs}
     (out / "results.json").write_text(json.dumps(res, indent=2))
     if a.json:
         small = result_json(a, med, versions, what, n_pairs, n_atoms, d, c, machine)
         Path(a.json).parent.mkdir(parents=True, exist_ok=True)
         Path(a.json).write_text(json.dumps(small, indent=2) + "\n")
         print(f"wrote {a.json}")
-    print(f"peak RSS of this driver (tiler + chain test): "
-          f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
+    print(
+        f"peak RSS of this driver (tiler + chain test): "
+        f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB"
+    )
 
 
 if __name__ == "__main__":

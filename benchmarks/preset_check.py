@@ -27,6 +27,7 @@ tests/test_quick_preset_hopper.py reads tests/fixtures/speed_accuracy/hopper_qui
         --cases hopper60,hopper45,hopper30,shaken --engines lammps --out results/speed_accuracy/presets_hoppers \
         --fixture tests/fixtures/speed_accuracy/hopper_quick_vs_paper.json
 """
+
 from __future__ import annotations
 
 import argparse
@@ -43,11 +44,13 @@ from postproc import atomic, samples, scene
 from postproc.samples import QUANTITIES
 
 ROOT = Path(__file__).resolve().parent.parent
-FIXTURE_P = (0.05, 0.25, 0.5, 0.75, 0.95)       # quantiles stored in a --fixture
-FIXTURE_RULE = ("quick is inside for a quantity when KS(quick, paper) <= floor = sqrt(q95_quick^2 + q95_paper^2), "
-                "q95 = 95th percentile of the KS of a snapshot-block bootstrap replicate to its own run "
-                "({n_boot} replicates, seeds 0 paper / 1 quick); A over non-rattler particles, delta and alpha over every contact "
-                "(postproc.samples.load_samples), fine-grid ECDFs of postproc.cdfs")
+FIXTURE_P = (0.05, 0.25, 0.5, 0.75, 0.95)  # quantiles stored in a --fixture
+FIXTURE_RULE = (
+    "quick is inside for a quantity when KS(quick, paper) <= floor = sqrt(q95_quick^2 + q95_paper^2), "
+    "q95 = 95th percentile of the KS of a snapshot-block bootstrap replicate to its own run "
+    "({n_boot} replicates, seeds 0 paper / 1 quick); A over non-rattler particles, delta and alpha over every contact "
+    "(postproc.samples.load_samples), fine-grid ECDFs of postproc.cdfs"
+)
 
 
 def _cpu_seconds(preset_dir: Path, engine: str, case: str, seed: int) -> float:
@@ -61,8 +64,10 @@ def _samples(preset_dir: Path, engine: str, case: str, seed: int) -> tuple[sampl
     adir = preset_dir / "analysis" / engine / case / f"seed{seed}"
     for name in ("particles.parquet", "contacts.parquet", "summary.json"):
         if not (adir / name).exists():
-            raise SystemExit(f"preset_check: {adir / name} is missing: run the workflow for this preset and case "
-                             f"first (e.g. .venv/bin/snakemake --cores 2 {adir / 'summary.json'} with that preset)")
+            raise SystemExit(
+                f"preset_check: {adir / name} is missing: run the workflow for this preset and case "
+                f"first (e.g. .venv/bin/snakemake --cores 2 {adir / 'summary.json'} with that preset)"
+            )
     meta_f = preset_dir / "sim" / engine / case / f"seed{seed}" / "meta.json"
     deck = (json.loads(meta_f.read_text()).get("deck_meta") or {}) if meta_f.exists() else {}
     summ = json.loads((adir / "summary.json").read_text())
@@ -81,33 +86,52 @@ def _deck_vars(preset_dir: Path, engine: str, case: str, seed: int) -> dict:
     return json.loads(f.read_text())["variables"]
 
 
-def _compare(paper: Path, quick: Path, engine: str, case: str, seed: int = 1, n_boot: int = 200
-             ) -> tuple[dict, dict]:
+def _compare(paper: Path, quick: Path, engine: str, case: str, seed: int = 1, n_boot: int = 200) -> tuple[dict, dict]:
     """(CSV row, per-run statistics for a fixture) of one (engine, case)."""
     sp, summ_p = _samples(paper, engine, case, seed)
     sq, summ_q = _samples(quick, engine, case, seed)
     cost_p, cost_q = _cpu_seconds(paper, engine, case, seed), _cpu_seconds(quick, engine, case, seed)
-    row = {"engine": engine, "case": case, "seed": seed, "cpu_s_paper": cost_p, "cpu_s_quick": cost_q,
-           "cost_ratio": cost_p / cost_q if cost_q > 0 else float("nan"),
-           "snapshots_paper": len(sp.snapshots), "snapshots_quick": len(sq.snapshots)}
+    row = {
+        "engine": engine,
+        "case": case,
+        "seed": seed,
+        "cpu_s_paper": cost_p,
+        "cpu_s_quick": cost_q,
+        "cost_ratio": cost_p / cost_q if cost_q > 0 else float("nan"),
+        "snapshots_paper": len(sp.snapshots),
+        "snapshots_quick": len(sq.snapshots),
+    }
     for tag, s in (("paper", summ_p), ("quick", summ_q)):
         c = s["counts"]
         row[f"contacts_per_grain_{tag}"] = c["contacts"] / max(c["particles"], 1)
         row[f"rattler_fraction_{tag}"] = c["rattlers"] / max(c["particles"], 1)
-    stats = {tag: {"cpu_s": cost, "snapshots": len(s.snapshots), "quantities": {}}
-             for tag, cost, s in (("paper", cost_p, sp), ("quick", cost_q, sq))}
+    stats = {
+        tag: {"cpu_s": cost, "snapshots": len(s.snapshots), "quantities": {}}
+        for tag, cost, s in (("paper", cost_p, sp), ("quick", cost_q, sq))
+    }
     inside = True
     for q in QUANTITIES:
         qp, qq = sp.boot_q95(q, n_boot, seed=0), sq.boot_q95(q, n_boot, seed=1)
         c = samples.compare(sq, sp, q, qq, qp)
         k, floor = c["ks"], c["floor"]
-        row.update({f"ks_{q}": k, f"floor_{q}": floor, f"inside_{q}": c["inside"],
-                    f"n_{q}_paper": sp.n(q), f"n_{q}_quick": sq.n(q),
-                    f"{q}50_paper": sp.quantile(q, 0.5), f"{q}50_quick": sq.quantile(q, 0.5)})
+        row.update(
+            {
+                f"ks_{q}": k,
+                f"floor_{q}": floor,
+                f"inside_{q}": c["inside"],
+                f"n_{q}_paper": sp.n(q),
+                f"n_{q}_quick": sq.n(q),
+                f"{q}50_paper": sp.quantile(q, 0.5),
+                f"{q}50_quick": sq.quantile(q, 0.5),
+            }
+        )
         inside = inside and k <= floor
         for tag, s, q95 in (("paper", sp, qp), ("quick", sq, qq)):
-            stats[tag]["quantities"][q] = {"n": s.n(q), "q95_boot_ks": q95,
-                                           "quantiles": {f"{p:g}": s.quantile(q, p) for p in FIXTURE_P}}
+            stats[tag]["quantities"][q] = {
+                "n": s.n(q),
+                "q95_boot_ks": q95,
+                "quantiles": {f"{p:g}": s.quantile(q, p) for p in FIXTURE_P},
+            }
         stats["quick"]["quantities"][q].update({"ks_to_reference": k, "floor": floor, "inside": c["inside"]})
     row["inside_band"] = bool(inside)
     return row, stats
@@ -144,12 +168,15 @@ def _workflow_target(a, pairs) -> str:
     snake = "; ".join(
         f".venv/bin/snakemake --cores 2 --config preset={preset} --rerun-incomplete "
         + " ".join(f"{d}/analysis/{e}/{c}/seed{a.seed}/summary.json" for e in engines for c in cases)
-        for preset, d in (("paper", "results"), ("quick", "results/quick")))
+        for preset, d in (("paper", "results"), ("quick", "results/quick"))
+    )
     text = f"make preset-check CHECK_CASES='{' '.join(cases)}'  (= {snake})"
     if _rel(a.paper) != "results" or _rel(a.quick) != "results/quick":
-        text += (f"; this fixture read --paper {_rel(a.paper)} --quick {_rel(a.quick)}: the workflow writes those "
-                 "runs to results/ and results/quick/ once config.yaml's paper/quick presets equal the recorded "
-                 "deck variables")
+        text += (
+            f"; this fixture read --paper {_rel(a.paper)} --quick {_rel(a.quick)}: the workflow writes those "
+            "runs to results/ and results/quick/ once config.yaml's paper/quick presets equal the recorded "
+            "deck variables"
+        )
     return text
 
 
@@ -159,31 +186,46 @@ def _fixture(a, argv: list[str], pairs, stats: list[dict]) -> dict:
         entry = {}
         for tag, d in (("paper", a.paper), ("quick", a.quick)):
             if not math.isfinite(st[tag]["cpu_s"]):
-                raise SystemExit(f"preset_check: no CPU time for {tag} {engine}/{case}: "
-                                 f"{d}/benchmarks/simulate/{engine}/{case}/seed{a.seed}.tsv is missing")
-            entry[tag] = {"results_dir": _rel(d), **{k: st[tag][k] for k in ("cpu_s", "snapshots")},
-                          f"{engine}_deck_vars": _deck_vars(d, engine, case, a.seed),
-                          "quantities": st[tag]["quantities"]}
+                raise SystemExit(
+                    f"preset_check: no CPU time for {tag} {engine}/{case}: "
+                    f"{d}/benchmarks/simulate/{engine}/{case}/seed{a.seed}.tsv is missing"
+                )
+            entry[tag] = {
+                "results_dir": _rel(d),
+                **{k: st[tag][k] for k in ("cpu_s", "snapshots")},
+                f"{engine}_deck_vars": _deck_vars(d, engine, case, a.seed),
+                "quantities": st[tag]["quantities"],
+            }
         cases[f"{engine}/{case}"] = entry
-    return {"command": _command(argv),
-            "generated_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-            "rule": FIXTURE_RULE.format(n_boot=a.n_boot),
-            "workflow_target": _workflow_target(a, pairs),
-            "cases": cases}
+    return {
+        "command": _command(argv),
+        "generated_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "rule": FIXTURE_RULE.format(n_boot=a.n_boot),
+        "workflow_target": _workflow_target(a, pairs),
+        "cases": cases,
+    }
 
 
 def plot(df: pd.DataFrame, path: Path) -> None:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     from ifc.figures import save_figure
+
     fig, axes = plt.subplots(1, len(QUANTITIES), figsize=(13, 4.2))
     for ax, q in zip(axes, QUANTITIES):
         for _, r in df.iterrows():
             ax.plot([r["cost_ratio"]], [r[f"ks_{q}"]], "o", c="C0")
             ax.plot([r["cost_ratio"]] * 2, [0, r[f"floor_{q}"]], "-", lw=6, alpha=0.25, c="grey")
-            ax.annotate(f"{r['engine']} {r['case']}", (r["cost_ratio"], r[f"ks_{q}"]), fontsize=7,
-                        xytext=(4, 3), textcoords="offset points")
+            ax.annotate(
+                f"{r['engine']} {r['case']}",
+                (r["cost_ratio"], r[f"ks_{q}"]),
+                fontsize=7,
+                xytext=(4, 3),
+                textcoords="offset points",
+            )
         ax.plot([], [], "-", lw=6, alpha=0.25, c="grey", label="bootstrap floor (95 %, two-sample)")
         ax.plot([], [], "o", c="C0", label="KS(quick, paper scale)")
         ax.set_xscale("log")
@@ -205,23 +247,36 @@ def main(argv=None) -> int:
     ap.add_argument("--engines", default="lammps", help="comma-separated engines")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--n-boot", type=int, default=200)
-    ap.add_argument("--out", type=Path, default=ROOT / "results" / "speed_accuracy" / "presets",
-                    help="output stem: <out>.csv and <out>.png")
-    ap.add_argument("--fixture", type=Path, default=None,
-                    help="also write a test fixture JSON here (e.g. tests/fixtures/speed_accuracy/hopper_quick_vs_paper.json)")
+    ap.add_argument(
+        "--out",
+        type=Path,
+        default=ROOT / "results" / "speed_accuracy" / "presets",
+        help="output stem: <out>.csv and <out>.png",
+    )
+    ap.add_argument(
+        "--fixture",
+        type=Path,
+        default=None,
+        help="also write a test fixture JSON here (e.g. tests/fixtures/speed_accuracy/hopper_quick_vs_paper.json)",
+    )
     a = ap.parse_args(argv)
-    pairs = [(e.strip(), c.strip()) for e in a.engines.split(",") for c in a.cases.split(",") if e.strip() and c.strip()]
-    done = [_compare(a.paper, a.quick, e, c, a.seed, a.n_boot) for e, c in pairs]   # all inputs checked first
+    pairs = [
+        (e.strip(), c.strip()) for e in a.engines.split(",") for c in a.cases.split(",") if e.strip() and c.strip()
+    ]
+    done = [_compare(a.paper, a.quick, e, c, a.seed, a.n_boot) for e, c in pairs]  # all inputs checked first
     rows = [r for r, _ in done]
     fixture = None
-    if a.fixture:                        # every input it records is read before anything is written
+    if a.fixture:  # every input it records is read before anything is written
         fixture = _fixture(a, sys.argv[1:] if argv is None else list(argv), pairs, [st for _, st in done])
     df = pd.DataFrame(rows)
     a.out.parent.mkdir(parents=True, exist_ok=True)
     atomic.write_text(a.out.with_suffix(".csv"), df.to_csv(index=False))
     plot(df, a.out.with_suffix(".png"))
-    cols = ["engine", "case", "cpu_s_paper", "cpu_s_quick", "contacts_per_grain_paper", "contacts_per_grain_quick"] + \
-           [f"{p}_{q}" for q in QUANTITIES for p in ("ks", "floor")] + ["inside_band"]
+    cols = (
+        ["engine", "case", "cpu_s_paper", "cpu_s_quick", "contacts_per_grain_paper", "contacts_per_grain_quick"]
+        + [f"{p}_{q}" for q in QUANTITIES for p in ("ks", "floor")]
+        + ["inside_band"]
+    )
     with pd.option_context("display.width", 220, "display.max_columns", 30, "display.precision", 3):
         print(df[cols].to_string(index=False))
     if fixture is not None:

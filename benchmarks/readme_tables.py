@@ -15,6 +15,7 @@ text between the markers is replaced by the table NAME made from:
 * ``quick_vs_paper``: ``tests/fixtures/speed_accuracy/*.json`` (``make preset-check`` and
   ``snakemake speed_accuracy_fixture``).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -46,10 +47,14 @@ def _cell(v) -> str:
 def fidelity_table() -> str:
     st = pd.read_csv(FIDELITY / "statements.csv")
     record = json.loads((FIDELITY / "run.json").read_text())
-    lines = [f"Preset `{record['preset']}`, main convention `{record['main_convention']}`; "
-             f"{record['generated_utc'][:10]}, {record['machine']['cpus']} cores ({record['machine']['cpu_model']}). "
-             "Criteria: `benchmarks/results/fidelity_quick/statements.csv`.", "",
-             "| statement | main convention | verdict | reproduced under |", "|---|---|---|---|"]
+    lines = [
+        f"Preset `{record['preset']}`, main convention `{record['main_convention']}`; "
+        f"{record['generated_utc'][:10]}, {record['machine']['cpus']} cores ({record['machine']['cpu_model']}). "
+        "Criteria: `benchmarks/results/fidelity_quick/statements.csv`.",
+        "",
+        "| statement | main convention | verdict | reproduced under |",
+        "|---|---|---|---|",
+    ]
     for _, r in st.iterrows():
         under = _cell(r.get("reproduced_under"))
         if len(under) > 90:
@@ -64,21 +69,27 @@ def quick_cost_table() -> str:
     record = json.loads((FIDELITY / "run.json").read_text())
     lines = ["| engine | run | MPI ranks | engine wall s | CPU s |", "|---|---|---|---|---|"]
     for r in record["runs"]:
-        lines.append(f"| {r['engine']} | {r['case']} | {r.get('ranks')} | {_fmt(r.get('engine_seconds'), 4)} | "
-                     f"{_fmt(r.get('cpu_seconds'), 4)} |")
+        lines.append(
+            f"| {r['engine']} | {r['case']} | {r.get('ranks')} | {_fmt(r.get('engine_seconds'), 4)} | "
+            f"{_fmt(r.get('cpu_seconds'), 4)} |"
+        )
     return "\n".join(lines) + "\n"
 
 
 def quick_vs_paper_table() -> str:
     hop = json.loads((FIXTURES / "hopper_quick_vs_paper.json").read_text())
     shear = json.loads((FIXTURES / "quick_vs_reference.json").read_text())
-    lines = ["| case (LAMMPS) | paper CPU s | quick CPU s | KS P(A) / P(δ) / P(α) | band A / δ / α |",
-             "|---|---|---|---|---|"]
+    lines = [
+        "| case (LAMMPS) | paper CPU s | quick CPU s | KS P(A) / P(δ) / P(α) | band A / δ / α |",
+        "|---|---|---|---|---|",
+    ]
     for name, c in hop["cases"].items():
         q = c["quick"]
         ks = " / ".join(_fmt(q["quantities"][k]["ks_to_reference"], 2) for k in ("A", "delta", "alpha"))
         band = " / ".join(_fmt(q["quantities"][k]["floor"], 2) for k in ("A", "delta", "alpha"))
-        lines.append(f"| {name.split('/')[1]} | {_fmt(c['paper']['cpu_s'], 4)} | {_fmt(q['cpu_s'], 4)} | {ks} | {band} |")
+        lines.append(
+            f"| {name.split('/')[1]} | {_fmt(c['paper']['cpu_s'], 4)} | {_fmt(q['cpu_s'], 4)} | {ks} | {band} |"
+        )
     q = shear["quick"]
     ks = " / ".join(_fmt(q["quantities"][k]["ks_to_reference"], 2) for k in ("A", "delta", "alpha"))
     band = " / ".join(_fmt(q["quantities"][k]["band"], 2) for k in ("A", "delta", "alpha"))
@@ -93,19 +104,32 @@ def fill_table() -> str:
     under the main convention (values.csv)."""
     record = json.loads((FIDELITY / "run.json").read_text())
     values = pd.read_csv(FIDELITY / "values.csv")
-    lines = ["| run | grains | pile surface h [d_p] (wall tops 77.9) | grains in the funnel | drift over the sample "
-             "| α50, main convention |", "|---|---|---|---|---|---|"]
+    lines = [
+        "| run | grains | pile surface h [d_p] (wall tops 77.9) | grains in the funnel | drift over the sample "
+        "| α50, main convention |",
+        "|---|---|---|---|---|---|",
+    ]
     for run, grains in (("hopper60", 5000), ("hopper60_full", 8000)):
         flow = json.loads((FIDELITY / f"flow_lammps_{run}.json").read_text())
-        a50 = values[(values.statement == "alpha50_range") & (values.convention == record["main_convention"])
-                     & (values.engine == "lammps") & (values.run == run)]["value"]
-        lines.append(f"| {run} | {grains} | {_fmt(flow['pile_surface_h_mean'], 3)} | {_fmt(flow['n_funnel_mean'], 4)} | "
-                     f"{flow['steadiness']['drift']:.1%} | {_fmt(a50.iloc[0] if len(a50) else None, 3)}° |")
+        a50 = values[
+            (values.statement == "alpha50_range")
+            & (values.convention == record["main_convention"])
+            & (values.engine == "lammps")
+            & (values.run == run)
+        ]["value"]
+        lines.append(
+            f"| {run} | {grains} | {_fmt(flow['pile_surface_h_mean'], 3)} | {_fmt(flow['n_funnel_mean'], 4)} | "
+            f"{flow['steadiness']['drift']:.1%} | {_fmt(a50.iloc[0] if len(a50) else None, 3)}° |"
+        )
     return "\n".join(lines) + "\n"
 
 
-TABLES = {"fidelity": fidelity_table, "quick_cost": quick_cost_table, "quick_vs_paper": quick_vs_paper_table,
-          "fill": fill_table}
+TABLES = {
+    "fidelity": fidelity_table,
+    "quick_cost": quick_cost_table,
+    "quick_vs_paper": quick_vs_paper_table,
+    "fill": fill_table,
+}
 
 
 def render(text: str) -> str:
@@ -114,6 +138,7 @@ def render(text: str) -> str:
         if name not in TABLES:
             raise SystemExit(f"readme_tables: README.md has an unknown generated block {name!r}")
         return m.group(1) + TABLES[name]() + m.group(4)
+
     return _BLOCK.sub(one, text)
 
 
@@ -125,8 +150,10 @@ def main(argv=None) -> int:
     new = render(text)
     if args.check:
         if new != text:
-            print("readme_tables: README.md is not up to date with the result files; run "
-                  "benchmarks/readme_tables.py", file=sys.stderr)
+            print(
+                "readme_tables: README.md is not up to date with the result files; run benchmarks/readme_tables.py",
+                file=sys.stderr,
+            )
             return 1
         return 0
     README.write_text(new)

@@ -10,6 +10,7 @@ they are edited while sweeps run, and an engine reads its main input lazily).  A
 two-body collision runs of the stability lever, and the sampled window's 2D pressure of a
 sheared run (jammed fraction, inertial number).
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -30,7 +31,7 @@ from inputs.shear import ShearRun
 from postproc import atomic, samples, scene
 
 ROOT = Path(__file__).resolve().parent.parent
-JAMMED_PRESSURE = 100.0   # [m g / d_p]: I < 1e-3 at the paper rate needs P > 41; flowing phases sit at P ~ 0.1-20
+JAMMED_PRESSURE = 100.0  # [m g / d_p]: I < 1e-3 at the paper rate needs P > 41; flowing phases sit at P ~ 0.1-20
 
 
 def write_json(path: Path, obj) -> None:
@@ -100,8 +101,12 @@ def _halt_kind(m: str) -> str:
     if ov and float(ov.group(1)) > float(ov.group(2)):
         hit.append(f"overlap {float(ov.group(1)):.3g} d_p > {float(ov.group(2)):g}")
     at = re.search(r"halted at step (\d+)", m)
-    return ("deck guard (fix halt) at step " + (at.group(1) if at else "?") + ": "
-            + ("; ".join(hit) if hit else "lost atoms"))
+    return (
+        "deck guard (fix halt) at step "
+        + (at.group(1) if at else "?")
+        + ": "
+        + ("; ".join(hit) if hit else "lost atoms")
+    )
 
 
 @dataclass
@@ -121,8 +126,10 @@ class RunCache:
         return st.engine_vars(self.inputs)
 
     def key(self, st: ShearRun) -> str:
-        blob = json.dumps({"engine": st.engine, "scene": "shear", "vars": self.engine_vars(st),
-                           "inputs": self.inputs_hash}, sort_keys=True)
+        blob = json.dumps(
+            {"engine": st.engine, "scene": "shear", "vars": self.engine_vars(st), "inputs": self.inputs_hash},
+            sort_keys=True,
+        )
         return f"{st.engine}-shear-N{st.n_particles}-{hashlib.sha1(blob.encode()).hexdigest()[:10]}"
 
     def record(self, st: ShearRun) -> dict | None:
@@ -138,18 +145,27 @@ class RunCache:
         if rec_path.exists():
             return json.loads(rec_path.read_text())
         out = self.work / "runs" / key
-        rec = {"key": key, "settings": asdict(st), "vars": self.engine_vars(st), "steps_total": st.steps_total(),
-               "dir": str(out)}
+        rec = {
+            "key": key,
+            "settings": asdict(st),
+            "vars": self.engine_vars(st),
+            "steps_total": st.steps_total(),
+            "dir": str(out),
+        }
         if dry:
             print(f"[dry] {key}: {st.steps_total()} steps x {st.n_particles} particles")
             return {**rec, "status": "dry"}
-        print(f"[speed_accuracy] run {key}: N={st.n_particles} dt={st.dt_frac} t_c rate x{st.rate_factor} "
-              f"{st.steps_total()} steps", flush=True)
+        print(
+            f"[speed_accuracy] run {key}: N={st.n_particles} dt={st.dt_frac} t_c rate x{st.rate_factor} "
+            f"{st.steps_total()} steps",
+            flush=True,
+        )
         rec.update(inputs=str(self.inputs), ntasks=self.ntasks, inputs_hash=self.inputs_hash)
         c0, t0 = children_cpu(), time.time()
         try:
-            meta = run_deck(st.engine, "shear", out, rec["vars"], ntasks=self.ntasks, quiet=True,
-                            inputs_dir=self.inputs)
+            meta = run_deck(
+                st.engine, "shear", out, rec["vars"], ntasks=self.ntasks, quiet=True, inputs_dir=self.inputs
+            )
             rec.update(status="ok", deck_meta=meta.get("deck_meta", {}))
         except DeckError as exc:
             msg = str(exc)
@@ -161,25 +177,40 @@ class RunCache:
             shutil.rmtree(failed, ignore_errors=True)
         rec["cpu_s"] = children_cpu() - c0
         rec["wall_s"] = time.time() - t0
-        print(f"[speed_accuracy]   -> {rec['status']} cpu {rec['cpu_s']:.1f} s wall {rec['wall_s']:.1f} s"
-              + (f" ({rec['failure_kind']})" if rec["status"] == "failed" else ""), flush=True)
+        print(
+            f"[speed_accuracy]   -> {rec['status']} cpu {rec['cpu_s']:.1f} s wall {rec['wall_s']:.1f} s"
+            + (f" ({rec['failure_kind']})" if rec["status"] == "failed" else ""),
+            flush=True,
+        )
         write_json(rec_path, rec)
         return rec
 
     def analyse(self, rec: dict) -> Path:
         """postproc analysis of one run (cached); returns the analysis folder."""
         from postproc.pipeline import Options, analyse
+
         adir = self.work / "analysis" / rec["key"]
         if (adir / "summary.json").exists():
             return adir
         d = Path(rec["dir"])
         dm = json.loads((d / "meta.json").read_text()).get("deck_meta", {})
         layout = "lammps" if dm.get("pair_columns") else "liggghts"
-        opts = Options(layout=layout, dim=2, case=rec["key"], n_boot=20, mu=0.5,
-                       pair_keywords=dm.get("pair_keywords"), pair_columns=dm.get("pair_columns"))
+        opts = Options(
+            layout=layout,
+            dim=2,
+            case=rec["key"],
+            n_boot=20,
+            mu=0.5,
+            pair_keywords=dm.get("pair_keywords"),
+            pair_columns=dm.get("pair_columns"),
+        )
         c0 = time.process_time()
-        analyse([str(p) for p in scene.run_dumps(d, "pairs")], [str(p) for p in scene.run_dumps(d, "atoms")],
-                str(adir), opts)
+        analyse(
+            [str(p) for p in scene.run_dumps(d, "pairs")],
+            [str(p) for p in scene.run_dumps(d, "atoms")],
+            str(adir),
+            opts,
+        )
         write_json(adir / "cpu.json", {"analysis_cpu_s": time.process_time() - c0})
         return adir
 
@@ -210,7 +241,7 @@ class RunCache:
         try:
             run_deck(engine, "collision", out, v, ntasks=1, quiet=True, inputs_dir=self.inputs)
             arr = np.loadtxt(out / "collision.txt", comments="#", ndmin=2)
-            vrel = arr[:, 4] - arr[:, 5]                    # v1 - v2 (> 0 approaching)
+            vrel = arr[:, 4] - arr[:, 5]  # v1 - v2 (> 0 approaching)
             touching = np.abs(arr[:, 6]) > 0
             rec["status"] = "ok"
             rec["restitution"] = float(-vrel[-1] / vrel[0]) if vrel[0] != 0 else float("nan")
@@ -237,10 +268,10 @@ def sampled_pressures(rec: dict) -> np.ndarray:
     if not len(arr):
         return np.zeros(0)
     st = ShearRun(**rec["settings"])
-    if st.engine == "lammps":        # step strain phi Pc_xx Pc_yy Pc_xy P_xx P_yy ...
+    if st.engine == "lammps":  # step strain phi Pc_xx Pc_yy Pc_xy P_xx P_yy ...
         sel = arr[arr[:, 0] > st.steps()["steps_transient"]]
         return 0.5 * (sel[:, 6] + sel[:, 7])
-    sel = arr[arr[:, 2] > st.strain_transient * 0.999]     # step time strain pxx pyy pxy ...
+    sel = arr[arr[:, 2] > st.strain_transient * 0.999]  # step time strain pxx pyy pxy ...
     return 0.5 * (sel[:, 3] + sel[:, 4])
 
 

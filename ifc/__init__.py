@@ -10,6 +10,7 @@ Public API used by the post-processing::
         columns constraint, quantity, bin_lo, bin_hi, pdf, cdf
     ifc.uniform_beta_baseline() -> same layout, constraint "uniform_beta", delta and alpha
 """
+
 from .equilibrium import solve_disk, swap_for_negative_c  # noqa: F401
 from .model import distributions, run_model, uniform_beta_baseline  # noqa: F401
 

@@ -5,6 +5,7 @@ scratch folder and published as one set (``postproc.atomic.publish_files``: the 
 so a reader sees the previous four files or the new four, never a mix).  Every option is checked
 before the model runs, the memory a grid needs included.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -73,20 +74,30 @@ def available_memory() -> float:
 
 
 def parse_args(argv=None):
-    p = argparse.ArgumentParser(prog="python -m ifc", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(
+        prog="python -m ifc", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     p.add_argument("--step", type=finite, default=1.0, help="grid step in degrees (divides 360)")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--sampling", choices=("nodes", "centred"), default="centred")
-    p.add_argument("--method", choices=("exact", "fft", "bruteforce"), default="exact",
-                   help="pair method for p(delta), p(alpha) (default exact)")
+    p.add_argument(
+        "--method",
+        choices=("exact", "fft", "bruteforce"),
+        default="exact",
+        help="pair method for p(delta), p(alpha) (default exact)",
+    )
     p.add_argument("--angle-bin", type=finite, default=1.0, help="bin width for beta, delta, alpha")
     p.add_argument("--A-bin", type=finite, default=0.02, help="bin width for A")
     p.add_argument("--min-separation", type=finite, default=60.0, help="angle constraint s (deg)")
-    p.add_argument("--tensile-cap", type=finite, default=0.0,
-                   help="largest tensile force allowed by the force constraint, units of |f1|")
-    p.add_argument("--map-step", type=finite, default=0.5,
-                   help="grid step (deg) of the beta/A maps in fig2.png (cell-centred)")
+    p.add_argument(
+        "--tensile-cap",
+        type=finite,
+        default=0.0,
+        help="largest tensile force allowed by the force constraint, units of |f1|",
+    )
+    p.add_argument(
+        "--map-step", type=finite, default=0.5, help="grid step (deg) of the beta/A maps in fig2.png (cell-centred)"
+    )
     p.add_argument("--no-figures", action="store_true", help="skip fig2.png / fig3.png")
     a = p.parse_args(argv)
     # validate everything before any long work, the memory first (a grid is allocated to check the step)
@@ -95,13 +106,22 @@ def parse_args(argv=None):
             p.error(f"{name} must be > 0, got {v:g}")
     need, have = memory_estimate(a.step, None if a.no_figures else a.map_step), available_memory()
     if need > have:
-        maps = "" if a.no_figures else (f", Fig. 2 maps {360 / a.map_step:.0f} x {360 / a.map_step:.0f} at "
-                                        f"~{BYTES_PER_MAP_CELL:.0f} bytes per cell")
-        p.error(f"--step {a.step:g}{'' if a.no_figures else f' with --map-step {a.map_step:g}'} needs about "
-                f"{need / 1e9:.3g} GB of memory (model grid {360 / a.step:.0f} x {360 / a.step:.0f} at "
-                f"~{BYTES_PER_GRID_CELL:.0f} bytes per cell{maps}), more than the {have / 1e9:.3g} GB available")
+        maps = (
+            ""
+            if a.no_figures
+            else (
+                f", Fig. 2 maps {360 / a.map_step:.0f} x {360 / a.map_step:.0f} at "
+                f"~{BYTES_PER_MAP_CELL:.0f} bytes per cell"
+            )
+        )
+        p.error(
+            f"--step {a.step:g}{'' if a.no_figures else f' with --map-step {a.map_step:g}'} needs about "
+            f"{need / 1e9:.3g} GB of memory (model grid {360 / a.step:.0f} x {360 / a.step:.0f} at "
+            f"~{BYTES_PER_GRID_CELL:.0f} bytes per cell{maps}), more than the {have / 1e9:.3g} GB available"
+        )
 
-    from .constraints import angle_grid, ConstraintSet
+    from .constraints import ConstraintSet, angle_grid
+
     try:
         angle_grid(a.step, a.sampling)
         angle_grid(a.map_step, "centred")
@@ -134,14 +154,26 @@ def main(argv=None) -> int:
         print(f"python -m ifc: error: --out {a.out}: cannot write into {parent} (permission denied)", file=sys.stderr)
         return 2
     t0 = time.perf_counter()
-    res = run_model(a.step, a.sampling, angle_bin=a.angle_bin, A_bin=a.A_bin,
-                    min_separation=a.min_separation, tensile_cap=a.tensile_cap, method=a.method)
-    empty = [name for name, v in res.summary.items()
-             if isinstance(v, dict) and "n_configs" in v and not (v["n_configs"] and v["n_pairs"])]
+    res = run_model(
+        a.step,
+        a.sampling,
+        angle_bin=a.angle_bin,
+        A_bin=a.A_bin,
+        min_separation=a.min_separation,
+        tensile_cap=a.tensile_cap,
+        method=a.method,
+    )
+    empty = [
+        name
+        for name, v in res.summary.items()
+        if isinstance(v, dict) and "n_configs" in v and not (v["n_configs"] and v["n_pairs"])
+    ]
     if empty:
-        print(f"python -m ifc: error: --step {a.step:g} ({a.sampling}) leaves no admissible configuration or "
-              f"pair in the set(s) {', '.join(empty)}; no distribution can be formed (use a finer step, e.g. <= 10)",
-              file=sys.stderr)
+        print(
+            f"python -m ifc: error: --step {a.step:g} ({a.sampling}) leaves no admissible configuration or "
+            f"pair in the set(s) {', '.join(empty)}; no distribution can be formed (use a finer step, e.g. <= 10)",
+            file=sys.stderr,
+        )
         return 2
     from postproc import atomic
 
@@ -153,15 +185,17 @@ def main(argv=None) -> int:
         _atomic_write_text(os.path.join(scratch, "distributions.csv"), tidy_csv(res.columns))
         names = ["distributions.csv", "summary.json"]
         if not a.no_figures:
-            from .figures import figure2, figure3   # matplotlib only when figures are drawn
+            from .figures import figure2, figure3  # matplotlib only when figures are drawn
+
             insets = {"beta": {}}
             edges = np.logspace(-3, np.log10(90), 40)
             for name, s in res.samples.items():
                 b = np.abs(s.beta[s.beta_ok])
                 h, _ = np.histogram(b, bins=edges)
                 insets["beta"][name] = (np.sqrt(edges[:-1] * edges[1:]), h / (b.size * np.diff(edges)))
-            figure2(os.path.join(scratch, "fig2.png"), map_step=a.map_step,
-                    min_separation=a.min_separation, conf=res.conf)
+            figure2(
+                os.path.join(scratch, "fig2.png"), map_step=a.map_step, min_separation=a.min_separation, conf=res.conf
+            )
             figure3(os.path.join(scratch, "fig3.png"), res.columns, insets)
             names += ["fig2.png", "fig3.png"]
         summary = dict(res.summary)

@@ -31,6 +31,7 @@ constraint these bounds bind only in RI/RIV (theta2 < 180 - s) and RIII/RIV
 (theta3 > 180 + s); in RII they are implied by theta2' >= s and theta3' <= 360 - s.  They are
 returned by :func:`pair_bounds` as plain bounds for every P1 configuration.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -75,8 +76,7 @@ class ConstraintSet:
         m = theta3 >= theta2 - TOL_DEG
         if self.angles:
             s = self.min_separation
-            m = m & (theta3 >= theta2 + s - TOL_DEG) & (theta2 >= s - TOL_DEG) \
-                & (theta3 <= 360.0 - s + TOL_DEG)
+            m = m & (theta3 >= theta2 + s - TOL_DEG) & (theta2 >= s - TOL_DEG) & (theta3 <= 360.0 - s + TOL_DEG)
         return m
 
     def force_mask(self, F2, F3, sign: int) -> np.ndarray:
@@ -86,7 +86,7 @@ class ConstraintSet:
             return np.ones(np.shape(F2), dtype=bool)
         cap = self.tensile_cap
         tol = 1e-12
-        if sign < 0 and cap < 1.0:           # f1 itself is a unit tensile force
+        if sign < 0 and cap < 1.0:  # f1 itself is a unit tensile force
             return np.zeros(np.shape(F2), dtype=bool)
         with np.errstate(invalid="ignore"):
             return (sign * F2 >= -cap - tol) & (sign * F3 >= -cap - tol)
@@ -154,7 +154,7 @@ class Configurations:
 def configurations(step: float, sampling: str = "centred") -> Configurations:
     """Enumerate and solve the equilibrium triangle on the grid (vectorised)."""
     g = angle_grid(step, sampling)
-    i2, i3 = np.triu_indices(g.size)          # i2 <= i3
+    i2, i3 = np.triu_indices(g.size)  # i2 <= i3
     t2, t3 = g[i2], g[i3]
     return Configurations(t2, t3, i2, i3, eq.solve_disk(t2, t3, 1.0), g, step, sampling)
 

@@ -61,6 +61,7 @@ excludes it and counts it under the reason name):
 
 Shapes: every function broadcasts over array arguments of any common shape; angles in degrees.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -115,7 +116,7 @@ class DiskState:
 #: beta is rounded to multiples of 2**-24 degree (6e-8 deg, far below any grid or bin scale) so
 #: that beta1 + beta2, 180 - |beta1 + beta2| and beta -+ 90 are exact in float64: ties at histogram
 #: bin edges (beta = 45, delta = 20 exactly, ...) are then decided identically by every method.
-ANGLE_QUANTUM = 2.0 ** -24
+ANGLE_QUANTUM = 2.0**-24
 
 
 def snap_angle(x):
@@ -205,11 +206,14 @@ def principal_stress_tensor(theta2, theta3, c=1.0, body_force=(0.0, 0.0)):
     """
     F2, F3, _ = solve_forces(theta2, theta3, c, body_force)
     c = np.broadcast_to(np.asarray(c, dtype=float), np.shape(F2))
-    angles = [np.zeros(np.shape(F2)), np.deg2rad(np.broadcast_to(theta2, np.shape(F2))),
-              np.deg2rad(np.broadcast_to(theta3, np.shape(F2)))]
+    angles = [
+        np.zeros(np.shape(F2)),
+        np.deg2rad(np.broadcast_to(theta2, np.shape(F2))),
+        np.deg2rad(np.broadcast_to(theta3, np.shape(F2))),
+    ]
     sigma = np.zeros(np.shape(F2) + (2, 2))
     for F, t in zip((c, F2, F3), angles):
         n = np.stack([np.cos(t), np.sin(t)], axis=-1)
-        f = -F[..., None] * n           # contact force on P1
-        sigma += f[..., :, None] * n[..., None, :]   # f (x) r with r = R n, R/v factored out
+        f = -F[..., None] * n  # contact force on P1
+        sigma += f[..., :, None] * n[..., None, :]  # f (x) r with r = R n, R/v factored out
     return sigma

@@ -4,6 +4,7 @@ Both functions write a PNG atomically (temporary name in the same directory, the
 The figures are built on :class:`matplotlib.figure.Figure` with the Agg renderer, without
 pyplot; labels are plain Unicode text (no mathtext parsing).
 """
+
 from __future__ import annotations
 
 import os
@@ -15,8 +16,12 @@ from matplotlib.ticker import FuncFormatter, LogLocator, NullLocator
 
 from . import equilibrium as eq
 
-SET_STYLE = {"none": ("tab:blue", "none"), "angles": ("tab:green", "angles"),
-             "forces": ("tab:red", "forces"), "both": ("c", "both")}
+SET_STYLE = {
+    "none": ("tab:blue", "none"),
+    "angles": ("tab:green", "angles"),
+    "forces": ("tab:red", "forces"),
+    "both": ("c", "both"),
+}
 HEXAGON = np.array([(60, 180), (60, 240), (120, 300), (180, 300), (180, 240), (120, 180), (60, 180)])
 QUANTITY_LABEL = {"beta": "|β| (deg)", "A": "A", "delta": "δ (deg)", "alpha": "α (deg)"}
 _SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
@@ -27,7 +32,7 @@ def _log_label(x, _pos=None):
     if x <= 0:
         return ""
     n = int(np.floor(np.log10(x) + 1e-9))
-    m = x / 10.0 ** n
+    m = x / 10.0**n
     power = "10" + str(n).translate(_SUPERSCRIPT)
     return power if abs(m - 1) < 1e-6 else f"{m:.0f}×{power}"
 
@@ -56,8 +61,9 @@ def save_figure(fig, path, dpi=130):
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     finally:
-        if getattr(fig.canvas, "manager", None) is not None:     # a pyplot figure
+        if getattr(fig.canvas, "manager", None) is not None:  # a pyplot figure
             import matplotlib.pyplot as plt  # noqa: PLC0415
+
             plt.close(fig)
         if os.path.exists(tmp):
             os.remove(tmp)
@@ -78,8 +84,7 @@ def _maps(step, conf=None):
     t = (np.arange(n) + 0.5) * step
     beta = np.full((n, n), np.nan)
     A = np.full((n, n), np.nan)
-    if conf is not None and conf.sampling == "centred" and conf.grid.size == n \
-            and np.array_equal(conf.grid, t):
+    if conf is not None and conf.sampling == "centred" and conf.grid.size == n and np.array_equal(conf.grid, t):
         i2, i3, st = conf.i2, conf.i3, conf.state
     else:
         i2, i3 = np.triu_indices(n)
@@ -93,11 +98,11 @@ def _maps(step, conf=None):
 
 
 def _regions(ax, s=60.0):
-    ax.plot([0, 360, 0, 0], [0, 360, 360, 0], color="tab:blue", lw=1.0)          # equilibrium
+    ax.plot([0, 360, 0, 0], [0, 360, 360, 0], color="tab:blue", lw=1.0)  # equilibrium
     ax.plot([s, s, 360 - 2 * s, s], [2 * s, 360 - s, 360 - s, 2 * s], color="tab:green", lw=1.2)
-    ax.plot([0, 180, 180, 0], [180, 180, 360, 180], color="tab:red", lw=1.2)      # inward forces
+    ax.plot([0, 180, 180, 0], [180, 180, 360, 180], color="tab:red", lw=1.2)  # inward forces
     ax.plot(HEXAGON[:, 0], HEXAGON[:, 1], color="k", lw=1.5)
-    ax.plot([0, 180], [360, 180], color="k", ls="-.", lw=0.8)                      # theta2+theta3=360
+    ax.plot([0, 180], [360, 180], color="k", ls="-.", lw=0.8)  # theta2+theta3=360
 
 
 def figure2(path, map_step: float = 0.5, min_separation: float = 60.0, conf=None):
@@ -116,16 +121,24 @@ def figure2(path, map_step: float = 0.5, min_separation: float = 60.0, conf=None
             if c == 1 and r == 1:
                 # inside the hexagon A is in [-1, 0]; magnify its colour range as well
                 lim = (-1, 0)
-            im = ax.imshow(Z.T, origin="lower", extent=(0, 360, 0, 360), cmap=cmap,
-                           vmin=lim[0], vmax=lim[1], interpolation="nearest")
+            im = ax.imshow(
+                Z.T,
+                origin="lower",
+                extent=(0, 360, 0, 360),
+                cmap=cmap,
+                vmin=lim[0],
+                vmax=lim[1],
+                interpolation="nearest",
+            )
             _regions(ax, min_separation)
             ax.set_xlim(*xl)
             ax.set_ylim(*yl)
             ax.set_aspect("equal")
             ax.set_xlabel("θ₂ (deg)")
             ax.set_ylabel("θ₃ (deg)")
-            ax.set_title(f"({'ab'[r]})[{'i' * (c + 1)}] {label}" + (" hexagon" if c else ""),
-                         y=1.0)                       # fixed: no tick-label layout pass
+            ax.set_title(
+                f"({'ab'[r]})[{'i' * (c + 1)}] {label}" + (" hexagon" if c else ""), y=1.0
+            )  # fixed: no tick-label layout pass
             fig.colorbar(im, ax=ax, shrink=0.8)
     fig.suptitle("IFC single disk, c > 0: blue equilibrium, green angles, red forces, black hexagon")
     fig.subplots_adjust(left=0.07, right=0.97, bottom=0.06, top=0.93, wspace=0.25, hspace=0.25)

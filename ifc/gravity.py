@@ -18,6 +18,7 @@ Degenerate configurations (singular, zero stress, isotropic) are excluded per c 
 (A values outside that range, which gravity can create at tiny c, are counted in
 ``n_outside_A_range``).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -55,8 +56,14 @@ def _c_nodes(C_L, c_min=1e-3, panels_per_decade=4, order=6):
     return np.concatenate(nodes), np.concatenate(weights)
 
 
-def gravity_distributions(cset: cs.ConstraintSet, C_L: float, mg: float = 1.0, phi_g: float = -90.0,
-                          step: float = 2.0, sampling: str = "centred"):
+def gravity_distributions(
+    cset: cs.ConstraintSet,
+    C_L: float,
+    mg: float = 1.0,
+    phi_g: float = -90.0,
+    step: float = 2.0,
+    sampling: str = "centred",
+):
     """Gravity-averaged p(|beta|) and p(A) for one constraint set.
 
     C_L   : upper limit of the force scale c (same units as mg)
@@ -103,8 +110,7 @@ def total_variation(p, q, edges) -> float:
     return float(0.5 * np.sum(np.abs(np.asarray(p) - np.asarray(q)) * np.diff(edges)))
 
 
-def gravity_free_limit(cset: cs.ConstraintSet, C_L_values=(1.0, 10.0, 100.0, 1000.0),
-                       step: float = 2.0, **kw):
+def gravity_free_limit(cset: cs.ConstraintSet, C_L_values=(1.0, 10.0, 100.0, 1000.0), step: float = 2.0, **kw):
     """TV distance of the gravity-averaged from the gravity-free p(|beta|), p(A) vs C_L/mg.
 
     Returns list of dicts {C_L, tv_beta, tv_A}.
@@ -113,6 +119,11 @@ def gravity_free_limit(cset: cs.ConstraintSet, C_L_values=(1.0, 10.0, 100.0, 100
     out = []
     for C_L in C_L_values:
         g = gravity_distributions(cset, C_L, step=step, **kw)
-        out.append({"C_L": C_L, "tv_beta": total_variation(g["beta"], ref["beta"], angle_edges()),
-                    "tv_A": total_variation(g["A"], ref["A"], A_edges())})
+        out.append(
+            {
+                "C_L": C_L,
+                "tv_beta": total_variation(g["beta"], ref["beta"], angle_edges()),
+                "tv_A": total_variation(g["A"], ref["A"], A_edges()),
+            }
+        )
     return out

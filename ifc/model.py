@@ -23,6 +23,7 @@ allowance, lies in the paper's closed red region 0 <= theta2 <= 180 <= theta3 <=
 (its forces are undefined there, so the force test itself cannot be applied); the count is per
 sign of c that the set admits.
 """
+
 from __future__ import annotations
 
 import time
@@ -35,8 +36,14 @@ from postproc import stats
 
 from . import constraints as cs
 from . import equilibrium as eq
-from .pairs import (DEFAULT_DELTA_RESOLUTION, PairSamples, angle_bin_index,
-                    pair_histograms_bruteforce, pair_histograms_exact, uniform_beta_samples)
+from .pairs import (
+    DEFAULT_DELTA_RESOLUTION,
+    PairSamples,
+    angle_bin_index,
+    pair_histograms_bruteforce,
+    pair_histograms_exact,
+    uniform_beta_samples,
+)
 
 QUANTITIES = ("beta", "A", "delta", "alpha")
 A_RANGE = (-3.0, 3.0)
@@ -66,8 +73,7 @@ class SetSamples:
     def pair_samples(self, sign: int) -> PairSamples:
         """The sign-`sign` subset with defined beta, for the pair code."""
         sel = (self.sign == sign) & self.beta_ok
-        return PairSamples(self.theta2[sel], self.theta3[sel], self.beta[sel], self.grid,
-                           region_rules=self.cset.angles)
+        return PairSamples(self.theta2[sel], self.theta3[sel], self.beta[sel], self.grid, region_rules=self.cset.angles)
 
 
 def _red_region(t2, t3):
@@ -95,8 +101,7 @@ def set_samples(conf: cs.Configurations, cset: cs.ConstraintSet) -> SetSamples:
         ok = st.status[keep] == eq.OK
         n_exc["isotropic"] += int(np.count_nonzero(~ok))
         beta = np.where(ok, beta, np.nan)
-        parts.append((conf.theta2[keep], conf.theta3[keep], np.full(ok.size, sign, np.int8),
-                      beta, A, ok))
+        parts.append((conf.theta2[keep], conf.theta3[keep], np.full(ok.size, sign, np.int8), beta, A, ok))
     cat = [np.concatenate(p) for p in zip(*parts)]
     return SetSamples(cset, *cat, grid=conf.grid, n_excluded=n_exc)
 
@@ -113,9 +118,14 @@ def _tidy(constraint, quantity, edges, counts) -> dict:
     pdf = counts / (total * width) if total > 0 else np.zeros_like(counts)
     cdf = np.cumsum(counts) / total if total > 0 else np.zeros_like(counts)
     n = counts.size
-    return {"constraint": np.full(n, constraint, dtype=object),
-            "quantity": np.full(n, quantity, dtype=object), "bin_lo": edges[:-1],
-            "bin_hi": edges[1:], "pdf": pdf, "cdf": cdf}
+    return {
+        "constraint": np.full(n, constraint, dtype=object),
+        "quantity": np.full(n, quantity, dtype=object),
+        "bin_lo": edges[:-1],
+        "bin_hi": edges[1:],
+        "pdf": pdf,
+        "cdf": cdf,
+    }
 
 
 def _concat(blocks) -> dict:
@@ -127,16 +137,16 @@ def tidy_frame(columns: dict):
     """The tidy columns as a pandas.DataFrame (pandas is imported here, on first use)."""
     import pandas as pd  # noqa: PLC0415
 
-    return pd.DataFrame({c: (list(columns[c]) if columns[c].dtype == object else columns[c])
-                         for c in TIDY_COLUMNS})
+    return pd.DataFrame({c: (list(columns[c]) if columns[c].dtype == object else columns[c]) for c in TIDY_COLUMNS})
 
 
 def tidy_csv(columns: dict) -> str:
     """CSV text of the tidy columns, byte-identical to ``tidy_frame(columns).to_csv(index=False)``
     (floats in their shortest round-trip form, as pandas writes them; tested)."""
     rows = zip(*(columns[c].tolist() for c in TIDY_COLUMNS))
-    return ",".join(TIDY_COLUMNS) + "\n" + "".join(
-        f"{c},{q},{lo!r},{hi!r},{p!r},{cd!r}\n" for c, q, lo, hi, p, cd in rows)
+    return (
+        ",".join(TIDY_COLUMNS) + "\n" + "".join(f"{c},{q},{lo!r},{hi!r},{p!r},{cd!r}\n" for c, q, lo, hi, p, cd in rows)
+    )
 
 
 def angle_edges(bin_width: float = DEFAULT_ANGLE_BIN) -> np.ndarray:
@@ -161,8 +171,7 @@ def single_histograms(s: SetSamples, angle_bin=DEFAULT_ANGLE_BIN, A_bin=DEFAULT_
     return beta_counts, A_counts
 
 
-def pair_counts(s: SetSamples, angle_bin=DEFAULT_ANGLE_BIN, method="exact",
-                delta_resolution=DEFAULT_DELTA_RESOLUTION):
+def pair_counts(s: SetSamples, angle_bin=DEFAULT_ANGLE_BIN, method="exact", delta_resolution=DEFAULT_DELTA_RESOLUTION):
     """Pooled-over-signs (delta_counts, alpha_counts) for a set, shapes (90/angle_bin,).
 
     method: 'exact' (class prefix sums, exact), 'fft' (same alpha; delta by cloud-in-cell FFT,
@@ -177,15 +186,18 @@ def pair_counts(s: SetSamples, angle_bin=DEFAULT_ANGLE_BIN, method="exact",
     nb = int(round(90.0 / angle_bin))
     d = np.zeros(nb)
     a = np.zeros(nb, np.int64)
-    positive = None                            # (PairSamples, delta counts) of c > 0
+    positive = None  # (PairSamples, delta counts) of c > 0
     for sign in s.cset.signs():
         ps = s.pair_samples(sign)
         if method in ("exact", "fft"):
-            mirror = (method == "exact" and sign < 0 and positive is not None
-                      and np.array_equal(ps.theta2, positive[0].theta2)
-                      and np.array_equal(ps.theta3, positive[0].theta3))
-            dd, aa = pair_histograms_exact(ps, angle_bin, delta_resolution,
-                                           delta_method=None if mirror else method)
+            mirror = (
+                method == "exact"
+                and sign < 0
+                and positive is not None
+                and np.array_equal(ps.theta2, positive[0].theta2)
+                and np.array_equal(ps.theta3, positive[0].theta3)
+            )
+            dd, aa = pair_histograms_exact(ps, angle_bin, delta_resolution, delta_method=None if mirror else method)
             if mirror:
                 dd = positive[1]
         elif method == "bruteforce":
@@ -223,10 +235,17 @@ class ModelResult:
         return tidy_frame(self.columns)
 
 
-def run_model(step: float = 1.0, sampling: str = "centred", sets=None,
-              angle_bin: float = DEFAULT_ANGLE_BIN, A_bin: float = DEFAULT_A_BIN,
-              min_separation: float = 60.0, tensile_cap: float = 0.0,
-              method: str = "exact", delta_resolution: float = DEFAULT_DELTA_RESOLUTION) -> ModelResult:
+def run_model(
+    step: float = 1.0,
+    sampling: str = "centred",
+    sets=None,
+    angle_bin: float = DEFAULT_ANGLE_BIN,
+    A_bin: float = DEFAULT_A_BIN,
+    min_separation: float = 60.0,
+    tensile_cap: float = 0.0,
+    method: str = "exact",
+    delta_resolution: float = DEFAULT_DELTA_RESOLUTION,
+) -> ModelResult:
     """Compute all four distributions for the constraint sets (default: the paper's four).
 
     step, sampling : grid (see :func:`ifc.constraints.angle_grid`)
@@ -291,5 +310,4 @@ def uniform_beta_baseline(n: int = 3600, angle_bin: float = DEFAULT_ANGLE_BIN):
     """
     d, a = pair_histograms_exact(uniform_beta_samples(n), angle_bin)
     e = angle_edges(angle_bin)
-    return tidy_frame(_concat([_tidy("uniform_beta", "delta", e, d),
-                               _tidy("uniform_beta", "alpha", e, a)]))
+    return tidy_frame(_concat([_tidy("uniform_beta", "delta", e, d), _tidy("uniform_beta", "alpha", e, a)]))

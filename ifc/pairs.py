@@ -46,6 +46,7 @@ Two methods give the same histograms:
 
 Inputs are :class:`PairSamples` (one sign of c at a time).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -132,13 +133,13 @@ def _classes(samples: PairSamples):
         z = np.zeros(N, np.int64)
         return z, z, z, z, 1, 1
     g = samples.grid
-    i2 = np.searchsorted(g, samples.theta2 - TOL_DEG / 2)   # grid indices of P2 (exact grid values)
+    i2 = np.searchsorted(g, samples.theta2 - TOL_DEG / 2)  # grid indices of P2 (exact grid values)
     i3 = np.searchsorted(g, samples.theta3 - TOL_DEG / 2)
     lo, hi = pair_bounds(samples.theta2, samples.theta3)
-    iL = np.searchsorted(g, lo - TOL_DEG, side="left")           # first index with g >= lo - tol
-    jU = np.searchsorted(g, hi + TOL_DEG, side="right") - 1      # last index with g <= hi + tol
+    iL = np.searchsorted(g, lo - TOL_DEG, side="left")  # first index with g >= lo - tol
+    jU = np.searchsorted(g, hi + TOL_DEG, side="right") - 1  # last index with g <= hi + tol
     ia, jb = i2.min(), i3.max()
-    iL = np.maximum(iL, ia)          # bounds below the set's own range do not bind
+    iL = np.maximum(iL, ia)  # bounds below the set's own range do not bind
     jU = np.minimum(jU, jb)
     ib, ja = iL.max(), jU.min()
     nI, nJ = int(ib - ia + 1), int(jb - ja + 1)
@@ -149,9 +150,13 @@ def _classes(samples: PairSamples):
     return ci, cj, bi, bj, nI, nJ
 
 
-def pair_histograms_exact(samples: PairSamples, bin_width: float = 1.0,
-                          delta_resolution: float = DEFAULT_DELTA_RESOLUTION,
-                          return_fine: bool = False, delta_method: str | None = "exact"):
+def pair_histograms_exact(
+    samples: PairSamples,
+    bin_width: float = 1.0,
+    delta_resolution: float = DEFAULT_DELTA_RESOLUTION,
+    return_fine: bool = False,
+    delta_method: str | None = "exact",
+):
     """Fast pair histograms via class prefix sums (see module docstring).
 
     Returns (delta_counts, alpha_counts) as arrays of shape (90/bin_width,) -- alpha int64 exact,
@@ -173,15 +178,15 @@ def pair_histograms_exact(samples: PairSamples, bin_width: float = 1.0,
         return (d_counts, a_counts, np.zeros(M // 2)) if return_fine else (d_counts, a_counts)
     ci, cj, bi, bj, nI, nJ = _classes(samples)
     beta = samples.beta
-    m = angle_bin_index(np.abs(beta), bin_width, nb)                       # |beta| bin
+    m = angle_bin_index(np.abs(beta), bin_width, nb)  # |beta| bin
 
     # ---- alpha: exact integer counts --------------------------------------------------------
     # P2 |beta| histograms per bucket, turned into per-class histograms by suffix/prefix sums
     Sa = np.bincount((bi * nJ + bj) * nb + m, minlength=nI * nJ * nb).reshape(nI, nJ, nb)
-    Sa = np.flip(np.cumsum(np.flip(Sa, 0), 0), 0).cumsum(1)               # class (ci, cj) sums
+    Sa = np.flip(np.cumsum(np.flip(Sa, 0), 0), 0).cumsum(1)  # class (ci, cj) sums
     Ga = np.bincount((ci * nJ + cj) * nb + m, minlength=nI * nJ * nb).reshape(nI, nJ, nb)
-    CSa = Sa.cumsum(2)                          # P2 with |beta| bin <= m
-    CGa_lt = Ga.cumsum(2) - Ga                  # P1 with |beta| bin < m
+    CSa = Sa.cumsum(2)  # P2 with |beta| bin <= m
+    CGa_lt = Ga.cumsum(2) - Ga  # P1 with |beta| bin < m
     a_counts = (Ga * CSa + Sa * CGa_lt).sum((0, 1)).astype(np.int64)
 
     if delta_method is None:
@@ -203,7 +208,7 @@ def pair_histograms_exact(samples: PairSamples, bin_width: float = 1.0,
     # ---- delta: circular convolution on the fine axis grid, one FFT per class row ----------
     order2 = np.lexsort((bj, bi))
     acc = np.zeros(M // 2 + 1, dtype=complex)
-    running = np.zeros((nJ, M))                 # suffix sum over bi >= current row
+    running = np.zeros((nJ, M))  # suffix sum over bi >= current row
     p2_rows = np.split(order2, np.searchsorted(bi[order2], np.arange(1, nI)))
     order1 = np.argsort(ci, kind="stable")
     p1_rows = np.split(order1, np.searchsorted(ci[order1], np.arange(1, nI)))
@@ -214,14 +219,14 @@ def pair_histograms_exact(samples: PairSamples, bin_width: float = 1.0,
         sel1 = p1_rows[row]
         if sel1.size == 0:
             continue
-        S_row = np.cumsum(running, axis=0)               # prefix over bj <= cj
+        S_row = np.cumsum(running, axis=0)  # prefix over bj <= cj
         G_row = _cic(cj[sel1], k_lo[sel1], k_hi[sel1], frac[sel1], nJ, M)
         used = np.unique(cj[sel1])
         acc += (scipy.fft.rfft(G_row[used], axis=1) * scipy.fft.rfft(S_row[used], axis=1)).sum(0)
-    fine_sum = scipy.fft.irfft(acc, n=M)     # weight at beta1 + beta2 = (K + 1/2) w, K = 0..M-1
+    fine_sum = scipy.fft.irfft(acc, n=M)  # weight at beta1 + beta2 = (K + 1/2) w, K = 0..M-1
     # fold: s = (K + 1/2) w in (0, 180) -> delta = min(s, 180 - s); node K and M-1-K coincide
     K = np.arange(M)
-    d_fine_idx = np.minimum(K, M - 1 - K)                # delta = (d + 1/2) w in (0, 90)
+    d_fine_idx = np.minimum(K, M - 1 - K)  # delta = (d + 1/2) w in (0, 90)
     fine = np.bincount(d_fine_idx, weights=fine_sum, minlength=M // 2)
     d_counts = np.bincount(np.arange(M // 2) // r, weights=fine, minlength=nb)
     if return_fine:
@@ -254,7 +259,7 @@ def _term_counts(vals, b1, e, lookup, n_set):
         k = np.ceil((x - 90.0) / 180.0)
         pos = np.searchsorted(vals, (x - 180.0 * k).ravel(), side=side).reshape(x.shape)
         counts.append((k + 1) * n_set[None, :] + (pos if lookup is None else lookup(pos)))
-    below = counts[0] - counts[1]                                  # #(delta < e), (nb-1, n1)
+    below = counts[0] - counts[1]  # #(delta < e), (nb-1, n1)
     first = below[0]
     last = n_set - below[-1]
     mid = np.diff(below, axis=0).sum(1)
@@ -309,8 +314,7 @@ def _delta_counts_sorted(beta, ci, cj, bi, bj, nI, nJ, edges):
         table = table.sum(1, keepdims=True) - np.cumsum(table, axis=1)
         col = cj[p1]
         n_set = table[-1, col].astype(float)
-        out += _term_counts(vals, beta[p1], e,
-                            lambda pos, sl=slice(None): table[pos, col[None, sl]], n_set)
+        out += _term_counts(vals, beta[p1], e, lambda pos, sl=slice(None): table[pos, col[None, sl]], n_set)  # noqa: B023  (called here)
     return out
 
 
@@ -337,7 +341,7 @@ def _delta_all_A_B_sorted(beta, b_sorted, bi_s, bj_s, ci, cj, full_i, full_j, e,
 
 # ---- exact delta by the 2**-24 deg lattice: bucketed carry counts + enumerated band --------
 #: beta (degrees) times this is an integer for every snapped beta (ifc.equilibrium.snap_angle)
-LATTICE_PER_DEG = 2.0 ** 24
+LATTICE_PER_DEG = 2.0**24
 
 
 def _lattice(beta, bin_width):
@@ -351,7 +355,7 @@ def _lattice(beta, bin_width):
     """
     B = np.asarray(beta, float) * LATTICE_PER_DEG
     W = float(bin_width) * LATTICE_PER_DEG
-    if W != np.rint(W) or not np.array_equal(B, np.rint(B)) or np.abs(B).max(initial=0) > 2 ** 52:
+    if W != np.rint(W) or not np.array_equal(B, np.rint(B)) or np.abs(B).max(initial=0) > 2**52:
         return None
     Bi, Wi = B.astype(np.int64), int(W)
     n = np.floor_divide(Bi, Wi)
@@ -375,24 +379,22 @@ class _LatticeAcc:
         """Exact delta bin counts, float (nb,)."""
         K = self.nb
         size = 4 * K + 2
-        floor_cnt = np.zeros(size)          # pairs with floor(s / W) = m, s = beta1 + beta2
-        tie_cnt = np.zeros(size)            # pairs with s = m W exactly
+        floor_cnt = np.zeros(size)  # pairs with floor(s / W) = m, s = beta1 + beta2
+        tie_cnt = np.zeros(size)  # pairs with s = m W exactly
         floor_cnt[1:] += self.ge
         floor_cnt[:-1] += self.tot - self.ge
         tie_cnt[1:] += self.ge - self.gt
         tie_cnt[:-1] += self.zero
         m = np.arange(size) - 2 * K
         # interior s in (mW, (m+1)W): delta = |s| folded to [0, 90]
-        b_int = np.where(m >= K, 2 * K - m - 1,
-                         np.where(m >= 0, m, np.where(m >= -K, -m - 1, 2 * K + m)))
+        b_int = np.where(m >= K, 2 * K - m - 1, np.where(m >= 0, m, np.where(m >= -K, -m - 1, 2 * K + m)))
         am = np.abs(m)
         b_tie = np.where(am <= K, np.minimum(am, K - 1), 2 * K - am)
         interior = floor_cnt - tie_cnt
         bad = (b_int < 0) | (b_int >= K)
         if np.any(interior[bad] != 0) or np.any(tie_cnt[(b_tie < 0) | (b_tie >= K)] != 0):
             raise AssertionError("beta1 + beta2 outside (-180, 180]: beta not normalised")
-        return (np.bincount(np.clip(b_int, 0, K - 1), interior, K)
-                + np.bincount(np.clip(b_tie, 0, K - 1), tie_cnt, K))
+        return np.bincount(np.clip(b_int, 0, K - 1), interior, K) + np.bincount(np.clip(b_tie, 0, K - 1), tie_cnt, K)
 
 
 #: pairs expanded per vectorised block when pairs are listed one by one (cache-sized)
@@ -431,11 +433,10 @@ def _range_label_counts(a_own, lo, length, a_items, n_out):
         return out
     a_own, lo, length = a_own[keep], lo[keep], length[keep]
     ends = np.cumsum(length)
-    offset = lo - (ends - length)            # item index = pair index + offset of its owner
+    offset = lo - (ends - length)  # item index = pair index + offset of its owner
     first = 0
     while first < a_own.size:
-        last = max(int(np.searchsorted(ends, ends[first] - length[first] + BAND_CHUNK, "right")),
-                   first + 1)
+        last = max(int(np.searchsorted(ends, ends[first] - length[first] + BAND_CHUNK, "right")), first + 1)
         ln = length[first:last]
         p0 = int(ends[first] - length[first])
         j = np.arange(p0, int(ends[last - 1])) + np.repeat(offset[first:last], ln)
@@ -456,8 +457,7 @@ def _range_carry_counts(a_own, r_own, lo, length, a_items, r_items, W, n_out):
     offset = lo - (ends - length)
     first = 0
     while first < a_own.size:
-        last = max(int(np.searchsorted(ends, ends[first] - length[first] + BAND_CHUNK, "right")),
-                   first + 1)
+        last = max(int(np.searchsorted(ends, ends[first] - length[first] + BAND_CHUNK, "right")), first + 1)
         ln = length[first:last]
         p0 = int(ends[first] - length[first])
         j = np.arange(p0, int(ends[last - 1])) + np.repeat(offset[first:last], ln)
@@ -495,7 +495,7 @@ def _prefix_label_counts(a_query, m, a_items, L, strategy=None):
         strategy = "blocks" if cost_blocks < cost_rows else ("rows" if nq <= n else "swap")
     if strategy == "swap":
         order = np.argsort(-m, kind="stable")
-        longer = nq - np.cumsum(np.bincount(m, minlength=n + 1))[:n]     # #(m > j), j < n
+        longer = nq - np.cumsum(np.bincount(m, minlength=n + 1))[:n]  # #(m > j), j < n
         return _prefix_rows(a_items, longer, a_query[order], L)
     if strategy == "rows":
         return _prefix_rows(a_query, m, a_items, L)
@@ -520,18 +520,18 @@ def _prefix_rows(a_query, m, a_items, L):
     order = np.argsort(m, kind="stable")
     ms, aq = m[order], a_query[order]
     base = np.zeros(L)
-    done = 0                                               # base = hist(a_items[:done])
+    done = 0  # base = hist(a_items[:done])
     for c0 in range(0, ms.size, ROW_CHUNK):
-        mc, ac = ms[c0:c0 + ROW_CHUNK], aq[c0:c0 + ROW_CHUNK]
+        mc, ac = ms[c0 : c0 + ROW_CHUNK], aq[c0 : c0 + ROW_CHUNK]
         lo, hi = int(mc[0]), int(mc[-1])
         base += np.bincount(a_items[done:lo], minlength=L)
         done = lo
         out += np.convolve(np.bincount(ac, minlength=L).astype(float), base)
         if hi > lo:
             # item lo + i lies in the prefix of the chunk's query q iff seg_i = #(mc <= lo + i) <= q
-            seg = np.cumsum(np.bincount(mc - lo, minlength=hi - lo + 1))[:hi - lo]
+            seg = np.cumsum(np.bincount(mc - lo, minlength=hi - lo + 1))[: hi - lo]
             table = np.bincount(seg * L + a_items[lo:hi], minlength=(mc.size + 1) * L)
-            table = np.cumsum(table.reshape(mc.size + 1, L)[:mc.size], axis=0)
+            table = np.cumsum(table.reshape(mc.size + 1, L)[: mc.size], axis=0)
             out += _shifted_sum(ac, table.astype(float), n_out)
     return out
 
@@ -569,13 +569,13 @@ def _lattice_term(acc, w, rG, aG, rS, aS, W):
     if nS == 0 or nG == 0:
         return
     n_out = 2 * L - 1
-    tot = np.convolve(np.bincount(aG, minlength=L).astype(float),
-                      np.bincount(aS, minlength=L).astype(float))
+    tot = np.convolve(np.bincount(aG, minlength=L).astype(float), np.bincount(aS, minlength=L).astype(float))
     acc.tot += w * tot
-    nzS = int(np.searchsorted(rS, 0, side="right"))   # rS sorted: r = 0 first
+    nzS = int(np.searchsorted(rS, 0, side="right"))  # rS sorted: r = 0 first
     if nzS and np.any(rG == 0):
-        acc.zero += w * np.convolve(np.bincount(aG[rG == 0], minlength=L).astype(float),
-                                    np.bincount(aS[:nzS], minlength=L).astype(float))
+        acc.zero += w * np.convolve(
+            np.bincount(aG[rG == 0], minlength=L).astype(float), np.bincount(aS[:nzS], minlength=L).astype(float)
+        )
     threshold = W - rG
     p_ge = np.searchsorted(rS, threshold, side="left")
     p_gt = np.searchsorted(rS, threshold, side="right")
@@ -606,32 +606,37 @@ def _lattice_prefix_term(acc, r1, a1, m1, r2, a2, W):
         return
     n_out = 2 * L - 1
     q_max = max(MAX_PREFIX_TABLE // ((n1 + 1) * L), 1)
-    Q = int(np.clip(2 ** np.round(np.log2(max(np.sqrt(2.0 * pairs / ((n1 + 1) * L)), 1.0))),
-                    MIN_BUCKETS, max(min(MAX_BUCKETS, q_max), MIN_BUCKETS)))
+    Q = int(
+        np.clip(
+            2 ** np.round(np.log2(max(np.sqrt(2.0 * pairs / ((n1 + 1) * L)), 1.0))),
+            MIN_BUCKETS,
+            max(min(MAX_BUCKETS, q_max), MIN_BUCKETS),
+        )
+    )
     u2 = (r2 * Q) // W
-    band = ((W - r1) * Q) // W                                     # in [0, Q]
+    band = ((W - r1) * Q) // W  # in [0, Q]
     k1 = np.empty(n1, np.int64)
     ms = np.sort(m1)
     k1[np.argsort(m1, kind="stable")] = np.arange(n1)
-    seg = np.cumsum(np.bincount(ms, minlength=n2 + 1))[:n2]      # S[p] in prefix k iff k >= seg
+    seg = np.cumsum(np.bincount(ms, minlength=n2 + 1))[:n2]  # S[p] in prefix k iff k >= seg
     T = np.bincount((seg * Q + u2) * L + a2, minlength=(n1 + 1) * Q * L).reshape(n1 + 1, Q, L)
-    np.cumsum(T, axis=0, out=T)                  # T[k, u] = prefix of length ms[k], bucket u
-    T = T[k1]                                    # the prefix of every P1, (n1, Q, L)
+    np.cumsum(T, axis=0, out=T)  # T[k, u] = prefix of length ms[k], bucket u
+    T = T[k1]  # the prefix of every P1, (n1, Q, L)
     rows = np.arange(n1)
     in_band = band < Q
     vb = np.minimum(band, Q - 1)
-    length = np.where(in_band, T[rows, vb].sum(1), 0)         # prefix partners in bucket band
-    np.cumsum(T, axis=1, out=T)                  # T[k, v] = buckets <= v
+    length = np.where(in_band, T[rows, vb].sum(1), 0)  # prefix partners in bucket band
+    np.cumsum(T, axis=1, out=T)  # T[k, v] = buckets <= v
     total = T[:, -1]
     acc.tot += _shifted_sum(a1, total, n_out)
-    certain = _shifted_sum(a1, total - T[rows, vb], n_out)    # buckets > band
+    certain = _shifted_sum(a1, total - T[rows, vb], n_out)  # buckets > band
     del T
     z1, z2 = r1 == 0, r2 == 0
     if z1.any() and z2.any():
         Z = np.bincount(seg[z2] * L + a2[z2], minlength=(n1 + 1) * L).reshape(n1 + 1, L)
         Z = np.cumsum(Z, axis=0)
         acc.zero += _shifted_sum(a1[z1], Z[k1[z1]].astype(float), n_out)
-    o = np.argsort(u2.astype(np.uint16), kind="stable")       # by bucket, then position in S
+    o = np.argsort(u2.astype(np.uint16), kind="stable")  # by bucket, then position in S
     block = np.searchsorted(u2[o], np.arange(Q))
     lo = block[vb]
     ge, gt = _range_carry_counts(a1, r1, lo, length, a2[o], r2[o], W, n_out)
@@ -649,7 +654,7 @@ def _lattice_terms(acc, lat, r_order, ci, cj, bi, bj, nJ):
 
     def groups(key, mask):
         idx = by_label[mask[by_label]]
-        o = np.argsort(key[idx], kind="stable")       # by key, then label
+        o = np.argsort(key[idx], kind="stable")  # by key, then label
         idx = idx[o]
         cuts = np.flatnonzero(np.diff(key[idx])) + 1
         return [(int(key[g[0]]), g) for g in np.split(idx, cuts) if g.size]
@@ -670,7 +675,7 @@ def _lattice_terms(acc, lat, r_order, ci, cj, bi, bj, nJ):
     for c, p1 in groups(ci, ~full_i & ~full_j):
         sel = bi_d < c
         neg_bj = -bj_d[sel]
-        m1 = np.searchsorted(neg_bj, -cj[p1], side="left")        # #(bj > cj)
+        m1 = np.searchsorted(neg_bj, -cj[p1], side="left")  # #(bj > cj)
         _lattice_prefix_term(acc, r[p1], a[p1], m1, r_d[sel], a_d[sel], W)
 
 

@@ -19,6 +19,7 @@ both refuse a value of the wrong kind, and a name the deck does not declare, bef
 
 Standard library only (imported by the launcher and by the workflow).
 """
+
 from __future__ import annotations
 
 import difflib
@@ -132,8 +133,9 @@ def declared(deck, inputs_dir) -> dict[str, DeckVariable]:
                 except ValueError as exc:
                     raise ValueError(f"{path}:{k}: variable {name}: {exc}; state it as {{kind}}") from None
                 unit = _UNIT.search(comment)
-                out[name] = DeckVariable(name, default, kind, unit.group(1).strip() if unit else "",
-                                         str(path), k, description(comment))
+                out[name] = DeckVariable(
+                    name, default, kind, unit.group(1).strip() if unit else "", str(path), k, description(comment)
+                )
                 continue
             m = _INCLUDE.match(line)
             if m:
@@ -157,7 +159,9 @@ def problem(name: str, value, variables: dict[str, DeckVariable], deck) -> str |
     var = variables[name]
     allowed = check_value(var.kind, value)
     if allowed:
-        return (f"{name} = {_text(value) if not isinstance(value, str) else value!r}: not {allowed}; "
-                f"deck {deck} declares {name} as {var.kind} ({var.where}, default {var.default}"
-                f"{', unit ' + var.unit if var.unit else ''})")
+        return (
+            f"{name} = {_text(value) if not isinstance(value, str) else value!r}: not {allowed}; "
+            f"deck {deck} declares {name} as {var.kind} ({var.where}, default {var.default}"
+            f"{', unit ' + var.unit if var.unit else ''})"
+        )
     return None

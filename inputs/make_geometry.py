@@ -33,6 +33,7 @@ Outputs of ``hopper`` (file: content)
     geometry.in   : LIGGGHTS ``variable ... equal`` lines, names prefixed ``geo_``
     particles.in  : ``create_atoms T single x y 0`` lines, types 1..3 = the three diameters
 """
+
 from __future__ import annotations
 
 import argparse
@@ -72,7 +73,7 @@ def stl_rectangle(name: str, p0, p1, half_thickness: float) -> str:
     c, d = (x1, y1, half_thickness), (x0, y0, half_thickness)
     tx, ty = x1 - x0, y1 - y0
     norm = math.hypot(tx, ty)
-    n = (-ty / norm, tx / norm, 0.0)          # in-plane normal; LIGGGHTS walls are two-sided
+    n = (-ty / norm, tx / norm, 0.0)  # in-plane normal; LIGGGHTS walls are two-sided
     lines = [f"solid {name}"]
     for tri in ((a, b, c), (a, c, d)):
         lines.append(f"  facet normal {n[0]:.12e} {n[1]:.12e} {n[2]:.12e}")
@@ -94,8 +95,7 @@ def equimolar_types(n: int, rng: random.Random) -> list[int]:
     return types
 
 
-def random_packing(types, inside, bbox, rng: random.Random, gap: float = 0.005,
-                   max_tries: int = 4000, periodic=None):
+def random_packing(types, inside, bbox, rng: random.Random, gap: float = 0.005, max_tries: int = 4000, periodic=None):
     """Place disks of diameters MIXTURE[type-1] without overlap (clearance ``gap``).
 
     inside(x, y, r) -> bool accepts a centre; bbox = (xlo, xhi, ylo, yhi) bounds the trial points;
@@ -125,7 +125,7 @@ def random_packing(types, inside, bbox, rng: random.Random, gap: float = 0.005,
             for ix in (cx - 1, cx, cx + 1):
                 for iy in (cy - 1, cy, cy + 1):
                     key = (ix % ncx, iy % ncy) if periodic else (ix, iy)
-                    for (ox, oy, orad) in grid.get(key, ()):
+                    for ox, oy, orad in grid.get(key, ()):
                         ddx, ddy = x - ox, y - oy
                         if periodic:
                             ddx -= periodic[0] * round(ddx / periodic[0])
@@ -143,8 +143,10 @@ def random_packing(types, inside, bbox, rng: random.Random, gap: float = 0.005,
                 placed[i] = (x, y)
                 break
         else:
-            raise RuntimeError(f"could not place particle {len(placed) + 1} of {len(types)} "
-                               f"after {max_tries} tries: region too small for this fill fraction")
+            raise RuntimeError(
+                f"could not place particle {len(placed) + 1} of {len(types)} "
+                f"after {max_tries} tries: region too small for this fill fraction"
+            )
     return [(types[i], *placed[i]) for i in range(len(types))]
 
 
@@ -166,12 +168,12 @@ def settle_down(particles, floor_y, gap: float):
         land = floor_y(x, r)
         key = int(math.floor(x / width))
         for k in (key - 1, key, key + 1):
-            for (ox, oy, orad) in columns.get(k, ()):
+            for ox, oy, orad in columns.get(k, ()):
                 reach = r + orad + gap
                 dx = x - ox
                 if abs(dx) < reach and oy < y + 1e-12:
                     land = max(land, oy + math.sqrt(reach * reach - dx * dx))
-        y_new = min(y, land) if land <= y else y      # never move a disk up
+        y_new = min(y, land) if land <= y else y  # never move a disk up
         columns.setdefault(key, []).append((x, y_new, r))
         out[i] = (t, x, y_new)
     return out
@@ -205,11 +207,14 @@ def make_hopper(a) -> dict[str, float]:
     if not 0.0 < a.psi < 90.0:
         raise ValueError(f"--psi must be in (0, 90) degrees (angle of the walls to the horizontal), got {a.psi}")
     if a.wall_length <= 0 or a.opening <= 2 * max(MIXTURE):
-        raise ValueError(f"--wall-length must be > 0 and --opening > {2 * max(MIXTURE)} d_p "
-                         f"(got {a.wall_length}, {a.opening})")
+        raise ValueError(
+            f"--wall-length must be > 0 and --opening > {2 * max(MIXTURE)} d_p (got {a.wall_length}, {a.opening})"
+        )
     if a.drop_height < a.amplitude + 2.0 or a.head_height < a.amplitude + 2.0:
-        raise ValueError(f"--drop-height ({a.drop_height}) and --head-height ({a.head_height}) must exceed "
-                         f"the shaking amplitude ({a.amplitude}) by >= 2 d_p so the walls stay in the box")
+        raise ValueError(
+            f"--drop-height ({a.drop_height}) and --head-height ({a.head_height}) must exceed "
+            f"the shaking amplitude ({a.amplitude}) by >= 2 d_p so the walls stay in the box"
+        )
     if not 0.05 <= a.fill_phi <= 0.5:
         raise ValueError(f"--fill-phi must be in [0.05, 0.5] (random sequential addition), got {a.fill_phi}")
     y_out = a.drop_height
@@ -220,19 +225,20 @@ def make_hopper(a) -> dict[str, float]:
     # fill level: funnel area opening*h + h^2/tan(psi) up to the wall top, then a column 2*half_top wide
     need = a.natoms * mean_disk_area() / a.fill_phi
     cot = 1.0 / math.tan(math.radians(a.psi))
-    funnel_area = a.opening * h_walls + h_walls ** 2 * cot
+    funnel_area = a.opening * h_walls + h_walls**2 * cot
     if need <= funnel_area:
-        h_fill = (-a.opening + math.sqrt(a.opening ** 2 + 4.0 * cot * need)) / (2.0 * cot)
+        h_fill = (-a.opening + math.sqrt(a.opening**2 + 4.0 * cot * need)) / (2.0 * cot)
     else:
         h_fill = h_walls + (need - funnel_area) / (2.0 * half_top)
     y_fill = y_out + h_fill
     ylo = 0.0
     yhi = max(y_top, y_fill) + a.head_height
-    xlo, xhi = -half_top - 0.5, half_top + 0.5      # side walls sit at +-half_top
+    xlo, xhi = -half_top - 0.5, half_top + 0.5  # side walls sit at +-half_top
     half_slab = 0.5 * a.slab
     for name, w in (("hopper_left", left), ("hopper_right", right)):
-        write_atomic(os.path.join(a.out, f"{name}.stl"),
-                     stl_rectangle(name, (w[0], w[1]), (w[2], w[3]), 0.9 * half_slab))
+        write_atomic(
+            os.path.join(a.out, f"{name}.stl"), stl_rectangle(name, (w[0], w[1]), (w[2], w[3]), 0.9 * half_slab)
+        )
     rng = random.Random(a.seed)
     types = equimolar_types(a.natoms, rng)
     margin = a.gap
@@ -245,6 +251,7 @@ def make_hopper(a) -> dict[str, float]:
         if y <= y_top:
             return (half - abs(x)) * math.sin(math.radians(a.psi)) > r + margin
         return half_top - abs(x) > r + margin
+
     particles = random_packing(types, inside, (-half_top, half_top, y_out, y_fill), rng, gap=a.gap)
     if a.settle:
         tan_psi, cos_psi = math.tan(math.radians(a.psi)), math.cos(math.radians(a.psi))
@@ -254,20 +261,28 @@ def make_hopper(a) -> dict[str, float]:
             floor across the opening (grains there start just above the outlet and then fall)."""
             reach = r + a.gap
             d_edge = abs(x) - 0.5 * a.opening
-            y = y_out + reach                                   # virtual floor at the outlet
+            y = y_out + reach  # virtual floor at the outlet
             if d_edge > -reach / math.sin(math.radians(a.psi)):
                 # clear of the wall's plane, even where it is extended below the outlet edge
                 # (grains just inside the opening were kicked out by the engine otherwise)
                 y = max(y, y_out + d_edge * tan_psi + reach / cos_psi)
             return y
+
         particles = settle_down(particles, floor_y, a.gap)
         y_fill = max(p[2] + 0.5 * MIXTURE[p[0] - 1] for p in particles)
         yhi = max(y_top, y_fill) + a.head_height
     write_atomic(os.path.join(a.out, "particles.in"), particles_block(particles))
     geo = {
-        "geo_xlo": xlo, "geo_xhi": xhi, "geo_ylo": ylo, "geo_yhi": yhi,
-        "geo_zlo": -half_slab, "geo_zhi": half_slab,
-        "geo_half_top": half_top, "geo_y_out": y_out, "geo_y_top": y_top, "geo_y_fill": y_fill,
+        "geo_xlo": xlo,
+        "geo_xhi": xhi,
+        "geo_ylo": ylo,
+        "geo_yhi": yhi,
+        "geo_zlo": -half_slab,
+        "geo_zhi": half_slab,
+        "geo_half_top": half_top,
+        "geo_y_out": y_out,
+        "geo_y_top": y_top,
+        "geo_y_fill": y_fill,
         "geo_natoms": float(a.natoms),
     }
     write_atomic(os.path.join(a.out, "geometry.in"), variables_block(geo))
@@ -281,18 +296,23 @@ def make_shear(a) -> dict[str, float]:
         raise ValueError(f"--fill-phi must be in [0.05, 0.5] and below --phi, got {a.fill_phi}")
     rng = random.Random(a.seed)
     types = equimolar_types(a.natoms, rng)
-    solid = sum(math.pi * MIXTURE[t - 1] ** 2 / 4.0 for t in types)   # exact, from the real types
+    solid = sum(math.pi * MIXTURE[t - 1] ** 2 / 4.0 for t in types)  # exact, from the real types
     side0 = math.sqrt(solid / a.fill_phi)
     side = math.sqrt(solid / a.phi)
     half0 = 0.5 * side0
-    particles = random_packing(types, lambda x, y, r: True, (-half0, half0, -half0, half0), rng,
-                               gap=a.gap, periodic=(side0, side0))
+    particles = random_packing(
+        types, lambda x, y, r: True, (-half0, half0, -half0, half0), rng, gap=a.gap, periodic=(side0, side0)
+    )
     # wrap into [-half0, half0)
     particles = [(t, (x + half0) % side0 - half0, (y + half0) % side0 - half0) for t, x, y in particles]
     write_atomic(os.path.join(a.out, "particles.in"), particles_block(particles))
     geo = {
-        "geo_half0": half0, "geo_half": 0.5 * side, "geo_zlo": -0.5 * a.slab, "geo_zhi": 0.5 * a.slab,
-        "geo_solid_area": solid, "geo_natoms": float(a.natoms),
+        "geo_half0": half0,
+        "geo_half": 0.5 * side,
+        "geo_zlo": -0.5 * a.slab,
+        "geo_zhi": 0.5 * a.slab,
+        "geo_solid_area": solid,
+        "geo_natoms": float(a.natoms),
     }
     write_atomic(os.path.join(a.out, "geometry.in"), variables_block(geo))
     return geo
@@ -308,10 +328,12 @@ def main(argv=None) -> int:
     common.add_argument("--seed", type=int, default=1, help="RNG seed of the packing")
     common.add_argument("--slab", type=float, default=1.2, help="slab (box) thickness in z [d_p]")
     common.add_argument("--fill-phi", type=float, default=0.45, help="area fraction of the initial packing")
-    common.add_argument("--diameters", type=float, nargs=3, default=list(MIXTURE),
-                        help="diameters of types 1, 2, 3 [d_p]")
-    common.add_argument("--gap", type=float, default=0.005,
-                        help="smallest surface gap between particles (and to walls) [d_p]")
+    common.add_argument(
+        "--diameters", type=float, nargs=3, default=list(MIXTURE), help="diameters of types 1, 2, 3 [d_p]"
+    )
+    common.add_argument(
+        "--gap", type=float, default=0.005, help="smallest surface gap between particles (and to walls) [d_p]"
+    )
     common.add_argument("--out", default=".", help="output directory (the run's working directory)")
     h = sub.add_parser("hopper", parents=[common], help="hopper walls + packing")
     h.add_argument("--psi", type=float, required=True, help="wall angle to the horizontal [deg]")
@@ -334,9 +356,10 @@ def main(argv=None) -> int:
     except (ValueError, RuntimeError) as exc:
         print(f"make_geometry.py: {exc}", file=sys.stderr)
         # the deck includes geometry.in next: make it report the failure and stop
-        reason = re.sub(r'[^A-Za-z0-9 .,:;=()+\-_/]', ' ', str(exc))
-        write_atomic(os.path.join(a.out, "geometry.in"),
-                     f'print "DECK_FAILED: make_geometry.py {a.scene}: {reason}"\nquit\n')
+        reason = re.sub(r"[^A-Za-z0-9 .,:;=()+\-_/]", " ", str(exc))
+        write_atomic(
+            os.path.join(a.out, "geometry.in"), f'print "DECK_FAILED: make_geometry.py {a.scene}: {reason}"\nquit\n'
+        )
         return 1
     print("make_geometry.py: " + " ".join(f"{k}={v:.6g}" for k, v in geo.items()))
     return 0

@@ -7,19 +7,20 @@ The defaults are *read* from physics.in (its ``variable NAME index VALUE`` lines
     >>> round(contact_physics().tc, 7)
     0.0022355
 """
+
 from __future__ import annotations
 
 import math
 import re
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 PHYSICS_IN = Path(__file__).resolve().parent / "common" / "physics.in"
 _INDEX = re.compile(r"^\s*variable\s+([A-Za-z_]\w*)\s+index\s+(\S+)", re.MULTILINE)
 
 
-@lru_cache(maxsize=None)
+@cache
 def index_defaults(path: str = str(PHYSICS_IN)) -> dict[str, float]:
     """``{name: value}`` of every numeric ``index`` variable of physics.in."""
     out = {}

@@ -34,6 +34,7 @@ a kill at any moment leaves the old run or the new one, never neither).  A faile
 never leaves outputs that look complete.  Scratch folders of launchers that were killed are removed
 when the next run of the same ``<out>`` starts.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -57,7 +58,7 @@ _VAR_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 _NONFINITE = re.compile(r"(?<![A-Za-z_])(nan|-?inf)(?![A-Za-z_])", re.IGNORECASE)
 #: one token of a launcher command (no blank, quote, $, ;, |, &, <, >, (, ), *, ?, ~ or backquote)
 LAUNCHER_TOKEN = re.compile(r"^[A-Za-z0-9_./=:,+@%^-]+$")
-GEOMETRY_TOOL = "make_geometry"          # the executable the launcher puts into the run directory
+GEOMETRY_TOOL = "make_geometry"  # the executable the launcher puts into the run directory
 
 
 class DeckError(RuntimeError):
@@ -75,8 +76,10 @@ def launcher_prefix(launcher: str) -> list[str]:
         raise DeckError("--launcher is empty")
     bad = [t for t in tokens if not LAUNCHER_TOKEN.match(t)]
     if bad:
-        raise DeckError(f"--launcher {launcher!r}: token {bad[0]!r} is not a plain word (allowed: "
-                        f"letters, digits and _ . / = : , + @ % ^ -; the launcher is never run by a shell)")
+        raise DeckError(
+            f"--launcher {launcher!r}: token {bad[0]!r} is not a plain word (allowed: "
+            f"letters, digits and _ . / = : , + @ % ^ -; the launcher is never run by a shell)"
+        )
     if tokens[0].startswith("-"):
         raise DeckError(f"--launcher {launcher!r}: must start with a program, not an option")
     return tokens
@@ -175,8 +178,10 @@ def check_variables(engine: str, deck: Path, variables: dict, inputs_dir: Path =
         elif engine == "liggghts" and str(value).startswith("-"):
             # LIGGGHTS reads an argument starting with '-' as a new switch and aborts silently;
             # a leading blank would split equal-style expressions, so refuse clearly instead
-            problems.append(f"LIGGGHTS cannot take a -var value starting with '-': {name}={value} "
-                            f"(give the deck a positive parameter, e.g. an angle in [0, 360))")
+            problems.append(
+                f"LIGGGHTS cannot take a -var value starting with '-': {name}={value} "
+                f"(give the deck a positive parameter, e.g. an angle in [0, 360))"
+            )
     if problems:
         raise DeckError("bad --var before the run:\n  " + "\n  ".join(problems))
 
@@ -203,15 +208,25 @@ def write_geometry_tool(run_dir: Path, inputs_dir: Path = INPUTS_DIR) -> Path:
     """``run_dir/make_geometry``: runs ``inputs_dir``/make_geometry.py with this launcher's Python
     (both paths quoted, arguments passed through), so a deck never names an interpreter."""
     tool = run_dir / GEOMETRY_TOOL
-    tool.write_text("#!/bin/sh\n# written by inputs/run.py: the geometry generator with the launcher's Python\n"
-                    f"exec {shlex.quote(sys.executable)} {shlex.quote(str(inputs_dir / 'make_geometry.py'))} \"$@\"\n")
+    tool.write_text(
+        "#!/bin/sh\n# written by inputs/run.py: the geometry generator with the launcher's Python\n"
+        f'exec {shlex.quote(sys.executable)} {shlex.quote(str(inputs_dir / "make_geometry.py"))} "$@"\n'
+    )
     tool.chmod(0o755)
     return tool
 
 
-def run_deck(engine: str, scene: str, out: Path, variables: dict[str, str], ntasks: int = 1,
-             launcher: str | None = None, deck: Path | None = None, quiet: bool = False,
-             inputs_dir: Path | None = None) -> dict:
+def run_deck(
+    engine: str,
+    scene: str,
+    out: Path,
+    variables: dict[str, str],
+    ntasks: int = 1,
+    launcher: str | None = None,
+    deck: Path | None = None,
+    quiet: bool = False,
+    inputs_dir: Path | None = None,
+) -> dict:
     """Run one deck; return the meta dict written to ``out/meta.json``.  Raises DeckError on failure
     (bad input before anything starts; a failed run after it is moved to ``<out>.failed``).
     ``inputs_dir``: the folder of decks, includes and geometry generator to run from (default this
@@ -227,8 +242,15 @@ def run_deck(engine: str, scene: str, out: Path, variables: dict[str, str], ntas
         raise DeckError(f"--np must be an integer >= 1, got {ntasks!r}")
     out = Path(out).resolve()
     check_out(out)
-    cmd = engine_command(engine, ntasks, launcher) + ["-in", str(deck.resolve()), "-log", "log.engine",
-                                                       "-var", "inputs_dir", str(inputs_dir)]
+    cmd = engine_command(engine, ntasks, launcher) + [
+        "-in",
+        str(deck.resolve()),
+        "-log",
+        "log.engine",
+        "-var",
+        "inputs_dir",
+        str(inputs_dir),
+    ]
     for name, value in variables.items():
         cmd += ["-var", name, str(value)]
     tmp = out.with_name(out.name + f".tmp-{os.getpid()}")
@@ -246,8 +268,16 @@ def run_deck(engine: str, scene: str, out: Path, variables: dict[str, str], ntas
     rc, start_error = None, None
     with open(tmp / "stdout.engine", "w") as sink:
         try:
-            proc = subprocess.Popen(cmd, cwd=tmp, env=engine_env(engine), stdout=subprocess.PIPE,
-                                    stderr=subprocess.STDOUT, text=True, errors="replace", bufsize=1)
+            proc = subprocess.Popen(
+                cmd,
+                cwd=tmp,
+                env=engine_env(engine),
+                stdout=subprocess.PIPE,
+                stderr=subprocess.STDOUT,
+                text=True,
+                errors="replace",
+                bufsize=1,
+            )
         except OSError as exc:
             start_error = f"could not start {cmd[0]}: {exc.strerror or exc}"
         else:
@@ -274,20 +304,28 @@ def run_deck(engine: str, scene: str, out: Path, variables: dict[str, str], ntas
     if not scan["done"] and not reasons:
         reasons.append("deck did not print DECK_DONE (incomplete run)")
     meta = {
-        "engine": engine, "scene": scene, "deck": str(deck.resolve()), "ntasks": ntasks,
-        "variables": {k: str(v) for k, v in variables.items()}, "command": cmd,
-        "seconds": round(seconds, 3), "deck_meta": scan["meta"], "ok": not reasons,
+        "engine": engine,
+        "scene": scene,
+        "deck": str(deck.resolve()),
+        "ntasks": ntasks,
+        "variables": {k: str(v) for k, v in variables.items()},
+        "command": cmd,
+        "seconds": round(seconds, 3),
+        "deck_meta": scan["meta"],
+        "ok": not reasons,
     }
     if reasons:
         meta["failure"] = reasons
         (tmp / "meta.json").write_text(json.dumps(meta, indent=2))
         shutil.rmtree(failed_dir, ignore_errors=True)
         os.replace(tmp, failed_dir)
-        raise DeckError(f"{engine} {scene} run failed ({'; '.join(reasons)}); "
-                        f"outputs kept in {failed_dir} (log: {failed_dir / 'log.engine'})")
+        raise DeckError(
+            f"{engine} {scene} run failed ({'; '.join(reasons)}); "
+            f"outputs kept in {failed_dir} (log: {failed_dir / 'log.engine'})"
+        )
     (tmp / "meta.json").write_text(json.dumps(meta, indent=2))
     atomic.swap_in(tmp, out)
-    shutil.rmtree(failed_dir, ignore_errors=True)      # an earlier failed attempt, now superseded
+    shutil.rmtree(failed_dir, ignore_errors=True)  # an earlier failed attempt, now superseded
     return meta
 
 
@@ -297,9 +335,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scene", required=True, help=f"one of {', '.join(SCENES)} (deck in.<scene>)")
     ap.add_argument("--out", required=True, type=Path, help="output directory (published atomically)")
     ap.add_argument("--np", type=int, default=1, dest="ntasks", help="MPI ranks")
-    ap.add_argument("--launcher", default=None,
-                    help="MPI launcher command, plain words (default: engine's own mpiexec/mpirun; e.g. "
-                         "'srun --mpi=pmi2'); run as an argument list, never through a shell")
+    ap.add_argument(
+        "--launcher",
+        default=None,
+        help="MPI launcher command, plain words (default: engine's own mpiexec/mpirun; e.g. "
+        "'srun --mpi=pmi2'); run as an argument list, never through a shell",
+    )
     ap.add_argument("--deck", type=Path, default=None, help="explicit deck path (overrides --scene lookup)")
     ap.add_argument("--var", nargs=2, action="append", default=[], metavar=("NAME", "VALUE"))
     ap.add_argument("--quiet", action="store_true", help="do not echo the engine's screen output")
@@ -310,12 +351,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f"run.py: --var {', '.join(twice)} given more than once (which value is meant?)", file=sys.stderr)
         return 1
     try:
-        meta = run_deck(args.engine, args.scene, args.out, dict(args.var), args.ntasks,
-                        args.launcher, args.deck, args.quiet)
+        meta = run_deck(
+            args.engine, args.scene, args.out, dict(args.var), args.ntasks, args.launcher, args.deck, args.quiet
+        )
     except DeckError as exc:
         print(f"run.py: {exc}", file=sys.stderr)
         return 1
-    except OSError as exc:       # the file system refused (permissions, a full disk, ...)
+    except OSError as exc:  # the file system refused (permissions, a full disk, ...)
         print(f"run.py: {exc.filename or args.out}: {exc.strerror or exc}", file=sys.stderr)
         return 1
     print(f"run.py: {args.engine} {args.scene} done in {meta['seconds']:.1f} s -> {args.out}")

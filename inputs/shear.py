@@ -7,6 +7,7 @@ physical durations, so a larger timestep or rate is cheaper for the same sampled
 contact physics and the timestep guard's limit are read from ``common/physics.in``
 (:mod:`inputs.physics`).  Used by ``benchmarks/speed_accuracy.py`` and ``tests/test_stability.py``.
 """
+
 from __future__ import annotations
 
 import math
@@ -18,9 +19,9 @@ from inputs.physics import contact_physics, timestep_limits
 
 INPUTS_DIR = Path(__file__).resolve().parent
 _PHYS = contact_physics()
-TC = _PHYS.tc                                    # collision time t_c [sqrt(d_p/g)] (2.2355e-3)
-GDOT_HAT_PAPER = 8.23e-6                         # the paper's gdot / (k_n/(rho d_p^3))^(1/2) [-]
-GDOT_PAPER = _PHYS.shear_rate(GDOT_HAT_PAPER)    # the paper's shear rate [sqrt(g/d_p)] (5.955e-3)
+TC = _PHYS.tc  # collision time t_c [sqrt(d_p/g)] (2.2355e-3)
+GDOT_HAT_PAPER = 8.23e-6  # the paper's gdot / (k_n/(rho d_p^3))^(1/2) [-]
+GDOT_PAPER = _PHYS.shear_rate(GDOT_HAT_PAPER)  # the paper's shear rate [sqrt(g/d_p)] (5.955e-3)
 #: deck variables a shear run cannot do without (the others are left at the deck's default when
 #: a deck does not declare them)
 ESSENTIAL = ("n_particles", "dt_frac", "gdot_hat", "steps_transient", "steps_sample", "dump_every")
@@ -32,14 +33,16 @@ class ShearRun:
 
     engine: str = "lammps"
     n_particles: int = 400
-    dt_frac: float = 0.01            # dt / t_c
-    rate_factor: float = 1.0         # gdot / gdot_paper
+    dt_frac: float = 0.01  # dt / t_c
+    rate_factor: float = 1.0  # gdot / gdot_paper
     strain_transient: float = 0.25
     strain_sample: float = 0.1
     n_snapshots: int = 20
     seed: int = 1
-    compress_time: float = 50000 * 0.01 * TC   # frictionless compression [sqrt(d_p/g)] (decks' default steps at 0.01 t_c)
-    relax_time: float = 10000 * 0.01 * TC      # damped relaxation before shear [sqrt(d_p/g)]
+    compress_time: float = (
+        50000 * 0.01 * TC
+    )  # frictionless compression [sqrt(d_p/g)] (decks' default steps at 0.01 t_c)
+    relax_time: float = 10000 * 0.01 * TC  # damped relaxation before shear [sqrt(d_p/g)]
 
     @property
     def dt(self) -> float:
@@ -53,13 +56,18 @@ class ShearRun:
         """Steps of each phase and the dump interval (a multiple of 10 steps)."""
         per_strain = 1.0 / (self.gdot * self.dt)
         every = max(int(round(self.strain_sample * per_strain / self.n_snapshots)), 10)
-        every = int(math.ceil(every / 10.0) * 10)           # LAMMPS fix ave/time samples every 10 steps
+        every = int(math.ceil(every / 10.0) * 10)  # LAMMPS fix ave/time samples every 10 steps
         sample = every * self.n_snapshots
         transient = int(math.ceil(self.strain_transient * per_strain / every) * every)
         compress = int(math.ceil(self.compress_time / self.dt / 100.0) * 100)
         relax = int(math.ceil(self.relax_time / self.dt / 100.0) * 100)
-        return {"steps_compress": compress, "steps_relax": relax, "steps_transient": transient,
-                "steps_sample": sample, "dump_every": every}
+        return {
+            "steps_compress": compress,
+            "steps_relax": relax,
+            "steps_transient": transient,
+            "steps_sample": sample,
+            "dump_every": every,
+        }
 
     def steps_total(self) -> int:
         s = self.steps()
@@ -68,8 +76,13 @@ class ShearRun:
     def deck_vars(self) -> dict:
         """Every deck variable this run sets (a timestep above the guard's limit turns the guard off)."""
         s = self.steps()
-        v = {"n_particles": self.n_particles, "dt_frac": self.dt_frac,
-             "gdot_hat": GDOT_HAT_PAPER * self.rate_factor, "seed": self.seed, **s}
+        v = {
+            "n_particles": self.n_particles,
+            "dt_frac": self.dt_frac,
+            "gdot_hat": GDOT_HAT_PAPER * self.rate_factor,
+            "seed": self.seed,
+            **s,
+        }
         if self.dt_frac > timestep_limits().guard:
             v["allow_large_timestep"] = "true"
             v["dt_max_frac"] = 10.0
@@ -88,8 +101,9 @@ class ShearRun:
         out = {k: val for k, val in self.deck_vars().items() if k in declared}
         bad = [k for k in ESSENTIAL if k not in out]
         if bad:
-            raise SystemExit(f"inputs/{self.engine}/in.shear declares no variable for {', '.join(bad)}; "
-                             f"cannot set up the run")
+            raise SystemExit(
+                f"inputs/{self.engine}/in.shear declares no variable for {', '.join(bad)}; cannot set up the run"
+            )
         return out
 
 

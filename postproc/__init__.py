@@ -7,5 +7,6 @@ def __getattr__(name):
     # only, used by the launcher inputs/run.py) does not pull numpy, pandas and pyarrow in
     if name == "DumpFormatError":
         from .readers import DumpFormatError
+
         return DumpFormatError
     raise AttributeError(f"module 'postproc' has no attribute {name!r}")

@@ -14,6 +14,7 @@ All angles are in **degrees**.
 3D: axes and normals are unsigned lines, so beta_i = arccos|m_i . n| in [0, 90],
 delta = arccos|m_i . m_j|, alpha = max(beta_i, beta_j).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -61,8 +62,14 @@ def contact_angles_2d(normal: np.ndarray, axis_i: np.ndarray, axis_j: np.ndarray
     return beta_i, beta_j, delta, alpha
 
 
-def contact_angles_2d_indexed(idx_i: np.ndarray, idx_j: np.ndarray, normal: np.ndarray,
-                              axis: np.ndarray, has_axes: np.ndarray, force: np.ndarray | None = None):
+def contact_angles_2d_indexed(
+    idx_i: np.ndarray,
+    idx_j: np.ndarray,
+    normal: np.ndarray,
+    axis: np.ndarray,
+    has_axes: np.ndarray,
+    force: np.ndarray | None = None,
+):
     """:func:`contact_angles_2d` for contacts given by particle indices ``idx_i/idx_j`` (m,)
     into per-particle minor axes ``axis`` (n, 3); ``has_axes`` (n,) bool: beta of a particle
     without axes is NaN, delta and alpha are NaN unless both have axes.  With ``force`` (m, 3,
@@ -70,8 +77,7 @@ def contact_angles_2d_indexed(idx_i: np.ndarray, idx_j: np.ndarray, normal: np.n
     Runs the compiled loop of :mod:`postproc.kernels` when it is built (same formulas)."""
     if kernels.available():
         return kernels.contact_angles_2d(idx_i, idx_j, normal, axis, has_axes, force)
-    b_i, b_j, dlt, alp = contact_angles_2d(normal, np.take(axis, idx_i, axis=0),
-                                           np.take(axis, idx_j, axis=0))
+    b_i, b_j, dlt, alp = contact_angles_2d(normal, np.take(axis, idx_i, axis=0), np.take(axis, idx_j, axis=0))
     wi, wj = has_axes[idx_i], has_axes[idx_j]
     b_i[~wi] = np.nan
     b_j[~wj] = np.nan

@@ -18,6 +18,7 @@ The old set is removed only once the new one is in place.
 
 Standard library only.
 """
+
 from __future__ import annotations
 
 import ctypes
@@ -48,7 +49,7 @@ def _exchange(a: Path, b: Path) -> bool:
     if rc == 0:
         return True
     err = ctypes.get_errno()
-    if err in (errno.ENOSYS, errno.EINVAL, errno.EOPNOTSUPP):     # not offered here
+    if err in (errno.ENOSYS, errno.EINVAL, errno.EOPNOTSUPP):  # not offered here
         return False
     raise OSError(err, os.strerror(err), str(b))
 
@@ -77,8 +78,13 @@ def remove_stale(folder: Path, prefix: str = "") -> None:
         return
     for entry in folder.iterdir():
         m = _SCRATCH.search(entry.name)
-        if (m and entry.name.startswith(prefix) and ".old-" not in entry.name
-                and int(m.group(1)) != os.getpid() and not pid_alive(int(m.group(1)))):
+        if (
+            m
+            and entry.name.startswith(prefix)
+            and ".old-" not in entry.name
+            and int(m.group(1)) != os.getpid()
+            and not pid_alive(int(m.group(1)))
+        ):
             shutil.rmtree(entry, ignore_errors=True)
 
 
@@ -117,7 +123,7 @@ def swap_in(new: Path, dest: Path) -> None:
     if not dest.is_dir() or dest.is_symlink():
         raise NotADirectoryError(f"{dest}: exists and is not a folder; refusing to replace it")
     if _exchange(new, dest):
-        shutil.rmtree(new, ignore_errors=True)       # now holds the old set
+        shutil.rmtree(new, ignore_errors=True)  # now holds the old set
         return
     old = dest.with_name(f"{dest.name}.old-{os.getpid()}")
     shutil.rmtree(old, ignore_errors=True)
@@ -168,12 +174,13 @@ def publish_files(files: dict[str, Path], dest_dir: Path, skip: tuple[str, ...] 
     keep = []
     if dest_dir.is_dir():
         for entry in dest_dir.iterdir():
-            if entry.name in files or entry.name in skip or entry.resolve() in source_dirs \
-                    or is_scratch(entry.name):
+            if entry.name in files or entry.name in skip or entry.resolve() in source_dirs or is_scratch(entry.name):
                 continue
             if entry.is_dir() and not entry.is_symlink():
-                raise PublishError(f"{dest_dir}: holds the folder {entry.name!r}; the outputs need a folder "
-                                   f"of their own (they are published by replacing the folder as a whole)")
+                raise PublishError(
+                    f"{dest_dir}: holds the folder {entry.name!r}; the outputs need a folder "
+                    f"of their own (they are published by replacing the folder as a whole)"
+                )
             keep.append(entry)
     elif os.path.lexists(dest_dir):
         raise PublishError(f"{dest_dir}: exists and is not a folder")

@@ -9,6 +9,7 @@ evaluated on the fine grid (0.05 deg for angles, 0.005 for A).
 Angles in degrees.  Uniform-beta baselines (beta_1, beta_2 ~ U[-90, 90]):
 P(delta) = delta / 90, P(alpha) = (alpha / 90)^2, P(|beta|) = |beta| / 90.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -26,7 +27,7 @@ FINE_EDGES = {
     # for its median (0.005 in log10 = 1.2 % in force); summary.json only, not in cdfs.csv
     "log10_fn": np.round(np.linspace(-8.0, 8.0, 3201), 10),
 }
-OUTPUT_STRIDE = {"A": 10, "delta": 10, "alpha": 10, "beta": 10}   # 0.05 in A, 0.5 deg
+OUTPUT_STRIDE = {"A": 10, "delta": 10, "alpha": 10, "beta": 10}  # 0.05 in A, 0.5 deg
 
 
 def uniform_beta_cdf(quantity: str, x: np.ndarray) -> np.ndarray | None:
@@ -48,9 +49,9 @@ def _edge_index(v: np.ndarray, e: np.ndarray) -> np.ndarray:
     k = np.ceil((v - e[0]) * (1.0 / h))
     np.clip(k, 0, n, out=k)
     k = k.astype(np.intp)
-    ext = np.concatenate([[-np.inf], e, [np.inf]])     # ext[k] = e[k-1], ext[k+1] = e[k]
-    k -= ext[k] >= v                                   # e[k-1] >= v: one step left
-    k += ext[k + 1] < v                                # e[k] < v: one step right
+    ext = np.concatenate([[-np.inf], e, [np.inf]])  # ext[k] = e[k-1], ext[k+1] = e[k]
+    k -= ext[k] >= v  # e[k-1] >= v: one step left
+    k += ext[k + 1] < v  # e[k] < v: one step right
     return k
 
 
@@ -139,8 +140,7 @@ class PooledCDF:
             lo, hi = np.percentile(bs, [2.5, 97.5], axis=0)
         else:
             lo = hi = f
-        return pd.DataFrame({"case": case, "quantity": self.quantity, "x": e[k], "cdf": f,
-                             "lo": lo, "hi": hi})
+        return pd.DataFrame({"case": case, "quantity": self.quantity, "x": e[k], "cdf": f, "lo": lo, "hi": hi})
 
     def quantile(self, p: float, cdf: np.ndarray | None = None) -> float:
         """x where the (linearly interpolated) ECDF reaches p (:func:`stats.quantile`)."""
@@ -169,7 +169,7 @@ def load_ifc(ifc_csv: str | None = None, **kwargs) -> pd.DataFrame | None:
     if ifc_csv:
         try:
             df = pd.read_csv(ifc_csv)
-        except (OSError, ValueError, pd.errors.EmptyDataError) as e:    # ParserError is a ValueError
+        except (OSError, ValueError, pd.errors.EmptyDataError) as e:  # ParserError is a ValueError
             why = f"{e.strerror}" if isinstance(e, OSError) and e.strerror else str(e).strip().splitlines()[-1]
             raise ValueError(f"{ifc_csv}: cannot read the IFC table ({why})") from None
         src = ifc_csv
@@ -192,8 +192,10 @@ def load_ifc(ifc_csv: str | None = None, **kwargs) -> pd.DataFrame | None:
     numeric = df[["bin_lo", "bin_hi", "pdf", "cdf"]].apply(pd.to_numeric, errors="coerce")
     bad = np.nonzero(~np.isfinite(numeric.to_numpy(float)).all(axis=1))[0]
     if len(bad):
-        raise ValueError(f"{src}, line {int(bad[0]) + 2}: IFC table row with a missing or "
-                         f"non-numeric bin_lo/bin_hi/pdf/cdf (truncated or malformed file)")
+        raise ValueError(
+            f"{src}, line {int(bad[0]) + 2}: IFC table row with a missing or "
+            f"non-numeric bin_lo/bin_hi/pdf/cdf (truncated or malformed file)"
+        )
     both = set(df.loc[df["constraint"] == "both", "quantity"])
     lacking = [q for q in ("A", "delta", "alpha") if q not in both]
     if lacking:

@@ -10,6 +10,7 @@ contacts; components of fewer than ``min_size`` (3) particles are dropped.  The 
 depends only on the contact set, not on any visiting order: chain ids are assigned in
 increasing order of each chain's smallest particle id.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -37,8 +38,9 @@ class Chains:
         return int(self.sizes.sum())
 
 
-def qualifying_contacts(idx_i, idx_j, alpha_deg, stressed, alpha_max_deg: float,
-                        minor_stress=None, above_mean: bool = False) -> np.ndarray:
+def qualifying_contacts(
+    idx_i, idx_j, alpha_deg, stressed, alpha_max_deg: float, minor_stress=None, above_mean: bool = False
+) -> np.ndarray:
     """(m,) bool: contacts passing the forward-backward test (see module docstring)."""
     ok = stressed[idx_i] & stressed[idx_j]
     if alpha_max_deg < 90.0:
@@ -64,9 +66,14 @@ def _first_occurrence_order(label: np.ndarray) -> bool:
     return bool(label[0] == 0 and (label[1:] <= running_max[:-1] + 1).all())
 
 
-def find_chains(n_particles: int, idx_i: np.ndarray, idx_j: np.ndarray,
-                qualifies: np.ndarray, particle_ids: np.ndarray | None = None,
-                min_size: int = 3) -> Chains:
+def find_chains(
+    n_particles: int,
+    idx_i: np.ndarray,
+    idx_j: np.ndarray,
+    qualifies: np.ndarray,
+    particle_ids: np.ndarray | None = None,
+    min_size: int = 3,
+) -> Chains:
     """Connected components of qualifying contacts.  ``idx_i, idx_j``: (m,) particle
     indices; ``particle_ids``: (n,) ids used to order chain labels (default: index)."""
     qi, qj = idx_i[qualifies], idx_j[qualifies]

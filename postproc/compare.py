@@ -7,23 +7,25 @@ block-bootstrap bands; densities are 2-degree differences of the same CDFs.  A t
 distances (to IFC 'both' and to the uniform-beta baseline) and alpha50 per case is written
 next to the figure.  IFC curves come from ``--ifc CSV`` or ``ifc.distributions()``.
 """
+
 from __future__ import annotations
 
 import json
 import os
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 import pandas as pd
 
 from . import cdfs
 
-
 CDF_COLUMNS = ["case", "quantity", "x", "cdf", "lo", "hi"]
-SUMMARY_KEYS = {"A": ("n", "ks_ifc_both"),
-                "delta": ("n", "ks_ifc_both", "ks_uniform_beta"),
-                "alpha": ("n", "ks_ifc_both", "ks_uniform_beta", "alpha50_deg", "alpha_peak_deg", "atan_mu_deg")}
+SUMMARY_KEYS = {
+    "A": ("n", "ks_ifc_both"),
+    "delta": ("n", "ks_ifc_both", "ks_uniform_beta"),
+    "alpha": ("n", "ks_ifc_both", "ks_uniform_beta", "alpha50_deg", "alpha_peak_deg", "atan_mu_deg"),
+}
 
 
 def _load_summary(path: Path) -> dict:
@@ -32,8 +34,10 @@ def _load_summary(path: Path) -> dict:
     try:
         s = json.loads(text)
     except json.JSONDecodeError as e:
-        raise ValueError(f"{path}, line {e.lineno}, column {e.colno}: not valid JSON ({e.msg}"
-                         f"{'; the file is empty' if not text.strip() else ''}): rerun the analysis") from None
+        raise ValueError(
+            f"{path}, line {e.lineno}, column {e.colno}: not valid JSON ({e.msg}"
+            f"{'; the file is empty' if not text.strip() else ''}): rerun the analysis"
+        ) from None
     if not isinstance(s, dict) or not isinstance(s.get("quantities"), dict) or "case" not in s:
         raise ValueError(f"{path}: not an analysis summary (no 'case' and 'quantities'): rerun the analysis")
     for q, keys in SUMMARY_KEYS.items():
@@ -63,8 +67,10 @@ def _load_cdfs(path: Path, case, counts: dict) -> pd.DataFrame:
         grid = cdfs.FINE_EDGES[q][:: cdfs.OUTPUT_STRIDE[q]]
         x = mine.loc[mine["quantity"] == q, "x"].to_numpy(float)
         if len(x) != len(grid) or not np.allclose(x, grid, rtol=0, atol=1e-9):
-            raise ValueError(f"{path}: case {case!r}, quantity {q}: {len(x)} rows where the analysis writes "
-                             f"{len(grid)} (x = {grid[0]:g} .. {grid[-1]:g}): truncated or edited file; rerun the analysis")
+            raise ValueError(
+                f"{path}: case {case!r}, quantity {q}: {len(x)} rows where the analysis writes "
+                f"{len(grid)} (x = {grid[0]:g} .. {grid[-1]:g}): truncated or edited file; rerun the analysis"
+            )
     return mine
 
 
@@ -88,9 +94,15 @@ def density_from_cdf(d: pd.DataFrame, width: float = 2.0):
     return 0.5 * (xe[1:] + xe[:-1]), np.diff(Fe) / np.diff(xe)
 
 
-def compare(analyses: Sequence[str], labels: Sequence[str] | None, out: str,
-            ifc_csv: str | None = None, table: str | None = None) -> pd.DataFrame:
+def compare(
+    analyses: Sequence[str],
+    labels: Sequence[str] | None,
+    out: str,
+    ifc_csv: str | None = None,
+    table: str | None = None,
+) -> pd.DataFrame:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -113,16 +125,20 @@ def compare(analyses: Sequence[str], labels: Sequence[str] | None, out: str,
             x, p = density_from_cdf(c["cdfs"][c["cdfs"]["quantity"] == q], width=2.0)
             a.plot(x, p, color=col, label=lab)
         s = c["summary"]["quantities"]
-        rows.append({"case": lab,
-                     "n_contacts": s["alpha"]["n"],
-                     "ks_A_ifc_both": s["A"]["ks_ifc_both"],
-                     "ks_delta_ifc_both": s["delta"]["ks_ifc_both"],
-                     "ks_delta_uniform_beta": s["delta"]["ks_uniform_beta"],
-                     "ks_alpha_ifc_both": s["alpha"]["ks_ifc_both"],
-                     "ks_alpha_uniform_beta": s["alpha"]["ks_uniform_beta"],
-                     "alpha50_deg": s["alpha"]["alpha50_deg"],
-                     "alpha_peak_deg": s["alpha"]["alpha_peak_deg"],
-                     "atan_mu_deg": s["alpha"]["atan_mu_deg"]})
+        rows.append(
+            {
+                "case": lab,
+                "n_contacts": s["alpha"]["n"],
+                "ks_A_ifc_both": s["A"]["ks_ifc_both"],
+                "ks_delta_ifc_both": s["delta"]["ks_ifc_both"],
+                "ks_delta_uniform_beta": s["delta"]["ks_uniform_beta"],
+                "ks_alpha_ifc_both": s["alpha"]["ks_ifc_both"],
+                "ks_alpha_uniform_beta": s["alpha"]["ks_uniform_beta"],
+                "alpha50_deg": s["alpha"]["alpha50_deg"],
+                "alpha_peak_deg": s["alpha"]["alpha_peak_deg"],
+                "atan_mu_deg": s["alpha"]["atan_mu_deg"],
+            }
+        )
         # KS to IFC recomputed here when the analysis ran without IFC curves
         if ifc_df is not None:
             for q in ("A", "delta", "alpha"):
@@ -131,8 +147,13 @@ def compare(analyses: Sequence[str], labels: Sequence[str] | None, out: str,
                 if F is not None and rows[-1][f"ks_{q}_ifc_both"] is None:
                     rows[-1][f"ks_{q}_ifc_both"] = float(np.nanmax(np.abs(d["cdf"] - F(d["x"].to_numpy()))))
     if ifc_df is not None:
-        for a, q, kind in ((ax[0], "A", "cdf"), (ax[1], "delta", "pdf"), (ax[2], "alpha", "pdf"),
-                           (ax[3], "delta", "cdf"), (ax[4], "alpha", "cdf")):
+        for a, q, kind in (
+            (ax[0], "A", "cdf"),
+            (ax[1], "delta", "pdf"),
+            (ax[2], "alpha", "pdf"),
+            (ax[3], "delta", "cdf"),
+            (ax[4], "alpha", "cdf"),
+        ):
             d = ifc_df[(ifc_df["constraint"] == "both") & (ifc_df["quantity"] == q)]
             if len(d):
                 a.plot(0.5 * (d["bin_lo"] + d["bin_hi"]), d[kind], "k-", lw=2, label="IFC (both)")
@@ -141,11 +162,17 @@ def compare(analyses: Sequence[str], labels: Sequence[str] | None, out: str,
     ax[4].plot(x, cdfs.uniform_beta_cdf("alpha", x), "k-.", label=r"uniform $\beta$")
     for a in (ax[3], ax[4]):
         a.axhline(0.5, color="grey", ls="--", lw=1)
-    names = [("(b)", "$A$", "$P(A)$"), ("(c)", r"$\delta$ (deg)", r"$p(\delta)$"),
-             ("(d)", r"$\alpha$ (deg)", r"$p(\alpha)$"), ("(e)", r"$\delta$ (deg)", r"$P(\delta)$"),
-             ("(f)", r"$\alpha$ (deg)", r"$P(\alpha)$")]
+    names = [
+        ("(b)", "$A$", "$P(A)$"),
+        ("(c)", r"$\delta$ (deg)", r"$p(\delta)$"),
+        ("(d)", r"$\alpha$ (deg)", r"$p(\alpha)$"),
+        ("(e)", r"$\delta$ (deg)", r"$P(\delta)$"),
+        ("(f)", r"$\alpha$ (deg)", r"$P(\alpha)$"),
+    ]
     for a, (t, xl, yl) in zip(ax, names):
-        a.set_title(t, loc="left"); a.set_xlabel(xl); a.set_ylabel(yl)
+        a.set_title(t, loc="left")
+        a.set_xlabel(xl)
+        a.set_ylabel(yl)
     ax[0].set_xlim(-3, 1)
     for a in ax[1:]:
         a.set_xlim(0, 90)

@@ -28,6 +28,7 @@ a pair whose |R_i + R_j - d| is below it is *marginal*: accepted whether dumped 
 counted.  Branch vectors must agree within ``rounding`` too (plus the printed digits of the
 dump's own vector).  Lengths in d_p; arrays (n, 3) positions, (n,) radii.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -44,7 +45,7 @@ from scipy.spatial import cKDTree
 from . import readers, scene
 from .geometry import Box, minimum_image
 
-DIGITS_REL = 1e-9         # relative rounding of a value printed with %.10g, doubled [-]
+DIGITS_REL = 1e-9  # relative rounding of a value printed with %.10g, doubled [-]
 
 
 class ContactMismatch(AssertionError):
@@ -107,7 +108,7 @@ def find_overlaps(pos: np.ndarray, radius: np.ndarray, box: Box, dim: int = 2) -
     i = rows["i"].astype(np.int64)
     k = rows["j"].astype(np.int64)
     j, s = k % n, k // n
-    keep = i < j                       # each unordered pair once (its mirror (j, i, -s) is dropped)
+    keep = i < j  # each unordered pair once (its mirror (j, i, -s) is dropped)
     i, j, s = i[keep], j[keep], s[keep]
     branch = x[i] - images[k[keep]]
     d = np.sqrt(np.einsum("ij,ij->i", branch[:, :dim], branch[:, :dim]))
@@ -129,8 +130,9 @@ def box_of(snap_box: Box, deck: dict) -> Box:
             lo_k, len_k = float(deck[lo_key]), float(deck[len_key])
             scale = max(abs(lo_k), abs(lo_k + len_k), 1.0)
             if abs(lo_k - lo[k]) > 1e-5 * scale or abs(lo_k + len_k - hi[k]) > 1e-5 * scale:
-                raise ValueError(f"DECK_META box {lo_key}={lo_k} {len_key}={len_k} does not match the dump "
-                                 f"header [{lo[k]}, {hi[k]}]")
+                raise ValueError(
+                    f"DECK_META box {lo_key}={lo_k} {len_key}={len_k} does not match the dump header [{lo[k]}, {hi[k]}]"
+                )
             lo[k], hi[k] = lo_k, lo_k + len_k
     return Box(lo, hi, snap_box.xy, snap_box.xz, snap_box.yz, snap_box.periodic)
 
@@ -146,10 +148,10 @@ class SnapshotCheck:
     rounding: float
     max_branch_error: float
     max_overlap_error: float | None
-    missing: list = field(default_factory=list)        # [(id_i, id_j, overlap)] found, not dumped
-    not_touching: list = field(default_factory=list)   # [(id_i, id_j, R_i + R_j - d)] dumped, no overlap
-    duplicates: list = field(default_factory=list)     # [(id_i, id_j)] dumped more than once
-    branch_mismatch: list = field(default_factory=list)   # [(id_i, id_j, |error|)]
+    missing: list = field(default_factory=list)  # [(id_i, id_j, overlap)] found, not dumped
+    not_touching: list = field(default_factory=list)  # [(id_i, id_j, R_i + R_j - d)] dumped, no overlap
+    duplicates: list = field(default_factory=list)  # [(id_i, id_j)] dumped more than once
+    branch_mismatch: list = field(default_factory=list)  # [(id_i, id_j, |error|)]
 
     @property
     def ok(self) -> bool:
@@ -160,12 +162,14 @@ class SnapshotCheck:
         parts = []
         if self.missing:
             a, b, o = self.missing[0]
-            parts.append(f"{len(self.missing)} overlapping pair(s) not in the pair dump, e.g. {a}-{b} "
-                         f"(overlap {o:.3g} d_p)")
+            parts.append(
+                f"{len(self.missing)} overlapping pair(s) not in the pair dump, e.g. {a}-{b} (overlap {o:.3g} d_p)"
+            )
         if self.not_touching:
             a, b, o = self.not_touching[0]
-            parts.append(f"{len(self.not_touching)} dumped pair(s) that do not touch, e.g. {a}-{b} "
-                         f"(R_i + R_j - d = {o:.3g} d_p)")
+            parts.append(
+                f"{len(self.not_touching)} dumped pair(s) that do not touch, e.g. {a}-{b} (R_i + R_j - d = {o:.3g} d_p)"
+            )
         if self.duplicates:
             a, b = self.duplicates[0]
             parts.append(f"{len(self.duplicates)} pair(s) dumped twice, e.g. {a}-{b}")
@@ -179,8 +183,9 @@ def _dumped_branch(pairs: readers.Snapshot, box: Box, dim: int) -> np.ndarray | 
     """x_i - x_j (m, 3) as the pair dump states it, or None when it carries neither dx nor pos."""
     cols = pairs.columns
     if "dx" in cols:
-        b = np.stack([pairs.col("dx"), pairs.col("dy"),
-                      pairs.col("dz") if "dz" in cols else np.zeros(len(pairs.data))], axis=1)
+        b = np.stack(
+            [pairs.col("dx"), pairs.col("dy"), pairs.col("dz") if "dz" in cols else np.zeros(len(pairs.data))], axis=1
+        )
     elif "xi" in cols:
         xi = np.stack([pairs.col(c) for c in ("xi", "yi", "zi")], axis=1)
         xj = np.stack([pairs.col(c) for c in ("xj", "yj", "zj")], axis=1)
@@ -200,8 +205,14 @@ def tilt_lag(meta: dict) -> float:
     return float(deck["gdot"]) * float(deck["box_side"]) * float(deck["dt"])
 
 
-def check_snapshot(atoms: readers.Snapshot, pairs: readers.Snapshot, dim: int = 2, deck: dict | None = None,
-                   lag: float = 0.0, limit: int = 20) -> SnapshotCheck:
+def check_snapshot(
+    atoms: readers.Snapshot,
+    pairs: readers.Snapshot,
+    dim: int = 2,
+    deck: dict | None = None,
+    lag: float = 0.0,
+    limit: int = 20,
+) -> SnapshotCheck:
     """Compare one snapshot's pair dump with the overlaps of its atoms dump (same step).
     ``lag``: the forces' tilt is the header's ``xy - lag`` (:func:`tilt_lag`); ``limit``:
     offending pairs kept per kind."""
@@ -211,8 +222,9 @@ def check_snapshot(atoms: readers.Snapshot, pairs: readers.Snapshot, dim: int = 
     if lag and box.triclinic:
         box = Box(box.lo, box.hi, box.xy - lag, box.xz, box.yz, box.periodic)
     ids = atoms.col("id").astype(np.int64)
-    pos = np.stack([atoms.col("x"), atoms.col("y"),
-                    atoms.col("z") if "z" in atoms.columns else np.zeros(len(ids))], axis=1)
+    pos = np.stack(
+        [atoms.col("x"), atoms.col("y"), atoms.col("z") if "z" in atoms.columns else np.zeros(len(ids))], axis=1
+    )
     radius = atoms.col("radius") if "radius" in atoms.columns else 0.5 * atoms.col("diameter")
     found = find_overlaps(pos, radius, box, dim)
     X = float(np.max(np.abs(pos[:, :dim]))) if len(pos) else 0.0
@@ -227,7 +239,7 @@ def check_snapshot(atoms: readers.Snapshot, pairs: readers.Snapshot, dim: int = 
     if len(unknown):
         r = unknown[0]
         raise ContactMismatch(f"{pairs.where(r)}: pair {pid_i[r]}-{pid_j[r]} names a grain not in {atoms.where()}")
-    flip = k_i > k_j                                  # orient every dumped pair as (lower index, higher)
+    flip = k_i > k_j  # orient every dumped pair as (lower index, higher)
     lo_k, hi_k = np.where(flip, k_j, k_i), np.where(flip, k_i, k_j)
     n = len(ids)
     key_dumped = lo_k * n + hi_k
@@ -293,17 +305,31 @@ def check_run(sim: str | Path, dim: int | None = None) -> dict:
     bad = [s for s in snaps if not s.ok]
     overlap_errors = [s.max_overlap_error for s in snaps if s.max_overlap_error is not None]
     return {
-        "ok": not bad, "method": "float64 scipy cKDTree over periodic images", "dimension": dim,
+        "ok": not bad,
+        "method": "float64 scipy cKDTree over periodic images",
+        "dimension": dim,
         "tilt_lag": lag,
-        "snapshots": len(snaps), "pairs_dumped": sum(s.n_dumped for s in snaps),
-        "pairs_found": sum(s.n_found for s in snaps), "marginal": sum(s.n_marginal for s in snaps),
+        "snapshots": len(snaps),
+        "pairs_dumped": sum(s.n_dumped for s in snaps),
+        "pairs_found": sum(s.n_found for s in snaps),
+        "marginal": sum(s.n_marginal for s in snaps),
         "rounding_max": max((s.rounding for s in snaps), default=0.0),
         "max_branch_error": max((s.max_branch_error for s in snaps), default=0.0),
         "max_overlap_error": max(overlap_errors) if overlap_errors else None,
         "problem": bad[0].problem() if bad else "",
-        "per_snapshot": [{"step": s.step, "dumped": s.n_dumped, "found": s.n_found, "marginal": s.n_marginal,
-                          "missing": s.missing, "not_touching": s.not_touching, "duplicates": s.duplicates,
-                          "branch_mismatch": s.branch_mismatch} for s in snaps],
+        "per_snapshot": [
+            {
+                "step": s.step,
+                "dumped": s.n_dumped,
+                "found": s.n_found,
+                "marginal": s.n_marginal,
+                "missing": s.missing,
+                "not_touching": s.not_touching,
+                "duplicates": s.duplicates,
+                "branch_mismatch": s.branch_mismatch,
+            }
+            for s in snaps
+        ],
     }
 
 
@@ -316,9 +342,11 @@ def main(argv=None) -> int:
     result = check_run(args.sim, args.dim)
     if args.out:
         args.out.write_text(json.dumps(result, indent=1) + "\n")
-    print(f"contact check {args.sim}: {result['snapshots']} snapshots, {result['pairs_dumped']} dumped, "
-          f"{result['pairs_found']} found, {result['marginal']} marginal, max branch error "
-          f"{result['max_branch_error']:.3g} d_p: {'ok' if result['ok'] else 'MISMATCH ' + result['problem']}")
+    print(
+        f"contact check {args.sim}: {result['snapshots']} snapshots, {result['pairs_dumped']} dumped, "
+        f"{result['pairs_found']} found, {result['marginal']} marginal, max branch error "
+        f"{result['max_branch_error']:.3g} d_p: {'ok' if result['ok'] else 'MISMATCH ' + result['problem']}"
+    )
     if not result["ok"]:
         print(f"contact check {args.sim}: {result['problem']}", file=sys.stderr)
         return 1

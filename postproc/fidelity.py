@@ -17,14 +17,15 @@ Inputs are the analyses' ``summary.json`` and ``cdfs.csv`` (postproc analyse) an
 folders (``meta.json``, ``stress.txt``); the IFC model's ``distributions.csv`` and
 ``summary.json``.  Units: d_p = m = g = 1, so forces are in m g; angles in degrees.
 """
+
 from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from itertools import combinations
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 import pandas as pd
@@ -43,11 +44,11 @@ class Run:
 
     convention: str
     engine: str
-    case: str            # the case or lever name
+    case: str  # the case or lever name
     seed: int
     scene: str
     summary: dict
-    cdf: pd.DataFrame    # this run's rows of cdfs.csv (quantity, x, cdf, lo, hi)
+    cdf: pd.DataFrame  # this run's rows of cdfs.csv (quantity, x, cdf, lo, hi)
     sim: Path | None = None
 
     def q(self, quantity: str, key: str):
@@ -62,11 +63,11 @@ class Setting:
     """A setting of the study: a convention, or a lever run in place of its base case."""
 
     name: str
-    kind: str                            # convention | lever
+    kind: str  # convention | lever
     convention: str
     why: str
-    substitute: dict = field(default_factory=dict)    # base case -> lever case
-    engines: list | None = None          # None: every engine
+    substitute: dict = field(default_factory=dict)  # base case -> lever case
+    engines: list | None = None  # None: every engine
     family: str | None = None
 
 
@@ -86,16 +87,16 @@ class Statement:
     words: str
     quantity: str
     criterion: str
-    evaluate: Callable[["View"], Outcome] | None
+    evaluate: Callable[[View], Outcome] | None
     not_testable: str | None = None
-    families: tuple = ()                 # lever families that bear on it (others are not listed)
+    families: tuple = ()  # lever families that bear on it (others are not listed)
 
 
 class View:
     """The runs one setting puts in place of the default cases: ``rows`` = {(engine, seed):
     {case: Run}} for the default case names, with the setting's substitutions applied."""
 
-    def __init__(self, study: "Study", setting: Setting):
+    def __init__(self, study: Study, setting: Setting):
         self.study, self.setting = study, setting
         self.rows: dict = {}
         engines = setting.engines or study.engines
@@ -131,17 +132,22 @@ class Study:
         self.ifc_table = ifc_table
 
     def settings(self) -> list[Setting]:
-        out = [Setting(k, "convention", k, self.facts["conventions"][k].get("why", ""))
-               for k in self.facts["conventions"] if any(key[0] == k for key in self.runs)]
-        lever_convs = sorted({key[0] for key in self.runs if key[2] in self.levers},
-                             key=lambda k: (k != self.main, k))
+        out = [
+            Setting(k, "convention", k, self.facts["conventions"][k].get("why", ""))
+            for k in self.facts["conventions"]
+            if any(key[0] == k for key in self.runs)
+        ]
+        lever_convs = sorted({key[0] for key in self.runs if key[2] in self.levers}, key=lambda k: (k != self.main, k))
         for name, lv in self.levers.items():
             for conv in lever_convs:
                 if not any(key[0] == conv and key[2] == name for key in self.runs):
                     continue
                 label = name if conv == self.main else f"{name} ({conv})"
-                out.append(Setting(label, "lever", conv, lv.get("why", ""), {lv["base"]: name},
-                                   lv.get("engines"), lv.get("family")))
+                out.append(
+                    Setting(
+                        label, "lever", conv, lv.get("why", ""), {lv["base"]: name}, lv.get("engines"), lv.get("family")
+                    )
+                )
         return out
 
     def ifc_cdf(self, quantity: str):
@@ -153,8 +159,10 @@ def load_study(facts: dict, analyses: list[tuple], sims: dict, ifc_summary_path,
     ``sims``: {(engine, case, seed): run folder}.  Every file must exist and parse: a missing or
     broken one is an error naming it."""
     runs = {}
-    scenes = {**{c: f["scene"] for c, f in facts["cases"].items()},
-              **{c: f["scene"] for c, f in facts.get("levers", {}).items()}}
+    scenes = {
+        **{c: f["scene"] for c, f in facts["cases"].items()},
+        **{c: f["scene"] for c, f in facts.get("levers", {}).items()},
+    }
     for conv, eng, case, seed, summary_path, cdfs_path in analyses:
         summary = _read_json(summary_path)
         table = pd.read_csv(cdfs_path)
@@ -162,8 +170,9 @@ def load_study(facts: dict, analyses: list[tuple], sims: dict, ifc_summary_path,
         if missing:
             raise ValueError(f"{cdfs_path}: cdfs table lacks columns {sorted(missing)}")
         table = table[table["case"] != "uniform_beta"]
-        runs[(conv, eng, case, int(seed))] = Run(conv, eng, case, int(seed), scenes[case], summary, table,
-                                                 sims.get((eng, case, int(seed))))
+        runs[(conv, eng, case, int(seed))] = Run(
+            conv, eng, case, int(seed), scenes[case], summary, table, sims.get((eng, case, int(seed)))
+        )
     ifc_table = cdfs.load_ifc(str(ifc_csv_path)) if ifc_csv_path else None
     return Study(facts, runs, _read_json(ifc_summary_path) if ifc_summary_path else {}, ifc_table)
 
@@ -189,9 +198,19 @@ def _with_ci(v, ci, digits=3) -> str:
 
 
 def _row(view: View, eng, seed, case, run: Run, quantity: str, value, ci=(None, None)) -> dict:
-    return {"setting": view.setting.name, "convention": run.convention, "engine": eng, "seed": seed,
-            "case": case, "run": run.case, "scene": run.scene, "quantity": quantity, "value": value,
-            "lo": ci[0] if ci else None, "hi": ci[1] if ci else None}
+    return {
+        "setting": view.setting.name,
+        "convention": run.convention,
+        "engine": eng,
+        "seed": seed,
+        "case": case,
+        "run": run.case,
+        "scene": run.scene,
+        "quantity": quantity,
+        "value": value,
+        "lo": ci[0] if ci else None,
+        "hi": ci[1] if ci else None,
+    }
 
 
 def _case_texts(rows, digits=3) -> str:
@@ -204,8 +223,11 @@ def _per_case(view: View, quantity: str, key: str, ci_key: str | None, scenes=No
     ``forces.<key>``) with its interval ``ci_key``; ``reference(run)`` fills a reference column."""
     rows = []
     for eng, seed, case, run in view.runs(scenes):
-        block = run.summary.get("forces") or {} if quantity == "forces" else \
-            run.summary.get("quantities", {}).get(quantity) or {}
+        block = (
+            run.summary.get("forces") or {}
+            if quantity == "forces"
+            else run.summary.get("quantities", {}).get(quantity) or {}
+        )
         ci = (block.get(ci_key) if ci_key else None) or [None, None]
         row = _row(view, eng, seed, case, run, f"{quantity}.{key}", block.get(key), ci)
         if reference is not None:
@@ -235,24 +257,35 @@ def pairwise_ks(view: View, quantity: str):
             if d > best[0]:
                 best = (d, f"{by_case[a].case}-{by_case[b].case}")
         if best[1] is not None:
-            rows.append({"setting": view.setting.name, "convention": view.setting.convention, "engine": eng,
-                         "seed": seed, "case": "all", "run": best[1], "quantity": f"max_pairwise_ks.{quantity}",
-                         "value": best[0], "lo": None, "hi": None})
+            rows.append(
+                {
+                    "setting": view.setting.name,
+                    "convention": view.setting.convention,
+                    "engine": eng,
+                    "seed": seed,
+                    "case": "all",
+                    "run": best[1],
+                    "quantity": f"max_pairwise_ks.{quantity}",
+                    "value": best[0],
+                    "lo": None,
+                    "hi": None,
+                }
+            )
     return rows
 
 
 # ---------------------------------------------------------------------- evaluators ----
-FORCE_FACTOR = 10.0        # "exceed mg by an order of magnitude"
-JUMP_MIN = 0.05            # a step of P(A) at -1 a reader sees in Fig. 4(b)
-TENSILE_RARE = 0.05        # "rarely": at most one stressed grain in 20
-SHM_TENSILE_MAX = 0.01     # "A > -1" for (nearly) every grain
-PURE_SHEAR_MAX = 0.01      # "A -> -infinity ... doesn't occur"
-DELTA50_MAX = 30.0         # "decays rapidly": half the contacts within the first third of [0, 90]
-COLLAPSE_KS = 0.05         # curves within 5 % of P everywhere read as one
-PEAK_TOL = 5.0             # "alpha ~ atan(mu)" within 5 deg (five 1-deg bins)
-SLOPE_RANGE = (0.5, 1.5)   # the peak moves with atan(mu)
+FORCE_FACTOR = 10.0  # "exceed mg by an order of magnitude"
+JUMP_MIN = 0.05  # a step of P(A) at -1 a reader sees in Fig. 4(b)
+TENSILE_RARE = 0.05  # "rarely": at most one stressed grain in 20
+SHM_TENSILE_MAX = 0.01  # "A > -1" for (nearly) every grain
+PURE_SHEAR_MAX = 0.01  # "A -> -infinity ... doesn't occur"
+DELTA50_MAX = 30.0  # "decays rapidly": half the contacts within the first third of [0, 90]
+COLLAPSE_KS = 0.05  # curves within 5 % of P everywhere read as one
+PEAK_TOL = 5.0  # "alpha ~ atan(mu)" within 5 deg (five 1-deg bins)
+SLOPE_RANGE = (0.5, 1.5)  # the peak moves with atan(mu)
 ALPHA50_RANGE = (33.0, 46.0)
-UNIFORM_KS_MIN = 0.10      # "discrepancy": 5x the two-sample floors (~0.02) of these runs
+UNIFORM_KS_MIN = 0.10  # "discrepancy": 5x the two-sample floors (~0.02) of these runs
 
 
 def _forces(view: View) -> Outcome:
@@ -297,13 +330,18 @@ def _delta_decay(view: View) -> Outcome:
 def _delta_collapse(view: View) -> Outcome:
     rows = pairwise_ks(view, "delta")
     ok = _all(rows, lambda r: r["value"] <= COLLAPSE_KS) if rows else None
-    return Outcome(ok, "largest KS of P(delta) between two cases: "
-                   + "; ".join(f"{r['engine']} {r['value']:.3f} ({r['run']})" for r in rows), rows)
+    return Outcome(
+        ok,
+        "largest KS of P(delta) between two cases: "
+        + "; ".join(f"{r['engine']} {r['value']:.3f} ({r['run']})" for r in rows),
+        rows,
+    )
 
 
 def _alpha_peak(view: View) -> Outcome:
-    rows = _per_case(view, "alpha", "alpha_peak_deg", "alpha_peak_ci95_deg",
-                     reference=lambda run: run.q("alpha", "atan_mu_deg"))
+    rows = _per_case(
+        view, "alpha", "alpha_peak_deg", "alpha_peak_ci95_deg", reference=lambda run: run.q("alpha", "atan_mu_deg")
+    )
     ok = _all(rows, lambda r: r.get("reference") is not None and abs(r["value"] - r["reference"]) <= PEAK_TOL)
     # where the peak comes from: the contacts of which one grain has a single loaded contact
     # (its stress is that one force) against the rest
@@ -316,23 +354,37 @@ def _alpha_peak(view: View) -> Outcome:
             origin.append(_row(view, eng, seed, case, run, "alpha.one_contact_share", one.get("n", 0) / total))
             origin.append(_row(view, eng, seed, case, run, "alpha.one_contact_peak_deg", one.get("alpha_peak_deg")))
             origin.append(_row(view, eng, seed, case, run, "alpha.two_plus_peak_deg", rest.get("alpha_peak_deg")))
-    return Outcome(ok, "peak of p(alpha) [deg] (atan mu): "
-                   + "; ".join(f"{r['engine']} {r['run']} {_with_ci(r['value'], (r['lo'], r['hi']))}"
-                               f" ({_fmt(r.get('reference'))})" for r in rows), rows + origin)
+    return Outcome(
+        ok,
+        "peak of p(alpha) [deg] (atan mu): "
+        + "; ".join(
+            f"{r['engine']} {r['run']} {_with_ci(r['value'], (r['lo'], r['hi']))} ({_fmt(r.get('reference'))})"
+            for r in rows
+        ),
+        rows + origin,
+    )
 
 
 def _alpha50(view: View) -> Outcome:
     rows = _per_case(view, "alpha", "alpha50_deg", "alpha50_ci95_deg")
     lo, hi = ALPHA50_RANGE
-    ok = _all(rows, lambda r: (r["hi"] if r["hi"] is not None else r["value"]) >= lo
-              and (r["lo"] if r["lo"] is not None else r["value"]) <= hi)
+    ok = _all(
+        rows,
+        lambda r: (
+            (r["hi"] if r["hi"] is not None else r["value"]) >= lo
+            and (r["lo"] if r["lo"] is not None else r["value"]) <= hi
+        ),
+    )
     return Outcome(ok, "alpha50 [deg]: " + _case_texts(rows), rows)
 
 
 def _uniform(view: View) -> Outcome:
-    rows = (_per_case(view, "delta", "ks_uniform_beta", None) + _per_case(view, "alpha", "ks_uniform_beta", None))
-    return Outcome(_all(rows, lambda r: r["value"] >= UNIFORM_KS_MIN), "KS to uniform beta (delta; alpha): "
-                   + _case_texts(rows), rows)
+    rows = _per_case(view, "delta", "ks_uniform_beta", None) + _per_case(view, "alpha", "ks_uniform_beta", None)
+    return Outcome(
+        _all(rows, lambda r: r["value"] >= UNIFORM_KS_MIN),
+        "KS to uniform beta (delta; alpha): " + _case_texts(rows),
+        rows,
+    )
 
 
 def _ifc(view: View) -> Outcome:
@@ -347,9 +399,15 @@ def _ifc(view: View) -> Outcome:
                 ok = None if ok is not False else ok
             elif not m["value"] < u["value"]:
                 ok = False
-    return Outcome(ok if rows else None, "KS to IFC 'both' (to uniform beta): "
-                   + "; ".join(f"{r['engine']} {r['run']} {r['quantity'].split('.')[0]} {_fmt(r['value'])}"
-                               f" ({_fmt(r.get('reference'))})" for r in rows), rows)
+    return Outcome(
+        ok if rows else None,
+        "KS to IFC 'both' (to uniform beta): "
+        + "; ".join(
+            f"{r['engine']} {r['run']} {r['quantity'].split('.')[0]} {_fmt(r['value'])} ({_fmt(r.get('reference'))})"
+            for r in rows
+        ),
+        rows,
+    )
 
 
 def _a_varies(view: View) -> Outcome:
@@ -361,9 +419,15 @@ def _a_varies(view: View) -> Outcome:
             continue
         this = ks["A"] > ks["delta"] and ks["A"] > ks["alpha"]
         ok = this if ok is None else (ok and this)
-    return Outcome(ok, "largest KS between cases, A / delta / alpha: "
-                   + "; ".join(f"{e} " + " / ".join(f"{r['value']:.3f}" for r in rows if r['engine'] == e)
-                               for e in sorted({r['engine'] for r in rows})), rows)
+    return Outcome(
+        ok,
+        "largest KS between cases, A / delta / alpha: "
+        + "; ".join(
+            f"{e} " + " / ".join(f"{r['value']:.3f}" for r in rows if r["engine"] == e)
+            for e in sorted({r["engine"] for r in rows})
+        ),
+        rows,
+    )
 
 
 def _ifc_homogeneity(view: View) -> Outcome:
@@ -383,97 +447,155 @@ def _ifc_frictionless(study: Study) -> Outcome:
     if lo is None or hi is None:
         return Outcome(None, "IFC summary unavailable", [])
     ok = lo >= -1.0 - 1e-9 and hi <= 1e-9
-    row = {"setting": "IFC", "convention": "", "engine": "", "seed": "", "case": "IFC both", "run": "IFC both",
-           "quantity": "A_range", "value": lo, "lo": lo, "hi": hi}
+    row = {
+        "setting": "IFC",
+        "convention": "",
+        "engine": "",
+        "seed": "",
+        "case": "IFC both",
+        "run": "IFC both",
+        "quantity": "A_range",
+        "value": lo,
+        "lo": lo,
+        "hi": hi,
+    }
     return Outcome(ok, f"IFC 'both': A in [{lo:.3f}, {hi:.3f}] (sigma1/sigma2 >= 0 iff A in [-1, 0])", [row])
 
 
 STATEMENTS = [
-    Statement("contact_forces",
-              "for which contact forces typically exceed $mg$ by an order of magnitude",
-              "median normal force of the contacts of Fig. 4, in m g",
-              f"median f_n >= {FORCE_FACTOR:g} mg in every gravity-driven case (the shear has no gravity: reported, not judged)",
-              _forces, families=("fill", "friction")),
-    Statement("jump_at_minus1",
-              "The jump at $A=-1$ ($\\sigma_1$=0) indicates a single dominant stress transmission direction, "
-              "and its presence even in shear implies gravity is not solely responsible.",
-              "P(-1.01 < A <= -0.99), the step of P(A) at -1",
-              f"a step >= {JUMP_MIN} in every case, shear included (a visible step of Fig. 4(b))",
-              _jump, families=("packing", "fill", "friction")),
-    Statement("tensile_rare",
-              "the combined effect might nonetheless produce a tensile $\\sigma_1$. This occurs rarely, however, "
-              "as demonstrated by the low $P(A)$ when $A<-1$, except in simple shear where tangential and normal "
-              "forces are comparable.",
-              "P(A < -1.01), the share of stressed grains with a tensile sigma1",
-              f"<= {TENSILE_RARE} in every hopper and shaken case, and larger in the shear than in any of them",
-              _tensile, families=("packing", "fill", "friction")),
-    Statement("shm_above_minus1",
-              "For the SHM case, $A>-1$ due to the dominance of compressive forces as a result of heavy oscillation.",
-              "P(A < -1.01) in the shaken hopper",
-              f"<= {SHM_TENSILE_MAX} (allows the grid step and rounding)",
-              _shm),
-    Statement("no_pure_shear",
-              "A local pure shear would produce compressive and extensive stresses of equal magnitude, giving "
-              "$\\sigma_1/\\sigma_2=-1$ and $A\\to-\\infty$. This doesn't occur in simulations",
-              "P(A <= -3)", f"<= {PURE_SHEAR_MAX} in every case", _pure_shear, families=("packing", "friction")),
-    Statement("frictionless_compressive",
-              "For noncohesive frictionless particles both principal stresses are compressive, so "
-              "$\\sigma_1/\\sigma_2>0$ as for the IFC model.",
-              "range of A in the IFC model under 'both' (every simulation here is frictional)",
-              "A within [-1, 0] for every IFC configuration (sigma1/sigma2 >= 0)",
-              None),
-    Statement("delta_decays",
-              "The distribution $p(\\delta)$ decays rapidly with $\\delta$",
-              "delta50, where P(delta) = 0.5 (uniform beta: 45 deg)",
-              f"delta50 <= {DELTA50_MAX:g} deg in every case (half the contacts within the first third of [0, 90])",
-              _delta_decay, families=("packing", "fill", "friction")),
-    Statement("delta_collapse",
-              "collapsing across all cases Fig.~\\ref{fig_4}(c)",
-              "largest KS distance of P(delta) between two cases of one engine",
-              f"<= {COLLAPSE_KS} (curves within 5 % of P everywhere read as one)",
-              _delta_collapse, families=("packing", "fill", "friction")),
-    Statement("alpha_peak_atan_mu",
-              "$p(\\alpha)$ exhibiting peaks at $\\alpha \\approx \\tan^{-1}(\\mu)$ due to the full mobilization "
-              "of friction at sliding contacts",
-              "peak of p(alpha) (1 deg bins, 95 % bootstrap interval) against atan(mu) of the run",
-              f"|peak - atan mu| <= {PEAK_TOL:g} deg in every case",
-              _alpha_peak, families=("friction", "fill", "packing")),
-    Statement("alpha50_range",
-              "prescribing $\\alpha_\\mathrm{max}\\approx 33-46$ (where $P(\\alpha)=0.5$, Fig.~\\ref{fig_4}(f))",
-              "alpha50, where P(alpha) = 0.5, with its 95 % bootstrap interval",
-              "every case's interval meets [33, 46] deg",
-              _alpha50, families=("friction", "fill", "packing")),
-    Statement("uniform_discrepancy",
-              "The discrepancy between the uniform-$\\beta$ distributions and those from the model and simulation "
-              "demonstrates the non-triviality of the results",
-              "KS of P(delta) and P(alpha) to the uniform-beta curves delta/90, (alpha/90)^2",
-              f">= {UNIFORM_KS_MIN} in every case (5x the two-sample floors of these runs)",
-              _uniform, families=("friction", "packing")),
-    Statement("ifc_agreement",
-              "the broad agreement across our results highlights universality in $\\delta$ and $\\alpha$ that is "
-              "captured by the primitive components of our model",
-              "KS of P(delta), P(alpha) to the IFC model under 'both', against KS to uniform beta",
-              "closer to the IFC model than to uniform beta, for delta and alpha, in every case",
-              _ifc, families=("friction", "packing", "fill")),
-    Statement("a_varies_angles_robust",
-              "while the distribution of $A$ varies with experimental details, the angles are sufficiently robust",
-              "largest KS distance between two cases of one engine, for P(A), P(delta), P(alpha)",
-              "larger for A than for delta and for alpha",
-              _a_varies),
-    Statement("ifc_more_homogeneous",
-              "whereas the IFC model permits greater homogeneity in the distribution of stress",
-              "median A of each case against the IFC model's ('both'); A = 0 is an isotropic stress",
-              "|median A| of the IFC model below every case's",
-              _ifc_homogeneity, families=("packing", "fill")),
-    Statement("dominant_axis",
-              "It likely relates to a dominant compressive axis of load transmission under dense conditions",
-              "-", "-", None,
-              not_testable="a hypothesis about the mechanism; the paper gives no measurable form of it"),
-    Statement("gravity_integral",
-              "When $C_L\\gg kmg$, the latter integrand is $c$-invariant and approximates the gravity-free "
-              "distribution.",
-              "-", "-", None,
-              not_testable="k and C_L are not given; the forces' own statement (contact_forces) is tested instead"),
+    Statement(
+        "contact_forces",
+        "for which contact forces typically exceed $mg$ by an order of magnitude",
+        "median normal force of the contacts of Fig. 4, in m g",
+        f"median f_n >= {FORCE_FACTOR:g} mg in every gravity-driven case (the shear has no gravity: reported, not judged)",
+        _forces,
+        families=("fill", "friction"),
+    ),
+    Statement(
+        "jump_at_minus1",
+        "The jump at $A=-1$ ($\\sigma_1$=0) indicates a single dominant stress transmission direction, "
+        "and its presence even in shear implies gravity is not solely responsible.",
+        "P(-1.01 < A <= -0.99), the step of P(A) at -1",
+        f"a step >= {JUMP_MIN} in every case, shear included (a visible step of Fig. 4(b))",
+        _jump,
+        families=("packing", "fill", "friction"),
+    ),
+    Statement(
+        "tensile_rare",
+        "the combined effect might nonetheless produce a tensile $\\sigma_1$. This occurs rarely, however, "
+        "as demonstrated by the low $P(A)$ when $A<-1$, except in simple shear where tangential and normal "
+        "forces are comparable.",
+        "P(A < -1.01), the share of stressed grains with a tensile sigma1",
+        f"<= {TENSILE_RARE} in every hopper and shaken case, and larger in the shear than in any of them",
+        _tensile,
+        families=("packing", "fill", "friction"),
+    ),
+    Statement(
+        "shm_above_minus1",
+        "For the SHM case, $A>-1$ due to the dominance of compressive forces as a result of heavy oscillation.",
+        "P(A < -1.01) in the shaken hopper",
+        f"<= {SHM_TENSILE_MAX} (allows the grid step and rounding)",
+        _shm,
+    ),
+    Statement(
+        "no_pure_shear",
+        "A local pure shear would produce compressive and extensive stresses of equal magnitude, giving "
+        "$\\sigma_1/\\sigma_2=-1$ and $A\\to-\\infty$. This doesn't occur in simulations",
+        "P(A <= -3)",
+        f"<= {PURE_SHEAR_MAX} in every case",
+        _pure_shear,
+        families=("packing", "friction"),
+    ),
+    Statement(
+        "frictionless_compressive",
+        "For noncohesive frictionless particles both principal stresses are compressive, so "
+        "$\\sigma_1/\\sigma_2>0$ as for the IFC model.",
+        "range of A in the IFC model under 'both' (every simulation here is frictional)",
+        "A within [-1, 0] for every IFC configuration (sigma1/sigma2 >= 0)",
+        None,
+    ),
+    Statement(
+        "delta_decays",
+        "The distribution $p(\\delta)$ decays rapidly with $\\delta$",
+        "delta50, where P(delta) = 0.5 (uniform beta: 45 deg)",
+        f"delta50 <= {DELTA50_MAX:g} deg in every case (half the contacts within the first third of [0, 90])",
+        _delta_decay,
+        families=("packing", "fill", "friction"),
+    ),
+    Statement(
+        "delta_collapse",
+        "collapsing across all cases Fig.~\\ref{fig_4}(c)",
+        "largest KS distance of P(delta) between two cases of one engine",
+        f"<= {COLLAPSE_KS} (curves within 5 % of P everywhere read as one)",
+        _delta_collapse,
+        families=("packing", "fill", "friction"),
+    ),
+    Statement(
+        "alpha_peak_atan_mu",
+        "$p(\\alpha)$ exhibiting peaks at $\\alpha \\approx \\tan^{-1}(\\mu)$ due to the full mobilization "
+        "of friction at sliding contacts",
+        "peak of p(alpha) (1 deg bins, 95 % bootstrap interval) against atan(mu) of the run",
+        f"|peak - atan mu| <= {PEAK_TOL:g} deg in every case",
+        _alpha_peak,
+        families=("friction", "fill", "packing"),
+    ),
+    Statement(
+        "alpha50_range",
+        "prescribing $\\alpha_\\mathrm{max}\\approx 33-46$ (where $P(\\alpha)=0.5$, Fig.~\\ref{fig_4}(f))",
+        "alpha50, where P(alpha) = 0.5, with its 95 % bootstrap interval",
+        "every case's interval meets [33, 46] deg",
+        _alpha50,
+        families=("friction", "fill", "packing"),
+    ),
+    Statement(
+        "uniform_discrepancy",
+        "The discrepancy between the uniform-$\\beta$ distributions and those from the model and simulation "
+        "demonstrates the non-triviality of the results",
+        "KS of P(delta) and P(alpha) to the uniform-beta curves delta/90, (alpha/90)^2",
+        f">= {UNIFORM_KS_MIN} in every case (5x the two-sample floors of these runs)",
+        _uniform,
+        families=("friction", "packing"),
+    ),
+    Statement(
+        "ifc_agreement",
+        "the broad agreement across our results highlights universality in $\\delta$ and $\\alpha$ that is "
+        "captured by the primitive components of our model",
+        "KS of P(delta), P(alpha) to the IFC model under 'both', against KS to uniform beta",
+        "closer to the IFC model than to uniform beta, for delta and alpha, in every case",
+        _ifc,
+        families=("friction", "packing", "fill"),
+    ),
+    Statement(
+        "a_varies_angles_robust",
+        "while the distribution of $A$ varies with experimental details, the angles are sufficiently robust",
+        "largest KS distance between two cases of one engine, for P(A), P(delta), P(alpha)",
+        "larger for A than for delta and for alpha",
+        _a_varies,
+    ),
+    Statement(
+        "ifc_more_homogeneous",
+        "whereas the IFC model permits greater homogeneity in the distribution of stress",
+        "median A of each case against the IFC model's ('both'); A = 0 is an isotropic stress",
+        "|median A| of the IFC model below every case's",
+        _ifc_homogeneity,
+        families=("packing", "fill"),
+    ),
+    Statement(
+        "dominant_axis",
+        "It likely relates to a dominant compressive axis of load transmission under dense conditions",
+        "-",
+        "-",
+        None,
+        not_testable="a hypothesis about the mechanism; the paper gives no measurable form of it",
+    ),
+    Statement(
+        "gravity_integral",
+        "When $C_L\\gg kmg$, the latter integrand is $c$-invariant and approximates the gravity-free distribution.",
+        "-",
+        "-",
+        None,
+        not_testable="k and C_L are not given; the forces' own statement (contact_forces) is tested instead",
+    ),
 ]
 
 
@@ -491,20 +613,40 @@ def friction_slopes(study: Study) -> Outcome:
                 for n in names:
                     run = study.runs.get((study.main, eng, n, int(seed)))
                     if run is not None and run.q("alpha", "alpha_peak_deg") is not None:
-                        pts.append((run.q("alpha", "atan_mu_deg"), run.q("alpha", "alpha_peak_deg"),
-                                    (run.summary.get("forces") or {}).get("sliding_fraction"), n))
+                        pts.append(
+                            (
+                                run.q("alpha", "atan_mu_deg"),
+                                run.q("alpha", "alpha_peak_deg"),
+                                (run.summary.get("forces") or {}).get("sliding_fraction"),
+                                n,
+                            )
+                        )
                 if len(pts) < 2:
                     continue
                 slope, se = stats.fit_slope([p[0] for p in pts], [p[1] for p in pts])
                 passes.append(SLOPE_RANGE[0] <= slope <= SLOPE_RANGE[1])
-                rows.append({"setting": "friction levers", "convention": study.main, "engine": eng, "seed": seed,
-                             "case": base, "run": ",".join(p[3] for p in pts), "quantity": "alpha_peak_slope_on_atan_mu",
-                             "value": slope, "lo": slope - 1.96 * se if math.isfinite(se) else None,
-                             "hi": slope + 1.96 * se if math.isfinite(se) else None,
-                             "points": "; ".join(f"mu={math.tan(math.radians(p[0])):.2g}: peak {_fmt(p[1])} "
-                                                 f"(atan {p[0]:.1f}), sliding {_fmt(p[2])}" for p in pts)})
-    text = "; ".join(f"{r['engine']} {r['case']}: slope {_with_ci(r['value'], (r['lo'], r['hi']))} [{r['points']}]"
-                     for r in rows)
+                rows.append(
+                    {
+                        "setting": "friction levers",
+                        "convention": study.main,
+                        "engine": eng,
+                        "seed": seed,
+                        "case": base,
+                        "run": ",".join(p[3] for p in pts),
+                        "quantity": "alpha_peak_slope_on_atan_mu",
+                        "value": slope,
+                        "lo": slope - 1.96 * se if math.isfinite(se) else None,
+                        "hi": slope + 1.96 * se if math.isfinite(se) else None,
+                        "points": "; ".join(
+                            f"mu={math.tan(math.radians(p[0])):.2g}: peak {_fmt(p[1])} "
+                            f"(atan {p[0]:.1f}), sliding {_fmt(p[2])}"
+                            for p in pts
+                        ),
+                    }
+                )
+    text = "; ".join(
+        f"{r['engine']} {r['case']}: slope {_with_ci(r['value'], (r['lo'], r['hi']))} [{r['points']}]" for r in rows
+    )
     return Outcome(all(passes) if passes else None, text or "no friction levers analysed", rows)
 
 
@@ -517,19 +659,30 @@ def evaluate(study: Study) -> tuple[pd.DataFrame, pd.DataFrame]:
     for st in STATEMENTS:
         rec = {"key": st.key, "statement": st.words, "quantity": st.quantity, "criterion": st.criterion}
         if st.not_testable:
-            rec.update(default="", default_passes="", settings="", verdict="not testable",
-                       reproduced_under="", why=st.not_testable)
+            rec.update(
+                default="",
+                default_passes="",
+                settings="",
+                verdict="not testable",
+                reproduced_under="",
+                why=st.not_testable,
+            )
             statements.append(rec)
             continue
-        if st.evaluate is None:       # the IFC model's own statement
+        if st.evaluate is None:  # the IFC model's own statement
             out = _ifc_frictionless(study)
             values += [{**r, "statement": st.key} for r in out.rows]
-            rec.update(default=out.text, default_brief=f"IFC A in [{_fmt(out.rows[0]['lo'])}, {_fmt(out.rows[0]['hi'])}]"
-                       if out.rows else "n/a", default_passes=out.passes, settings="",
-                       verdict=("reproduced" if out.passes else "not reproduced") if out.passes is not None
-                       else "not testable",
-                       reproduced_under="IFC model" if out.passes else "",
-                       why="holds in the model; not testable in the simulations, whose grains are all frictional")
+            rec.update(
+                default=out.text,
+                default_brief=f"IFC A in [{_fmt(out.rows[0]['lo'])}, {_fmt(out.rows[0]['hi'])}]" if out.rows else "n/a",
+                default_passes=out.passes,
+                settings="",
+                verdict=("reproduced" if out.passes else "not reproduced")
+                if out.passes is not None
+                else "not testable",
+                reproduced_under="IFC model" if out.passes else "",
+                why="holds in the model; not testable in the simulations, whose grains are all frictional",
+            )
             statements.append(rec)
             continue
         outcomes = {}
@@ -551,28 +704,65 @@ def evaluate(study: Study) -> tuple[pd.DataFrame, pd.DataFrame]:
         rec["default"] = base.text
         rec["default_brief"] = brief(base.rows)
         rec["default_passes"] = base.passes
-        rec["settings"] = " | ".join(f"{name}: {_mark(out.passes)}"
-                                     for name, (s, out) in outcomes.items() if name != (main.name if main else None))
-        for name, (s, out) in outcomes.items():
+        rec["settings"] = " | ".join(
+            f"{name}: {_mark(out.passes)}"
+            for name, (s, out) in outcomes.items()
+            if name != (main.name if main else None)
+        )
+        for name, (_, out) in outcomes.items():
             rec[f"setting:{name}"] = f"{_mark(out.passes)}: {out.text}"
         if base.passes:
             rec.update(verdict="reproduced", reproduced_under=main.name, why=main.why)
         elif passing:
-            rec.update(verdict="reproduced under other settings", reproduced_under=", ".join(passing),
-                       why=" / ".join(f"{n}: {outcomes[n][0].why}" for n in passing),
-                       under_brief=brief(outcomes[passing[0]][1].rows))
+            rec.update(
+                verdict="reproduced under other settings",
+                reproduced_under=", ".join(passing),
+                why=" / ".join(f"{n}: {outcomes[n][0].why}" for n in passing),
+                under_brief=brief(outcomes[passing[0]][1].rows),
+            )
         elif base.passes is None and not any(out.passes is not None for _, out in outcomes.values()):
-            rec.update(verdict="not testable", reproduced_under="",
-                       why="no run of the study has the quantity (a scene or engine missing)")
+            rec.update(
+                verdict="not testable",
+                reproduced_under="",
+                why="no run of the study has the quantity (a scene or engine missing)",
+            )
         else:
             rec.update(verdict="not reproduced under any setting tried", reproduced_under="", why="")
         statements.append(rec)
-    front = ["key", "statement", "quantity", "criterion", "verdict", "reproduced_under", "why", "default_brief",
-             "under_brief", "default", "default_passes", "settings", "friction_slope", "friction_slope_passes"]
+    front = [
+        "key",
+        "statement",
+        "quantity",
+        "criterion",
+        "verdict",
+        "reproduced_under",
+        "why",
+        "default_brief",
+        "under_brief",
+        "default",
+        "default_passes",
+        "settings",
+        "friction_slope",
+        "friction_slope_passes",
+    ]
     table = pd.DataFrame(statements)
     table = table[[c for c in front if c in table.columns] + [c for c in table.columns if c not in front]]
-    cols = ["statement", "setting", "convention", "engine", "seed", "case", "run", "scene", "quantity", "value",
-            "lo", "hi", "reference", "points"]
+    cols = [
+        "statement",
+        "setting",
+        "convention",
+        "engine",
+        "seed",
+        "case",
+        "run",
+        "scene",
+        "quantity",
+        "value",
+        "lo",
+        "hi",
+        "reference",
+        "points",
+    ]
     vals = pd.DataFrame(values)
     for c in cols:
         if c not in vals.columns:
@@ -609,14 +799,23 @@ def shear_states(study: Study) -> pd.DataFrame:
     """2D pressure and inertial number of every shear run of the study (one row per run)."""
     rows = []
     seen = set()
-    for (conv, eng, case, seed), run in study.runs.items():
+    for (_, eng, case, seed), run in study.runs.items():
         if run.scene != "shear" or run.sim is None or (eng, case, seed) in seen:
             continue
         seen.add((eng, case, seed))
         st = scene.shear_state(run.sim)
         facts = study.cases.get(case) or study.levers.get(case) or {}
-        rows.append({"engine": eng, "case": case, "seed": seed, "phi": facts.get("phi"), "mu": facts.get("mu"),
-                     "pressure_2d": st["pressure_2d"], "inertial_number": st["inertial_number"]})
+        rows.append(
+            {
+                "engine": eng,
+                "case": case,
+                "seed": seed,
+                "phi": facts.get("phi"),
+                "mu": facts.get("mu"),
+                "pressure_2d": st["pressure_2d"],
+                "inertial_number": st["inertial_number"],
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -629,24 +828,38 @@ def _cell(v, limit=None) -> str:
 def markdown(statements: pd.DataFrame, shear: pd.DataFrame | None = None, main: str = "") -> str:
     """The report's section: one line per statement (verdict first), then the friction slopes and
     the shear states."""
-    lines = ["## The paper's statements against this reproduction", "",
-             f"Main convention: `{main}`. Generated by `snakemake fidelity` (`postproc/fidelity.py`): the criterion "
-             "of each statement is in `fidelity/statements.csv`, every number with its 95 % block-bootstrap "
-             "interval in `fidelity/values.csv`.", "",
-             "| statement (the paper's words) | main convention | verdict | reproduced under |", "|---|---|---|---|"]
+    lines = [
+        "## The paper's statements against this reproduction",
+        "",
+        f"Main convention: `{main}`. Generated by `snakemake fidelity` (`postproc/fidelity.py`): the criterion "
+        "of each statement is in `fidelity/statements.csv`, every number with its 95 % block-bootstrap "
+        "interval in `fidelity/values.csv`.",
+        "",
+        "| statement (the paper's words) | main convention | verdict | reproduced under |",
+        "|---|---|---|---|",
+    ]
     for _, r in statements.iterrows():
         under = _cell(r.get("reproduced_under"), 160)
         if _cell(r.get("under_brief")):
             under += f" ({_cell(r.get('under_brief'))})"
-        lines.append(f"| `{r['key']}`: {_cell(r['statement'], 120)} | {_cell(r.get('default_brief'))} | "
-                     f"**{r['verdict']}** | {under} |")
+        lines.append(
+            f"| `{r['key']}`: {_cell(r['statement'], 120)} | {_cell(r.get('default_brief'))} | "
+            f"**{r['verdict']}** | {under} |"
+        )
     slopes = [r for _, r in statements.iterrows() if _cell(r.get("friction_slope"))]
     for r in slopes:
         lines += ["", f"Peak of p(α) against atan μ over the friction levers: {_cell(r['friction_slope'])}."]
     if shear is not None and len(shear):
-        lines += ["", "Shear runs (sampled window): 2D pressure P [m g/d_p] and inertial number I.", "",
-                  "| engine | run | phi | mu | P | I |", "|---|---|---|---|---|---|"]
+        lines += [
+            "",
+            "Shear runs (sampled window): 2D pressure P [m g/d_p] and inertial number I.",
+            "",
+            "| engine | run | phi | mu | P | I |",
+            "|---|---|---|---|---|---|",
+        ]
         for _, r in shear.iterrows():
-            lines.append(f"| {r['engine']} | {r['case']} | {_fmt(r['phi'])} | {_fmt(r['mu'])} | "
-                         f"{_fmt(r['pressure_2d'], 4)} | {_fmt(r['inertial_number'], 2)} |")
+            lines.append(
+                f"| {r['engine']} | {r['case']} | {_fmt(r['phi'])} | {_fmt(r['mu'])} | "
+                f"{_fmt(r['pressure_2d'], 4)} | {_fmt(r['inertial_number'], 2)} |"
+            )
     return "\n".join(lines) + "\n"

@@ -13,6 +13,7 @@ to the box origin; the origin is added back here, so y is the dump's y to ~1e-6 
 bins of several d_p (the contact check, which needs float64, reads the dumps itself:
 postproc/contact_check.py).
 """
+
 from __future__ import annotations
 
 import math
@@ -23,9 +24,9 @@ import numpy as np
 
 from . import readers, scene
 
-PROFILE_BIN = scene.PILE_BIN        # height bin [d_p]
-OUTFLOW_SLAB = 2.0                  # thickness of the slab around the outlet the outflow is measured in [d_p]
-STEADY_DRIFT = 0.05                 # |fitted change of the funnel count over the window| / its mean, at most [-]
+PROFILE_BIN = scene.PILE_BIN  # height bin [d_p]
+OUTFLOW_SLAB = 2.0  # thickness of the slab around the outlet the outflow is measured in [d_p]
+STEADY_DRIFT = 0.05  # |fitted change of the funnel count over the window| / its mean, at most [-]
 
 
 def _quiet_mda():
@@ -41,7 +42,7 @@ def _quiet_mda():
 MDAnalysis, AnalysisBase = _quiet_mda()
 
 
-def universe(files, dt: float = 1.0) -> "MDAnalysis.Universe":
+def universe(files, dt: float = 1.0) -> MDAnalysis.Universe:
     """One MDAnalysis Universe over LAMMPS-style ``dump custom`` files (a path or a list, read in
     the given order as one trajectory).  Frame data: positions (n, 3) float32 relative to the box
     origin, velocities (n, 3) when the dump has vx vy vz, ``ts.data["radius"]`` (n,) float64,
@@ -49,8 +50,14 @@ def universe(files, dt: float = 1.0) -> "MDAnalysis.Universe":
     files = [str(f) for f in ([files] if isinstance(files, (str, Path)) else files)]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        return MDAnalysis.Universe(files[0], files if len(files) > 1 else files[0], format="LAMMPSDUMP",
-                                   topology_format="LAMMPSDUMP", additional_columns=["radius"], dt=dt)
+        return MDAnalysis.Universe(
+            files[0],
+            files if len(files) > 1 else files[0],
+            format="LAMMPSDUMP",
+            topology_format="LAMMPSDUMP",
+            additional_columns=["radius"],
+            dt=dt,
+        )
 
 
 def dump_origin(path) -> np.ndarray:
@@ -97,8 +104,18 @@ class HopperFlow(AnalysisBase):
       window relative to the mean (``drift``) and ``steady`` = |drift| <= ``STEADY_DRIFT``.
     """
 
-    def __init__(self, universe, funnel: scene.Funnel, origins, pair_files=None, pair_names=None,
-                 dt: float = 1.0, bin_height: float = PROFILE_BIN, pile_phi: float = 0.7, **kwargs):
+    def __init__(
+        self,
+        universe,
+        funnel: scene.Funnel,
+        origins,
+        pair_files=None,
+        pair_names=None,
+        dt: float = 1.0,
+        bin_height: float = PROFILE_BIN,
+        pile_phi: float = 0.7,
+        **kwargs,
+    ):
         super().__init__(universe.trajectory, **kwargs)
         self._u = universe
         self.funnel = funnel
@@ -132,8 +149,8 @@ class HopperFlow(AnalysisBase):
         self._speed = np.zeros((n_f, n_b))
         self._z = np.zeros((n_f, n_b))
         self._stressed = np.zeros((n_f, n_b))
-        self._pile_stats = np.zeros((n_f, 3))     # grains, contacts, grains with >= 2 contacts in the pile
-        self._n = np.zeros((n_f, 3))             # stream, funnel, above the wall tops
+        self._pile_stats = np.zeros((n_f, 3))  # grains, contacts, grains with >= 2 contacts in the pile
+        self._n = np.zeros((n_f, 3))  # stream, funnel, above the wall tops
         self._outflow = np.zeros(n_f)
         self._pile = np.zeros(n_f)
         self._steps = np.zeros(n_f, np.int64)
@@ -159,8 +176,9 @@ class HopperFlow(AnalysisBase):
         self._n[k] = (np.count_nonzero(h < 0), np.count_nonzero((h > 0) & (h < top)), np.count_nonzero(h > top))
         slab = np.abs(h) < 0.5 * OUTFLOW_SLAB
         self._outflow[k] = float(np.sum(-v[slab, 1])) / OUTFLOW_SLAB
-        self._pile[k] = scene.pile_surface(y, r, self.funnel, self.pile_phi, self.box_width,
-                                           self.bin_height) - self.funnel.outlet_y
+        self._pile[k] = (
+            scene.pile_surface(y, r, self.funnel, self.pile_phi, self.box_width, self.bin_height) - self.funnel.outlet_y
+        )
         if self.pair_files is not None:
             in_pile = (h > 0) & (h < self._pile[k])
             self._pile_stats[k] = (np.count_nonzero(in_pile), z[in_pile].sum(), np.count_nonzero(z[in_pile] >= 2))
@@ -178,12 +196,16 @@ class HopperFlow(AnalysisBase):
             res.stressed = per(self._stressed) if self.pair_files is not None else np.full_like(self._count, np.nan)
             tot = self._count.sum(axis=0)
             mean_of = lambda s: np.where(tot > 0, s.sum(axis=0) / tot, np.nan)  # noqa: E731
-            res.profile = {"h_lo": self.edges[:-1], "h_hi": self.edges[1:], "count": self._count.mean(axis=0),
-                           "phi": np.nanmean(res.phi, axis=0) if len(res.phi) else res.phi,
-                           "vy": mean_of(self._vy), "speed": mean_of(self._speed),
-                           "z": mean_of(self._z) if self.pair_files is not None else np.full(len(tot), np.nan),
-                           "stressed": mean_of(self._stressed) if self.pair_files is not None
-                           else np.full(len(tot), np.nan)}
+            res.profile = {
+                "h_lo": self.edges[:-1],
+                "h_hi": self.edges[1:],
+                "count": self._count.mean(axis=0),
+                "phi": np.nanmean(res.phi, axis=0) if len(res.phi) else res.phi,
+                "vy": mean_of(self._vy),
+                "speed": mean_of(self._speed),
+                "z": mean_of(self._z) if self.pair_files is not None else np.full(len(tot), np.nan),
+                "stressed": mean_of(self._stressed) if self.pair_files is not None else np.full(len(tot), np.nan),
+            }
             n_pile = self._pile_stats[:, 0]
             res.n_pile = n_pile
             res.z_pile = np.where(n_pile > 0, self._pile_stats[:, 1] / n_pile, np.nan)
@@ -202,15 +224,21 @@ def steadiness(times: np.ndarray, n: np.ndarray, max_drift: float = STEADY_DRIFT
     its standard error, ``drift`` = slope (t_last - t_first) / mean(n) and ``steady`` =
     |drift| <= ``max_drift`` (None with fewer than 3 frames: too few to fit a trend)."""
     t, n = np.asarray(times, float), np.asarray(n, float)
-    out = {"frames": int(len(t)), "mean": float(np.mean(n)) if len(n) else float("nan"),
-           "slope": float("nan"), "slope_se": float("nan"), "drift": float("nan"), "max_drift": max_drift,
-           "steady": None}
+    out = {
+        "frames": int(len(t)),
+        "mean": float(np.mean(n)) if len(n) else float("nan"),
+        "slope": float("nan"),
+        "slope_se": float("nan"),
+        "drift": float("nan"),
+        "max_drift": max_drift,
+        "steady": None,
+    }
     if len(t) < 3 or np.ptp(t) == 0 or out["mean"] == 0:
         return out
     tc = t - t.mean()
     slope = float(np.sum(tc * (n - n.mean())) / np.sum(tc * tc))
     resid = n - n.mean() - slope * tc
-    se = float(math.sqrt(np.sum(resid ** 2) / (len(t) - 2) / np.sum(tc * tc)))
+    se = float(math.sqrt(np.sum(resid**2) / (len(t) - 2) / np.sum(tc * tc)))
     drift = slope * float(np.ptp(t)) / out["mean"]
     out.update(slope=slope, slope_se=se, drift=drift, steady=bool(abs(drift) <= max_drift))
     return out
@@ -233,8 +261,16 @@ def run_flow(sim, pile_phi: float = 0.7, bin_height: float = PROFILE_BIN, last: 
         pairs = None
     deck = meta.get("deck_meta") or {}
     dt = float(deck.get("dt", 1.0))
-    flow = HopperFlow(universe(atoms, dt), funnel, [dump_origin(p) for p in atoms], pairs, names,
-                      dt=dt, bin_height=bin_height, pile_phi=pile_phi)
+    flow = HopperFlow(
+        universe(atoms, dt),
+        funnel,
+        [dump_origin(p) for p in atoms],
+        pairs,
+        names,
+        dt=dt,
+        bin_height=bin_height,
+        pile_phi=pile_phi,
+    )
     return flow.run(start=max(0, len(atoms) - last) if last else None)
 
 
@@ -242,10 +278,20 @@ def flow_summary(flow: HopperFlow) -> dict:
     """JSON-ready numbers of a finished :class:`HopperFlow`."""
     r = flow.results
     mean = lambda a: float(np.mean(a)) if len(a) else float("nan")  # noqa: E731
-    return {"frames": int(len(r.steps)), "steps": [int(s) for s in r.steps], "bin_height": flow.bin_height,
-            "outlet_y": flow.funnel.outlet_y, "wall_top_h": flow.funnel.wall_top_y - flow.funnel.outlet_y,
-            "n_funnel_mean": mean(r.n_funnel), "n_stream_mean": mean(r.n_stream), "n_above_mean": mean(r.n_above),
-            "n_funnel": [int(v) for v in r.n_funnel], "pile_surface_h_mean": mean(r.pile_surface),
-            "n_pile_mean": mean(r.n_pile), "z_pile_mean": float(np.nanmean(r.z_pile)) if np.isfinite(r.z_pile).any()
-            else float("nan"),
-            "discharge": r.discharge, "outflow": [float(v) for v in r.outflow], "steadiness": r.steadiness}
+    return {
+        "frames": int(len(r.steps)),
+        "steps": [int(s) for s in r.steps],
+        "bin_height": flow.bin_height,
+        "outlet_y": flow.funnel.outlet_y,
+        "wall_top_h": flow.funnel.wall_top_y - flow.funnel.outlet_y,
+        "n_funnel_mean": mean(r.n_funnel),
+        "n_stream_mean": mean(r.n_stream),
+        "n_above_mean": mean(r.n_above),
+        "n_funnel": [int(v) for v in r.n_funnel],
+        "pile_surface_h_mean": mean(r.pile_surface),
+        "n_pile_mean": mean(r.n_pile),
+        "z_pile_mean": float(np.nanmean(r.z_pile)) if np.isfinite(r.z_pile).any() else float("nan"),
+        "discharge": r.discharge,
+        "outflow": [float(v) for v in r.outflow],
+        "steadiness": r.steadiness,
+    }

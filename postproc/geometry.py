@@ -13,6 +13,7 @@ Conventions
 * The periodic flag written by LIGGGHTS (``id`` keyword, 3rd value) is ignored on purpose:
   it is also set for ghost pairs across MPI sub-domains.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -94,8 +95,7 @@ def minimum_image(d: np.ndarray, box: Box, copy: bool = True) -> np.ndarray:
     return d
 
 
-def fcf_periodic_adjust(x1: np.ndarray, x2: np.ndarray, r1: np.ndarray, r2: np.ndarray,
-                        box: Box) -> np.ndarray:
+def fcf_periodic_adjust(x1: np.ndarray, x2: np.ndarray, r1: np.ndarray, r2: np.ndarray, box: Box) -> np.ndarray:
     """The Force Chain Finder's periodic fix-up, reproduced for ``--layout fcf``.
 
     A pair whose centre distance exceeds ``r1 + r2`` is treated as periodic and ``x2`` is

@@ -8,6 +8,7 @@ The numpy functions in :mod:`postproc.stress`, :mod:`postproc.angles` and
 library is loaded, with the same arguments and results (tests/test_postproc_kernels.py).
 Every wrapper takes and returns numpy arrays; shapes and units are those of the reference.
 """
+
 from __future__ import annotations
 
 import ctypes
@@ -20,16 +21,20 @@ _P, _I64, _I32 = ctypes.c_void_p, ctypes.c_int64, ctypes.c_int32
 
 
 def _declare(lib):
-    lib.pk_branch_vectors.argtypes = [_I64, _P, _P, _P, _I64, _I64, _P, _P, _I32, _I32, _P, _P, _P,
-                                      _P, _P, _P]
+    lib.pk_branch_vectors.argtypes = [_I64, _P, _P, _P, _I64, _I64, _P, _P, _I32, _I32, _P, _P, _P, _P, _P, _P]
     lib.pk_accumulate_stress.argtypes = [_I64, _I64, _I32, _P, _P, _P, _P, _P, _P, _P, _P, _P, _P]
-    lib.pk_principal_2d.argtypes = [_I64, _P, ctypes.c_double, _P, _P, _P, _P, _P, _I64, _I64, _P,
-                                    _P, _P]
+    lib.pk_principal_2d.argtypes = [_I64, _P, ctypes.c_double, _P, _P, _P, _P, _P, _I64, _I64, _P, _P, _P]
     lib.pk_angle_tangents.argtypes = [_I64, _P, _P, _P, _P, _I64, _I64, _P, _P, _P, _P, _P, _P]
     lib.pk_angle_finish.argtypes = [_I64, _P, _P, _P, _P]
     lib.pk_fine_counts.argtypes = [_I64, _P, _P, _I32, _P, _I64, _P]
-    for f in (lib.pk_branch_vectors, lib.pk_accumulate_stress, lib.pk_principal_2d,
-              lib.pk_angle_tangents, lib.pk_angle_finish, lib.pk_fine_counts):
+    for f in (
+        lib.pk_branch_vectors,
+        lib.pk_accumulate_stress,
+        lib.pk_principal_2d,
+        lib.pk_angle_tangents,
+        lib.pk_angle_finish,
+        lib.pk_fine_counts,
+    ):
         f.restype = None
 
 
@@ -97,7 +102,8 @@ def branch_vectors(idx_i, idx_j, pos, h, periodic, triclinic: bool, dim: int, ra
     ii, jj = _i8(idx_i), _i8(idx_j)
     m = len(ii)
     pos, rs, cs = _rows3(pos, "positions")
-    _check_index(ii, len(pos), "branch_vectors"); _check_index(jj, len(pos), "branch_vectors")
+    _check_index(ii, len(pos), "branch_vectors")
+    _check_index(jj, len(pos), "branch_vectors")
     branch, normal, dist = np.empty((m, 3)), np.empty((m, 3)), np.empty(m)
     hh, per = _f8(h, (3, 3)), _u1(periodic)
     levers = ()
@@ -106,14 +112,28 @@ def branch_vectors(idx_i, idx_j, pos, h, periodic, triclinic: bool, dim: int, ra
         rad = _f8(radius, (len(pos),))
         lev_i, lev_j = np.empty((m, 3)), np.empty((m, 3))
         levers = (lev_i, lev_j)
-    _LIB.pk_branch_vectors(m, _ptr(ii), _ptr(jj), _ptr(pos), rs, cs, _ptr(hh), _ptr(per), int(triclinic),
-                           dim, _ptr(branch), _ptr(normal), _ptr(dist),
-                           *(None if a is None else _ptr(a) for a in (rad, lev_i, lev_j)))
+    _LIB.pk_branch_vectors(
+        m,
+        _ptr(ii),
+        _ptr(jj),
+        _ptr(pos),
+        rs,
+        cs,
+        _ptr(hh),
+        _ptr(per),
+        int(triclinic),
+        dim,
+        _ptr(branch),
+        _ptr(normal),
+        _ptr(dist),
+        *(None if a is None else _ptr(a) for a in (rad, lev_i, lev_j)),
+    )
     return (branch, normal, dist, *levers)
 
 
-def accumulate_stress(n: int, idx_i, idx_j, force, lever_i, lever_j, vol, dim: int,
-                      count_loaded: bool = False, normal=None, radius=None):
+def accumulate_stress(
+    n: int, idx_i, idx_j, force, lever_i, lever_j, vol, dim: int, count_loaded: bool = False, normal=None, radius=None
+):
     """(n, dim, dim) stress (and, with ``count_loaded``, (n,) int64 number of contacts with a
     nonzero force); ``force``/``lever_*``: (m, 3) (only the first ``dim`` components are used).
     ``lever_i = lever_j = None``: the 'radius' levers R_i n, -R_j n, formed in the loop from
@@ -130,13 +150,23 @@ def accumulate_stress(n: int, idx_i, idx_j, force, lever_i, lever_j, vol, dim: i
         li, lj = (_f8(a, (m, 3)) for a in (lever_i, lever_j))
         nv = rad = None
     v = _f8(vol, (n,))
-    _check_index(ii, n, "accumulate_stress"); _check_index(jj, n, "accumulate_stress")
+    _check_index(ii, n, "accumulate_stress")
+    _check_index(jj, n, "accumulate_stress")
     sig = np.empty((n, dim, dim))
     loaded = np.empty(n, np.int64) if count_loaded else None
-    _LIB.pk_accumulate_stress(n, m, dim, _ptr(ii), _ptr(jj), _ptr(f), *(None if a is None else _ptr(a)
-                                                                       for a in (li, lj)), _ptr(v),
-                              _ptr(sig), None if loaded is None else _ptr(loaded),
-                              *(None if a is None else _ptr(a) for a in (nv, rad)))
+    _LIB.pk_accumulate_stress(
+        n,
+        m,
+        dim,
+        _ptr(ii),
+        _ptr(jj),
+        _ptr(f),
+        *(None if a is None else _ptr(a) for a in (li, lj)),
+        _ptr(v),
+        _ptr(sig),
+        None if loaded is None else _ptr(loaded),
+        *(None if a is None else _ptr(a) for a in (nv, rad)),
+    )
     return (sig, loaded) if count_loaded else sig
 
 
@@ -151,9 +181,21 @@ def principal_2d(sig, isotropic_tol: float = 0.0):
     out = {k: np.empty(n) for k in ("sigma1", "sigma2", "A", "asym", "axis_shift")}
     out["minor_axis"] = axis = column_major_rows3(n)
     near, zero = np.empty(n, np.uint8), np.empty(n, np.uint8)
-    _LIB.pk_principal_2d(n, _ptr(s), float(isotropic_tol), _ptr(out["sigma1"]), _ptr(out["sigma2"]),
-                         _ptr(out["A"]), _ptr(near), _ptr(axis), 1, n, _ptr(out["asym"]),
-                         _ptr(out["axis_shift"]), _ptr(zero))
+    _LIB.pk_principal_2d(
+        n,
+        _ptr(s),
+        float(isotropic_tol),
+        _ptr(out["sigma1"]),
+        _ptr(out["sigma2"]),
+        _ptr(out["A"]),
+        _ptr(near),
+        _ptr(axis),
+        1,
+        n,
+        _ptr(out["asym"]),
+        _ptr(out["axis_shift"]),
+        _ptr(zero),
+    )
     out["near_isotropic"], out["zero"] = near.view(bool), zero.view(bool)
     return out
 
@@ -169,17 +211,30 @@ def contact_angles_2d(idx_i, idx_j, normal, axis, has_axes, force=None):
     n = len(has)
     if ax.shape != (n, 3):
         raise ValueError(f"expected ({n}, 3) axes, got {ax.shape}")
-    _check_index(ii, n, "contact_angles_2d"); _check_index(jj, n, "contact_angles_2d")
+    _check_index(ii, n, "contact_angles_2d")
+    _check_index(jj, n, "contact_angles_2d")
     beta_i, beta_j, delta, alpha = (np.empty(m) for _ in range(4))
     fn = ft = None
     f = None
     if force is not None:
         f = _f8(force, (m, 3))
         fn, ft = np.empty(m), np.empty(m)
-    _LIB.pk_angle_tangents(m, _ptr(ii), _ptr(jj), _ptr(nv), _ptr(ax), rs, cs, _ptr(has),
-                           None if f is None else _ptr(f), _ptr(beta_i), _ptr(beta_j),
-                           None if fn is None else _ptr(fn), None if ft is None else _ptr(ft))
-    with np.errstate(invalid="ignore"):          # NaN (no axes) stays NaN
+    _LIB.pk_angle_tangents(
+        m,
+        _ptr(ii),
+        _ptr(jj),
+        _ptr(nv),
+        _ptr(ax),
+        rs,
+        cs,
+        _ptr(has),
+        None if f is None else _ptr(f),
+        _ptr(beta_i),
+        _ptr(beta_j),
+        None if fn is None else _ptr(fn),
+        None if ft is None else _ptr(ft),
+    )
+    with np.errstate(invalid="ignore"):  # NaN (no axes) stays NaN
         np.arctan(beta_i, out=beta_i)
         np.arctan(beta_j, out=beta_j)
     _LIB.pk_angle_finish(m, _ptr(beta_i), _ptr(beta_j), _ptr(delta), _ptr(alpha))
@@ -199,5 +254,4 @@ def fine_counts(values, edges, counts, mask=None, take_abs: bool = False):
     mk = None if mask is None else _u1(mask)
     if mk is not None and mk.shape != v.shape:
         raise ValueError(f"mask shape {mk.shape} != values shape {v.shape}")
-    _LIB.pk_fine_counts(len(v), _ptr(v), None if mk is None else _ptr(mk), int(take_abs), _ptr(e),
-                        len(e), _ptr(counts))
+    _LIB.pk_fine_counts(len(v), _ptr(v), None if mk is None else _ptr(mk), int(take_abs), _ptr(e), len(e), _ptr(counts))

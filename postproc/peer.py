@@ -5,6 +5,7 @@ and reports, for the particles listed in the tool's CSV (its chain members), the
 relative minor-stress difference, the largest ``1 - |cos|`` between minor axes, and the
 Jaccard index of the chain-member sets with the ids on each side.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -41,8 +42,9 @@ def tool_sigma1(tool: pd.DataFrame, rule: str) -> np.ndarray:
     values = tool[["PrincipleStress0", "PrincipleStress1", "PrincipleStress2"]].to_numpy(float)
     if rule == "3d":
         return values.max(axis=1)
-    dirs = np.stack([tool[[f"StressDir0{k}", f"StressDir1{k}", f"StressDir2{k}"]].to_numpy(float)
-                     for k in range(3)], axis=1)             # (n, eigenvalue k, xyz)
+    dirs = np.stack(
+        [tool[[f"StressDir0{k}", f"StressDir1{k}", f"StressDir2{k}"]].to_numpy(float) for k in range(3)], axis=1
+    )  # (n, eigenvalue k, xyz)
     tilt = np.abs(dirs[:, :, 2]) / np.linalg.norm(dirs, axis=2)
     minor = np.argmin(values, axis=1)
     ok = tilt <= np.sqrt(0.5)
@@ -58,8 +60,7 @@ def tool_sigma1(tool: pd.DataFrame, rule: str) -> np.ndarray:
     return np.where(np.isfinite(best), best, np.nan)
 
 
-def compare_with_fcf(pair_file: str, atoms_file: str, csv_file: str, alpha_max_deg: float,
-                     sigma1: str = "3d") -> dict:
+def compare_with_fcf(pair_file: str, atoms_file: str, csv_file: str, alpha_max_deg: float, sigma1: str = "3d") -> dict:
     """Chain membership, minor stress and axis and sigma1 (under the rule ``sigma1``) against the
     tool's CSV for its chain members."""
     part, _ = analyse_fcf_files(pair_file, atoms_file, alpha_max_deg, sigma1)
@@ -68,11 +69,15 @@ def compare_with_fcf(pair_file: str, atoms_file: str, csv_file: str, alpha_max_d
     tool_members = set(tool["LiggghtsId"].astype(int)) if len(tool) else set()
     union = mine_members | tool_members
     jac = len(mine_members & tool_members) / len(union) if union else 1.0
-    out = {"jaccard": jac, "n_mine": len(mine_members), "n_tool": len(tool_members),
-           "only_mine": sorted(mine_members - tool_members),
-           "only_tool": sorted(tool_members - mine_members),
-           "n_chains_mine": int(part.loc[part.chain_id >= 0, "chain_id"].nunique()),
-           "n_chains_tool": int(tool["chainId"].nunique()) if len(tool) else 0}
+    out = {
+        "jaccard": jac,
+        "n_mine": len(mine_members),
+        "n_tool": len(tool_members),
+        "only_mine": sorted(mine_members - tool_members),
+        "only_tool": sorted(tool_members - mine_members),
+        "n_chains_mine": int(part.loc[part.chain_id >= 0, "chain_id"].nunique()),
+        "n_chains_tool": int(tool["chainId"].nunique()) if len(tool) else 0,
+    }
     if len(tool):
         m = part.set_index("id").loc[tool["LiggghtsId"].astype(int)]
         ts = tool["minorStress"].to_numpy(float)
@@ -82,12 +87,18 @@ def compare_with_fcf(pair_file: str, atoms_file: str, csv_file: str, alpha_max_d
         ax_m = m[["minor_x", "minor_y", "minor_z"]].to_numpy()
         cosd = 1 - np.abs(np.einsum("ij,ij->i", ax_t, ax_m))
         s1_tool = tool_sigma1(tool, sigma1)
-        scale = np.abs(ts)                 # the tool prints 6 digits of each value
+        scale = np.abs(ts)  # the tool prints 6 digits of each value
         s1_err = np.abs(m["sigma1"].to_numpy() - s1_tool) / scale
-        out.update({"max_sigma1_error": float(np.nanmax(s1_err)),
-                    "sigma1_undefined_mismatch": int(np.count_nonzero(np.isnan(s1_tool) != np.isnan(m["sigma1"].to_numpy()))),
-                    "max_rel_minor_stress": float(np.nanmax(rel)),
-                    "max_axis_1_minus_cos": float(np.nanmax(cosd)),
-                    "rel_minor_stress": dict(zip(tool["LiggghtsId"].astype(int), rel)),
-                    "axis_1_minus_cos": dict(zip(tool["LiggghtsId"].astype(int), cosd))})
+        out.update(
+            {
+                "max_sigma1_error": float(np.nanmax(s1_err)),
+                "sigma1_undefined_mismatch": int(
+                    np.count_nonzero(np.isnan(s1_tool) != np.isnan(m["sigma1"].to_numpy()))
+                ),
+                "max_rel_minor_stress": float(np.nanmax(rel)),
+                "max_axis_1_minus_cos": float(np.nanmax(cosd)),
+                "rel_minor_stress": dict(zip(tool["LiggghtsId"].astype(int), rel)),
+                "axis_1_minus_cos": dict(zip(tool["LiggghtsId"].astype(int), cosd)),
+            }
+        )
     return out

@@ -17,6 +17,7 @@ LIGGGHTS from the wall mesh of the snapshot (``wallmesh.<step>.stl``), else from
 (outlet_y, wall_top_y, psi, opening).  Lengths in d_p, stresses in m g / d_p^2 (2D) as
 particles.parquet holds them.
 """
+
 from __future__ import annotations
 
 import math
@@ -36,11 +37,11 @@ from . import readers, scene  # noqa: E402
 from .geometry import Box, minimum_image  # noqa: E402
 
 CMAP = "viridis"
-OUTSIDE = "0.82"          # grains outside the analysis window
-RATTLER = "white"         # grains without a stress (fewer than min_contacts loaded contacts)
-WALL_GRAIN = "0.35"       # the rough-wall grains of the LIGGGHTS shear
+OUTSIDE = "0.82"  # grains outside the analysis window
+RATTLER = "white"  # grains without a stress (fewer than min_contacts loaded contacts)
+WALL_GRAIN = "0.35"  # the rough-wall grains of the LIGGGHTS shear
 CHAIN_COLOUR = "crimson"
-CHAIN_WIDTH = 2.5         # line width [pt] of the strongest chain contact
+CHAIN_WIDTH = 2.5  # line width [pt] of the strongest chain contact
 
 
 def _stl_segments(path: Path) -> list[np.ndarray]:
@@ -79,8 +80,9 @@ def wall_segments(meta: dict, step: int, sim: Path | None = None) -> list[np.nda
     geometry = deck.get("scene_geometry")
     if isinstance(side, dict) and isinstance(geometry, dict) and "box_y" in geometry:
         y0, y1 = (float(v) for v in geometry["box_y"])
-        segs += [np.array([[s * float(side["x"]) + shift[0], y0], [s * float(side["x"]) + shift[0], y1]])
-                 for s in (1, -1)]
+        segs += [
+            np.array([[s * float(side["x"]) + shift[0], y0], [s * float(side["x"]) + shift[0], y1]]) for s in (1, -1)
+        ]
     return segs
 
 
@@ -89,8 +91,12 @@ def _box_edges(box: Box) -> list[tuple[np.ndarray, bool]]:
     lo = np.asarray(box.lo, float)[:2]
     a, b = np.array([box.lengths[0], 0.0]), np.array([box.xy, box.lengths[1]])
     c = [lo, lo + a, lo + a + b, lo + b]
-    return [(np.array([c[0], c[1]]), bool(box.periodic[1])), (np.array([c[3], c[2]]), bool(box.periodic[1])),
-            (np.array([c[0], c[3]]), bool(box.periodic[0])), (np.array([c[1], c[2]]), bool(box.periodic[0]))]
+    return [
+        (np.array([c[0], c[1]]), bool(box.periodic[1])),
+        (np.array([c[3], c[2]]), bool(box.periodic[1])),
+        (np.array([c[0], c[3]]), bool(box.periodic[0])),
+        (np.array([c[1], c[2]]), bool(box.periodic[0])),
+    ]
 
 
 def snapshot_step(sim: Path, step: int | None) -> int:
@@ -105,8 +111,7 @@ def snapshot_step(sim: Path, step: int | None) -> int:
     return step
 
 
-def scene_picture(sim, analysis, out, step: int | None = None, title: str | None = None,
-                  dpi: int = 150) -> dict:
+def scene_picture(sim, analysis, out, step: int | None = None, title: str | None = None, dpi: int = 150) -> dict:
     """Draw one snapshot of the run folder ``sim`` with the stresses and chains of its analysis
     folder ``analysis`` (particles.parquet, contacts.parquet) into the PNG ``out``; returns what
     was drawn (step, grains, coloured grains, chain contacts)."""
@@ -120,10 +125,16 @@ def scene_picture(sim, analysis, out, step: int | None = None, title: str | None
     radius = snap.col("radius")
     box = snap.box
 
-    parts = pd.read_parquet(analysis / "particles.parquet", columns=["snapshot", "id", "sigma2", "rattler"],
-                            filters=[("snapshot", "==", step)])
-    cons = pd.read_parquet(analysis / "contacts.parquet", columns=["snapshot", "i", "j", "fn", "in_chain"],
-                           filters=[("snapshot", "==", step)])
+    parts = pd.read_parquet(
+        analysis / "particles.parquet",
+        columns=["snapshot", "id", "sigma2", "rattler"],
+        filters=[("snapshot", "==", step)],
+    )
+    cons = pd.read_parquet(
+        analysis / "contacts.parquet",
+        columns=["snapshot", "i", "j", "fn", "in_chain"],
+        filters=[("snapshot", "==", step)],
+    )
     order = np.argsort(ids)
     k = order[np.searchsorted(ids[order], parts["id"].to_numpy(np.int64))]
     stress = np.full(len(ids), np.nan)
@@ -148,8 +159,17 @@ def scene_picture(sim, analysis, out, step: int | None = None, title: str | None
         colours[loaded] = plt.get_cmap(CMAP)(norm(np.clip(vals, norm.vmin, None)))
     if "wall_inner_y" in deck:
         colours[np.abs(xy[:, 1]) > float(deck["wall_inner_y"])] = matplotlib.colors.to_rgba(WALL_GRAIN)
-    disks = EllipseCollection(2 * radius, 2 * radius, np.zeros(len(ids)), units="xy", offsets=xy,
-                              offset_transform=ax.transData, facecolors=colours, edgecolors="0.3", linewidths=0.2)
+    disks = EllipseCollection(
+        2 * radius,
+        2 * radius,
+        np.zeros(len(ids)),
+        units="xy",
+        offsets=xy,
+        offset_transform=ax.transData,
+        facecolors=colours,
+        edgecolors="0.3",
+        linewidths=0.2,
+    )
     ax.add_collection(disks)
 
     chain = cons[cons["in_chain"].to_numpy(bool)]
@@ -158,14 +178,21 @@ def scene_picture(sim, analysis, out, step: int | None = None, title: str | None
         ci = order[np.searchsorted(ids[order], chain["i"].to_numpy(np.int64))]
         cj = order[np.searchsorted(ids[order], chain["j"].to_numpy(np.int64))]
         p_i, p_j = np.c_[xy[ci], np.zeros(len(ci))], np.c_[xy[cj], np.zeros(len(cj))]
-        branch = minimum_image(p_j - p_i, box)[:, :2]                       # i -> j through the touching image
+        branch = minimum_image(p_j - p_i, box)[:, :2]  # i -> j through the touching image
         fn = np.abs(chain["fn"].to_numpy(float))
         lw = 0.2 + CHAIN_WIDTH * fn / fn.max() if fn.max() > 0 else np.full(len(fn), 0.5)
         segs = [np.stack([xy[ci], xy[ci] + branch], axis=1)]
-        wraps = np.any(np.abs(xy[cj] - xy[ci] - branch) > 1e-9, axis=1)    # across a periodic boundary:
-        segs.append(np.stack([xy[cj][wraps], xy[cj][wraps] - branch[wraps]], axis=1))   # draw both halves
-        ax.add_collection(LineCollection(np.concatenate(segs), linewidths=np.concatenate([lw, lw[wraps]]),
-                                         colors=CHAIN_COLOUR, alpha=0.85, capstyle="round"))
+        wraps = np.any(np.abs(xy[cj] - xy[ci] - branch) > 1e-9, axis=1)  # across a periodic boundary:
+        segs.append(np.stack([xy[cj][wraps], xy[cj][wraps] - branch[wraps]], axis=1))  # draw both halves
+        ax.add_collection(
+            LineCollection(
+                np.concatenate(segs),
+                linewidths=np.concatenate([lw, lw[wraps]]),
+                colors=CHAIN_COLOUR,
+                alpha=0.85,
+                capstyle="round",
+            )
+        )
         n_lines = int(len(ci))
 
     for seg, periodic in _box_edges(box):
@@ -187,9 +214,13 @@ def scene_picture(sim, analysis, out, step: int | None = None, title: str | None
     if norm is not None:
         sm = plt.cm.ScalarMappable(norm=norm, cmap=CMAP)
         fig.colorbar(sm, ax=ax, shrink=0.8, label="|σ₂| (minor principal stress) [m g / d_p²]")
-    ax.set_title(title or f"{meta.get('engine', '?')} {meta.get('scene', '?')}, step {step}: {len(ids)} grains, "
-                 f"{n_lines} chain contacts", fontsize=9)
-    fig.subplots_adjust(left=0.1, right=0.97, bottom=0.08, top=0.94)   # no tight_layout: it draws once more
+    ax.set_title(
+        title
+        or f"{meta.get('engine', '?')} {meta.get('scene', '?')}, step {step}: {len(ids)} grains, "
+        f"{n_lines} chain contacts",
+        fontsize=9,
+    )
+    fig.subplots_adjust(left=0.1, right=0.97, bottom=0.08, top=0.94)  # no tight_layout: it draws once more
     fig.savefig(out, dpi=dpi, pil_kwargs={"compress_level": 3})
     plt.close(fig)
     return {"step": int(step), "grains": int(len(ids)), "coloured": int(loaded.sum()), "chain_contacts": n_lines}
@@ -206,7 +237,11 @@ def profile_picture(flow, meta: dict, out, title: str | None = None, dpi: int = 
     deck = meta.get("deck_meta") or {}
     window = scene.analysis_window(deck)
     fig, axes = plt.subplots(1, 4, figsize=(12, 4.2), gridspec_kw={"width_ratios": [1, 1, 1, 1.3]})
-    panels = [("phi", "area fraction φ", None), ("speed", "speed [√(g d_p)]", "vy"), ("z", "contacts per grain Z", None)]
+    panels = [
+        ("phi", "area fraction φ", None),
+        ("speed", "speed [√(g d_p)]", "vy"),
+        ("z", "contacts per grain Z", None),
+    ]
     for ax, (key, label, extra) in zip(axes[:3], panels):
         ax.plot(prof[key], mid, "o-", ms=3, label="|v|" if key == "speed" else None)
         if extra:
@@ -214,16 +249,21 @@ def profile_picture(flow, meta: dict, out, title: str | None = None, dpi: int = 
             ax.legend(fontsize=7)
         ax.set_xlabel(label)
         if window is not None:
-            ax.axhspan(window[0] - f.outlet_y, window[1] - f.outlet_y, color="tab:blue", alpha=0.08,
-                       label=None)
+            ax.axhspan(window[0] - f.outlet_y, window[1] - f.outlet_y, color="tab:blue", alpha=0.08, label=None)
         ax.axhline(0.0, color="k", lw=0.8)
         ax.axhline(f.wall_top_y - f.outlet_y, color="k", lw=0.8, ls="--")
         if len(r.pile_surface):
             ax.axhline(float(np.mean(r.pile_surface)), color="tab:red", lw=0.8, ls=":")
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("height above the outlet h [d_p]")
-    axes[0].text(0.02, 0.01, "shaded: analysis window; dashed: wall tops;\ndotted red: pile surface (φ ≥ "
-                 f"{flow.pile_phi:g})", transform=axes[0].transAxes, fontsize=6, va="bottom")
+    axes[0].text(
+        0.02,
+        0.01,
+        f"shaded: analysis window; dashed: wall tops;\ndotted red: pile surface (φ ≥ {flow.pile_phi:g})",
+        transform=axes[0].transAxes,
+        fontsize=6,
+        va="bottom",
+    )
     ax = axes[3]
     ax.plot(r.times, r.n_funnel, "o-", ms=3, label="grains in the funnel")
     ax.set_xlabel("time [√(d_p/g)]")
@@ -234,8 +274,12 @@ def profile_picture(flow, meta: dict, out, title: str | None = None, dpi: int = 
     st = r.steadiness
     verdict = "n/a" if st["steady"] is None else ("steady" if st["steady"] else "drifting")
     ax.set_title(f"drift {st['drift']:+.1%} over the window: {verdict}; discharge {r.discharge:.3g}", fontsize=8)
-    fig.suptitle(title or f"{meta.get('engine', '?')} {meta.get('scene', '?')}: height profile over "
-                 f"{len(r.steps)} snapshots ({flow.bin_height:g} d_p bins)", fontsize=10)
+    fig.suptitle(
+        title
+        or f"{meta.get('engine', '?')} {meta.get('scene', '?')}: height profile over "
+        f"{len(r.steps)} snapshots ({flow.bin_height:g} d_p bins)",
+        fontsize=10,
+    )
     fig.tight_layout()
     fig.savefig(out, dpi=dpi)
     plt.close(fig)
@@ -252,7 +296,9 @@ def synthetic_scene(folder, n: int = 5000, seed: int = 1) -> tuple[Path, Path]:
     sqrt(n) d_p and an analysis folder (particles.parquet, 2 n chain contacts) for timing and testing the
     scene picture; returns (sim, analysis)."""
     import json
+
     from .dumpwrite import format_snapshot
+
     folder = Path(folder)
     rng = np.random.default_rng(seed)
     side = math.sqrt(n)
@@ -264,10 +310,12 @@ def synthetic_scene(folder, n: int = 5000, seed: int = 1) -> tuple[Path, Path]:
     (folder / "meta.json").write_text(json.dumps({"engine": "lammps", "scene": "shear", "deck_meta": {}}))
     ana = folder / "analysis"
     ana.mkdir(exist_ok=True)
-    pd.DataFrame({"snapshot": 100, "id": np.arange(1, n + 1), "sigma2": -rng.lognormal(5, 1, n),
-                  "rattler": rng.random(n) < 0.1}).to_parquet(ana / "particles.parquet")
+    pd.DataFrame(
+        {"snapshot": 100, "id": np.arange(1, n + 1), "sigma2": -rng.lognormal(5, 1, n), "rattler": rng.random(n) < 0.1}
+    ).to_parquet(ana / "particles.parquet")
     i = rng.integers(1, n + 1, 2 * n)
     j = np.where(i < n, i + 1, i - 1)
-    pd.DataFrame({"snapshot": 100, "i": i, "j": j, "fn": rng.lognormal(5, 1, 2 * n),
-                  "in_chain": True}).to_parquet(ana / "contacts.parquet")
+    pd.DataFrame({"snapshot": 100, "i": i, "j": j, "fn": rng.lognormal(5, 1, 2 * n), "in_chain": True}).to_parquet(
+        ana / "contacts.parquet"
+    )
     return folder, ana

@@ -23,6 +23,7 @@ Pair layouts (per-contact rows), normalised to the column names used in ``pairs.
 * ``fcf`` -- the Force Chain Finder input: LIGGGHTS keywords ``pos id force delta``
   (13 columns ``p1x p1y p1z p2x p2y p2z id1 id2 periodic f12x f12y f12z overlap``).
 """
+
 from __future__ import annotations
 
 import ctypes
@@ -31,9 +32,9 @@ import json
 import mmap
 import os
 import warnings
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator, Sequence
 
 import numpy as np
 import pandas as pd
@@ -159,8 +160,7 @@ class Snapshot:
     first_line: int
 
     def where(self, row: int | None = None) -> str:
-        return _where(self.path, self.index, self.timestep,
-                      None if row is None else self.first_line + int(row))
+        return _where(self.path, self.index, self.timestep, None if row is None else self.first_line + int(row))
 
     def col(self, name: str) -> np.ndarray:
         return self.data[:, self.columns.index(name)]
@@ -196,13 +196,19 @@ def _check_box(box: Box, rows, path, index, timestep, lines) -> None:
             raise DumpFormatError(f"{_where(path, index, timestep, lines[k])}: non-finite {axis} box bounds {rows[k]}")
         if not lengths[k] > 0:
             what = "inverted" if lengths[k] < 0 else "zero-width"
-            raise DumpFormatError(f"{_where(path, index, timestep, lines[k])}: {what} box along {axis}: "
-                                  f"lo {box.lo[k]:g}, hi {box.hi[k]:g} (a box edge must have hi > lo)")
+            raise DumpFormatError(
+                f"{_where(path, index, timestep, lines[k])}: {what} box along {axis}: "
+                f"lo {box.lo[k]:g}, hi {box.hi[k]:g} (a box edge must have hi > lo)"
+            )
 
 
-def iter_snapshots(path: str | os.PathLike, trust_count: bool = True,
-                   n_columns: int | None = None, names: Sequence[str] | None = None,
-                   use: Sequence[str] | None = None) -> Iterator[Snapshot]:
+def iter_snapshots(
+    path: str | os.PathLike,
+    trust_count: bool = True,
+    n_columns: int | None = None,
+    names: Sequence[str] | None = None,
+    use: Sequence[str] | None = None,
+) -> Iterator[Snapshot]:
     """Yield the snapshots of a LAMMPS-style text dump, one at a time.
 
     ``trust_count``: the ``NUMBER OF ATOMS/ENTRIES`` value must equal the number of data
@@ -225,8 +231,7 @@ def iter_snapshots(path: str | os.PathLike, trust_count: bool = True,
     size = os.path.getsize(path)
     if size == 0:
         raise DumpFormatError(f"{path}: empty file")
-    with open(path, "rb") as fh, mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm, \
-            pa.memory_map(path) as amap:
+    with open(path, "rb") as fh, mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm, pa.memory_map(path) as amap:
         pos, line_no, index = 0, 1, 0
         n = len(mm)
 
@@ -255,24 +260,28 @@ def iter_snapshots(path: str | os.PathLike, trust_count: bool = True,
             hdr_line = line_no
             l1 = readline()
             if not l1.startswith(b"ITEM: TIMESTEP"):
-                raise DumpFormatError(f"{_where(path, index, None, hdr_line)}: expected "
-                                      f"'ITEM: TIMESTEP', found {l1[:60]!r}")
+                raise DumpFormatError(
+                    f"{_where(path, index, None, hdr_line)}: expected 'ITEM: TIMESTEP', found {l1[:60]!r}"
+                )
             timestep = _header_integer(readline() or b"")
             if timestep is None:
                 raise DumpFormatError(f"{_where(path, index, None, line_no - 1)}: bad timestep") from None
             l3 = readline() or b""
             if not l3.startswith(b"ITEM: NUMBER OF"):
-                raise DumpFormatError(f"{_where(path, index, timestep, line_no - 1)}: expected "
-                                      f"'ITEM: NUMBER OF ...', found {l3[:60]!r}")
+                raise DumpFormatError(
+                    f"{_where(path, index, timestep, line_no - 1)}: expected 'ITEM: NUMBER OF ...', found {l3[:60]!r}"
+                )
             count = _header_integer(readline() or b"")
             if count is None or count < 0:
-                raise DumpFormatError(f"{_where(path, index, timestep, line_no - 1)}: bad count "
-                                      f"(a row count must be an integer >= 0)") from None
+                raise DumpFormatError(
+                    f"{_where(path, index, timestep, line_no - 1)}: bad count (a row count must be an integer >= 0)"
+                ) from None
             count_line = line_no - 1
             l5 = readline() or b""
             if not l5.startswith(b"ITEM: BOX BOUNDS"):
-                raise DumpFormatError(f"{_where(path, index, timestep, line_no - 1)}: expected "
-                                      f"'ITEM: BOX BOUNDS', found {l5[:60]!r}")
+                raise DumpFormatError(
+                    f"{_where(path, index, timestep, line_no - 1)}: expected 'ITEM: BOX BOUNDS', found {l5[:60]!r}"
+                )
             flags = l5.decode().split()[3:]
             tri = bool(flags) and flags[0] == "xy"
             rows, box_lines = [], []
@@ -285,19 +294,25 @@ def iter_snapshots(path: str | os.PathLike, trust_count: bool = True,
                     if len(rows[-1]) < (3 if tri else 2):
                         raise ValueError
                 except ValueError:
-                    raise DumpFormatError(f"{_where(path, index, timestep, ln)}: bad box bounds "
-                                          f"line {b' '.join(toks)[:60]!r}") from None
+                    raise DumpFormatError(
+                        f"{_where(path, index, timestep, ln)}: bad box bounds line {b' '.join(toks)[:60]!r}"
+                    ) from None
             box = box_from_header(flags, rows)
             _check_box(box, rows, path, index, timestep, box_lines)
             l9 = readline() or b""
             if not (l9.startswith(b"ITEM: ATOMS") or l9.startswith(b"ITEM: ENTRIES")):
-                raise DumpFormatError(f"{_where(path, index, timestep, line_no - 1)}: expected "
-                                      f"'ITEM: ATOMS' or 'ITEM: ENTRIES', found {l9[:60]!r}")
+                raise DumpFormatError(
+                    f"{_where(path, index, timestep, line_no - 1)}: expected "
+                    f"'ITEM: ATOMS' or 'ITEM: ENTRIES', found {l9[:60]!r}"
+                )
             header_cols = l9.decode().split()[2:]
             first_line = line_no
             ncol = n_columns if n_columns is not None else len(header_cols)
-            cols = names if names is not None else (header_cols if len(header_cols) == ncol
-                                                    else [f"c{k}" for k in range(ncol)])
+            cols = (
+                names
+                if names is not None
+                else (header_cols if len(header_cols) == ncol else [f"c{k}" for k in range(ncol)])
+            )
             if use is None:
                 keep = list(range(ncol))
             else:
@@ -308,9 +323,11 @@ def iter_snapshots(path: str | os.PathLike, trust_count: bool = True,
                 # rest of the file cannot hold is refused before any array is allocated for it
                 most = (n - pos + 1) // (2 * max(ncol, 1))
                 if count > most:
-                    raise DumpFormatError(f"{_where(path, index, timestep, count_line)}: header declares {count} "
-                                          f"rows of {ncol} columns, but the rest of the file ({n - pos} bytes) "
-                                          f"holds at most {most} (truncated file or corrupt count)")
+                    raise DumpFormatError(
+                        f"{_where(path, index, timestep, count_line)}: header declares {count} "
+                        f"rows of {ncol} columns, but the rest of the file ({n - pos} bytes) "
+                        f"holds at most {most} (truncated file or corrupt count)"
+                    )
             if _COMPILED is not None and trust_count and count > 0:
                 # the declared rows, then only blank lines before the next snapshot or the end:
                 # no separate search for the snapshot's end
@@ -337,7 +354,7 @@ def iter_snapshots(path: str | os.PathLike, trust_count: bool = True,
             block = mm[pos:end] if end > pos else b""
             u8 = np.frombuffer(block, np.uint8)
             n_newlines = int(np.count_nonzero(u8 == 10))
-            k_end = len(block)                      # end of the last non-blank character
+            k_end = len(block)  # end of the last non-blank character
             while k_end > 0 and block[k_end - 1] in b" \t\r\n":
                 k_end -= 1
             tail = block[k_end:]
@@ -347,10 +364,10 @@ def iter_snapshots(path: str | os.PathLike, trust_count: bool = True,
             if trust_count and n_lines != count:
                 last = first_line + n_lines
                 what = "truncated snapshot" if n_lines < count else "more data lines than declared"
-                raise DumpFormatError(f"{_where(path, index, timestep, last)}: {what}: header declares "
-                                      f"{count} rows, found {n_lines}")
-            data = _parse_block(block, k_end, n_lines, n_spaces, ncol, keep, path, index, timestep,
-                                first_line)
+                raise DumpFormatError(
+                    f"{_where(path, index, timestep, last)}: {what}: header declares {count} rows, found {n_lines}"
+                )
+            data = _parse_block(block, k_end, n_lines, n_spaces, ncol, keep, path, index, timestep, first_line)
             yield Snapshot(path, index, timestep, box, [cols[k] for k in keep], data, first_line)
             pos = end
             line_no = first_line + n_newlines
@@ -392,7 +409,7 @@ def _load_compiled():
 
 
 _COMPILED = _load_compiled()
-PARSER = "c" if _COMPILED is not None else "pyarrow"   # which fast path this process uses
+PARSER = "c" if _COMPILED is not None else "pyarrow"  # which fast path this process uses
 
 
 def _parse_fast(mm, amap, pos: int, end: int, ncol: int, keep: list[int]):
@@ -421,9 +438,18 @@ def _parse_counted(mm, pos: int, ncol: int, keep: list[int], count: int):
     raw = np.frombuffer(mm, np.uint8, count=n - pos, offset=pos)
     data = np.empty((count, len(keep)), np.float64, order="F")
     got, bad_row, consumed = ctypes.c_int64(0), ctypes.c_int64(0), ctypes.c_int64(0)
-    rc = _COMPILED.fp_parse_rows(raw.ctypes.data, n - pos, ncol, _slots(ncol, keep).ctypes.data, count, 1,
-                                 data.ctypes.data, ctypes.byref(got), ctypes.byref(bad_row),
-                                 ctypes.byref(consumed))
+    rc = _COMPILED.fp_parse_rows(
+        raw.ctypes.data,
+        n - pos,
+        ncol,
+        _slots(ncol, keep).ctypes.data,
+        count,
+        1,
+        data.ctypes.data,
+        ctypes.byref(got),
+        ctypes.byref(bad_row),
+        ctypes.byref(consumed),
+    )
     del raw
     if rc != 0 or got.value != count:
         return None
@@ -431,7 +457,7 @@ def _parse_counted(mm, pos: int, ncol: int, keep: list[int], count: int):
     k = stop
     while k < n and mm[k] in _WS:
         k += 1
-    if k < n and (mm[k: k + 14] != b"ITEM: TIMESTEP" or mm[k - 1] != 10):   # ITEM must start a line
+    if k < n and (mm[k : k + 14] != b"ITEM: TIMESTEP" or mm[k - 1] != 10):  # ITEM must start a line
         return None
     return data, stop
 
@@ -447,9 +473,18 @@ def _parse_fast_compiled(mm, pos: int, end: int, ncol: int, keep: list[int]):
         return None
     data = np.empty((n_rows, len(keep)), np.float64, order="F")
     got, bad_row, consumed = ctypes.c_int64(0), ctypes.c_int64(0), ctypes.c_int64(0)
-    rc = _COMPILED.fp_parse_rows(ptr, end - pos, ncol, _slots(ncol, keep).ctypes.data, n_rows, 0,
-                                 data.ctypes.data, ctypes.byref(got), ctypes.byref(bad_row),
-                                 ctypes.byref(consumed))
+    rc = _COMPILED.fp_parse_rows(
+        ptr,
+        end - pos,
+        ncol,
+        _slots(ncol, keep).ctypes.data,
+        n_rows,
+        0,
+        data.ctypes.data,
+        ctypes.byref(got),
+        ctypes.byref(bad_row),
+        ctypes.byref(consumed),
+    )
     del raw
     if rc != 0 or got.value != n_rows:
         return None
@@ -469,27 +504,31 @@ def _parse_fast_pyarrow(mm, amap, pos: int, end: int, ncol: int, keep: list[int]
     not plainly well formed (the caller then runs the checking path, which finds the line).
     Blank lines inside the block give an all-null row and so also return ``None``."""
     k = end
-    while k > pos and mm[k - 1] in _WS:          # strip blank lines / whitespace at the end
+    while k > pos and mm[k - 1] in _WS:  # strip blank lines / whitespace at the end
         k -= 1
     if k == pos:
         return None
-    nl = mm.find(b"\n", k, end)                  # keep the last row's trailing spaces
+    nl = mm.find(b"\n", k, end)  # keep the last row's trailing spaces
     stop = end if nl < 0 else nl
     nl1 = mm.find(b"\n", pos, stop)
-    first = mm[pos: stop if nl1 < 0 else nl1].rstrip(b"\r")
+    first = mm[pos : stop if nl1 < 0 else nl1].rstrip(b"\r")
     nfields = ncol + (1 if first.endswith(b" ") else 0)
     names = [f"f{c}" for c in range(nfields)]
     try:
         table = pa_csv.read_csv(
             pa.BufferReader(amap.read_at(stop - pos, pos)),
-            read_options=pa_csv.ReadOptions(column_names=names, block_size=1 << 22,
-                                            use_threads=USE_THREADS),
-            parse_options=pa_csv.ParseOptions(delimiter=" ", quote_char=False, double_quote=False,
-                                              escape_char=False, ignore_empty_lines=False),
+            read_options=pa_csv.ReadOptions(column_names=names, block_size=1 << 22, use_threads=USE_THREADS),
+            parse_options=pa_csv.ParseOptions(
+                delimiter=" ", quote_char=False, double_quote=False, escape_char=False, ignore_empty_lines=False
+            ),
             convert_options=pa_csv.ConvertOptions(
                 include_columns=[names[c] for c in keep],
                 column_types={names[c]: pa.float64() for c in keep},
-                null_values=[""], strings_can_be_null=False, quoted_strings_can_be_null=False))
+                null_values=[""],
+                strings_can_be_null=False,
+                quoted_strings_can_be_null=False,
+            ),
+        )
     except (pa.ArrowInvalid, pa.ArrowException):
         return None
     n_rows = table.num_rows
@@ -500,7 +539,7 @@ def _parse_fast_pyarrow(mm, amap, pos: int, end: int, ncol: int, keep: list[int]
         r = 0
         for chunk in col.chunks:
             m = len(chunk)
-            data[r: r + m, c] = chunk.to_numpy(zero_copy_only=True)
+            data[r : r + m, c] = chunk.to_numpy(zero_copy_only=True)
             r += m
     del table
     if not np.isfinite(data).all():
@@ -524,8 +563,9 @@ def _scan_bad_line(body: bytes, ncol: int) -> tuple[int, str]:
     return -1, "unparseable block"
 
 
-def _parse_block(block: bytes, k_end: int, n_lines: int, n_spaces: int, ncol: int, keep: list[int],
-                 path, index, timestep, first_line) -> np.ndarray:
+def _parse_block(
+    block: bytes, k_end: int, n_lines: int, n_spaces: int, ncol: int, keep: list[int], path, index, timestep, first_line
+) -> np.ndarray:
     """Parse the ``n_lines`` rows of ``ncol`` fields in ``block[:k_end]``; return the columns
     ``keep`` (n_lines, len(keep)).  ``n_spaces``: number of b' ' in ``block[:k_end]``.
 
@@ -546,8 +586,16 @@ def _parse_block(block: bytes, k_end: int, n_lines: int, n_spaces: int, ncol: in
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("error", pd.errors.ParserWarning)
-                df = pd.read_csv(io.BytesIO(block), sep=" ", header=None, engine="c", dtype=np.float64,
-                                 names=range(nfields), usecols=keep, index_col=False)
+                df = pd.read_csv(
+                    io.BytesIO(block),
+                    sep=" ",
+                    header=None,
+                    engine="c",
+                    dtype=np.float64,
+                    names=range(nfields),
+                    usecols=keep,
+                    index_col=False,
+                )
             data = df.to_numpy(dtype=np.float64, copy=False)
             if data.shape == (n_lines, len(keep)) and np.isfinite(data).all():
                 return data
@@ -557,8 +605,15 @@ def _parse_block(block: bytes, k_end: int, n_lines: int, n_spaces: int, ncol: in
     try:  # slow path: any whitespace, all columns
         with warnings.catch_warnings():
             warnings.simplefilter("error", pd.errors.ParserWarning)
-            df = pd.read_csv(io.BytesIO(body), sep=r"\s+", header=None, engine="c",
-                             dtype=np.float64, names=range(ncol), index_col=False)
+            df = pd.read_csv(
+                io.BytesIO(body),
+                sep=r"\s+",
+                header=None,
+                engine="c",
+                dtype=np.float64,
+                names=range(ncol),
+                index_col=False,
+            )
         data = df.to_numpy(dtype=np.float64, copy=False)
         if data.shape == (n_lines, ncol) and np.isfinite(data).all():
             return np.ascontiguousarray(data[:, keep])
@@ -569,8 +624,13 @@ def _parse_block(block: bytes, k_end: int, n_lines: int, n_spaces: int, ncol: in
     raise DumpFormatError(f"{_where(path, index, timestep, line)}: {why}")
 
 
-def open_dumps(paths: Sequence[str], trust_count: bool = True, n_columns: int | None = None,
-               names: Sequence[str] | None = None, use: Sequence[str] | None = None) -> Iterator[Snapshot]:
+def open_dumps(
+    paths: Sequence[str],
+    trust_count: bool = True,
+    n_columns: int | None = None,
+    names: Sequence[str] | None = None,
+    use: Sequence[str] | None = None,
+) -> Iterator[Snapshot]:
     """Chain :func:`iter_snapshots` over several files (snapshot index runs per file)."""
     for p in paths:
         yield from iter_snapshots(p, trust_count=trust_count, n_columns=n_columns, names=names, use=use)

@@ -8,6 +8,7 @@ sqrt(q95_a^2 + q95_b^2), q95 being a run's block-bootstrap floor (:func:`postpro
 snapshots resampled as blocks).  Used by ``benchmarks/speed_accuracy.py``, ``preset_check.py``,
 ``engine_check.py`` and the quick-preset tests; the statistics themselves are :mod:`postproc.stats`.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -25,10 +26,10 @@ QUANTITIES = ("A", "delta", "alpha")
 class Samples:
     """Per-snapshot fine-grid histogram counts of A, delta and alpha of one run."""
 
-    snapshots: np.ndarray                          # (S,) timesteps
-    counts: dict = field(default_factory=dict)     # quantity -> (S, G + 1) histogram counts
+    snapshots: np.ndarray  # (S,) timesteps
+    counts: dict = field(default_factory=dict)  # quantity -> (S, G + 1) histogram counts
 
-    def subset(self, idx) -> "Samples":
+    def subset(self, idx) -> Samples:
         """The snapshots ``idx`` (indices into :attr:`snapshots`) only."""
         idx = np.asarray(idx)
         return Samples(self.snapshots[idx], {q: c[idx] for q, c in self.counts.items()})
@@ -52,8 +53,10 @@ class Samples:
 
 def pool(runs: list[Samples]) -> Samples:
     """The snapshots of several runs as one sample (e.g. two packings of one setting)."""
-    return Samples(np.concatenate([r.snapshots for r in runs]),
-                   {q: np.concatenate([r.counts[q] for r in runs]) for q in runs[0].counts})
+    return Samples(
+        np.concatenate([r.snapshots for r in runs]),
+        {q: np.concatenate([r.counts[q] for r in runs]) for q in runs[0].counts},
+    )
 
 
 def ks(a: Samples, b: Samples, q: str) -> float:
@@ -74,8 +77,12 @@ def load_samples(adir: Path, window: tuple[float, float] | None = None) -> Sampl
         wall = P.loc[out_of, ["snapshot", "id"]]
         P = P[~out_of]
         for col in ("i", "j"):
-            m = Cn.merge(wall, left_on=["snapshot", col], right_on=["snapshot", "id"], how="left",
-                         indicator=True)["_merge"].to_numpy() == "both"
+            m = (
+                Cn.merge(wall, left_on=["snapshot", col], right_on=["snapshot", "id"], how="left", indicator=True)[
+                    "_merge"
+                ].to_numpy()
+                == "both"
+            )
             Cn = Cn[~m]
     P = P[~P["rattler"].astype(bool)]
     snaps = np.unique(np.concatenate([P["snapshot"].unique(), Cn["snapshot"].unique()]))

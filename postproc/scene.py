@@ -14,6 +14,7 @@ d_p = m = g = 1, lengths in d_p, forces in m g, times in sqrt(d_p/g).
 * :func:`shear_state`: the 2D pressure and inertial number (:func:`inertial_number`) of a
   sheared run's sampled window.
 """
+
 from __future__ import annotations
 
 import json
@@ -25,8 +26,8 @@ from pathlib import Path
 import numpy as np
 
 _STEP = re.compile(r"\.(\d+)\.dump$")
-PILE_BIN = 5.0            # height of the bins of the pile profile [d_p]
-AREAL_DENSITY = 4.0 / math.pi   # mass per area of a d_p disk of mass m [m / d_p^2] (2D inertial number)
+PILE_BIN = 5.0  # height of the bins of the pile profile [d_p]
+AREAL_DENSITY = 4.0 / math.pi  # mass per area of a d_p disk of mass m [m / d_p^2] (2D inertial number)
 
 
 def run_dumps(sim: str | Path, kind: str) -> list[Path]:
@@ -64,17 +65,17 @@ def analysis_window(deck: dict) -> tuple[float, float] | None:
     brakes), or LIGGGHTS' head zone (from the highest wall top + 1 d_p up, speed caps and
     in.shaken's lid)."""
     geometry = _geometry(deck)
-    if geometry is not None and "calm_zone" in geometry:                           # LAMMPS hoppers
+    if geometry is not None and "calm_zone" in geometry:  # LAMMPS hoppers
         shaking = deck.get("shaking") or {}
         if isinstance(shaking, str):
             shaking = json.loads(shaking)
         uy = abs(float(shaking.get("amplitude", 0.0)) * math.sin(math.radians(float(shaking.get("angle_deg", 90.0)))))
         return float(geometry["outlet_y"]) - uy, float(geometry["calm_zone"][0])
-    if "wall_inner_y" in deck:                                                      # LIGGGHTS shear
-        wall = float(deck["wall_inner_y"])            # grains beyond are the two rigid rough walls
+    if "wall_inner_y" in deck:  # LIGGGHTS shear
+        wall = float(deck["wall_inner_y"])  # grains beyond are the two rigid rough walls
         return -wall, wall
-    if "wall_top_y" in deck and "outlet_y" in deck:                                 # LIGGGHTS hoppers
-        amplitude = abs(float(deck.get("amplitude", 0.0)))         # the deck's zones use the full amplitude
+    if "wall_top_y" in deck and "outlet_y" in deck:  # LIGGGHTS hoppers
+        amplitude = abs(float(deck.get("amplitude", 0.0)))  # the deck's zones use the full amplitude
         return float(deck["outlet_y"]) - amplitude, float(deck["wall_top_y"]) + amplitude + 1.0
     return None
 
@@ -120,9 +121,9 @@ def hopper_funnel(meta: dict) -> Funnel | None:
         return None
     deck = meta.get("deck_meta") or {}
     g = _geometry(deck)
-    if g is not None:                                                            # LAMMPS
+    if g is not None:  # LAMMPS
         return Funnel(float(g["outlet_y"]), float(g["psi_deg"]), float(g["opening"]), float(g["wall_top_y"]))
-    if {"outlet_y", "wall_top_y", "psi", "opening"} <= set(deck):              # LIGGGHTS
+    if {"outlet_y", "wall_top_y", "psi", "opening"} <= set(deck):  # LIGGGHTS
         return Funnel(float(deck["outlet_y"]), float(deck["psi"]), float(deck["opening"]), float(deck["wall_top_y"]))
     return None
 
@@ -131,6 +132,7 @@ def pair_names(meta: dict) -> list[str]:
     """Column names of the run's pair dumps, from its DECK_META ``pair_columns`` (LAMMPS) or
     ``pair_keywords`` (LIGGGHTS, engine order: :func:`postproc.readers.pair_columns`)."""
     from . import readers
+
     deck = meta.get("deck_meta") or {}
     keywords, columns = deck.get("pair_keywords"), deck.get("pair_columns")
     keywords = json.loads(keywords) if isinstance(keywords, str) else keywords
@@ -138,8 +140,9 @@ def pair_names(meta: dict) -> list[str]:
     return readers.pair_columns("lammps" if columns else "liggghts", keywords=keywords, columns=columns)
 
 
-def pile_surface(y: np.ndarray, radius: np.ndarray, funnel: Funnel, phi_min: float,
-                 box_width: float, bin_height: float = PILE_BIN) -> float:
+def pile_surface(
+    y: np.ndarray, radius: np.ndarray, funnel: Funnel, phi_min: float, box_width: float, bin_height: float = PILE_BIN
+) -> float:
     """Height y of the top of the dense pile in one snapshot: the top of the highest bin of
     ``bin_height`` counted from the outlet up below which every bin has an area fraction
     >= ``phi_min`` (disk areas pi R^2 of the grains whose centre is in the bin, over the
@@ -191,13 +194,12 @@ def shear_state(sim: str | Path) -> dict:
     else:
         steps = rows[:, 0] - rows[0, 0]
         spacing0 = rows[1, 0] - rows[0, 0] if len(rows) > 1 else 0.0
-        start = transient - spacing0                     # the first row ends one interval after the start
+        start = transient - spacing0  # the first row ends one interval after the start
         cols = (3, 4)
     spacing = np.diff(steps, prepend=steps[0] - (steps[1] - steps[0] if len(steps) > 1 else 0.0))
     sel = rows[steps - 0.5 * spacing > start]
     pressure = 0.5 * (sel[:, cols[0]] + sel[:, cols[1]])
     gdot = float((meta.get("deck_meta") or {}).get("gdot", "nan"))
     P = float(np.mean(pressure)) if len(pressure) else float("nan")
-    out.update(pressure_2d=P, gdot=gdot, rows=int(len(pressure)),
-               inertial_number=inertial_number(gdot, P))
+    out.update(pressure_2d=P, gdot=gdot, rows=int(len(pressure)), inertial_number=inertial_number(gdot, P))
     return out

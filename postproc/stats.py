@@ -12,14 +12,15 @@
 Angles are in degrees wherever a caller passes angles; nothing here knows units.  A
 ``level`` is a central probability (0.95 = the 95 % interval, 2.5 and 97.5 percentiles).
 """
+
 from __future__ import annotations
 
 import math
 
 import numpy as np
 
-LEVEL = 0.95          # the pipeline's confidence level for every interval [-]
-PEAK_BIN_DEG = 1.0    # bin width of the peak of p(alpha) [deg], everywhere it is reported
+LEVEL = 0.95  # the pipeline's confidence level for every interval [-]
+PEAK_BIN_DEG = 1.0  # bin width of the peak of p(alpha) [deg], everywhere it is reported
 
 
 def block_weights(n_blocks: int, n_boot: int, seed: int = 0) -> np.ndarray:
@@ -84,7 +85,7 @@ def peak(edges: np.ndarray, counts: np.ndarray, width: float) -> float:
     if m < 1 or abs(m * step - width) > 1e-9 * width:
         raise ValueError(f"peak bin width {width} is not a multiple of the grid step {step}")
     c = np.asarray(counts)
-    inner = c[1:len(edges)].copy()
+    inner = c[1 : len(edges)].copy()
     inner[0] += c[0]
     nb = len(inner) // m
     binned = inner[: nb * m].reshape(nb, m).sum(axis=1)

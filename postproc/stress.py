@@ -22,6 +22,7 @@ sigma_p = (1 / v_p) * sum_c f_c (x) r_c          (component [a, b] = f_a r_b)
     gets sigma1 = 0 and A = -1 exactly.
   The antisymmetric norm |sigma - sigma^T| / (2 |sigma|) is reported per particle.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -30,10 +31,10 @@ import numpy as np
 
 from . import kernels
 
-FCF_IMAG_EPS = 1e-15      # the tool's threshold for a real eigenvalue
-FCF_MINOR_MAX = -1e-14    # the tool keeps a minor stress only below this
-REAL_REL_TOL = 1e-9       # an eigenvalue is real for sigma1 when |imag| <= this x its tensor's largest |eigenvalue|
-ISOTROPIC_TOL = 1e-2      # default tolerance of near_isotropic [-]
+FCF_IMAG_EPS = 1e-15  # the tool's threshold for a real eigenvalue
+FCF_MINOR_MAX = -1e-14  # the tool keeps a minor stress only below this
+REAL_REL_TOL = 1e-9  # an eigenvalue is real for sigma1 when |imag| <= this x its tensor's largest |eigenvalue|
+ISOTROPIC_TOL = 1e-2  # default tolerance of near_isotropic [-]
 TENSORS = ("symmetric", "unsymmetrised")
 SIGMA1_RULES = ("in-plane", "3d")
 
@@ -48,18 +49,28 @@ def volume(radius: np.ndarray, convention: str) -> np.ndarray:
     raise ValueError(f"unknown volume convention {convention!r}")
 
 
-def radius_levers(idx_i: np.ndarray, idx_j: np.ndarray, normal: np.ndarray,
-                  radius: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def radius_levers(
+    idx_i: np.ndarray, idx_j: np.ndarray, normal: np.ndarray, radius: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """The 'radius' lever arms R_i n and -R_j n, (m, k) each (length units), from the unit normals
     ``normal`` (m, k) i -> j and the radii ``radius`` (n,).  The compiled stress loop forms the
     same bits without storing them."""
     return radius[idx_i][:, None] * normal, -radius[idx_j][:, None] * normal
 
 
-def accumulate_stress(n_particles: int, idx_i: np.ndarray, idx_j: np.ndarray,
-                      force_i: np.ndarray, lever_i: np.ndarray | None, lever_j: np.ndarray | None,
-                      vol: np.ndarray, dim: int, count_loaded: bool = False,
-                      normal: np.ndarray | None = None, radius: np.ndarray | None = None):
+def accumulate_stress(
+    n_particles: int,
+    idx_i: np.ndarray,
+    idx_j: np.ndarray,
+    force_i: np.ndarray,
+    lever_i: np.ndarray | None,
+    lever_j: np.ndarray | None,
+    vol: np.ndarray,
+    dim: int,
+    count_loaded: bool = False,
+    normal: np.ndarray | None = None,
+    radius: np.ndarray | None = None,
+):
     """Sum f (x) r over contacts into per-particle tensors.
 
     ``idx_i, idx_j``: (m,) particle indices; ``force_i``: (m, k) force on i (on j it is
@@ -70,12 +81,13 @@ def accumulate_stress(n_particles: int, idx_i: np.ndarray, idx_j: np.ndarray,
     stress (force / length^(dim-1)); with ``count_loaded`` also (n,) int64, the number of
     contacts of each particle whose force is not exactly zero.  The compiled loop
     (:mod:`postproc.kernels`) gives the same bits as this numpy form."""
-    formed = lever_i is None or lever_j is None          # the levers are R n, formed from normal
+    formed = lever_i is None or lever_j is None  # the levers are R n, formed from normal
     if formed and (lever_i is not None or lever_j is not None or normal is None or radius is None):
         raise ValueError("give both lever arms, or neither together with normal and radius (R n levers)")
     if kernels.available() and force_i.shape[1] == 3 and (not formed or normal.shape[1] == 3):
-        return kernels.accumulate_stress(n_particles, idx_i, idx_j, force_i, lever_i, lever_j, vol,
-                                         dim, count_loaded, normal, radius)
+        return kernels.accumulate_stress(
+            n_particles, idx_i, idx_j, force_i, lever_i, lever_j, vol, dim, count_loaded, normal, radius
+        )
     if formed:
         lever_i, lever_j = radius_levers(idx_i, idx_j, normal, radius)
     m = len(idx_i)
@@ -111,11 +123,11 @@ class Principal:
     minor_axis: np.ndarray
     asym: np.ndarray
     has_minor: np.ndarray
-    zero: np.ndarray | None = None      # (n,) bool: every tensor component is 0
-    minor_angle: np.ndarray | None = None   # unused (kept for callers of the old interface)
-    axis_shift: np.ndarray | None = None    # 2D: (n,) 1-|cos| to the unsymmetrised tensor's minor axis
-    A: np.ndarray | None = None             # (n,) anisotropy, when computed with the axes
-    near_isotropic: np.ndarray | None = None   # (n,) bool, when an isotropic_tol was given
+    zero: np.ndarray | None = None  # (n,) bool: every tensor component is 0
+    minor_angle: np.ndarray | None = None  # unused (kept for callers of the old interface)
+    axis_shift: np.ndarray | None = None  # 2D: (n,) 1-|cos| to the unsymmetrised tensor's minor axis
+    A: np.ndarray | None = None  # (n,) anisotropy, when computed with the axes
+    near_isotropic: np.ndarray | None = None  # (n,) bool, when an isotropic_tol was given
     complex_pair: np.ndarray | None = None  # (n,) bool: the eigenvalues of the tensor form a complex pair
 
     @property
@@ -154,7 +166,7 @@ def antisymmetric_ratio(sig: np.ndarray) -> np.ndarray:
 def all_zero_rows(flat: np.ndarray) -> np.ndarray:
     """(n,) bool: every entry of row k of ``flat`` (n, k) is 0 (fast for k = 4)."""
     nonzero = np.ascontiguousarray(flat != 0)
-    if nonzero.shape[1] == 4:                    # four bools per row read as one uint32
+    if nonzero.shape[1] == 4:  # four bools per row read as one uint32
         return nonzero.view(np.uint32)[:, 0] == 0
     return ~nonzero.any(axis=1)
 
@@ -168,15 +180,24 @@ def principal_symmetric(sig: np.ndarray, isotropic_tol: float | None = None) -> 
     compiled loop of :mod:`postproc.kernels` runs the same formulas when it is built.
     ``isotropic_tol``: also fill ``A`` and ``near_isotropic`` (see :meth:`Principal.isotropic`)."""
     n, dim, _ = sig.shape
-    if dim == 2 and kernels.available():          # the same formulas, one compiled loop
+    if dim == 2 and kernels.available():  # the same formulas, one compiled loop
         k = kernels.principal_2d(sig, 0.0 if isotropic_tol is None else isotropic_tol)
-        return Principal(k["sigma1"], k["sigma2"], k["minor_axis"], k["asym"],
-                         (k["sigma2"] < 0) & ~k["zero"], k["zero"], None, k["axis_shift"], k["A"],
-                         None if isotropic_tol is None else k["near_isotropic"])
+        return Principal(
+            k["sigma1"],
+            k["sigma2"],
+            k["minor_axis"],
+            k["asym"],
+            (k["sigma2"] < 0) & ~k["zero"],
+            k["zero"],
+            None,
+            k["axis_shift"],
+            k["A"],
+            None if isotropic_tol is None else k["near_isotropic"],
+        )
     flat = sig.reshape(n, dim * dim)
     zero = all_zero_rows(flat)
     n_zero = int(np.count_nonzero(zero))
-    nz = np.flatnonzero(~zero) if 2 * n_zero > n else None     # compress only if it pays
+    nz = np.flatnonzero(~zero) if 2 * n_zero > n else None  # compress only if it pays
     rows = slice(None) if nz is None else nz
     if dim == 2:
         # contiguous components of the (kept) tensors
@@ -184,7 +205,7 @@ def principal_symmetric(sig: np.ndarray, isotropic_tol: float | None = None) -> 
         sxy = 0.5 * (s01 + s10)
         mean = 0.5 * (sxx + syy)
         half_diff = 0.5 * (sxx - syy)
-        rad = np.sqrt(half_diff * half_diff + sxy * sxy)     # stresses are far from overflow
+        rad = np.sqrt(half_diff * half_diff + sxy * sxy)  # stresses are far from overflow
         ux, uy = minor_axis_2d(half_diff, sxy, rad)
         with np.errstate(invalid="ignore", divide="ignore"):
             den = np.sqrt(sxx * sxx + syy * syy + s01 * s01 + s10 * s10)
@@ -205,7 +226,7 @@ def principal_symmetric(sig: np.ndarray, isotropic_tol: float | None = None) -> 
             s1, s2 = np.zeros(n), np.zeros(n)
             s1[nz], s2[nz] = mean + rad, mean - rad
             axis = np.full((n, 3), np.nan)
-            flat_axis, i3 = axis.reshape(-1), 3 * nz          # 1D scatters beat a row scatter
+            flat_axis, i3 = axis.reshape(-1), 3 * nz  # 1D scatters beat a row scatter
             flat_axis[i3], flat_axis[i3 + 1], flat_axis[i3 + 2] = ux, uy, 0.0
             asym, shift = np.full(n, np.nan), np.full(n, np.nan)
             asym[nz], shift[nz] = asym_k, shift_k
@@ -262,7 +283,7 @@ def principal_general(sig: np.ndarray, eig=None) -> Principal:
     w, v = np.linalg.eig(sig) if eig is None else eig
     real = np.abs(w.imag) <= FCF_IMAG_EPS
     wr = np.where(real, w.real, np.inf)
-    kmin = np.argmin(wr, axis=1)              # first index on ties, as the tool
+    kmin = np.argmin(wr, axis=1)  # first index on ties, as the tool
     s2 = wr[np.arange(n), kmin]
     s1 = np.where(real, w.real, -np.inf).max(axis=1)
     has = s2 < FCF_MINOR_MAX
@@ -283,8 +304,7 @@ def axis_shift_from_symmetrising(sig: np.ndarray, sym_axis: np.ndarray | None = 
     if d == 3:
         g = principal_general(sig).minor_axis
     else:
-        return _axis_shift_2d(sig[:, 0, 0], sig[:, 0, 1], sig[:, 1, 0], sig[:, 1, 1],
-                              s_axis[:, 0], s_axis[:, 1])
+        return _axis_shift_2d(sig[:, 0, 0], sig[:, 0, 1], sig[:, 1, 0], sig[:, 1, 1], s_axis[:, 0], s_axis[:, 1])
     return 1.0 - np.abs(np.einsum("ij,ij->i", g, s_axis))
 
 
@@ -295,15 +315,15 @@ def _axis_shift_2d(a, b, c, e, ux, uy):
     half = 0.5 * (a - e)
     disc = half * half + b * c
     with np.errstate(invalid="ignore"):
-        lam = 0.5 * (a + e) - np.sqrt(disc)           # NaN when complex
+        lam = 0.5 * (a + e) - np.sqrt(disc)  # NaN when complex
     p, q = lam - a, lam - e
-    n1 = b * b + p * p                                # |eigenvector (b, lam - a)|^2 ...
-    n2 = q * q + c * c                                # ... or |(lam - e, c)|^2, whichever is longer
+    n1 = b * b + p * p  # |eigenvector (b, lam - a)|^2 ...
+    n2 = q * q + c * c  # ... or |(lam - e, c)|^2, whichever is longer
     first = n1 >= n2
     vx = np.where(first, b, q)
     vy = np.where(first, p, c)
-    nv = np.sqrt(np.maximum(n1, n2))                  # stresses are far from over/underflow
-    diag = (nv == 0) & np.isfinite(lam)                # already diagonal: axis along lower entry
+    nv = np.sqrt(np.maximum(n1, n2))  # stresses are far from over/underflow
+    diag = (nv == 0) & np.isfinite(lam)  # already diagonal: axis along lower entry
     with np.errstate(invalid="ignore", divide="ignore"):
         dot = np.abs(vx * ux + vy * uy) / nv
     if diag.any():
@@ -332,15 +352,15 @@ def principal_unsymmetrised_2d(sig: np.ndarray, isotropic_tol: float | None = No
     mean = 0.5 * (a + e)
     s1, s2 = mean + root, mean - root
     p, q = s2 - a, s2 - e
-    n1, n2 = b * b + p * p, q * q + c * c          # |(b, s2 - a)|^2 and |(s2 - e, c)|^2
+    n1, n2 = b * b + p * p, q * q + c * c  # |(b, s2 - a)|^2 and |(s2 - e, c)|^2
     first = n1 >= n2
     vx, vy = np.where(first, b, q), np.where(first, p, c)
     norm = np.sqrt(np.maximum(n1, n2))
-    degenerate = ~(norm > 0)                        # a multiple of the identity (or zero, or complex)
+    degenerate = ~(norm > 0)  # a multiple of the identity (or zero, or complex)
     with np.errstate(invalid="ignore", divide="ignore"):
         ux, uy = vx / norm, vy / norm
     ux[degenerate], uy[degenerate] = 0.0, 1.0
-    flip = (uy < 0) | ((uy == 0) & (ux > 0))        # the line's direction angle in (0, 180]
+    flip = (uy < 0) | ((uy == 0) & (ux > 0))  # the line's direction angle in (0, 180]
     ux[flip], uy[flip] = -ux[flip], -uy[flip]
     axis = np.empty((n, 3))
     axis[:, 0], axis[:, 1], axis[:, 2] = ux, uy, 0.0
@@ -348,8 +368,7 @@ def principal_unsymmetrised_2d(sig: np.ndarray, isotropic_tol: float | None = No
     axis[undefined] = np.nan
     s1[cplx], s2[cplx] = np.nan, np.nan
     s1[zero], s2[zero] = 0.0, 0.0
-    pr = Principal(s1, s2, axis, antisymmetric_ratio(sig), (s2 < 0) & ~undefined, zero, None, None,
-                   complex_pair=cplx)
+    pr = Principal(s1, s2, axis, antisymmetric_ratio(sig), (s2 < 0) & ~undefined, zero, None, None, complex_pair=cplx)
     if isotropic_tol is not None:
         pr.A, pr.near_isotropic = pr.anisotropy, pr.isotropic(isotropic_tol)
     return pr
@@ -372,12 +391,13 @@ def _in_plane_sigma1_3d(values: np.ndarray, vectors: np.ndarray, minor: np.ndarr
     a, b = values[rows, rest[:, 0]], values[rows, rest[:, 1]]
     scale = np.max(np.where(np.isfinite(values), np.abs(values), 0.0), axis=1)
     with np.errstate(invalid="ignore"):
-        equal = np.abs(a - b) <= REAL_REL_TOL * scale          # False where either is NaN
+        equal = np.abs(a - b) <= REAL_REL_TOL * scale  # False where either is NaN
     return np.where(equal, np.fmax(a, b), best)
 
 
-def principal(sig: np.ndarray, tensor: str = "symmetric", sigma1: str = "in-plane",
-              isotropic_tol: float | None = None) -> Principal:
+def principal(
+    sig: np.ndarray, tensor: str = "symmetric", sigma1: str = "in-plane", isotropic_tol: float | None = None
+) -> Principal:
     """Principal values and minor axes of per-particle tensors ``sig`` (n, d, d), d = 2 or 3,
     under one convention (module docstring): ``tensor`` in :data:`TENSORS`, ``sigma1`` in
     :data:`SIGMA1_RULES`.  ``A`` is filled from the chosen sigma1; ``near_isotropic`` (when
@@ -391,11 +411,14 @@ def principal(sig: np.ndarray, tensor: str = "symmetric", sigma1: str = "in-plan
         raise ValueError(f"unknown sigma1 rule {sigma1!r}; choose one of {', '.join(SIGMA1_RULES)}")
     n, dim, _ = sig.shape
     if dim == 2:
-        pr = (principal_symmetric(sig, isotropic_tol) if tensor == "symmetric"
-              else principal_unsymmetrised_2d(sig, isotropic_tol))
+        pr = (
+            principal_symmetric(sig, isotropic_tol)
+            if tensor == "symmetric"
+            else principal_unsymmetrised_2d(sig, isotropic_tol)
+        )
         if pr.complex_pair is None:
             pr.complex_pair = np.zeros(n, bool)
-        if sigma1 == "3d":             # the 3x3 embedding's third eigenvalue is exactly 0
+        if sigma1 == "3d":  # the 3x3 embedding's third eigenvalue is exactly 0
             with np.errstate(invalid="ignore"):
                 pr.sigma1 = np.where(np.isnan(pr.sigma1), np.nan, np.maximum(pr.sigma1, 0.0))
             pr.A = None

@@ -14,14 +14,14 @@ rule analyse:
         contacts=f"{R}/analysis/{{engine}}/{{case}}/seed{{seed}}/contacts.parquet",
         cdfs=f"{R}/analysis/{{engine}}/{{case}}/seed{{seed}}/cdfs.csv",
         summary=f"{R}/analysis/{{engine}}/{{case}}/seed{{seed}}/summary.json",
-    params:
-        options=lambda wc: wl.analyse_options(C, wc),
     log:
         f"{R}/logs/analyse/{{engine}}/{{case}}/seed{{seed}}.log",
     benchmark:
         f"{R}/benchmarks/analyse/{{engine}}/{{case}}/seed{{seed}}.tsv"
     conda:
         SOFTWARE
+    params:
+        options=lambda wc: wl.analyse_options(C, wc),
     run:
         wl.run_logged(wl.analyse_command(input, output, params), log[0], echo=True)
 
@@ -36,13 +36,13 @@ rule compare:
     output:
         fig4=report(f"{R}/compare/fig4.png", caption="report/fig4.rst", category="Fig. 4"),
         table=report(f"{R}/compare/table.csv", caption="report/table.rst", category="Fig. 4"),
-    params:
-        labels=wl.compare_labels(C),
     log:
         f"{R}/logs/compare.log",
     benchmark:
         f"{R}/benchmarks/compare.tsv"
     conda:
         SOFTWARE
+    params:
+        labels=wl.compare_labels(C),
     run:
         wl.run_logged(wl.compare_command(input, output, params), log[0], echo=True)

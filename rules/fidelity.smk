@@ -14,15 +14,15 @@ rule analyse_convention:
     output:
         cdfs=f"{R}/fidelity/analysis/{{convention}}/{{engine}}/{{case}}/seed{{seed}}/cdfs.csv",
         summary=f"{R}/fidelity/analysis/{{convention}}/{{engine}}/{{case}}/seed{{seed}}/summary.json",
-    params:
-        # declared, so that a changed convention in config.yaml reruns its analyses
-        options=lambda wc: wl.convention_args(C, wc.convention),
     log:
         f"{R}/logs/fidelity/{{convention}}/{{engine}}/{{case}}/seed{{seed}}.log",
     benchmark:
         f"{R}/benchmarks/fidelity/{{convention}}/{{engine}}/{{case}}/seed{{seed}}.tsv"
     conda:
         SOFTWARE
+    params:
+        # declared, so that a changed convention in config.yaml reruns its analyses
+        options=lambda wc: wl.convention_args(C, wc.convention),
     run:
         wl.run_logged(wl.convention_command(C, input, output, params, wildcards), log[0])
 
@@ -41,14 +41,14 @@ rule fidelity:
         values=f"{R}/fidelity/values.csv",
         section=f"{R}/fidelity/statements.md",
         record=f"{R}/fidelity/run.json",
-    params:
-        study=wl.fidelity_study(C),
-        preset=PRESET,
     log:
         f"{R}/logs/fidelity.log",
     benchmark:
         f"{R}/benchmarks/fidelity.tsv"
     conda:
         SOFTWARE
+    params:
+        study=wl.fidelity_study(C),
+        preset=PRESET,
     script:
         "scripts/fidelity.py"

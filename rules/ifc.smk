@@ -12,14 +12,14 @@ rule ifc:
         summary=f"{R}/ifc/summary.json",
         fig2=report(f"{R}/ifc/fig2.png", caption="report/fig2.rst", category="IFC model"),
         fig3=report(f"{R}/ifc/fig3.png", caption="report/fig3.rst", category="IFC model"),
-    params:
-        step=C["ifc"]["step"],
-        sampling=C["ifc"]["sampling"],
     log:
         f"{R}/logs/ifc.log",
     benchmark:
         f"{R}/benchmarks/ifc.tsv"
     conda:
         SOFTWARE
+    params:
+        step=C["ifc"]["step"],
+        sampling=C["ifc"]["sampling"],
     run:
         wl.run_logged(wl.ifc_command(input, output, params), log[0], echo=True)

@@ -37,14 +37,14 @@ rule scene_picture:
             subcategory="{case}",
             labels={"case": "{case}", "engine": "{engine}", "seed": "{seed}"},
         ),
-    params:
-        analysis=lambda wc, input: os.path.dirname(input.particles),
     log:
         f"{R}/logs/pictures/{{engine}}/{{case}}/seed{{seed}}.scene.log",
     benchmark:
         f"{R}/benchmarks/pictures/{{engine}}/{{case}}/seed{{seed}}.scene.tsv"
     conda:
         SOFTWARE
+    params:
+        analysis=lambda wc, input: os.path.dirname(input.particles),
     shell:
         "python {input.script} scene {input.sim} {params.analysis} --out {output.scene} > {log} 2>&1"
 

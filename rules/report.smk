@@ -11,24 +11,23 @@ rule report:
         fig4=rules.compare.output.fig4,
         table=rules.compare.output.table,
         summaries=all_analyses("summary.json"),
-        beside=[fidelity_file("summary.json", *run) for run in wl.fidelity_analyses(C)
-                if run[0] == wl.report_beside(C)],
+        beside=[fidelity_file("summary.json", *run) for run in wl.fidelity_analyses(C) if run[0] == wl.report_beside(C)],
         sims=all_sims(),
         fidelity=rules.fidelity.output.section,
         pictures=wl.pictures(C, R),
         contact_checks=all_analyses("contact_check.json"),
     output:
         report=report(f"{R}/report.md", caption="report/report_md.rst", category="Report"),
-    params:
-        results=lambda wc, output: os.path.dirname(output.report),
-        preset=PRESET,
-        settings=wl.report_settings(C),
-        beside=wl.report_beside(C),
     log:
         f"{R}/logs/report.log",
     benchmark:
         f"{R}/benchmarks/report.tsv"
     conda:
         SOFTWARE
+    params:
+        results=lambda wc, output: os.path.dirname(output.report),
+        preset=PRESET,
+        settings=wl.report_settings(C),
+        beside=wl.report_beside(C),
     script:
         "scripts/report.py"

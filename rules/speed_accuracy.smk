@@ -21,15 +21,15 @@ rule speed_accuracy:
     output:
         csv=[f"{_SA_OUT}/{lv}.csv" for lv in SA["levers"]],
         png=[f"{_SA_OUT}/{lv}.png" for lv in SA["levers"]],
-    params:
-        args=_sa_args(),
     log:
         f"{_SA_OUT}/logs/speed_accuracy.log",
     benchmark:
         f"{_SA_OUT}/logs/speed_accuracy.tsv"
-    threads: int(SA["np"])
     conda:
         "envs/pipeline.yaml"
+    threads: int(SA["np"])
+    params:
+        args=_sa_args(),
     run:
         _sa_run([input.driver, *params.args], log[0])
 
@@ -41,14 +41,14 @@ rule speed_accuracy_fixture:
         driver=_sa_os.path.join(_SA_ROOT, "benchmarks", "speed_accuracy.py"),
     output:
         _sa_os.path.join(_SA_ROOT, "tests", "fixtures", "speed_accuracy", "quick_vs_reference.json"),
-    params:
-        args=_sa_fixture_args(),
     log:
         f"{_SA_OUT}/logs/speed_accuracy_fixture.log",
     benchmark:
         f"{_SA_OUT}/logs/speed_accuracy_fixture.tsv"
-    threads: 1
     conda:
         "envs/pipeline.yaml"
+    threads: 1
+    params:
+        args=_sa_fixture_args(),
     run:
         _sa_run([input.driver, "--levers", "quick", *params.args, "--fixture", output[0]], log[0])

@@ -26,17 +26,51 @@ def _sa_args(with_sweeps=True, reference=None):
     argument list (the rules run it without a shell)."""
     reference = reference or SA["reference"]
     seeds = SA["reference_seeds"] if reference == "affordable" else SA["reference_seeds"][:1]
-    args = ["--out", _SA_OUT, "--work", SA["work"], "--reference", reference, "--ref-n", SA["ref_n"],
-            "--strain-transient", SA["strain_transient"], "--strain-sample", SA["strain_sample"],
-            "--snapshots", SA["snapshots"], "--n-boot", SA["n_boot"],
-            "--reference-seeds", _sa_list(seeds), "--np", SA["np"]]
+    args = [
+        "--out",
+        _SA_OUT,
+        "--work",
+        SA["work"],
+        "--reference",
+        reference,
+        "--ref-n",
+        SA["ref_n"],
+        "--strain-transient",
+        SA["strain_transient"],
+        "--strain-sample",
+        SA["strain_sample"],
+        "--snapshots",
+        SA["snapshots"],
+        "--n-boot",
+        SA["n_boot"],
+        "--reference-seeds",
+        _sa_list(seeds),
+        "--np",
+        SA["np"],
+    ]
     if with_sweeps:
-        args += ["--levers", _sa_list(SA["levers"]), "--dt-values", _sa_list(SA["dt_values"]),
-                 "--dt-values-fast", _sa_list(SA["dt_values_fast"]),
-                 "--particles", _sa_list(SA["particles"]), "--rates", _sa_list(SA["rates"]),
-                 "--particles-fast", _sa_list(SA["particles_fast"]), "--particles-rate", SA["particles_rate"],
-                 "--ifc-steps", _sa_list(SA["ifc_steps"]), "--seeds", _sa_list(SA["seeds"]),
-                 "--engine-rate", SA["engine_rate"]]
+        args += [
+            "--levers",
+            _sa_list(SA["levers"]),
+            "--dt-values",
+            _sa_list(SA["dt_values"]),
+            "--dt-values-fast",
+            _sa_list(SA["dt_values_fast"]),
+            "--particles",
+            _sa_list(SA["particles"]),
+            "--rates",
+            _sa_list(SA["rates"]),
+            "--particles-fast",
+            _sa_list(SA["particles_fast"]),
+            "--particles-rate",
+            SA["particles_rate"],
+            "--ifc-steps",
+            _sa_list(SA["ifc_steps"]),
+            "--seeds",
+            _sa_list(SA["seeds"]),
+            "--engine-rate",
+            SA["engine_rate"],
+        ]
     return [str(a) for a in args]
 
 
@@ -44,9 +78,19 @@ def _sa_fixture_args():
     """_sa_args of the fixture run plus its --quick-* settings."""
     q = SA["quick"]
     return _sa_args(with_sweeps=False, reference=SA["fixture_reference"]) + [
-        "--quick-n", str(q["n"]), "--quick-dt", str(q["dt"]), "--quick-rate", str(q["rate"]),
-        "--quick-strain-transient", str(q["strain_transient"]), "--quick-strain-sample", str(q["strain_sample"]),
-        "--quick-snapshots", str(q["snapshots"])]
+        "--quick-n",
+        str(q["n"]),
+        "--quick-dt",
+        str(q["dt"]),
+        "--quick-rate",
+        str(q["rate"]),
+        "--quick-strain-transient",
+        str(q["strain_transient"]),
+        "--quick-strain-sample",
+        str(q["strain_sample"]),
+        "--quick-snapshots",
+        str(q["snapshots"]),
+    ]
 
 
 def _sa_run(args, log):

@@ -1,3 +1,5 @@
 """Suite-wide hooks.  The engine-marker check and the intended-skip list: tests/suite_policy.py."""
-from suite_policy import (pytest_runtest_logreport, pytest_runtest_protocol,  # noqa: F401  (pytest hooks)
-                          pytest_sessionfinish, pytest_terminal_summary)
+
+from suite_policy import (
+    pytest_runtest_protocol,  # noqa: F401  (pytest hooks)
+)

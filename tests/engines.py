@@ -10,6 +10,7 @@ skip naming the missing executable; ``marks("liggghts")`` is the same as a list 
 ``pytest.param(..., marks=...)``).  tests/suite_policy.py checks at run time that a test launching an
 engine executable carries the marker.
 """
+
 from __future__ import annotations
 
 import shutil
@@ -49,6 +50,8 @@ def marks(engine: str) -> list:
 
 def uses(engine: str):
     """Decorator: the test starts ``engine`` (engine marker + skip unless installed)."""
+
     def deco(func):
         return pytest.mark.engine(needs(engine)(func))
+
     return deco

@@ -2,6 +2,7 @@
 preset, the comparison of its deck settings with a validated run, the stored reference of an engine
 (or the intended skip when it is not stored yet), and a fresh run of either engine analysed the way the
 workflow does."""
+
 from __future__ import annotations
 
 import json
@@ -19,7 +20,9 @@ def resolved_preset(name: str) -> dict:
     """config.yaml's preset ``name`` as the workflow resolves it (configcheck.resolve: the preset merged
     onto the paper preset, schema defaults filled in)."""
     import yaml
+
     from rules.scripts.configcheck import resolve
+
     cfg = yaml.safe_load((ROOT / "config.yaml").read_text())
     cfg["preset"] = name
     return resolve(cfg)
@@ -34,8 +37,10 @@ def settings_mismatch(got: dict, validated: dict) -> dict:
 
 def missing_reference(what: str, fixture: Path) -> str:
     """The (intended, tests/suite_policy.py) skip reason of an engine without a stored reference."""
-    return (f"no stored LIGGGHTS paper-scale reference for {what} in {fixture.name} "
-            f"(the LIGGGHTS reference runs are not yet made)")
+    return (
+        f"no stored LIGGGHTS paper-scale reference for {what} in {fixture.name} "
+        f"(the LIGGGHTS reference runs are not yet made)"
+    )
 
 
 def stored_case(fixture: Path, engine: str, what: str, pick) -> dict:
@@ -63,17 +68,27 @@ def deck_vars(run: dict, engine: str) -> dict:
 def run_and_analyse(scene: str, variables: dict, tmp: Path, engine: str = "lammps") -> Path:
     """Run ``scene`` in ``engine`` on 1 rank with the deck variables ``variables`` and analyse its dumps with
     postproc (2D, 10 bootstrap replicas, the workflow's layout and window); returns the analysis directory."""
-    from postproc.pipeline import Options, analyse
-    from postproc.scene import analysis_window              # the workflow's window (hoppers: the funnel)
     from inputs.run import run_deck
+    from postproc.pipeline import Options, analyse
+    from postproc.scene import analysis_window  # the workflow's window (hoppers: the funnel)
+
     out = tmp / "quick"
     meta = run_deck(engine, scene, out, {k: str(x) for k, x in variables.items()}, ntasks=1, quiet=True)
     key = lambda f: int(f.name.split(".")[1])  # noqa: E731
     pairs = [str(f) for f in sorted(out.glob("pairs.*.dump"), key=key)]
     atoms = [str(f) for f in sorted(out.glob("atoms.*.dump"), key=key)]
     deck = meta["deck_meta"]
-    analyse(pairs, atoms, str(tmp / "an"), Options(layout=engine, dim=2, n_boot=10,
-                                                   pair_columns=deck.get("pair_columns"),
-                                                   pair_keywords=deck.get("pair_keywords"),
-                                                   y_window=analysis_window(deck)))
+    analyse(
+        pairs,
+        atoms,
+        str(tmp / "an"),
+        Options(
+            layout=engine,
+            dim=2,
+            n_boot=10,
+            pair_columns=deck.get("pair_columns"),
+            pair_keywords=deck.get("pair_keywords"),
+            y_window=analysis_window(deck),
+        ),
+    )
     return tmp / "an"

@@ -10,6 +10,7 @@
    naming the marker (tests/engines.py gives it).  A snakemake run on a simulating preset starts the
    engines in child processes, beyond this check: those tests carry the marker by hand.
 """
+
 from __future__ import annotations
 
 import os
@@ -21,20 +22,17 @@ import pytest
 
 # reason pattern (re.fullmatch on the skip reason) -> why this skip is intended
 INTENDED_SKIPS: dict[str, str] = {
-    r"compares the two parsers; runs once":
-        "tests/test_postproc_readers.py: the comparison of the compiled and pyarrow parsers is "
-        "parametrised by parser like its neighbours but runs once, under the 'c' parameter",
-    r"tests the compiled parser itself; runs once":
-        "tests/test_postproc_readers.py: a check of the compiled parser alone, run under the 'c' "
-        "parameter only",
+    r"compares the two parsers; runs once": "tests/test_postproc_readers.py: the comparison of the compiled and pyarrow parsers is "
+    "parametrised by parser like its neighbours but runs once, under the 'c' parameter",
+    r"tests the compiled parser itself; runs once": "tests/test_postproc_readers.py: a check of the compiled parser alone, run under the 'c' "
+    "parameter only",
     r"no stored LIGGGHTS paper-scale reference for \S+ in \S+ \(the LIGGGHTS reference runs are not "
-    r"yet made\)":
-        "tests/test_quick_preset*.py: the fresh-preset statistics checks are parametrised by engine; "
-        "a LIGGGHTS case runs once its paper-scale reference is stored in the fixture",
+    r"yet made\)": "tests/test_quick_preset*.py: the fresh-preset statistics checks are parametrised by engine; "
+    "a LIGGGHTS case runs once its paper-scale reference is stored in the fixture",
 }
 
 ENGINE_EXECUTABLES = {"lmp", "liggghts"}
-_state = {"item": None, "skips": []}        # current test item; (nodeid, reason, listed) per skip
+_state = {"item": None, "skips": []}  # current test item; (nodeid, reason, listed) per skip
 
 
 def intended(reason: str) -> bool:
@@ -45,7 +43,7 @@ def intended(reason: str) -> bool:
 def _skip_reason(report) -> str:
     lr = report.longrepr
     text = lr[2] if isinstance(lr, tuple) and len(lr) == 3 else str(lr)
-    return text[len("Skipped: "):] if text.startswith("Skipped: ") else text
+    return text[len("Skipped: ") :] if text.startswith("Skipped: ") else text
 
 
 # ------------------------------------------------------------------------- engine check ----
@@ -59,8 +57,10 @@ class _EngineCheckedPopen(subprocess.Popen):
             names = {Path(os.fsdecode(x)).name for x in argv if isinstance(x, (str, bytes, os.PathLike))}
             hit = names & ENGINE_EXECUTABLES
             if hit:
-                raise RuntimeError(f"{item.nodeid} starts the engine {sorted(hit)} but lacks the 'engine' "
-                                   f"marker (give it with tests/engines.py: @uses(...) or marks(...))")
+                raise RuntimeError(
+                    f"{item.nodeid} starts the engine {sorted(hit)} but lacks the 'engine' "
+                    f"marker (give it with tests/engines.py: @uses(...) or marks(...))"
+                )
         super().__init__(args, *a, **kw)
 
 

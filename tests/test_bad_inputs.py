@@ -7,6 +7,7 @@ Classes: 1 values reaching a shell or an engine as code; 2 publishing that could
 3 physically impossible dumps; 4 values that pass but are wrong; 5 tracebacks instead of messages;
 6 resources (MPI ranks and --cores).
 """
+
 import json
 import os
 import shutil
@@ -55,11 +56,13 @@ def call(main, args, capsys) -> tuple[int, str]:
 
 def postproc(capsys, *args):
     from postproc.__main__ import main
+
     return call(main, args, capsys)
 
 
 def ifc(capsys, *args):
     from ifc.__main__ import main
+
     return call(main, args, capsys)
 
 
@@ -100,9 +103,24 @@ def configcheck_main(capsys, *args):
 def good_analysis(tmp_path_factory):
     """One good `postproc analyse` output of the chain fixture (copied per test as the previous result)."""
     from postproc.__main__ import main
+
     d = tmp_path_factory.mktemp("good") / "analysis"
-    assert main(["analyse", "--pairs", str(FIX / "pairs.dump"), "--atoms", str(FIX / "atoms.dump"),
-                 "--out", str(d), "--n-boot", "20"]) == 0
+    assert (
+        main(
+            [
+                "analyse",
+                "--pairs",
+                str(FIX / "pairs.dump"),
+                "--atoms",
+                str(FIX / "atoms.dump"),
+                "--out",
+                str(d),
+                "--n-boot",
+                "20",
+            ]
+        )
+        == 0
+    )
     return d
 
 
@@ -140,6 +158,7 @@ def _drop_file_capabilities():
     """In the child, before exec: drop CAP_DAC_OVERRIDE and CAP_DAC_READ_SEARCH from the bounding set, so
     that file permissions bind root as they bind any user (prctl PR_CAPBSET_DROP)."""
     import ctypes
+
     libc = ctypes.CDLL(None, use_errno=True)
     for cap in (1, 2):
         if libc.prctl(24, cap, 0, 0, 0) != 0:
@@ -150,13 +169,15 @@ def unprivileged(cmd, **kw) -> subprocess.CompletedProcess:
     """Run ``cmd`` with file permissions enforced (as root: without the capabilities that bypass them)."""
     extra = {"preexec_fn": _drop_file_capabilities} if os.geteuid() == 0 else {}
     env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1", "PYTHONPATH": f"{ROOT}{os.pathsep}{ROOT / 'inputs'}"}
-    return subprocess.run([str(c) for c in cmd], cwd=ROOT, env=env, capture_output=True, text=True, timeout=180,
-                          **extra, **kw)
+    return subprocess.run(
+        [str(c) for c in cmd], cwd=ROOT, env=env, capture_output=True, text=True, timeout=180, **extra, **kw
+    )
 
 
 def snakemake(args, workdir, timeout=240):
-    proc = subprocess.run(SNAKEMAKE + ["-d", str(workdir)] + [str(a) for a in args], capture_output=True,
-                          text=True, timeout=timeout)
+    proc = subprocess.run(
+        SNAKEMAKE + ["-d", str(workdir)] + [str(a) for a in args], capture_output=True, text=True, timeout=timeout
+    )
     return proc.returncode, proc.stdout + proc.stderr
 
 
@@ -183,18 +204,25 @@ def test_mpi_launcher_with_command_substitution_stops_the_workflow_before_any_jo
     marker = tmp_path / "PWNED"
     extra = tmp_path / "extra.yaml"
     extra.write_text(yaml.safe_dump({"presets": {"tiny": {"resources": {"lammps": {"mpi": f"x; touch {marker}"}}}}}))
-    rc, out = snakemake(["--cores", "1", "--config", "preset=tiny", "--configfile", ROOT / "config.yaml", extra],
-                        tmp_path / "wd")
+    rc, out = snakemake(
+        ["--cores", "1", "--config", "preset=tiny", "--configfile", ROOT / "config.yaml", extra], tmp_path / "wd"
+    )
     assert rc != 0 and "presets.tiny.resources.lammps.mpi" in out, out[-3000:]
     assert not marker.exists() and not (tmp_path / "wd" / "results").exists()
 
 
 def test_simulate_command_is_an_argument_list_with_the_launcher_as_one_word():
     """Reason: the rule's command is built as a list; the launcher is one argument that run.py splits."""
-    C = configcheck.resolve(configcheck.deep_merge(CONFIG, {"presets": {"tiny": {
-        "resources": {"lammps": {"mpi": "srun --mpi=pmi2"}}}}}), "tiny")
-    params = NS(engine="lammps", scene="shear", launcher=workflow_lib.launcher(C, "lammps"),
-                deck_vars=workflow_lib.var_args(C, "lammps", "shear", 1))
+    C = configcheck.resolve(
+        configcheck.deep_merge(CONFIG, {"presets": {"tiny": {"resources": {"lammps": {"mpi": "srun --mpi=pmi2"}}}}}),
+        "tiny",
+    )
+    params = NS(
+        engine="lammps",
+        scene="shear",
+        launcher=workflow_lib.launcher(C, "lammps"),
+        deck_vars=workflow_lib.var_args(C, "lammps", "shear", 1),
+    )
     cmd = workflow_lib.simulate_command(NS(launcher="run.py"), NS(sim="out"), params, 1)
     assert isinstance(cmd, list) and cmd[cmd.index("--launcher") + 1] == "srun --mpi=pmi2"
     assert all(isinstance(a, str) for a in cmd)
@@ -209,18 +237,22 @@ def test_run_logged_never_hands_its_arguments_to_a_shell(tmp_path):
     assert log.read_text().strip() == f"$(touch {marker}); touch {marker}"
 
 
-@pytest.mark.parametrize("value,bad", [
-    ("mpiexec $(touch {m})", "$(touch"),
-    ("mpiexec; touch {m}", "mpiexec;"),
-    ("mpiexec `touch {m}`", "`touch"),
-    ("mpiexec | touch {m}", "|"),
-])
+@pytest.mark.parametrize(
+    "value,bad",
+    [
+        ("mpiexec $(touch {m})", "$(touch"),
+        ("mpiexec; touch {m}", "mpiexec;"),
+        ("mpiexec `touch {m}`", "`touch"),
+        ("mpiexec | touch {m}", "|"),
+    ],
+)
 def test_launcher_with_shell_syntax_is_refused_by_run_py(tmp_path, capsys, previous_run, value, bad):
     """Reason: run.py splits --launcher into words; a word a shell would act on is refused, nothing runs."""
     out, before = previous_run
     marker = tmp_path / "PWNED"
-    rc, err = run_py(capsys, "--engine", "lammps", "--scene", "shear", "--out", out, "--launcher",
-                     value.format(m=marker))
+    rc, err = run_py(
+        capsys, "--engine", "lammps", "--scene", "shear", "--out", out, "--launcher", value.format(m=marker)
+    )
     assert rc == 1 and "--launcher" in err and bad in err
     assert not marker.exists() and tree(out) == before and not list(tmp_path.glob("sim.tmp-*"))
 
@@ -238,8 +270,9 @@ def test_python_variable_with_a_command_is_refused_by_run_py(tmp_path, capsys, p
     variable is undeclared and refused before LIGGGHTS starts."""
     out, before = previous_run
     marker = tmp_path / "PWNED"
-    rc, err = run_py(capsys, "--engine", "liggghts", "--scene", "hopper", "--out", out,
-                     "--var", "python", f"python3; touch {marker}")
+    rc, err = run_py(
+        capsys, "--engine", "liggghts", "--scene", "hopper", "--out", out, "--var", "python", f"python3; touch {marker}"
+    )
     assert rc == 1 and "--var python" in err and "declares no such variable" in err
     assert not marker.exists() and tree(out) == before
 
@@ -247,7 +280,9 @@ def test_python_variable_with_a_command_is_refused_by_run_py(tmp_path, capsys, p
 def test_python_engine_var_with_a_command_is_refused_by_the_config_check(tmp_path, capsys):
     """Reason: engine_vars.liggghts.python passed every check and reached the deck's shell line."""
     marker = tmp_path / "PWNED"
-    cfg = bad_config(tmp_path, {"scenes": {"hopper": {"engine_vars": {"liggghts": {"python": f"python3; touch {marker}"}}}}})
+    cfg = bad_config(
+        tmp_path, {"scenes": {"hopper": {"engine_vars": {"liggghts": {"python": f"python3; touch {marker}"}}}}}
+    )
     rc, err = configcheck_main(capsys, "--config", cfg, "--preset", "tiny")
     assert rc == 1 and "presets.tiny.scenes.hopper.engine_vars.liggghts.python" in err
     assert not marker.exists()
@@ -257,8 +292,9 @@ def test_value_with_blanks_cannot_become_geometry_arguments(tmp_path, capsys, pr
     """Reason: a phi of "0.82 --out DIR" became extra arguments of make_geometry.py inside the deck."""
     out, before = previous_run
     elsewhere = tmp_path / "elsewhere"
-    rc, err = run_py(capsys, "--engine", "liggghts", "--scene", "shear", "--out", out,
-                     "--var", "phi", f"0.82 --out {elsewhere}")
+    rc, err = run_py(
+        capsys, "--engine", "liggghts", "--scene", "shear", "--out", out, "--var", "phi", f"0.82 --out {elsewhere}"
+    )
     assert rc == 1 and "phi" in err and "number" in err and "in.shear" in err
     assert not elsewhere.exists() and tree(out) == before
 
@@ -270,15 +306,18 @@ def test_engine_var_with_blanks_is_refused_by_the_config_check_naming_the_key(tm
     assert rc == 1 and "presets.tiny.scenes.hopper.engine_vars.liggghts.seed_phi" in err and "number" in err
 
 
-@pytest.mark.parametrize("name,value,kind", [
-    ("n_particles", "5000.5", "integer"),
-    ("psi", "${kn}", "number"),
-    ("psi", "$(v_kn)", "number"),
-    ("seed_style", "random print", "word"),
-    ("allow_large_timestep", "maybe", "boolean"),
-    ("psi", "nan", "number"),
-    ("psi", "inf", "number"),
-])
+@pytest.mark.parametrize(
+    "name,value,kind",
+    [
+        ("n_particles", "5000.5", "integer"),
+        ("psi", "${kn}", "number"),
+        ("psi", "$(v_kn)", "number"),
+        ("seed_style", "random print", "word"),
+        ("allow_large_timestep", "maybe", "boolean"),
+        ("psi", "nan", "number"),
+        ("psi", "inf", "number"),
+    ],
+)
 def test_var_value_of_the_wrong_kind_is_refused_before_the_run(capsys, previous_run, name, value, kind):
     """Reason: every -var value is checked against its variable's declared kind before the engine starts."""
     out, before = previous_run
@@ -344,10 +383,11 @@ def test_swap_fallback_interrupted_between_renames_is_recovered_to_the_old_set(t
     old set is only renamed aside, and the next publisher puts it back untouched."""
     dest, new = _sets(tmp_path)
     before = tree(dest)
-    monkeypatch.setattr(atomic, "_exchange", lambda a, b: False)      # a kernel without RENAME_EXCHANGE
+    monkeypatch.setattr(atomic, "_exchange", lambda a, b: False)  # a kernel without RENAME_EXCHANGE
 
     def killed():
         raise KeyboardInterrupt("killed between the renames")
+
     monkeypatch.setattr(atomic, "_between_renames", killed)
     with pytest.raises(KeyboardInterrupt):
         atomic.swap_in(new, dest)
@@ -368,11 +408,13 @@ def test_sigkill_between_the_renames_never_loses_the_old_set(tmp_path):
     """Reason: a real SIGKILL of a publishing process inside its most fragile window (fallback path)."""
     dest, new = _sets(tmp_path)
     before = tree(dest)
-    script = (f"import sys, time; sys.path.insert(0, {str(ROOT)!r})\n"
-              "from pathlib import Path\nfrom postproc import atomic\n"
-              "atomic._exchange = lambda a, b: False\n"
-              "atomic._between_renames = lambda: (print('between', flush=True), time.sleep(60))\n"
-              f"atomic.swap_in(Path({str(new)!r}), Path({str(dest)!r}))\n")
+    script = (
+        f"import sys, time; sys.path.insert(0, {str(ROOT)!r})\n"
+        "from pathlib import Path\nfrom postproc import atomic\n"
+        "atomic._exchange = lambda a, b: False\n"
+        "atomic._between_renames = lambda: (print('between', flush=True), time.sleep(60))\n"
+        f"atomic.swap_in(Path({str(new)!r}), Path({str(dest)!r}))\n"
+    )
     proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
     assert proc.stdout.readline().strip() == "between"
     proc.send_signal(signal.SIGKILL)
@@ -386,13 +428,17 @@ def test_postproc_failure_while_publishing_keeps_the_previous_set_whole(tmp_path
     """Reason: postproc moved its four outputs one at a time; a failure in between mixed old and new.
     Now a failure anywhere before the swap leaves the previous four files untouched."""
     from postproc import pipeline
+
     out, before = previous
 
     def fail(new, dest):
         raise OSError(28, "No space left on device", str(dest))
+
     monkeypatch.setattr(atomic, "swap_in", fail)
     with pytest.raises(OSError):
-        pipeline.analyse([str(FIX / "pairs.dump")], [str(FIX / "atoms.dump")], out, pipeline.Options(layout="lammps", n_boot=20))
+        pipeline.analyse(
+            [str(FIX / "pairs.dump")], [str(FIX / "atoms.dump")], out, pipeline.Options(layout="lammps", n_boot=20)
+        )
     assert tree(out) == before
     assert not [p for p in out.parent.iterdir() if atomic.is_scratch(p.name)]
 
@@ -401,15 +447,21 @@ def test_postproc_killed_between_renames_is_recovered_whole(tmp_path, monkeypatc
     """Reason: the output folder is swapped as a whole; an interruption in the fallback swap is recovered
     by the next analysis to exactly the previous set (never new parquet beside an old summary)."""
     from postproc import pipeline
+
     out, before = previous
     monkeypatch.setattr(atomic, "_exchange", lambda a, b: False)
 
     def killed():
         raise KeyboardInterrupt
+
     monkeypatch.setattr(atomic, "_between_renames", killed)
     with pytest.raises(KeyboardInterrupt):
-        pipeline.analyse([str(FIX / "pairs.dump")], [str(FIX / "atoms.dump")], out,
-                         pipeline.Options(layout="lammps", n_boot=20, case="new"))
+        pipeline.analyse(
+            [str(FIX / "pairs.dump")],
+            [str(FIX / "atoms.dump")],
+            out,
+            pipeline.Options(layout="lammps", n_boot=20, case="new"),
+        )
     atomic.recover(out)
     assert tree(out) == before
 
@@ -427,8 +479,12 @@ def test_postproc_bad_dump_keeps_the_previous_set(tmp_path, capsys, previous):
 
 
 def _publish(args):
-    return subprocess.run([sys.executable, str(ROOT / "rules" / "scripts" / "publish.py"), *map(str, args)],
-                          capture_output=True, text=True, timeout=60)
+    return subprocess.run(
+        [sys.executable, str(ROOT / "rules" / "scripts" / "publish.py"), *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
 
 
 def test_publish_failed_command_keeps_the_previous_outputs(tmp_path):
@@ -439,9 +495,23 @@ def test_publish_failed_command_keeps_the_previous_outputs(tmp_path):
     (dest / "b.json").write_text("old b")
     before = tree(dest)
     scratch = dest / ".scratch"
-    res = _publish(["--scratch", scratch, "--put", "a.csv", dest / "a.csv", "--put", "b.json", dest / "b.json", "--",
-                    sys.executable, "-c", "import sys; open(sys.argv[1] + '/a.csv', 'w').write('new'); sys.exit(3)",
-                    "{scratch}"])
+    res = _publish(
+        [
+            "--scratch",
+            scratch,
+            "--put",
+            "a.csv",
+            dest / "a.csv",
+            "--put",
+            "b.json",
+            dest / "b.json",
+            "--",
+            sys.executable,
+            "-c",
+            "import sys; open(sys.argv[1] + '/a.csv', 'w').write('new'); sys.exit(3)",
+            "{scratch}",
+        ]
+    )
     assert res.returncode == 3 and "exit code 3" in res.stderr
     assert {k: v for k, v in tree(dest).items() if not k.startswith(".scratch")} == before
 
@@ -453,8 +523,23 @@ def test_publish_missing_output_publishes_nothing(tmp_path):
     (dest / "a.csv").write_text("old a")
     (dest / "b.json").write_text("old b")
     before = tree(dest)
-    res = _publish(["--scratch", dest / ".scratch", "--put", "a.csv", dest / "a.csv", "--put", "b.json", dest / "b.json",
-                    "--", sys.executable, "-c", "import sys; open(sys.argv[1] + '/a.csv', 'w').write('new')", "{scratch}"])
+    res = _publish(
+        [
+            "--scratch",
+            dest / ".scratch",
+            "--put",
+            "a.csv",
+            dest / "a.csv",
+            "--put",
+            "b.json",
+            dest / "b.json",
+            "--",
+            sys.executable,
+            "-c",
+            "import sys; open(sys.argv[1] + '/a.csv', 'w').write('new')",
+            "{scratch}",
+        ]
+    )
     assert res.returncode == 1 and "b.json" in res.stderr
     assert {k: v for k, v in tree(dest).items() if not k.startswith(".scratch")} == before
 
@@ -465,18 +550,45 @@ def test_publish_success_replaces_the_whole_set_and_keeps_other_files(tmp_path):
     dest.mkdir()
     (dest / "a.csv").write_text("old a")
     (dest / "notes.txt").write_text("keep me")
-    res = _publish(["--scratch", dest / ".scratch", "--put", "a.csv", dest / "a.csv", "--put", "b.json", dest / "b.json",
-                    "--", sys.executable, "-c",
-                    "import sys; [open(sys.argv[1] + '/' + n, 'w').write('new ' + n) for n in ('a.csv', 'b.json')]",
-                    "{scratch}"])
+    res = _publish(
+        [
+            "--scratch",
+            dest / ".scratch",
+            "--put",
+            "a.csv",
+            dest / "a.csv",
+            "--put",
+            "b.json",
+            dest / "b.json",
+            "--",
+            sys.executable,
+            "-c",
+            "import sys; [open(sys.argv[1] + '/' + n, 'w').write('new ' + n) for n in ('a.csv', 'b.json')]",
+            "{scratch}",
+        ]
+    )
     assert res.returncode == 0, res.stderr
     assert tree(dest) == {"a.csv": b"new a.csv", "b.json": b"new b.json", "notes.txt": b"keep me"}
 
 
 def test_publish_refuses_outputs_in_two_folders(tmp_path):
     """Reason: one set is published by one folder swap; outputs spread over folders cannot be, so refuse."""
-    res = _publish(["--scratch", tmp_path / "s", "--put", "a", tmp_path / "x" / "a", "--put", "b", tmp_path / "y" / "b",
-                    "--", sys.executable, "-c", "pass"])
+    res = _publish(
+        [
+            "--scratch",
+            tmp_path / "s",
+            "--put",
+            "a",
+            tmp_path / "x" / "a",
+            "--put",
+            "b",
+            tmp_path / "y" / "b",
+            "--",
+            sys.executable,
+            "-c",
+            "pass",
+        ]
+    )
     assert res.returncode == 2 and "folders" in res.stderr
     assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
 
@@ -489,8 +601,23 @@ def test_run_py_killed_during_the_run_keeps_the_previous_run_and_the_next_run_cl
     launcher.run_deck("lammps", "collision", out, {"shift": "1.5"}, deck=probe_deck(tmp_path), quiet=True)
     before = tree(out)
     slow = probe_deck(tmp_path, 'print "PROBE_SLEEPING"\nshell sleep 60\nprint DECK_DONE\n', "in.slow")
-    proc = subprocess.Popen([sys.executable, str(ROOT / "inputs" / "run.py"), "--engine", "lammps", "--scene", "x",
-                             "--deck", slow, "--out", out], stdout=subprocess.PIPE, text=True, start_new_session=True)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            str(ROOT / "inputs" / "run.py"),
+            "--engine",
+            "lammps",
+            "--scene",
+            "x",
+            "--deck",
+            slow,
+            "--out",
+            out,
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
     deadline = time.time() + 60
     for line in proc.stdout:
         if "PROBE_SLEEPING" in line or time.time() > deadline:
@@ -513,6 +640,7 @@ def test_run_py_publish_failure_keeps_the_previous_run(tmp_path, monkeypatch):
 
     def fail(new, dest):
         raise OSError(28, "No space left on device", str(dest))
+
     monkeypatch.setattr(atomic, "swap_in", fail)
     with pytest.raises(OSError):
         launcher.run_deck("lammps", "collision", out, {"shift": "2.5"}, deck=probe_deck(tmp_path), quiet=True)
@@ -567,6 +695,7 @@ def test_branch_within_the_stated_tolerance_is_accepted(tmp_path, capsys):
 def _liggghts_case(tmp_path, far: float):
     """Three grains (R 0.5) in a row; contacts 1-2 (touching) and 2-3, grain 3 moved to x = 1 + far."""
     import cases  # tests/fixtures/postproc (on sys.path via conftest-free insert below)
+
     pos = np.array([[0.0, 0.0], [0.99, 0.0], [0.99 + far, 0.0]])
     return cases.write_case(tmp_path / "lig", pos, 0.5, [[0, 1], [1, 2]], [[-1.0, 0, 0], [-1.0, 0, 0]])
 
@@ -588,8 +717,8 @@ def test_duplicated_contact_row_is_refused(tmp_path, capsys, previous):
     out, before = previous
     d = fixture_copy(tmp_path)
     lines = (d / "pairs.dump").read_text().splitlines(keepends=True)
-    lines[3] = "11\n"                                   # one more row declared
-    lines.insert(14, lines[11])                         # line 12 (contact 3-4) again as line 15
+    lines[3] = "11\n"  # one more row declared
+    lines.insert(14, lines[11])  # line 12 (contact 3-4) again as line 15
     (d / "pairs.dump").write_text("".join(lines))
     rc, err = analyse_bad(capsys, d, out)
     assert rc == 2 and "line 15" in err and "contact 3-4 appears again (first at line 12)" in err
@@ -609,12 +738,15 @@ def test_duplicated_contact_in_reversed_order_is_refused(tmp_path, capsys, previ
     assert tree(out) == before
 
 
-@pytest.mark.parametrize("row,text,what", [
-    (6, "50 -50", "inverted box along x"),
-    (7, "3 3", "zero-width box along y"),
-    (8, "0.5 -0.5", "inverted box along z"),
-    (6, "-50 nan", "non-finite x box bounds"),
-])
+@pytest.mark.parametrize(
+    "row,text,what",
+    [
+        (6, "50 -50", "inverted box along x"),
+        (7, "3 3", "zero-width box along y"),
+        (8, "0.5 -0.5", "inverted box along z"),
+        (6, "-50 nan", "non-finite x box bounds"),
+    ],
+)
 def test_inverted_zero_width_or_nonfinite_box_is_refused(tmp_path, capsys, previous, row, text, what):
     """Reason: an inverted or zero-width box makes every minimum image wrong; the BOX BOUNDS line is named."""
     out, before = previous
@@ -630,6 +762,7 @@ def test_header_count_of_1e12_is_refused_before_allocating(tmp_path, capsys, pre
     """Reason: a row count of 10^12 made the compiled parser allocate ~10^14 bytes (MemoryError
     traceback); both parsers refuse it from the file's size, naming the count's line."""
     from postproc import readers
+
     if parser == "pyarrow":
         monkeypatch.setattr(readers, "_COMPILED", None)
     elif readers._COMPILED is None:
@@ -667,24 +800,32 @@ def test_fcf_pair_of_distant_grains_is_refused(tmp_path, capsys):
     """Reason: the Force Chain Finder layout keeps the tool's one-axis periodic fix-up for its branch, but a
     pair that does not touch even by minimum image is refused as in the other layouts."""
     import cases
+
     pos = np.array([[0.0, 0.0], [0.99, 0.0], [9.0, 0.0]])
     pairs, atoms = cases.write_case(tmp_path / "fcf", pos, 0.5, [[0, 1], [1, 2]], [[-1.0, 0, 0], [-1.0, 0, 0]])
-    rc, err = postproc(capsys, "analyse", "--layout", "fcf", "--pairs", pairs, "--atoms", atoms, "--out", tmp_path / "o")
+    rc, err = postproc(
+        capsys, "analyse", "--layout", "fcf", "--pairs", pairs, "--atoms", atoms, "--out", tmp_path / "o"
+    )
     assert rc == 2 and "line 11" in err and "do not touch" in err
     assert not (tmp_path / "o").exists()
 
 
 # ===================================================== class 4: values that pass but are wrong
-@pytest.mark.parametrize("override,key", [
-    ({"physics": {"mu": float("nan")}}, "presets.tiny.physics.mu"),
-    ({"physics": {"dt_frac": float("nan")}}, "presets.tiny.physics.dt_frac"),
-    ({"physics": {"gn_hat": float("nan")}}, "presets.tiny.physics.gn_hat"),
-    ({"scenes": {"shear": {"phi": float("nan")}}}, "presets.tiny.scenes.shear.phi"),
-    ({"cases": {"hopper30": {"vars": {"psi": float("nan")}}}}, "presets.tiny.cases.hopper30.vars.psi"),
-    ({"ifc": {"step": float("inf")}}, "presets.tiny.ifc.step"),
-    ({"scenes": {"hopper": {"engine_vars": {"lammps": {"seed_phi": float("-inf")}}}}},
-     "presets.tiny.scenes.hopper.engine_vars.lammps.seed_phi"),
-])
+@pytest.mark.parametrize(
+    "override,key",
+    [
+        ({"physics": {"mu": float("nan")}}, "presets.tiny.physics.mu"),
+        ({"physics": {"dt_frac": float("nan")}}, "presets.tiny.physics.dt_frac"),
+        ({"physics": {"gn_hat": float("nan")}}, "presets.tiny.physics.gn_hat"),
+        ({"scenes": {"shear": {"phi": float("nan")}}}, "presets.tiny.scenes.shear.phi"),
+        ({"cases": {"hopper30": {"vars": {"psi": float("nan")}}}}, "presets.tiny.cases.hopper30.vars.psi"),
+        ({"ifc": {"step": float("inf")}}, "presets.tiny.ifc.step"),
+        (
+            {"scenes": {"hopper": {"engine_vars": {"lammps": {"seed_phi": float("-inf")}}}}},
+            "presets.tiny.scenes.hopper.engine_vars.lammps.seed_phi",
+        ),
+    ],
+)
 def test_nonfinite_config_value_is_refused_naming_the_key(tmp_path, capsys, override, key):
     """Reason: jsonschema lets NaN through number bounds (every comparison with NaN is false)."""
     rc, err = configcheck_main(capsys, "--config", bad_config(tmp_path, override), "--preset", "tiny")
@@ -702,8 +843,9 @@ def test_nan_in_the_config_stops_the_workflow_naming_the_key(tmp_path):
     """Reason: NaN reached the engines, which failed later, not by key; now the workflow refuses at start-up."""
     extra = tmp_path / "nan.yaml"
     extra.write_text("presets:\n  tiny:\n    physics: {mu: .nan}\n")
-    rc, out = snakemake(["--cores", "1", "--config", "preset=tiny", "--configfile", ROOT / "config.yaml", extra],
-                        tmp_path / "wd")
+    rc, out = snakemake(
+        ["--cores", "1", "--config", "preset=tiny", "--configfile", ROOT / "config.yaml", extra], tmp_path / "wd"
+    )
     assert rc != 0 and "presets.tiny.physics.mu" in out and "not a finite number" in out, out[-3000:]
     assert not (tmp_path / "wd" / "results").exists()
 
@@ -712,8 +854,9 @@ def test_nan_in_the_config_stops_the_workflow_naming_the_key(tmp_path):
 def test_mu_nan_or_negative_is_refused_by_the_cli(capsys, previous, value, why):
     """Reason: `--mu nan` wrote invalid JSON (NaN) and `--mu -1` was accepted."""
     out, before = previous
-    rc, err = postproc(capsys, "analyse", "--pairs", FIX / "pairs.dump", "--atoms", FIX / "atoms.dump",
-                       "--out", out, "--mu", value)
+    rc, err = postproc(
+        capsys, "analyse", "--pairs", FIX / "pairs.dump", "--atoms", FIX / "atoms.dump", "--out", out, "--mu", value
+    )
     assert rc == 2 and "--mu" in err and why in err
     assert tree(out) == before
 
@@ -721,6 +864,7 @@ def test_mu_nan_or_negative_is_refused_by_the_cli(capsys, previous, value, why):
 def test_mu_nan_is_refused_by_the_options_too():
     """Reason: the library path (Options) refuses what the CLI refuses."""
     from postproc.pipeline import Options
+
     with pytest.raises(ValueError, match="--mu"):
         Options(mu=float("nan")).resolved()
 
@@ -728,16 +872,38 @@ def test_mu_nan_is_refused_by_the_options_too():
 def _ifc_table(path, drop_last_values=False, constraint="both"):
     """An IFC-shaped table (uniform-beta curves dressed as the model's; a stand-in, not the model's values)."""
     import pandas as pd
+
     from postproc import cdfs
+
     rows = []
     e = np.arange(0, 91, 1.0)
     for q in ("delta", "alpha", "beta"):
         F = cdfs.uniform_beta_cdf(q, e[1:])
-        rows.append(pd.DataFrame({"constraint": constraint, "quantity": q, "bin_lo": e[:-1], "bin_hi": e[1:],
-                                  "pdf": np.diff(np.r_[0, F]), "cdf": F}))
+        rows.append(
+            pd.DataFrame(
+                {
+                    "constraint": constraint,
+                    "quantity": q,
+                    "bin_lo": e[:-1],
+                    "bin_hi": e[1:],
+                    "pdf": np.diff(np.r_[0, F]),
+                    "cdf": F,
+                }
+            )
+        )
     a = np.linspace(-3, 3, 61)
-    rows.append(pd.DataFrame({"constraint": constraint, "quantity": "A", "bin_lo": a[:-1], "bin_hi": a[1:],
-                              "pdf": 1 / 6, "cdf": (a[1:] + 3) / 6}))
+    rows.append(
+        pd.DataFrame(
+            {
+                "constraint": constraint,
+                "quantity": "A",
+                "bin_lo": a[:-1],
+                "bin_hi": a[1:],
+                "pdf": 1 / 6,
+                "cdf": (a[1:] + 3) / 6,
+            }
+        )
+    )
     text = pd.concat(rows).to_csv(index=False)
     if drop_last_values:
         text = text.rstrip("\n").rsplit(",", 2)[0] + "\n"
@@ -745,35 +911,50 @@ def _ifc_table(path, drop_last_values=False, constraint="both"):
     return path
 
 
-@pytest.mark.parametrize("make,what", [
-    (lambda p: p, "cannot read the IFC table"),                                     # missing file
-    (lambda p: (p.write_text("not,a\n1,2\n"), p)[1], "lacks columns"),              # wrong columns
-    (lambda p: (p.write_bytes(b"\x00\xff\xfe garbage"), p)[1], "IFC table"),        # not text
-    (lambda p: _ifc_table(p, drop_last_values=True), "line 331"),                   # truncated mid-row
-    # (header on line 1, then 3 x 90 angle rows and 60 A rows: the last row is line 1 + 330 = 331)
-    (lambda p: _ifc_table(p, constraint="none"), "constraint 'both'"),              # no 'both' rows
-])
+@pytest.mark.parametrize(
+    "make,what",
+    [
+        (lambda p: p, "cannot read the IFC table"),  # missing file
+        (lambda p: (p.write_text("not,a\n1,2\n"), p)[1], "lacks columns"),  # wrong columns
+        (lambda p: (p.write_bytes(b"\x00\xff\xfe garbage"), p)[1], "IFC table"),  # not text
+        (lambda p: _ifc_table(p, drop_last_values=True), "line 331"),  # truncated mid-row
+        # (header on line 1, then 3 x 90 angle rows and 60 A rows: the last row is line 1 + 330 = 331)
+        (lambda p: _ifc_table(p, constraint="none"), "constraint 'both'"),  # no 'both' rows
+    ],
+)
 def test_missing_or_malformed_ifc_table_is_an_error_naming_the_file(tmp_path, capsys, previous, make, what):
     """Reason: a missing or malformed --ifc exited 0 with the KS distances silently null."""
     out, before = previous
     ifc_csv = make(tmp_path / "distributions.csv")
-    rc, err = postproc(capsys, "analyse", "--pairs", FIX / "pairs.dump", "--atoms", FIX / "atoms.dump",
-                       "--out", out, "--ifc", ifc_csv)
+    rc, err = postproc(
+        capsys, "analyse", "--pairs", FIX / "pairs.dump", "--atoms", FIX / "atoms.dump", "--out", out, "--ifc", ifc_csv
+    )
     assert rc == 2 and "distributions.csv" in err and what in err, err
     assert tree(out) == before
 
 
 def test_analysis_without_ifc_still_works(tmp_path, capsys):
     """Reason: --ifc stays optional: without it the KS distances to IFC are left out, with a note."""
-    rc, err = postproc(capsys, "analyse", "--pairs", FIX / "pairs.dump", "--atoms", FIX / "atoms.dump",
-                       "--out", tmp_path / "o", "--n-boot", "5")
+    rc, err = postproc(
+        capsys,
+        "analyse",
+        "--pairs",
+        FIX / "pairs.dump",
+        "--atoms",
+        FIX / "atoms.dump",
+        "--out",
+        tmp_path / "o",
+        "--n-boot",
+        "5",
+    )
     assert rc == 0, err
     s = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert "unavailable" in s["ifc"] and s["quantities"]["alpha"]["ks_ifc_both"] is None
 
 
-@pytest.mark.parametrize("step,what", [("inf", "not a finite number"), ("nan", "not a finite number"),
-                                       ("-inf", "not a finite number")])
+@pytest.mark.parametrize(
+    "step,what", [("inf", "not a finite number"), ("nan", "not a finite number"), ("-inf", "not a finite number")]
+)
 def test_ifc_nonfinite_step_is_refused(tmp_path, capsys, step, what):
     """Reason: `python -m ifc --step inf` exited 0 with no configurations."""
     out = tmp_path / "ifc"
@@ -816,8 +997,9 @@ def test_var_inputs_dir_is_reserved_for_the_launcher(capsys, previous_run):
 def test_var_given_twice_is_refused(capsys, previous_run):
     """Reason: the last of two values won silently."""
     out, before = previous_run
-    rc, err = run_py(capsys, "--engine", "lammps", "--scene", "hopper", "--out", out,
-                     "--var", "psi", "30", "--var", "psi", "45")
+    rc, err = run_py(
+        capsys, "--engine", "lammps", "--scene", "hopper", "--out", out, "--var", "psi", "30", "--var", "psi", "45"
+    )
     assert rc == 1 and "--var psi" in err and "more than once" in err
     assert tree(out) == before
 
@@ -831,8 +1013,9 @@ def test_results_dir_outside_the_working_directory_is_refused(tmp_path, capsys, 
 
 def test_results_dir_relative_is_accepted(tmp_path, capsys):
     """Reason: the positive control of the results_dir pattern (nested relative folders pass)."""
-    rc, err = configcheck_main(capsys, "--config", bad_config(tmp_path, {"results_dir": "results/tiny_2.b"}),
-                               "--preset", "tiny")
+    rc, err = configcheck_main(
+        capsys, "--config", bad_config(tmp_path, {"results_dir": "results/tiny_2.b"}), "--preset", "tiny"
+    )
     assert rc == 0, err
 
 
@@ -842,8 +1025,20 @@ def test_unreadable_pair_file_is_named(open_tmp):
     d = fixture_copy(open_tmp)
     d.chmod(0o755)
     (d / "pairs.dump").chmod(0o000)
-    res = unprivileged([sys.executable, "-m", "postproc", "analyse", "--pairs", d / "pairs.dump",
-                        "--atoms", d / "atoms.dump", "--out", open_tmp / "o"])
+    res = unprivileged(
+        [
+            sys.executable,
+            "-m",
+            "postproc",
+            "analyse",
+            "--pairs",
+            d / "pairs.dump",
+            "--atoms",
+            d / "atoms.dump",
+            "--out",
+            open_tmp / "o",
+        ]
+    )
     assert res.returncode == 2 and "pairs.dump" in res.stderr and "ermission denied" in res.stderr, res.stderr
     assert "Traceback" not in res.stderr and not (open_tmp / "o").exists()
 
@@ -853,8 +1048,20 @@ def test_read_only_output_folder_of_postproc_is_named_before_the_work(open_tmp):
     ro = open_tmp / "ro"
     ro.mkdir()
     ro.chmod(0o555)
-    res = unprivileged([sys.executable, "-m", "postproc", "analyse", "--pairs", FIX / "pairs.dump",
-                        "--atoms", FIX / "atoms.dump", "--out", ro / "out"])
+    res = unprivileged(
+        [
+            sys.executable,
+            "-m",
+            "postproc",
+            "analyse",
+            "--pairs",
+            FIX / "pairs.dump",
+            "--atoms",
+            FIX / "atoms.dump",
+            "--out",
+            ro / "out",
+        ]
+    )
     assert res.returncode == 2 and f"{ro}" in res.stderr and "cannot write" in res.stderr, res.stderr
     assert "Traceback" not in res.stderr and list(ro.iterdir()) == []
 
@@ -864,8 +1071,9 @@ def test_read_only_output_folder_of_run_py_is_named_before_the_engine(open_tmp):
     ro = open_tmp / "ro"
     ro.mkdir()
     ro.chmod(0o555)
-    res = unprivileged([sys.executable, ROOT / "inputs" / "run.py", "--engine", "lammps", "--scene", "shear",
-                        "--out", ro / "sim"])
+    res = unprivileged(
+        [sys.executable, ROOT / "inputs" / "run.py", "--engine", "lammps", "--scene", "shear", "--out", ro / "sim"]
+    )
     assert res.returncode == 1 and "cannot write" in res.stderr and f"{ro}" in res.stderr, res.stderr
     assert "Traceback" not in res.stderr and list(ro.iterdir()) == []
 
@@ -921,8 +1129,17 @@ def test_ifc_out_that_is_a_file_is_refused(tmp_path, capsys):
 def test_n_boot_below_one_is_refused(capsys, previous, value):
     """Reason: `--n-boot 0` raised IndexError deep in the bootstrap; negative values too."""
     out, before = previous
-    rc, err = postproc(capsys, "analyse", "--pairs", FIX / "pairs.dump", "--atoms", FIX / "atoms.dump",
-                       "--out", out, f"--n-boot={value}")
+    rc, err = postproc(
+        capsys,
+        "analyse",
+        "--pairs",
+        FIX / "pairs.dump",
+        "--atoms",
+        FIX / "atoms.dump",
+        "--out",
+        out,
+        f"--n-boot={value}",
+    )
     assert rc == 2 and "--n-boot" in err
     assert tree(out) == before
 
@@ -930,20 +1147,25 @@ def test_n_boot_below_one_is_refused(capsys, previous, value):
 def test_n_boot_below_one_is_refused_by_the_options_too():
     """Reason: the library path refuses it as well, naming the option."""
     from postproc.pipeline import Options
+
     with pytest.raises(ValueError, match="--n-boot"):
         Options(n_boot=0).resolved()
 
 
-@pytest.mark.parametrize("option,value,what", [
-    ("--pair-keywords", "[pos, id]", "not JSON"),
-    ("--pair-keywords", '{"pos": 1}', "JSON list of names"),
-    ("--pair-columns", "id_i id_j", "not JSON"),
-])
+@pytest.mark.parametrize(
+    "option,value,what",
+    [
+        ("--pair-keywords", "[pos, id]", "not JSON"),
+        ("--pair-keywords", '{"pos": 1}', "JSON list of names"),
+        ("--pair-columns", "id_i id_j", "not JSON"),
+    ],
+)
 def test_pair_layout_option_that_is_not_a_json_list_is_named(capsys, previous, option, value, what):
     """Reason: a --pair-keywords that was not JSON gave a JSONDecodeError without the option's name."""
     out, before = previous
-    rc, err = postproc(capsys, "analyse", "--pairs", FIX / "pairs.dump", "--atoms", FIX / "atoms.dump",
-                       "--out", out, option, value)
+    rc, err = postproc(
+        capsys, "analyse", "--pairs", FIX / "pairs.dump", "--atoms", FIX / "atoms.dump", "--out", out, option, value
+    )
     assert rc == 2 and option in err and what in err
     assert tree(out) == before
 
@@ -962,8 +1184,20 @@ def comparison(tmp_path, good_analysis):
 
 
 def _compare(capsys, ana, ifc_csv, fig):
-    return postproc(capsys, "compare", "--analyses", ana, "--labels", "x", "--ifc", ifc_csv,
-                    "--out", fig / "fig4.png", "--table", fig / "table.csv")
+    return postproc(
+        capsys,
+        "compare",
+        "--analyses",
+        ana,
+        "--labels",
+        "x",
+        "--ifc",
+        ifc_csv,
+        "--out",
+        fig / "fig4.png",
+        "--table",
+        fig / "table.csv",
+    )
 
 
 def test_compare_on_a_cdfs_file_cut_mid_line_names_file_and_line(capsys, comparison):
@@ -1020,15 +1254,22 @@ def test_yaml_syntax_error_is_named_with_file_and_line_by_the_workflow(tmp_path)
     (config.yaml beside the Snakefile) is now read first and reported with file and line."""
     repo = tmp_path / "repo"
     for name in ("Snakefile", "config.yaml"):
-        shutil.copy(ROOT / name, repo / name) if repo.exists() else (repo.mkdir(), shutil.copy(ROOT / name, repo / name))
+        shutil.copy(ROOT / name, repo / name) if repo.exists() else (
+            repo.mkdir(),
+            shutil.copy(ROOT / name, repo / name),
+        )
     for folder in ("rules", "inputs", "postproc", "ifc"):
         shutil.copytree(ROOT / folder, repo / folder, ignore=shutil.ignore_patterns("__pycache__"))
     lines = (repo / "config.yaml").read_text().splitlines(keepends=True)
     k = next(i for i, line in enumerate(lines) if "kn_hat:" in line)
     lines[k] = lines[k].replace("kn_hat: ", "kn_hat: [")
     (repo / "config.yaml").write_text("".join(lines))
-    proc = subprocess.run([sys.executable, "-m", "snakemake", "-s", str(repo / "Snakefile"), "-d", str(tmp_path / "wd"),
-                           "-n"], capture_output=True, text=True, timeout=240)
+    proc = subprocess.run(
+        [sys.executable, "-m", "snakemake", "-s", str(repo / "Snakefile"), "-d", str(tmp_path / "wd"), "-n"],
+        capture_output=True,
+        text=True,
+        timeout=240,
+    )
     out = proc.stdout + proc.stderr
     assert proc.returncode != 0 and f"{repo / 'config.yaml'}:" in out and "not valid YAML" in out, out[-3000:]
 
@@ -1049,6 +1290,7 @@ def test_ifc_memory_estimate_covers_the_measured_peak():
     """Reason: the estimate must not be below what a run takes (step 1 measured at 296 MB peak RSS,
     step 0.5 at 651 MB, with --no-figures; figures of map step 0.5 add ~8 MB at step 1)."""
     from ifc.__main__ import memory_estimate
+
     assert memory_estimate(1.0, None) >= 0.95 * 296e6 and memory_estimate(0.5, None) >= 0.95 * 651e6
     assert memory_estimate(1.0, 0.5) >= 0.95 * 304e6
 
@@ -1090,8 +1332,12 @@ def test_rank_count_is_the_jobs_threads_not_the_configured_tasks():
     takes the job's threads, which snakemake caps at --cores."""
     C = configcheck.resolve(CONFIG, "paper")
     assert C["resources"]["lammps"]["tasks"] == 2
-    params = NS(engine="lammps", scene="shear", launcher=workflow_lib.launcher(C, "lammps"),
-                deck_vars=workflow_lib.var_args(C, "lammps", "shear", 1))
+    params = NS(
+        engine="lammps",
+        scene="shear",
+        launcher=workflow_lib.launcher(C, "lammps"),
+        deck_vars=workflow_lib.var_args(C, "lammps", "shear", 1),
+    )
     cmd = workflow_lib.simulate_command(NS(launcher="run.py"), NS(sim="out"), params, 1)
     assert cmd[cmd.index("--np") + 1] == "1"
 
@@ -1114,8 +1360,11 @@ def test_cores_one_runs_one_rank(tmp_path):
     extra = tmp_path / "ranks.yaml"
     extra.write_text(yaml.safe_dump({"presets": {"tiny": {"resources": {"lammps": {"tasks": 2}}}}}))
     target = "results/tiny/sim/lammps/shear/seed1"
-    rc, out = snakemake(["--cores", "1", "--config", "preset=tiny", "--configfile", ROOT / "config.yaml", extra,
-                         "--", target], tmp_path / "wd", timeout=600)
+    rc, out = snakemake(
+        ["--cores", "1", "--config", "preset=tiny", "--configfile", ROOT / "config.yaml", extra, "--", target],
+        tmp_path / "wd",
+        timeout=600,
+    )
     assert rc == 0, out[-4000:]
     meta = json.loads((tmp_path / "wd" / target / "meta.json").read_text())
     cmd = meta["command"]
@@ -1127,6 +1376,7 @@ def test_ifc_failure_while_writing_keeps_the_previous_set(tmp_path, capsys, monk
     """Reason: the IFC command wrote its four files one by one into --out (an old summary.json beside a new
     distributions.csv after a failure); it now builds the set aside and swaps it in whole."""
     from ifc import figures
+
     out = tmp_path / "ifc"
     assert ifc(capsys, "--step", "10", "--out", out, "--sampling", "nodes")[0] == 0
     before = tree(out)
@@ -1134,6 +1384,7 @@ def test_ifc_failure_while_writing_keeps_the_previous_set(tmp_path, capsys, monk
 
     def broken(*args, **kw):
         raise RuntimeError("figure failed")
+
     monkeypatch.setattr(figures, "figure3", broken)
     with pytest.raises(RuntimeError):
         ifc(capsys, "--step", "5", "--out", out, "--sampling", "nodes")

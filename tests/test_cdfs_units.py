@@ -1,5 +1,6 @@
 """postproc.cdfs, function by function: the documented grids, the pooled histogram's CDF table, its edges
 and empties, and the IFC curves (expected values by hand or from numpy written here)."""
+
 from __future__ import annotations
 
 import math
@@ -14,8 +15,13 @@ from postproc import cdfs, kernels
 def test_fine_and_output_grids_are_the_documented_ones():
     """Reason: 0.005 in A on [-5, 3], 0.05 deg on [0, 90] for the angles, 0.005 in log10 f_n on [-8, 8];
     cdfs.csv keeps every 10th edge (0.05 in A, 0.5 deg)."""
-    for q, lo, hi, step in (("A", -5.0, 3.0, 0.005), ("delta", 0.0, 90.0, 0.05), ("alpha", 0.0, 90.0, 0.05),
-                            ("beta", 0.0, 90.0, 0.05), ("log10_fn", -8.0, 8.0, 0.005)):
+    for q, lo, hi, step in (
+        ("A", -5.0, 3.0, 0.005),
+        ("delta", 0.0, 90.0, 0.05),
+        ("alpha", 0.0, 90.0, 0.05),
+        ("beta", 0.0, 90.0, 0.05),
+        ("log10_fn", -8.0, 8.0, 0.005),
+    ):
         e = cdfs.FINE_EDGES[q]
         assert (e[0], e[-1]) == (lo, hi), q
         np.testing.assert_allclose(np.diff(e), step, rtol=1e-6, err_msg=q)
@@ -113,8 +119,16 @@ def test_ks_without_a_model_is_undefined():
 
 def _ifc_table(path=None):
     e = np.arange(0.0, 91.0, 1.0)
-    df = pd.DataFrame({"constraint": "both", "quantity": "alpha", "bin_lo": e[:-1], "bin_hi": e[1:],
-                       "pdf": np.diff((e / 90) ** 2), "cdf": (e[1:] / 90) ** 2})
+    df = pd.DataFrame(
+        {
+            "constraint": "both",
+            "quantity": "alpha",
+            "bin_lo": e[:-1],
+            "bin_hi": e[1:],
+            "pdf": np.diff((e / 90) ** 2),
+            "cdf": (e[1:] / 90) ** 2,
+        }
+    )
     other = df.assign(constraint="angles", cdf=e[1:] / 90)
     df = pd.concat([other, df])
     if path is not None:
@@ -226,6 +240,7 @@ def test_add_parts_without_the_compiled_loop_never_calls_it(monkeypatch):
 
     def refuse(*a, **k):
         raise AssertionError("compiled loop called")
+
     monkeypatch.setattr(kernels, "fine_counts", refuse)
     a = cdfs.PooledCDF("A")
     a.add_parts([(np.array([-2.0, 0.5]), None, False)])

@@ -1,4 +1,5 @@
 """postproc.chains and postproc.angles, function by function, on hand-made contact sets and axes."""
+
 from __future__ import annotations
 
 import warnings
@@ -37,16 +38,18 @@ def test_above_mean_keeps_contacts_between_strong_particles_only():
     q = chains.qualifying_contacts(i, j, alpha, stressed, 90.0, minor_stress=mag, above_mean=True)
     assert q.tolist() == [False, False, False, True]
     # equal to the mean is not above it: mags [3, 3, 3] -> mean 3 -> none
-    q3 = chains.qualifying_contacts(i, j, alpha, stressed, 90.0, minor_stress=np.array([3.0, 3.0, 3.0, 0.0]),
-                                    above_mean=True)
+    q3 = chains.qualifying_contacts(
+        i, j, alpha, stressed, 90.0, minor_stress=np.array([3.0, 3.0, 3.0, 0.0]), above_mean=True
+    )
     assert not q3.any()
     with warnings.catch_warnings():
-        warnings.simplefilter("error")               # no mean of an empty selection is taken
+        warnings.simplefilter("error")  # no mean of an empty selection is taken
         none = chains.qualifying_contacts(i, j, alpha, np.zeros(4, bool), 90.0, minor_stress=mag, above_mean=True)
     assert not none.any()
     # the filter adds to the alpha test, it does not replace it: the strong pair 2-2 at alpha 40 fails alpha_max 30
-    q40 = chains.qualifying_contacts(i, j, np.array([0.0, 0.0, 0.0, 40.0]), stressed, 30.0, minor_stress=mag,
-                                     above_mean=True)
+    q40 = chains.qualifying_contacts(
+        i, j, np.array([0.0, 0.0, 0.0, 40.0]), stressed, 30.0, minor_stress=mag, above_mean=True
+    )
     assert not q40.any()
 
 
@@ -96,8 +99,21 @@ def test_chain_numbering_when_the_first_id_is_smallest_but_ids_do_not_increase()
 
 
 # ------------------------------------------------------------------------------ angles ----
-@pytest.mark.parametrize("x,want", [(0.0, 0.0), (45.0, 45.0), (89.9, 89.9), (90.0, -90.0), (-90.0, -90.0),
-                                    (135.0, -45.0), (-135.0, 45.0), (180.0, 0.0), (270.0, -90.0), (-1.0, -1.0)])
+@pytest.mark.parametrize(
+    "x,want",
+    [
+        (0.0, 0.0),
+        (45.0, 45.0),
+        (89.9, 89.9),
+        (90.0, -90.0),
+        (-90.0, -90.0),
+        (135.0, -45.0),
+        (-135.0, 45.0),
+        (180.0, 0.0),
+        (270.0, -90.0),
+        (-1.0, -1.0),
+    ],
+)
 def test_wrap_acute_scalar_and_array(x, want):
     """Reason: the signed acute line angle in [-90, 90): hand values, the same for a scalar and an array."""
     assert angles.wrap_acute(x) == pytest.approx(want, abs=1e-12)
@@ -120,7 +136,7 @@ def test_line_angle_2d_signs_and_the_perpendicular_case():
     t = np.radians([30.0, -30.0, 90.0, -90.0, 180.0])
     got = angles.line_angle_2d(n[0], n[1], np.cos(t), np.sin(t))
     with warnings.catch_warnings():
-        warnings.simplefilter("error")               # n . u = 0 exactly divides by zero, silently
+        warnings.simplefilter("error")  # n . u = 0 exactly divides by zero, silently
         exact = angles.line_angle_2d(np.ones(2), np.zeros(2), np.array([0.0, 0.0]), np.array([1.0, -1.0]))
     np.testing.assert_allclose(exact, [-90.0, -90.0])
     np.testing.assert_allclose(got, [30.0, -30.0, -90.0, -90.0, 0.0], atol=1e-9)
@@ -133,7 +149,7 @@ def test_delta_at_exactly_90_is_not_folded():
     bi, bj, d, a = angles.contact_angles_2d(n, ax(45.0), ax(-45.0))
     assert (bi[0], bj[0]) == pytest.approx((45.0, 45.0))
     assert d[0] == pytest.approx(90.0) and a[0] == pytest.approx(45.0)
-    bi, bj, d, a = angles.contact_angles_2d(n, ax(-60.0), ax(-30.0))     # beta = -60, 30: |sum| 30
+    bi, bj, d, a = angles.contact_angles_2d(n, ax(-60.0), ax(-30.0))  # beta = -60, 30: |sum| 30
     assert (bi[0], bj[0], d[0], a[0]) == pytest.approx((-60.0, 30.0, 30.0, 60.0))
 
 

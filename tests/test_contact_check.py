@@ -1,5 +1,6 @@
 """The independent contact check (postproc.contact_check) on hand-made snapshots with hand-computed overlaps:
 an orthogonal periodic box, a Lees-Edwards (tilted) box, and pair dumps corrupted three ways."""
+
 import json
 import math
 
@@ -21,8 +22,9 @@ def _write(tmp_path, box, grains, pairs, step=100):
     rows = np.array([[p[0], p[1], p[2], p[3], 0, 1, 0, 0, 0, 0, 0] for p in pairs], float).reshape(-1, 11)
     (tmp_path / f"atoms.{step}.dump").write_text(format_snapshot(step, box, ATOM_COLS, atoms))
     (tmp_path / f"pairs.{step}.dump").write_text(format_snapshot(step, box, PAIR_COLS, rows, kind="entries"))
-    (tmp_path / "meta.json").write_text(json.dumps({"engine": "lammps", "scene": "test", "deck_meta": {
-        "dimension": 2, "pair_columns": PAIR_COLS}}))
+    (tmp_path / "meta.json").write_text(
+        json.dumps({"engine": "lammps", "scene": "test", "deck_meta": {"dimension": 2, "pair_columns": PAIR_COLS}})
+    )
     return tmp_path
 
 
@@ -37,8 +39,14 @@ def _check(path, step=100):
 #   3 (5, 5)   - 4 (5.99, 5): d = 0.99, overlap 0.01, x_3 - x_4 = (-0.99, 0)
 #   5 (2, 2)   - 6 (3.0001, 2): d = 1.0001, no contact
 BOX = Box(np.array([0.0, 0.0, -0.5]), np.array([10.0, 10.0, 0.5]))
-GRAINS = [(1, 0.3, 5.0, 0.5), (2, 9.8, 5.0, 0.5), (3, 5.0, 5.0, 0.5), (4, 5.99, 5.0, 0.5),
-          (5, 2.0, 2.0, 0.5), (6, 3.0001, 2.0, 0.5)]
+GRAINS = [
+    (1, 0.3, 5.0, 0.5),
+    (2, 9.8, 5.0, 0.5),
+    (3, 5.0, 5.0, 0.5),
+    (4, 5.99, 5.0, 0.5),
+    (5, 2.0, 2.0, 0.5),
+    (6, 3.0001, 2.0, 0.5),
+]
 PAIRS = [(1, 2, 0.5, 0.0), (4, 3, 0.99, 0.0)]
 
 

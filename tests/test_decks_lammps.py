@@ -6,6 +6,7 @@ two-body collision, the dump contract (columns, counts, mixture, branch-vector s
 and periodic images, Lees-Edwards tilt), MPI-rank independence, and that unstable
 runs are reported instead of published.
 """
+
 from __future__ import annotations
 
 import json
@@ -16,28 +17,41 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from engines import marks
 from scipy import stats
 
-from engines import marks
 from inputs.run import DeckError, run_deck
 
 ROOT = Path(__file__).resolve().parents[1]
 
-pytestmark = marks("lammps")          # every test here starts LAMMPS
+pytestmark = marks("lammps")  # every test here starts LAMMPS
 
 # paper contact model (inputs/common/physics.in defaults)
 KN, GAMMA_N, DT_FRAC = 1.0e6, 317.0, 0.01
-TC = math.pi / math.sqrt(2.0 * KN - GAMMA_N ** 2 / 4.0)
+TC = math.pi / math.sqrt(2.0 * KN - GAMMA_N**2 / 4.0)
 RHO = 6.0 / math.pi
 DIAMETERS = {1: 0.95, 2: 1.0, 3: 1.05}
 
 # tiny scenes: same parameter names as config.yaml (preset tiny), longer hopper runs so
 # that grains touch (dt = 2.2e-5 sqrt(d_p/g): 1e5 steps are 2.2 sqrt(d_p/g) of falling)
-TINY_HOPPER = {"n_particles": 300, "wall_length": 30.0, "opening": 10.0,
-               "steps_transient": 80000, "steps_sample": 20000, "dump_every": 5000}
+TINY_HOPPER = {
+    "n_particles": 300,
+    "wall_length": 30.0,
+    "opening": 10.0,
+    "steps_transient": 80000,
+    "steps_sample": 20000,
+    "dump_every": 5000,
+}
 TINY_SHAKEN = dict(TINY_HOPPER, amplitude=2.0, dump_every=2000)
-TINY_SHEAR = {"n_particles": 300, "gdot_hat": 8.23e-4, "steps_compress": 10000, "steps_relax": 2000,
-              "steps_transient": 4000, "steps_sample": 4000, "dump_every": 2000}
+TINY_SHEAR = {
+    "n_particles": 300,
+    "gdot_hat": 8.23e-4,
+    "steps_compress": 10000,
+    "steps_relax": 2000,
+    "steps_transient": 4000,
+    "steps_sample": 4000,
+    "dump_every": 2000,
+}
 
 
 # ---------------------------------------------------------------- dump readers
@@ -53,8 +67,11 @@ def read_dump(path: Path) -> tuple[dict, pd.DataFrame]:
     flags = lines[4].split()[3:]
     rows = [list(map(float, lines[5 + k].split())) for k in range(3)]
     cols = lines[8].split()[2:]
-    table = pd.read_csv(path, sep=r"\s+", skiprows=9, header=None, names=cols, nrows=n) if n else \
-        pd.DataFrame({c: pd.Series(dtype=float) for c in cols})
+    table = (
+        pd.read_csv(path, sep=r"\s+", skiprows=9, header=None, names=cols, nrows=n)
+        if n
+        else pd.DataFrame({c: pd.Series(dtype=float) for c in cols})
+    )
     lo = np.array([r[0] for r in rows])
     hi = np.array([r[1] for r in rows])
     tilt = np.array([r[2] if len(r) > 2 else 0.0 for r in rows])
@@ -67,8 +84,7 @@ def read_dump(path: Path) -> tuple[dict, pd.DataFrame]:
     return {"step": step, "n": n, "flags": flags, "lo": lo, "hi": hi, "tilt": tilt}, table
 
 
-def branch_from_positions(atoms: pd.DataFrame, pairs: pd.DataFrame, head: dict,
-                          xy: float | None = None) -> np.ndarray:
+def branch_from_positions(atoms: pd.DataFrame, pairs: pd.DataFrame, head: dict, xy: float | None = None) -> np.ndarray:
     """Minimum-image x_i - x_j, shape (n_pairs, 2), with the xy tilt (Lees-Edwards) applied
     when y wraps; only periodic directions are wrapped.  ``xy`` overrides the header tilt."""
     pos = atoms.set_index("id")[["x", "y"]]
@@ -97,8 +113,9 @@ def runs(tmp_path_factory):
     cache: dict[tuple, tuple[Path, dict]] = {}
 
     def get(scene: str, ntasks: int = 1, **overrides):
-        variables = {"hopper": TINY_HOPPER, "shaken": TINY_SHAKEN, "shear": TINY_SHEAR,
-                     "collision": {}}[scene] | overrides
+        variables = {"hopper": TINY_HOPPER, "shaken": TINY_SHAKEN, "shear": TINY_SHEAR, "collision": {}}[
+            scene
+        ] | overrides
         key = (scene, ntasks, tuple(sorted(variables.items())))
         if key not in cache:
             out = base / f"{scene}_np{ntasks}_{len(cache)}"
@@ -123,15 +140,14 @@ def _collision_measure(out: Path, radsum: float) -> tuple[float, float]:
     return tz[1] - tz[0], e
 
 
-@pytest.mark.parametrize("type_1,type_2", [(2, 2), (1, 3)],
-                         ids=["two_d_p_grains_paper_tc", "small_large_pair_meff"])
+@pytest.mark.parametrize("type_1,type_2", [(2, 2), (1, 3)], ids=["two_d_p_grains_paper_tc", "small_large_pair_meff"])
 def test_collision_duration_and_restitution(runs, type_1, type_2):
     """Head-on collision: duration = pi/sqrt(k_n/m_eff - gamma_n^2/4) and e =
     exp(-gamma_n t_c / 2) within 1 % (sphere masses rho pi d^3/6 fix m_eff)."""
     out, meta = runs("collision", type_1=type_1, type_2=type_2)
     m1, m2 = (RHO * math.pi * DIAMETERS[t] ** 3 / 6.0 for t in (type_1, type_2))
     meff = m1 * m2 / (m1 + m2)
-    tc = math.pi / math.sqrt(KN / meff - GAMMA_N ** 2 / 4.0)
+    tc = math.pi / math.sqrt(KN / meff - GAMMA_N**2 / 4.0)
     e_theory = math.exp(-GAMMA_N * tc / 2.0)
     radsum = 0.5 * (DIAMETERS[type_1] + DIAMETERS[type_2])
     duration, e = _collision_measure(out, radsum)
@@ -147,10 +163,27 @@ def test_collision_duration_and_restitution(runs, type_1, type_2):
 def _check_snapshot(out: Path, step_file: Path, n_expected: int) -> tuple[dict, pd.DataFrame, pd.DataFrame]:
     head_a, atoms = read_dump(out / step_file.name.replace("pairs", "atoms"))
     head_p, pairs = read_dump(step_file)
-    assert list(atoms.columns) == ["id", "type", "x", "y", "z", "ix", "iy", "iz", "vx", "vy", "vz",
-                                   "fx", "fy", "fz", "omegax", "omegay", "omegaz", "radius"]
-    assert list(pairs.columns) == ["id_i", "id_j", "dx", "dy", "dz", "fnx", "fny", "fnz",
-                                   "ftx", "fty", "ftz"]
+    assert list(atoms.columns) == [
+        "id",
+        "type",
+        "x",
+        "y",
+        "z",
+        "ix",
+        "iy",
+        "iz",
+        "vx",
+        "vy",
+        "vz",
+        "fx",
+        "fy",
+        "fz",
+        "omegax",
+        "omegay",
+        "omegaz",
+        "radius",
+    ]
+    assert list(pairs.columns) == ["id_i", "id_j", "dx", "dy", "dz", "fnx", "fny", "fnz", "ftx", "fty", "ftz"]
     assert head_a["n"] == n_expected and atoms["id"].nunique() == n_expected
     counts = atoms["type"].value_counts().to_dict()
     third = n_expected // 3
@@ -160,8 +193,7 @@ def _check_snapshot(out: Path, step_file: Path, n_expected: int) -> tuple[dict, 
     return head_a, atoms, pairs
 
 
-def _check_pairs(atoms: pd.DataFrame, pairs: pd.DataFrame, head: dict,
-                 xy_force: float | None = None) -> np.ndarray:
+def _check_pairs(atoms: pd.DataFrame, pairs: pd.DataFrame, head: dict, xy_force: float | None = None) -> np.ndarray:
     """Branch vector = x_i - x_j through the right periodic image; contacts touch;
     fn is along d (repulsive: fn . d > 0 unless damping dominates) and ft is normal to d.
     Returns the naive (unwrapped-by-nothing) difference for boundary bookkeeping."""
@@ -185,8 +217,9 @@ def _check_pairs(atoms: pd.DataFrame, pairs: pd.DataFrame, head: dict,
     return pos.loc[pairs["id_i"]].to_numpy() - pos.loc[pairs["id_j"]].to_numpy()
 
 
-def touching_pairs(atoms: pd.DataFrame, head: dict, xy: float | None = None,
-                   slack: float = 0.0) -> set[tuple[int, int]]:
+def touching_pairs(
+    atoms: pd.DataFrame, head: dict, xy: float | None = None, slack: float = 0.0
+) -> set[tuple[int, int]]:
     """All (id_a < id_b) pairs whose minimum-image distance is below r_a + r_b + slack
     (brute force, O(N^2) -- tiny scenes only)."""
     ids = atoms["id"].to_numpy()
@@ -238,8 +271,7 @@ def test_hopper_scenes_run_and_dump(runs, scene):
         hop = walls[walls["hopper_contact"] > 0.5]
         t = head["step"] * dm["dt"]
         uy = dm["shaking"]["amplitude"] * math.sin(2 * math.pi * t / period) if scene == "shaken" else 0.0
-        dist = _wall_distance(hop["hopper_cx"].to_numpy(), hop["hopper_cy"].to_numpy() - uy,
-                              v["opening"], 60.0)
+        dist = _wall_distance(hop["hopper_cx"].to_numpy(), hop["hopper_cy"].to_numpy() - uy, v["opening"], 60.0)
         np.testing.assert_allclose(dist, 0.0, atol=1e-6)
         n_wall += len(hop)
     assert n_contacts > 0
@@ -281,8 +313,10 @@ def test_spreader_keeps_the_stream_clear_of_the_top_corners(runs):
     dm = meta["deck_meta"]
     fan_x = dm["stream_half_width"]
     psi = math.radians(dm["scene_geometry"]["psi_deg"])
-    assert fan_x == pytest.approx(dm["side_walls"]["x"] - (1.5 * 1.05 + 0.5) / math.sin(psi), abs=1e-6) \
+    assert (
+        fan_x == pytest.approx(dm["side_walls"]["x"] - (1.5 * 1.05 + 0.5) / math.sin(psi), abs=1e-6)
         or dm["side_walls"]["full_geometry"] == 1
+    )
     below = []
     for path in snapshots(out, "atoms"):
         _, atoms = read_dump(path)
@@ -337,8 +371,9 @@ def test_shear_runs_and_contacts_cross_every_periodic_boundary(runs):
         assert_dump_complete(atoms, pairs, head, xy_force)
         wy_all = np.abs(naive[:, 1]) > ly / 2
         with_header_tilt = branch_from_positions(atoms, pairs, head)
-        np.testing.assert_allclose(np.abs(with_header_tilt[wy_all, 0] - pairs["dx"][wy_all]),
-                                   gdot * TC * DT_FRAC * ly, rtol=1e-3)
+        np.testing.assert_allclose(
+            np.abs(with_header_tilt[wy_all, 0] - pairs["dx"][wy_all]), gdot * TC * DT_FRAC * ly, rtol=1e-3
+        )
         wx = np.abs(naive[:, 0]) > lx / 2 + abs(head["tilt"][0])
         wy = np.abs(naive[:, 1]) > ly / 2
         crossed["x"] += int(np.sum(wx & ~wy))
@@ -404,8 +439,13 @@ def test_large_timestep_detected_while_running(tmp_path):
     """A forced dt = 0.7 t_c (Verlet limit of the contact oscillator is 2/pi t_c) blows up;
     the guard halts the run and run.py reports it; nothing is published."""
     with pytest.raises(DeckError, match="unstable run halted"):
-        run_deck("lammps", "shear", tmp_path / "blowup",
-                 dict(TINY_SHEAR, dt_frac=0.7, allow_large_timestep="true"), quiet=True)
+        run_deck(
+            "lammps",
+            "shear",
+            tmp_path / "blowup",
+            dict(TINY_SHEAR, dt_frac=0.7, allow_large_timestep="true"),
+            quiet=True,
+        )
     assert not (tmp_path / "blowup").exists()
     meta = json.loads((tmp_path / "blowup.failed" / "meta.json").read_text())
     assert meta["ok"] is False
@@ -417,6 +457,7 @@ def test_mdanalysis_reads_the_dumps_as_the_project_reader(runs, scene):
     """Reason: MDAnalysis' LAMMPS dump reader (all atoms dumps as one trajectory, radius as an extra column)
     gives the project reader's ids, positions, velocities, radii and box; the shear's box is tilted."""
     from trajectory_support import assert_mdanalysis_reads_as_the_project_reader
+
     out, _ = runs(scene)
     tilt = assert_mdanalysis_reads_as_the_project_reader(out)
     assert (tilt > 0) == (scene == "shear")
@@ -427,6 +468,7 @@ def test_contact_check_finds_exactly_the_dumped_pairs(runs, scene):
     """Reason: the float64 search over periodic (and Lees-Edwards) images finds exactly the engine's pairs
     with the same branch vectors, given the one-step tilt lag of the forces (a dump would otherwise differ)."""
     from postproc import contact_check
+
     out, _ = runs(scene)
     result = contact_check.check_run(out)
     assert result["ok"], result["problem"]
@@ -438,8 +480,10 @@ def test_contact_check_finds_exactly_the_dumped_pairs(runs, scene):
 @pytest.mark.parametrize("how", ["missing", "apart"])
 def test_corrupted_pair_dump_fails_the_contact_check_naming_the_pair(runs, tmp_path, how):
     """Reason: a pair dump that lost a contact, or holds two grains far apart, fails with that pair named."""
-    from postproc import contact_check
     from trajectory_support import corrupted_copy
+
+    from postproc import contact_check
+
     out, _ = runs("shear")
     bad, (a, b) = corrupted_copy(out, tmp_path / "bad", how)
     result = contact_check.check_run(bad)

@@ -4,6 +4,7 @@ Each test runs the Debian ``liggghts`` binary through ``inputs/run.py`` (the sam
 the workflow uses) and checks physics or the output contract.  Skipped when ``liggghts`` is
 not installed.  Total run time on 2 idle cores: about 1-2 minutes.
 """
+
 from __future__ import annotations
 
 import json
@@ -13,28 +14,44 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from engines import uses  # every test but the two pure-Python geometry ones starts LIGGGHTS
 from scipy import stats
 
-from engines import uses  # every test but the two pure-Python geometry ones starts LIGGGHTS
 from inputs.run import DeckError, run_deck
 
 ROOT = Path(__file__).resolve().parents[1]
 
 KN, GN = 1.0e6, 317.0
-TC = math.pi / math.sqrt(2.0 * KN - GN ** 2 / 4.0)          # two unit-mass spheres
-E_THEORY = math.exp(-0.5 * GN * TC)                             # e = exp(-gamma_n t_c / 2)
-MIXTURE = {1: 0.95, 2: 1.0, 3: 1.05}                            # type -> diameter [d_p]
+TC = math.pi / math.sqrt(2.0 * KN - GN**2 / 4.0)  # two unit-mass spheres
+E_THEORY = math.exp(-0.5 * GN * TC)  # e = exp(-gamma_n t_c / 2)
+MIXTURE = {1: 0.95, 2: 1.0, 3: 1.05}  # type -> diameter [d_p]
 
 # tiny scenes: a few hundred grains, a few thousand steps (seconds each)
 # hopper a third of the paper's size; seed_gap 2e-4 so grains touch within the short fill
-TINY_HOPPER = {"n_particles": 300, "wall_length": 30.0, "opening": 10.0, "steps_fill": 6000,
-               "seed_gap": 0.0002, "steps_transient": 2000, "steps_sample": 2000,
-               "dump_every": 1000, "series_every": 1000}
+TINY_HOPPER = {
+    "n_particles": 300,
+    "wall_length": 30.0,
+    "opening": 10.0,
+    "steps_fill": 6000,
+    "seed_gap": 0.0002,
+    "steps_transient": 2000,
+    "steps_sample": 2000,
+    "dump_every": 1000,
+    "series_every": 1000,
+}
 # gentle shaking (2 d_p, paper period): three snapshots sample a visible wall displacement
 TINY_SHAKEN = dict(TINY_HOPPER, amplitude=2.0, period_tc=640.0, drop_len=6.0, head_height=6.0)
 # 100x the paper's rate so the walls move ~1 d_p within the 3000 sheared steps
-TINY_SHEAR = {"n_particles": 300, "gdot_hat": 8.23e-4, "steps_compress": 20000, "steps_relax": 2000,
-              "steps_transient": 1000, "steps_sample": 2000, "dump_every": 1000, "series_every": 1000}
+TINY_SHEAR = {
+    "n_particles": 300,
+    "gdot_hat": 8.23e-4,
+    "steps_compress": 20000,
+    "steps_relax": 2000,
+    "steps_transient": 1000,
+    "steps_sample": 2000,
+    "dump_every": 1000,
+    "series_every": 1000,
+}
 
 
 # --------------------------------------------------------------------------------------------
@@ -58,7 +75,7 @@ def read_dump(path: Path) -> tuple[dict, np.ndarray]:
 def pair_columns(meta: dict) -> dict[str, int]:
     """Column index of each named per-contact quantity, from the deck's DECK_META."""
     names = meta["deck_meta"]["pair_column_names"]
-    assert "pair_columns" not in meta["deck_meta"]        # that key marks the LAMMPS layout
+    assert "pair_columns" not in meta["deck_meta"]  # that key marks the LAMMPS layout
     assert len(names) == 19 and meta["deck_meta"]["pair_keywords"][0] == "pos"
     return {n: k for k, n in enumerate(names)}
 
@@ -100,10 +117,12 @@ def runs(tmp_path_factory):
     def get(name: str, scene: str, variables: dict, ntasks: int = 1):
         if name not in cache:
             out = base / name
-            meta = run_deck("liggghts", scene, out, {k: str(v) for k, v in variables.items()},
-                            ntasks=ntasks, quiet=True)
+            meta = run_deck(
+                "liggghts", scene, out, {k: str(v) for k, v in variables.items()}, ntasks=ntasks, quiet=True
+            )
             cache[name] = (out, meta)
         return cache[name]
+
     return get
 
 
@@ -114,14 +133,36 @@ def test_make_geometry_hopper_walls_and_packing(tmp_path):
     """psi = wall angle to the horizontal: STL rectangles end at y_out + L sin psi; the packing is
     exactly equimolar, inside the funnel and overlap-free (exact geometry, seeded RNG)."""
     from inputs import make_geometry
-    rc = make_geometry.main(["hopper", "--out", str(tmp_path), "--natoms", "301", "--psi", "30",
-                             "--wall-length", "20", "--opening", "8", "--seed", "7"])
+
+    rc = make_geometry.main(
+        [
+            "hopper",
+            "--out",
+            str(tmp_path),
+            "--natoms",
+            "301",
+            "--psi",
+            "30",
+            "--wall-length",
+            "20",
+            "--opening",
+            "8",
+            "--seed",
+            "7",
+        ]
+    )
     assert rc == 0
     geo = {line.split()[1]: float(line.split()[3]) for line in (tmp_path / "geometry.in").read_text().splitlines()}
     assert geo["geo_y_top"] - geo["geo_y_out"] == pytest.approx(20.0 * math.sin(math.radians(30)))
     assert geo["geo_half_top"] == pytest.approx(4.0 + 20.0 * math.cos(math.radians(30)))
-    verts = np.array([l.split()[1:] for l in (tmp_path / "hopper_right.stl").read_text().splitlines()
-                      if l.strip().startswith("vertex")], float)
+    verts = np.array(
+        [
+            l.split()[1:]
+            for l in (tmp_path / "hopper_right.stl").read_text().splitlines()
+            if l.strip().startswith("vertex")
+        ],
+        float,
+    )
     np.testing.assert_allclose(sorted(set(np.round(verts[:, 0], 9))), [4.0, geo["geo_half_top"]])
     rows = [l.split() for l in (tmp_path / "particles.in").read_text().splitlines()]
     types = np.array([int(r[1]) for r in rows])
@@ -141,6 +182,7 @@ def test_make_geometry_hopper_walls_and_packing(tmp_path):
 def test_make_geometry_reports_bad_input(tmp_path):
     """A bad psi gives a clear message and a geometry.in that makes the deck print DECK_FAILED."""
     from inputs import make_geometry
+
     rc = make_geometry.main(["hopper", "--out", str(tmp_path), "--natoms", "10", "--psi", "95"])
     assert rc == 1
     text = (tmp_path / "geometry.in").read_text()
@@ -156,7 +198,7 @@ def test_collision_duration_and_restitution_match_theory(runs):
     out, meta = runs("collision", "collision", {"v_rel": 1.0})
     data = np.loadtxt(out / "collision.txt")
     t, x1, x2, v1, v2 = data[:, 1], data[:, 2], data[:, 3], data[:, 4], data[:, 5]
-    overlap = 1.0 - (x2 - x1)                       # d_p - centre distance
+    overlap = 1.0 - (x2 - x1)  # d_p - centre distance
     inside = np.flatnonzero(overlap > 0.0)
     assert inside.size > 50 and inside[-1] + 1 < len(t), "collision not resolved / not finished"
     a, b = inside[0], inside[-1]
@@ -181,12 +223,13 @@ def test_collision_pair_dump_columns_and_force_sign(runs):
         rows.extend(pairs)
     rows = np.array(rows)
     assert len(rows) >= 5, "no contact captured in the pair dumps"
-    branch = branch_vectors({"bounds": np.array([[-3, 3]] * 3), "tilt": np.zeros(3),
-                             "periodic": np.zeros(3, bool)}, rows, col)
+    branch = branch_vectors(
+        {"bounds": np.array([[-3, 3]] * 3), "tilt": np.zeros(3), "periodic": np.zeros(3, bool)}, rows, col
+    )
     fn = rows[:, [col["fnx"], col["fny"], col["fnz"]]]
     f = rows[:, [col["fx"], col["fy"], col["fz"]]]
     np.testing.assert_allclose(np.linalg.norm(branch, axis=1) + rows[:, col["delta"]], 1.0, atol=1e-8)
-    compress = rows[:, col["delta"]] > 2e-4         # well inside the contact the spring dominates
+    compress = rows[:, col["delta"]] > 2e-4  # well inside the contact the spring dominates
     assert np.all(np.einsum("ij,ij->i", f[compress], branch[compress]) < 0)
     np.testing.assert_allclose(f, fn + rows[:, [col["ftx"], col["fty"], col["ftz"]]], atol=1e-9)
     assert set(rows[:, col["id_i"]].astype(int)) | set(rows[:, col["id_j"]].astype(int)) == {1, 2}
@@ -197,21 +240,38 @@ def test_collision_pair_dump_columns_and_force_sign(runs):
 # --------------------------------------------------------------------------------------------
 def check_atoms_dump(path: Path, natoms: int) -> np.ndarray:
     head, atoms = read_dump(path)
-    assert head["columns"] == ["id", "type", "x", "y", "z", "ix", "iy", "iz", "vx", "vy", "vz",
-                               "fx", "fy", "fz", "omegax", "omegay", "omegaz", "radius"]
+    assert head["columns"] == [
+        "id",
+        "type",
+        "x",
+        "y",
+        "z",
+        "ix",
+        "iy",
+        "iz",
+        "vx",
+        "vy",
+        "vz",
+        "fx",
+        "fy",
+        "fz",
+        "omegax",
+        "omegay",
+        "omegaz",
+        "radius",
+    ]
     assert head["n"] == natoms
-    np.testing.assert_array_equal(atoms[:, 0], np.arange(1, natoms + 1))   # sorted by id
+    np.testing.assert_array_equal(atoms[:, 0], np.arange(1, natoms + 1))  # sorted by id
     types = atoms[:, 1].astype(int)
     counts = np.bincount(types, minlength=4)[1:]
     assert counts.max() - counts.min() <= 1, f"not equimolar: {counts}"
     np.testing.assert_allclose(2 * atoms[:, 17], [MIXTURE[t] for t in types], rtol=1e-9)
-    np.testing.assert_allclose(atoms[:, 4], 0.0, atol=1e-12)              # monolayer at z = 0
+    np.testing.assert_allclose(atoms[:, 4], 0.0, atol=1e-12)  # monolayer at z = 0
     np.testing.assert_allclose(atoms[:, 10], 0.0, atol=1e-12)
     return atoms
 
 
-@pytest.mark.parametrize("scene,variables", [("hopper", TINY_HOPPER), ("shaken", TINY_SHAKEN),
-                                             ("shear", TINY_SHEAR)])
+@pytest.mark.parametrize("scene,variables", [("hopper", TINY_HOPPER), ("shaken", TINY_SHAKEN), ("shear", TINY_SHEAR)])
 @uses("liggghts")
 def test_scene_runs_and_dumps_parse(runs, scene, variables):
     """Tiny scene: dumps at the configured steps, N grains, exact equimolar mixture, time series."""
@@ -219,8 +279,9 @@ def test_scene_runs_and_dumps_parse(runs, scene, variables):
     first = meta["deck_meta"]["dump_first_step"]
     atom_files = snapshots(out, "atoms")
     pair_files = snapshots(out, "pairs")
-    assert len(atom_files) >= 2 and [p.name for p in pair_files] == [p.name.replace("atoms", "pairs")
-                                                                        for p in atom_files]
+    assert len(atom_files) >= 2 and [p.name for p in pair_files] == [
+        p.name.replace("atoms", "pairs") for p in atom_files
+    ]
     assert int(atom_files[0].name.split(".")[1]) == first
     assert meta["deck_meta"]["dimension"] == 2 and meta["deck_meta"]["plane"] == "xy"
     for path in atom_files:
@@ -252,22 +313,31 @@ def test_shaken_walls_move(runs):
     for path in sorted(out.glob("wallmesh.*.stl")):
         step = int(path.name.split(".")[1])
         shift = amp * math.sin(2.0 * math.pi * (step - dm["shm_t0_step"]) * dm["dt"] / period)
-        vertices = np.array([line.split()[1:] for line in path.read_text().splitlines()
-                             if line.strip().startswith("vertex")], float)
+        vertices = np.array(
+            [line.split()[1:] for line in path.read_text().splitlines() if line.strip().startswith("vertex")], float
+        )
         assert vertices[:, 1].min() == pytest.approx(dm["outlet_y"] + shift, abs=1e-4)  # 6 digits
         shifts.append(shift)
         walls_file = out / f"walls.{step}.dump"
         head, walls = read_dump(walls_file)
         if head["n"]:
             static = dm["outlet_y"] + (np.abs(walls[:, 0]) - 0.5 * dm["opening"]) * tan_psi
-            np.testing.assert_allclose(walls[:, 1] - static, shift, atol=1e-4)   # << wall speed * dt
+            np.testing.assert_allclose(walls[:, 1] - static, shift, atol=1e-4)  # << wall speed * dt
     assert len(shifts) >= 2 and max(shifts) - min(shifts) > 0.1, "snapshots do not sample the motion"
 
 
 # shaken long enough for the walls (2 d_p at the paper's period: 8.8 sqrt(g d_p), 38 g) to throw grains
 # above the wall tops; the in.shaken defaults for drop_len and head_height
-TINY_SHAKEN_LAUNCH = dict(TINY_HOPPER, amplitude=2.0, period_tc=640.0, steps_fill=4000, steps_transient=80000,
-                          steps_sample=20000, dump_every=2000, series_every=2000)
+TINY_SHAKEN_LAUNCH = dict(
+    TINY_HOPPER,
+    amplitude=2.0,
+    period_tc=640.0,
+    steps_fill=4000,
+    steps_transient=80000,
+    steps_sample=20000,
+    dump_every=2000,
+    series_every=2000,
+)
 
 
 @uses("liggghts")
@@ -301,8 +371,9 @@ def test_hopper_speed_cap_group_is_exact(runs):
     (hopper_scene.in, hop_cap_refresh.in).  Over a discharge that carries grains through the drop
     zone, the run is digit for digit the one whose group holds every grain (cap_vbound huge).
     Caps at 2 sqrt(g d_p) so that they act (the grains leave the outlet at ~3-5)."""
-    flow = dict(TINY_HOPPER, dt_frac=0.02, steps_transient=40000, steps_sample=0, dump_every=0,
-                drop_vcap=2.0, head_vcap=2.0)
+    flow = dict(
+        TINY_HOPPER, dt_frac=0.02, steps_transient=40000, steps_sample=0, dump_every=0, drop_vcap=2.0, head_vcap=2.0
+    )
     out_a, meta_a = runs("hopper_flow", "hopper", flow)
     out_b, _ = runs("hopper_flow_all", "hopper", dict(flow, cap_vbound=1.0e9))
     series = np.loadtxt(out_a / "discharge.txt")
@@ -330,8 +401,7 @@ def test_shear_contacts_across_periodic_boundary(runs):
     j = pairs[:, col["id_j"]].astype(int) - 1
     dm = meta["deck_meta"]
     b = branch_vectors(head, pairs, col, lengths=(dm["box_lx"], dm["box_ly"]))
-    np.testing.assert_allclose(np.linalg.norm(b, axis=1), radius[i] + radius[j] - pairs[:, col["delta"]],
-                               atol=2e-8)
+    np.testing.assert_allclose(np.linalg.norm(b, axis=1), radius[i] + radius[j] - pairs[:, col["delta"]], atol=2e-8)
     fn = pairs[:, [col["fnx"], col["fny"], col["fnz"]]]
     cross = np.cross(fn, b)
     assert np.abs(cross).max() <= 1e-6 * np.abs(fn).max() * np.abs(b).max()
@@ -375,15 +445,15 @@ def fixture_positions(tilt: float) -> dict[str, float]:
     """Pairs (1,2) inside, (3,4) across x, (5,6) across y, (7,8) across the corner, in the box
     [-5,5]^2 with tilt xy (images: (x + 10, y) and (x + tilt, y + 10)); centre distance 0.9995."""
     gap = 0.9995
-    x_start = lambda y: -5.0 + tilt * (y + 5.0) / 10.0          # left edge of the box at height y
+    x_start = lambda y: -5.0 + tilt * (y + 5.0) / 10.0  # left edge of the box at height y
     p = {1: (-1.0, 0.0), 2: (-1.0 + gap, 0.0)}
     p[3] = (x_start(-2.5) + 0.4, -2.5)
-    p[4] = (p[3][0] - (gap - 0.4) + 10.0 - 0.4, -2.5)           # image 4 - (10, 0) left of 3
+    p[4] = (p[3][0] - (gap - 0.4) + 10.0 - 0.4, -2.5)  # image 4 - (10, 0) left of 3
     p[5] = (0.96 * tilt, 4.6)
-    p[6] = (p[5][0] - tilt, 4.6 + gap - 10.0)                    # image 6 + (tilt, 10) above 5
+    p[6] = (p[5][0] - tilt, 4.6 + gap - 10.0)  # image 6 + (tilt, 10) above 5
     c = gap / math.sqrt(2.0)
     p[7] = (x_start(4.8) + 0.3, 4.8)
-    p[8] = (p[7][0] - c - tilt + 10.0, 4.8 + c - 10.0)           # image 8 + (tilt - 10, 10): up-left of 7
+    p[8] = (p[7][0] - c - tilt + 10.0, 4.8 + c - 10.0)  # image 8 + (tilt - 10, 10): up-left of 7
     return {f"p{k}{ax}": v for k, xy in p.items() for ax, v in zip("xy", xy)}
 
 
@@ -391,11 +461,14 @@ def run_fixture(tmp_path: Path, tilt: float, triclinic: bool):
     """Write the fixture deck with literal values and run it; returns (meta, header, pairs)."""
     # values are written into the deck: a "-var NAME VALUE" with a negative VALUE is taken by the
     # engines' command-line parser as a new switch (LIGGGHTS then aborts without a message)
-    region = (f"region box prism -5 5 -5 5 -0.6 0.6 {tilt!r} 0 0 units box" if triclinic
-              else "region box block -5 5 -5 5 -0.6 0.6 units box")
+    region = (
+        f"region box prism -5 5 -5 5 -0.6 0.6 {tilt!r} 0 0 units box"
+        if triclinic
+        else "region box block -5 5 -5 5 -0.6 0.6 units box"
+    )
     text = FIXTURE_DECK.replace("${region_box}", region)
     for name, value in fixture_positions(tilt).items():
-        text = text.replace("${%s}" % name, repr(value))
+        text = text.replace("${" + name + "}", repr(value))
     deck = tmp_path / "in.fixture"
     deck.write_text(text)
     meta = run_deck("liggghts", "collision", tmp_path / "out", {}, deck=deck, quiet=True)
@@ -478,8 +551,7 @@ def test_too_large_timestep_detected_dynamically(tmp_path):
     the run stops with DECK_FAILED (overlap or speed), no complete-looking output."""
     variables = dict(TINY_SHEAR, dt_frac=0.7, allow_large_timestep="true", steps_compress=4000)
     with pytest.raises(DeckError, match="overlap|speed|lost particles"):
-        run_deck("liggghts", "shear", tmp_path / "out", {k: str(v) for k, v in variables.items()},
-                 quiet=True)
+        run_deck("liggghts", "shear", tmp_path / "out", {k: str(v) for k, v in variables.items()}, quiet=True)
     assert not (tmp_path / "out").exists()
     failure = json.loads((tmp_path / "out.failed" / "meta.json").read_text())["failure"]
     assert any("DECK_FAILED" in r or "deck reported" in r for r in failure)
@@ -494,17 +566,18 @@ def test_mdanalysis_reads_the_dumps_as_the_project_reader(runs, scene, variables
     """Reason: MDAnalysis' LAMMPS dump reader reads LIGGGHTS' atoms dumps as one trajectory with the project
     reader's ids, positions, velocities, radii and (untilted) box."""
     from trajectory_support import assert_mdanalysis_reads_as_the_project_reader
+
     out, _ = runs(scene, scene, variables)
     assert assert_mdanalysis_reads_as_the_project_reader(out) == 0.0
 
 
-@pytest.mark.parametrize("scene,variables", [("hopper", TINY_HOPPER), ("shaken", TINY_SHAKEN),
-                                             ("shear", TINY_SHEAR)])
+@pytest.mark.parametrize("scene,variables", [("hopper", TINY_HOPPER), ("shaken", TINY_SHAKEN), ("shear", TINY_SHEAR)])
 @uses("liggghts")
 def test_contact_check_finds_exactly_the_dumped_pairs(runs, scene, variables):
     """Reason: the float64 search (box edges from DECK_META, the header has 6 digits) finds exactly the
     engine's pairs, their branch vectors and overlaps (the 'delta' column)."""
     from postproc import contact_check
+
     out, _ = runs(scene, scene, variables)
     result = contact_check.check_run(out)
     assert result["ok"], result["problem"]
@@ -516,8 +589,10 @@ def test_contact_check_finds_exactly_the_dumped_pairs(runs, scene, variables):
 @uses("liggghts")
 def test_corrupted_pair_dump_fails_the_contact_check_naming_the_pair(runs, tmp_path, how):
     """Reason: a LIGGGHTS pair dump that lost a contact, or holds two grains far apart, fails naming the pair."""
-    from postproc import contact_check
     from trajectory_support import corrupted_copy
+
+    from postproc import contact_check
+
     out, _ = runs("hopper", "hopper", TINY_HOPPER)
     bad, (a, b) = corrupted_copy(out, tmp_path / "bad", how)
     result = contact_check.check_run(bad)

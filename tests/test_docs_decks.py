@@ -1,4 +1,5 @@
 """The deck-variable tables of inputs/lammps/README.md and inputs/liggghts/README.md against the decks (no engine)."""
+
 import re
 import shutil
 from pathlib import Path
@@ -31,7 +32,7 @@ def test_every_declared_variable_is_listed_with_its_default(engine):
     rows = {}
     for name, kind, rest in _ROW.findall(text):
         cells = [c.strip() for c in rest.split(" | ")]
-        rows[name] = (kind, cells[:len(deck_tables.SCENES)])
+        rows[name] = (kind, cells[: len(deck_tables.SCENES)])
     expected = set()
     for k, scene in enumerate(deck_tables.SCENES):
         declared = deckvars.declared(INPUTS / engine / f"in.{scene}", INPUTS)

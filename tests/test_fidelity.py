@@ -2,6 +2,7 @@
 
 Each summary below is written by hand (only the keys the statements read); the expected
 verdict follows from the criteria stated in postproc/fidelity.py and the numbers chosen."""
+
 import math
 
 import numpy as np
@@ -24,24 +25,47 @@ def curves(delta_shift=0.0):
 
 
 def summary(tensile=0.0, peak=26.5, mu=0.5, alpha50=40.0, jump=0.1, fn=30.0):
-    return {"quantities": {
-        "A": {"A50": -0.6, "P_A_below_m1.01": tensile, "P_A_below_m1.01_ci95": [tensile, tensile], "jump_at_m1": jump,
-              "jump_at_m1_ci95": [jump, jump], "P_A_below_m3": 0.0, "P_A_below_m3_ci95": [0.0, 0.0]},
-        "alpha": {"alpha50_deg": alpha50, "alpha50_ci95_deg": [alpha50 - 0.5, alpha50 + 0.5],
-                  "alpha_peak_deg": peak, "alpha_peak_ci95_deg": [peak, peak],
-                  "atan_mu_deg": math.degrees(math.atan(mu)), "ks_ifc_both": 0.05, "ks_uniform_beta": 0.3},
-        "delta": {"delta50_deg": 20.0, "delta50_ci95_deg": [19.0, 21.0], "ks_ifc_both": 0.05,
-                  "ks_uniform_beta": 0.3}},
-        "forces": {"fn_median": fn, "fn_median_ci95": [fn, fn], "sliding_fraction": 0.2}}
+    return {
+        "quantities": {
+            "A": {
+                "A50": -0.6,
+                "P_A_below_m1.01": tensile,
+                "P_A_below_m1.01_ci95": [tensile, tensile],
+                "jump_at_m1": jump,
+                "jump_at_m1_ci95": [jump, jump],
+                "P_A_below_m3": 0.0,
+                "P_A_below_m3_ci95": [0.0, 0.0],
+            },
+            "alpha": {
+                "alpha50_deg": alpha50,
+                "alpha50_ci95_deg": [alpha50 - 0.5, alpha50 + 0.5],
+                "alpha_peak_deg": peak,
+                "alpha_peak_ci95_deg": [peak, peak],
+                "atan_mu_deg": math.degrees(math.atan(mu)),
+                "ks_ifc_both": 0.05,
+                "ks_uniform_beta": 0.3,
+            },
+            "delta": {
+                "delta50_deg": 20.0,
+                "delta50_ci95_deg": [19.0, 21.0],
+                "ks_ifc_both": 0.05,
+                "ks_uniform_beta": 0.3,
+            },
+        },
+        "forces": {"fn_median": fn, "fn_median_ci95": [fn, fn], "sliding_fraction": 0.2},
+    }
 
 
 def study(runs: dict, levers: dict | None = None):
     """``runs``: {(convention, case): summary}; every run is LAMMPS seed 1; the hopper60 and shear
     cases are the defaults; conventions 'main' and 'other'."""
-    facts = {"main_convention": "main", "seeds": [1],
-             "conventions": {"main": {"why": "the main one"}, "other": {"why": "the other one"}},
-             "cases": {"hopper60": {"scene": "hopper"}, "shear": {"scene": "shear"}},
-             "levers": levers or {}}
+    facts = {
+        "main_convention": "main",
+        "seeds": [1],
+        "conventions": {"main": {"why": "the main one"}, "other": {"why": "the other one"}},
+        "cases": {"hopper60": {"scene": "hopper"}, "shear": {"scene": "shear"}},
+        "levers": levers or {},
+    }
     scenes = {"hopper60": "hopper", "shear": "shear", **{k: v["scene"] for k, v in (levers or {}).items()}}
     built = {}
     for (conv, case), s in runs.items():
@@ -60,9 +84,16 @@ def test_a_statement_passing_only_under_a_lever_names_it():
     'except in simple shear' fails under both conventions; the flowing shear lever (0.3) passes
     under 'other', so the verdict names that lever and convention."""
     lever = {"shear_phi080": {"scene": "shear", "base": "shear", "family": "packing", "why": "flowing"}}
-    st = study({("main", "hopper60"): summary(tensile=0.18), ("main", "shear"): summary(tensile=0.008),
-                ("other", "hopper60"): summary(tensile=0.01), ("other", "shear"): summary(tensile=0.005),
-                ("other", "shear_phi080"): summary(tensile=0.3)}, lever)
+    st = study(
+        {
+            ("main", "hopper60"): summary(tensile=0.18),
+            ("main", "shear"): summary(tensile=0.008),
+            ("other", "hopper60"): summary(tensile=0.01),
+            ("other", "shear"): summary(tensile=0.005),
+            ("other", "shear_phi080"): summary(tensile=0.3),
+        },
+        lever,
+    )
     t, _ = verdicts(st)
     row = t.loc["tensile_rare"]
     assert row["verdict"] == "reproduced under other settings"
@@ -74,11 +105,19 @@ def test_alpha_peak_against_atan_mu_and_the_friction_slope():
     """Reason: peaks 11.5 / 26.5 / 44.5 deg at mu = 0.2 / 0.5 / 1 (atan 11.3 / 26.6 / 45): within 5 deg of
     atan mu in the hopper, the shear's 60.5 is not; the least-squares slope of the three hopper
     peaks on atan mu is 557.5 / 569.2 = 0.9794 (by hand: x = 11.31, 26.57, 45.00; y = 11.5, 26.5, 44.5)."""
-    lever = {"hopper60_mu02": {"scene": "hopper", "base": "hopper60", "family": "friction", "why": ""},
-             "hopper60_mu10": {"scene": "hopper", "base": "hopper60", "family": "friction", "why": ""}}
-    st = study({("main", "hopper60"): summary(peak=26.5), ("main", "shear"): summary(peak=60.5),
-                ("main", "hopper60_mu02"): summary(peak=11.5, mu=0.2),
-                ("main", "hopper60_mu10"): summary(peak=44.5, mu=1.0)}, lever)
+    lever = {
+        "hopper60_mu02": {"scene": "hopper", "base": "hopper60", "family": "friction", "why": ""},
+        "hopper60_mu10": {"scene": "hopper", "base": "hopper60", "family": "friction", "why": ""},
+    }
+    st = study(
+        {
+            ("main", "hopper60"): summary(peak=26.5),
+            ("main", "shear"): summary(peak=60.5),
+            ("main", "hopper60_mu02"): summary(peak=11.5, mu=0.2),
+            ("main", "hopper60_mu10"): summary(peak=44.5, mu=1.0),
+        },
+        lever,
+    )
     t, values = verdicts(st)
     assert t.loc["alpha_peak_atan_mu", "verdict"] == "not reproduced under any setting tried"
     slope = values[values.quantity == "alpha_peak_slope_on_atan_mu"]["value"].iloc[0]

@@ -1,5 +1,6 @@
 """Flow diagnostics (postproc.flow.HopperFlow, an MDAnalysis AnalysisBase) and the pictures on a hand-made
 hopper trajectory whose profile is computed by hand, and the picture of 5000 grains."""
+
 import json
 import math
 
@@ -20,8 +21,13 @@ def _hopper_run(tmp_path, n_frames=3):
     """Funnel: outlet y = 0, psi = 45, opening 10, wall tops y = 20; 5 d_p bins from h = -10.
     Per frame: 10 grains at h = 2.5 (v = (0, -2)), 4 at h = 7.5 (v = (3, 4)), 3 at h = -5 and 2 at h = -0.5
     (v_y = -6), 2 at h = 25; in the last frame one h = 2.5 grain sits at h = -5 instead."""
-    grains = [(2.5, 0.0, -2.0)] * 10 + [(7.5, 3.0, 4.0)] * 4 + [(-5.0, 0.0, 0.0)] * 3 + [(-0.5, 0.0, -6.0)] * 2 \
+    grains = (
+        [(2.5, 0.0, -2.0)] * 10
+        + [(7.5, 3.0, 4.0)] * 4
+        + [(-5.0, 0.0, 0.0)] * 3
+        + [(-0.5, 0.0, -6.0)] * 2
         + [(25.0, 0.0, 0.0)] * 2
+    )
     for f in range(n_frames):
         rows = []
         for k, (y, vx, vy) in enumerate(grains):
@@ -30,13 +36,38 @@ def _hopper_run(tmp_path, n_frames=3):
             rows.append([k + 1, 1, -4.0 + 0.8 * (k % 10), y, 0.0, vx, vy, 0.0, 0.5])
         step = 1000 * f
         (tmp_path / f"atoms.{step}.dump").write_text(format_snapshot(step, BOX, COLS, np.array(rows)))
-        pairs = np.array([[1, 2, -0.8, 0, 0, 5, 0, 0, 0, 0, 0], [2, 3, -0.8, 0, 0, 5, 0, 0, 0, 0, 0],
-                          [1, 3, -1.6, 0, 0, 1, 1, 0, 0, 0, 0], [4, 5, -0.8, 0, 0, 0, 0, 0, 0, 0, 0]], float)
+        pairs = np.array(
+            [
+                [1, 2, -0.8, 0, 0, 5, 0, 0, 0, 0, 0],
+                [2, 3, -0.8, 0, 0, 5, 0, 0, 0, 0, 0],
+                [1, 3, -1.6, 0, 0, 1, 1, 0, 0, 0, 0],
+                [4, 5, -0.8, 0, 0, 0, 0, 0, 0, 0, 0],
+            ],
+            float,
+        )
         (tmp_path / f"pairs.{step}.dump").write_text(format_snapshot(step, BOX, PAIRS, pairs, kind="entries"))
-    geometry = {"outlet_y": 0.0, "wall_top_y": 20.0, "psi_deg": 45.0, "opening": 10.0, "calm_zone": [20.0, 23.0],
-                "box_y": [-10.0, 30.0]}
-    (tmp_path / "meta.json").write_text(json.dumps({"engine": "lammps", "scene": "hopper", "deck_meta": {
-        "scene_geometry": geometry, "pair_columns": PAIRS, "dt": DT, "shaking": {"amplitude": 0.0}}}))
+    geometry = {
+        "outlet_y": 0.0,
+        "wall_top_y": 20.0,
+        "psi_deg": 45.0,
+        "opening": 10.0,
+        "calm_zone": [20.0, 23.0],
+        "box_y": [-10.0, 30.0],
+    }
+    (tmp_path / "meta.json").write_text(
+        json.dumps(
+            {
+                "engine": "lammps",
+                "scene": "hopper",
+                "deck_meta": {
+                    "scene_geometry": geometry,
+                    "pair_columns": PAIRS,
+                    "dt": DT,
+                    "shaking": {"amplitude": 0.0},
+                },
+            }
+        )
+    )
     return tmp_path
 
 
@@ -57,7 +88,7 @@ def test_hopper_flow_profile_by_hand(tmp_path):
     st = res.steadiness
     assert st["slope"] == pytest.approx(-0.5) and st["drift"] == pytest.approx(-0.5 * 2 / (41 / 3))
     assert st["steady"] is False
-    assert list(res.pile_surface) == [0.0, 0.0, 0.0]        # phi 0.10 < 0.7 already in the lowest bin
+    assert list(res.pile_surface) == [0.0, 0.0, 0.0]  # phi 0.10 < 0.7 already in the lowest bin
 
 
 def test_steadiness_of_a_flat_and_a_short_series():
@@ -83,6 +114,7 @@ def test_5000_grains_draw_as_one_collection_each(tmp_path, monkeypatch):
     disks and one LineCollection of >= 10^4 segments, what keeps the picture at seconds (timed by
     benchmarks/picture_bench.py, no timed assert here)."""
     from matplotlib.collections import EllipseCollection, LineCollection
+
     sim, ana = pictures.synthetic_scene(tmp_path, n=5000)
     figures = []
     monkeypatch.setattr(pictures.plt, "close", lambda fig: figures.append(fig))

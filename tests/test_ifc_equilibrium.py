@@ -1,4 +1,5 @@
 """Single-disk statements of the paper (section Results, Fig. 2) checked on the IFC solver."""
+
 import numpy as np
 import pytest
 from scipy.optimize import brentq
@@ -26,12 +27,12 @@ def test_isotropic_point_120_240():
 
 
 def test_hexagon_edges_in_line_contact_beta0_A_minus1():
-    t = np.linspace(61, 120, 30)            # lower edge theta3 = 180 inside the hexagon
+    t = np.linspace(61, 120, 30)  # lower edge theta3 = 180 inside the hexagon
     st = eq.solve_disk(t, 180.0)
     np.testing.assert_allclose(st.beta, 0.0, atol=1e-9)
     np.testing.assert_allclose(st.A, -1.0, atol=1e-12)
     np.testing.assert_allclose(st.sigma1, 0.0, atol=1e-12)
-    t = np.linspace(240, 299, 30)           # right edge theta2 = 180
+    t = np.linspace(240, 299, 30)  # right edge theta2 = 180
     st = eq.solve_disk(180.0, t)
     np.testing.assert_allclose(st.beta, 0.0, atol=1e-9)
     np.testing.assert_allclose(st.A, -1.0, atol=1e-12)
@@ -71,14 +72,14 @@ def test_pm45_on_curves_X_equals_zero():
         x = eq.solve_disk(t2, grid).X
         for i in np.flatnonzero(np.sign(x[:-1]) * np.sign(x[1:]) < 0):
             if abs(np.sin(np.deg2rad(grid[i] - t2))) < 0.05:
-                continue                     # sign change through the singular line
+                continue  # sign change through the singular line
             r = brentq(X, grid[i], grid[i + 1], args=(t2,), xtol=1e-12)
             st = eq.solve_disk(t2, r)
             assert abs(abs(st.beta) - 45.0) < 1e-6
             lo, hi = eq.solve_disk(t2, r - 1e-5), eq.solve_disk(t2, r + 1e-5)
             single = lambda s: 0.5 * np.degrees(np.arctan(s.Y / s.X))  # noqa: E731
-            assert abs(single(lo) - single(hi)) > 89.9          # arctan branch jumps by 90
-            assert abs(lo.beta - hi.beta) < 1e-2                # sigma_2 axis is continuous
+            assert abs(single(lo) - single(hi)) > 89.9  # arctan branch jumps by 90
+            assert abs(lo.beta - hi.beta) < 1e-2  # sigma_2 axis is continuous
             hits += 1
     assert hits >= 3
 
@@ -90,7 +91,7 @@ def test_single_arctan_wrong_axis_where_X_negative(random_configs):
     single = 0.5 * np.degrees(np.arctan(st.Y / st.X))
     wrong = np.abs(np.mod(single - st.beta + 90, 180) - 90) > 1e-6
     np.testing.assert_array_equal(wrong[ok], (st.X < 0)[ok])
-    assert 0.15 < np.mean(wrong[ok]) < 0.35              # "roughly a quarter"
+    assert 0.15 < np.mean(wrong[ok]) < 0.35  # "roughly a quarter"
 
 
 def test_A_reaches_pm2_under_angles_and_tends_to_pm3_under_none():
@@ -151,7 +152,7 @@ def test_force_balance_and_eigen_solution_to_roundoff(random_configs):
     np.testing.assert_allclose(w[:, 0], st.sigma2, atol=1e-10 * np.abs(w).max())
     np.testing.assert_allclose(w[:, 1], st.sigma1, atol=1e-10 * np.abs(w).max())
     ok = st.status == eq.OK
-    axis = np.degrees(np.arctan2(v[:, 1, 0], v[:, 0, 0]))      # eigenvector of sigma_2
+    axis = np.degrees(np.arctan2(v[:, 1, 0], v[:, 0, 0]))  # eigenvector of sigma_2
     d = np.mod(axis - st.beta + 90, 180) - 90
     np.testing.assert_allclose(d[ok], 0.0, atol=1e-5)
 

@@ -1,4 +1,5 @@
 """CLI outputs, tidy-table contract, degenerate-point bookkeeping and the gravity limit."""
+
 import json
 import subprocess
 import sys
@@ -17,8 +18,13 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def test_cli_writes_complete_outputs(tmp_path):
     out = tmp_path / "ifc5"
-    r = subprocess.run([sys.executable, "-m", "ifc", "--step", "5", "--out", str(out),
-                        "--sampling", "nodes", "--map-step", "2"], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    r = subprocess.run(
+        [sys.executable, "-m", "ifc", "--step", "5", "--out", str(out), "--sampling", "nodes", "--map-step", "2"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert r.returncode == 0, r.stderr
     for f in ("distributions.csv", "summary.json", "fig2.png", "fig3.png"):
         assert (out / f).stat().st_size > 0
@@ -34,18 +40,22 @@ def test_cli_writes_complete_outputs(tmp_path):
     s = json.loads((out / "summary.json").read_text())
     assert s["step"] == 5.0 and s["sampling"] == "nodes" and s["seconds"] > 0
     for name in ("none", "angles", "forces", "both"):
-        for k in ("A_min", "A_max", "alpha_peak_deg", "alpha50_deg", "delta50_deg", "n_configs",
-                  "n_excluded"):
+        for k in ("A_min", "A_max", "alpha_peak_deg", "alpha50_deg", "delta50_deg", "n_configs", "n_excluded"):
             assert k in s[name]
     # node sampling hits every degenerate point: each is counted, none is silently dropped
     assert s["none"]["n_excluded"]["zero_stress"] > 0
-    assert s["angles"]["n_excluded"]["isotropic"] == 2      # (120, 240) for c = +1 and c = -1
-    assert s["angles"]["n_excluded"]["singular"] > 0        # theta3 = theta2 + 180 inside 'angles'
+    assert s["angles"]["n_excluded"]["isotropic"] == 2  # (120, 240) for c = +1 and c = -1
+    assert s["angles"]["n_excluded"]["singular"] > 0  # theta3 = theta2 + 180 inside 'angles'
 
 
 def test_cli_rejects_bad_step_before_work(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "ifc", "--step", "7", "--out", str(tmp_path / "x")],
-                       cwd=ROOT, capture_output=True, text=True, timeout=60)
+    r = subprocess.run(
+        [sys.executable, "-m", "ifc", "--step", "7", "--out", str(tmp_path / "x")],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert r.returncode != 0 and "step must divide 360" in r.stderr
     assert not (tmp_path / "x").exists()
 
@@ -58,7 +68,7 @@ def test_degenerate_counts_on_node_grid():
     singular = np.abs(np.sin(np.deg2rad(t3 - t2))) < 1e-9
     zero = ((t2 == 0) | (t3 == 360)) & ~singular
     exc = r.summary["none"]["n_excluded"]
-    assert exc["zero_stress"] == 2 * np.count_nonzero(zero)       # both signs of c
+    assert exc["zero_stress"] == 2 * np.count_nonzero(zero)  # both signs of c
     assert exc["singular"] == 2 * np.count_nonzero(singular)
     assert r.summary["none"]["n_configs"] == 2 * (t2.size - np.count_nonzero(zero | singular))
 
@@ -66,11 +76,11 @@ def test_degenerate_counts_on_node_grid():
 def test_c_sign_symmetries_of_distributions():
     t = distributions(5.0, "centred", sets=["none", "forces"])
     A = t[(t.constraint == "none") & (t.quantity == "A")].pdf.to_numpy()
-    np.testing.assert_allclose(A, A[::-1], atol=1e-12)              # symmetric with c < 0
+    np.testing.assert_allclose(A, A[::-1], atol=1e-12)  # symmetric with c < 0
     b = t[(t.constraint == "none") & (t.quantity == "beta")].pdf.to_numpy()
-    np.testing.assert_allclose(b, b[::-1], atol=1e-12)              # symmetric about 45
+    np.testing.assert_allclose(b, b[::-1], atol=1e-12)  # symmetric about 45
     Af = t[(t.constraint == "forces") & (t.quantity == "A")]
-    assert Af[Af.bin_lo >= 0].pdf.sum() == 0                        # c > 0 only: A <= 0
+    assert Af[Af.bin_lo >= 0].pdf.sum() == 0  # c > 0 only: A <= 0
 
 
 def test_tensile_cap_interpolates_between_forces_and_none():

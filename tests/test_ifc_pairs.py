@@ -1,11 +1,11 @@
 """Pair statistics: exact class prefix-sum method vs the plain 4D brute force, baselines."""
+
 import numpy as np
 import pytest
 
 from ifc import constraints as cs
 from ifc.model import run_model, set_samples, uniform_beta_baseline
-from ifc.pairs import (PairSamples, misalignment, pair_histograms_bruteforce,
-                       pair_histograms_exact, screening_angle)
+from ifc.pairs import PairSamples, misalignment, pair_histograms_bruteforce, pair_histograms_exact, screening_angle
 
 
 def _tv(p, q):
@@ -52,9 +52,9 @@ def test_fft_delta_close_to_exact():
 
 
 def test_delta_alpha_definitions():
-    assert misalignment(80.0, 30.0) == 70.0          # |110| > 90 -> 180 - 110
+    assert misalignment(80.0, 30.0) == 70.0  # |110| > 90 -> 180 - 110
     assert misalignment(-40.0, 10.0) == 30.0
-    assert misalignment(90.0, 90.0) == 0.0           # same vertical axis
+    assert misalignment(90.0, 90.0) == 0.0  # same vertical axis
     assert screening_angle(-70.0, 20.0) == 70.0
 
 
@@ -65,8 +65,13 @@ def test_region_rule_RIV_example():
     assert cs.region(100.0, 260.0) == 4 and cs.region(130.0, 200.0) == 2
     # a two-configuration toy: P2 at (70, 250) violates theta2' >= 80, P2 at (80, 280) is allowed
     g = np.arange(0, 361, 10.0)
-    ps = PairSamples(np.array([100.0, 70.0, 80.0]), np.array([260.0, 250.0, 280.0]),
-                     np.array([10.0, 20.0, 30.0]), g, region_rules=True)
+    ps = PairSamples(
+        np.array([100.0, 70.0, 80.0]),
+        np.array([260.0, 250.0, 280.0]),
+        np.array([10.0, 20.0, 30.0]),
+        g,
+        region_rules=True,
+    )
     d_bf, a_bf = pair_histograms_bruteforce(ps, 10.0)
     d_ex, a_ex = pair_histograms_exact(ps, 10.0)
     np.testing.assert_array_equal(a_ex, a_bf)
@@ -100,6 +105,7 @@ def test_alpha_under_both_peaks_low_then_plateaus():
 def test_exact_chunked_equals_unchunked(monkeypatch):
     """Blocking of P1 configurations (memory bound) does not change the counts."""
     import ifc.pairs as pairs
+
     s = set_samples(cs.configurations(5.0, "nodes"), cs.standard_sets()["angles"])
     ps = s.pair_samples(1)
     ref = pair_histograms_exact(ps)[0]
@@ -113,15 +119,14 @@ def test_lattice_bucket_extremes_equal_bruteforce(monkeypatch, n_buckets, band_c
     and with 1024 buckets and small listing blocks: still identical to the brute force
     (node grids: on-lattice ties such as beta = 45, 90 and r = 0 remainders)."""
     import ifc.pairs as pairs
+
     monkeypatch.setattr(pairs, "MIN_BUCKETS", n_buckets)
     monkeypatch.setattr(pairs, "MAX_BUCKETS", n_buckets)
     monkeypatch.setattr(pairs, "BAND_CHUNK", band_chunk)
     for name in ("none", "both"):
-        s = set_samples(cs.configurations(5.0 if name == "none" else 2.0, "nodes"),
-                        cs.standard_sets()[name])
+        s = set_samples(cs.configurations(5.0 if name == "none" else 2.0, "nodes"), cs.standard_sets()[name])
         ps = s.pair_samples(1)
-        np.testing.assert_array_equal(pairs.pair_histograms_exact(ps)[0],
-                                      pairs.pair_histograms_bruteforce(ps)[0])
+        np.testing.assert_array_equal(pairs.pair_histograms_exact(ps)[0], pairs.pair_histograms_bruteforce(ps)[0])
 
 
 def test_lattice_split_is_exact_and_off_lattice_falls_back():
@@ -130,23 +135,25 @@ def test_lattice_split_is_exact_and_off_lattice_falls_back():
     brute force's rounded float sums settle bin-edge ties differently (measured: up to 64 of
     ~3000 per bin, before and after the lattice method), so only totals and TV are compared."""
     from ifc.pairs import _lattice, uniform_beta_samples
+
     beta = np.array([-89.5, -45.0, 0.0, 0.25, 44.999999940395355, 90.0])
     n, r, W = _lattice(beta, 1.0)
-    assert W == 2 ** 24 and np.all((r >= 0) & (r < W))
-    np.testing.assert_array_equal(n * W + r, beta * 2 ** 24)
+    assert W == 2**24 and np.all((r >= 0) & (r < W))
+    np.testing.assert_array_equal(n * W + r, beta * 2**24)
     assert _lattice(np.array([0.05]), 1.0) is None
     ps = uniform_beta_samples(360 * 10)
     assert _lattice(ps.beta, 1.0) is None
     sub = PairSamples(ps.theta2[::7], ps.theta3[::7], ps.beta[::7], ps.grid, False)
     d_ex, d_bf = pair_histograms_exact(sub)[0], pair_histograms_bruteforce(sub)[0]
-    assert d_ex.sum() == d_bf.sum() == sub.beta.size ** 2
+    assert d_ex.sum() == d_bf.sum() == sub.beta.size**2
     assert _tv(d_ex, d_bf) < 0.01
 
 
 def test_fallback_chunked_equals_unchunked(monkeypatch):
     """P1 blocking of the binary-search fallback (beta off the 2**-24 lattice): same counts."""
     import ifc.pairs as pairs
-    ps = pairs.uniform_beta_samples(900)        # beta on multiples of 0.2: off the lattice
+
+    ps = pairs.uniform_beta_samples(900)  # beta on multiples of 0.2: off the lattice
     assert pairs._lattice(ps.beta, 1.0) is None
     ref = pairs.pair_histograms_exact(ps)[0]
     monkeypatch.setattr(pairs, "P1_CHUNK", 7)

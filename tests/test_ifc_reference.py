@@ -5,6 +5,7 @@ summary.json of an independent earlier implementation of the exact method on a 5
 grid and a 2 deg node grid (every degenerate line).  The counts are exact integers, so the
 comparison is byte for byte; summary.json is compared without its timings.
 """
+
 import gzip
 import json
 import subprocess
@@ -28,17 +29,31 @@ def _without_seconds(d):
     return d
 
 
-@pytest.mark.parametrize("name, step, sampling", [("step5_centred", 5, "centred"),
-                                                  ("step2_nodes", 2, "nodes")])
+@pytest.mark.parametrize("name, step, sampling", [("step5_centred", 5, "centred"), ("step2_nodes", 2, "nodes")])
 def test_command_outputs_equal_reference(tmp_path, name, step, sampling):
     out = tmp_path / name
-    r = subprocess.run([sys.executable, "-m", "ifc", "--step", str(step), "--sampling", sampling,
-                        "--map-step", "2", "--out", str(out)], cwd=ROOT, capture_output=True,
-                       text=True, timeout=600)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "ifc",
+            "--step",
+            str(step),
+            "--sampling",
+            sampling,
+            "--map-step",
+            "2",
+            "--out",
+            str(out),
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert r.returncode == 0, r.stderr
     ref = FIXTURES / name
-    assert (out / "distributions.csv").read_bytes() == \
-        gzip.decompress((ref / "distributions.csv.gz").read_bytes())
+    assert (out / "distributions.csv").read_bytes() == gzip.decompress((ref / "distributions.csv.gz").read_bytes())
     got = json.loads((out / "summary.json").read_text())
     want = json.loads((ref / "summary.json").read_text())
     assert _without_seconds(got) == _without_seconds(want)
@@ -51,9 +66,14 @@ def test_csv_writer_equals_pandas():
 
 
 @pytest.mark.parametrize("step, sampling", [(5.0, "nodes"), (2.0, "centred")])
-@pytest.mark.parametrize("cset", [cs.standard_sets()["none"], cs.standard_sets()["angles"],
-                                  cs.ConstraintSet("soft", angles=True, forces=False,
-                                                   min_separation=30.0)])
+@pytest.mark.parametrize(
+    "cset",
+    [
+        cs.standard_sets()["none"],
+        cs.standard_sets()["angles"],
+        cs.ConstraintSet("soft", angles=True, forces=False, min_separation=30.0),
+    ],
+)
 def test_negative_c_reuses_positive_delta_exactly(step, sampling, cset):
     """Sets without a force constraint: delta of the c < 0 samples, counted directly, equals the
     c > 0 counts that pair_counts reuses (the swap moves beta1 + beta2 by 0 or +-180)."""
@@ -80,19 +100,20 @@ def test_prefix_label_counts_strategies_equal_direct_count(nq, n):
         np.testing.assert_array_equal(pairs._prefix_label_counts(aq, m, ai, L, strategy), direct)
 
 
-@pytest.mark.parametrize("strategy, chunks", [("rows", False), ("swap", False), ("blocks", False),
-                                              ("blocks", True), ("rows", True)])
+@pytest.mark.parametrize(
+    "strategy, chunks", [("rows", False), ("swap", False), ("blocks", False), ("blocks", True), ("rows", True)]
+)
 def test_lattice_strategies_equal_bruteforce(monkeypatch, strategy, chunks):
     """Whole delta counts with each prefix strategy forced (and tiny blocks/chunks) equal the
     4D brute force on node grids (on-lattice ties such as beta = 45, 90 and r = 0)."""
     orig = pairs._prefix_label_counts
-    monkeypatch.setattr(pairs, "_prefix_label_counts",
-                        lambda aq, m, ai, L, strategy_=None: orig(aq, m, ai, L, strategy))
+    monkeypatch.setattr(
+        pairs, "_prefix_label_counts", lambda aq, m, ai, L, strategy_=None: orig(aq, m, ai, L, strategy)
+    )
     if chunks:
         monkeypatch.setattr(pairs, "BAND_CHUNK", 50)
         monkeypatch.setattr(pairs, "ROW_CHUNK", 3)
     for name, step in (("none", 5.0), ("both", 2.0), ("angles", 5.0)):
         s = set_samples(cs.configurations(step, "nodes"), cs.standard_sets()[name])
         ps = s.pair_samples(1)
-        np.testing.assert_array_equal(pairs.pair_histograms_exact(ps)[0],
-                                      pairs.pair_histograms_bruteforce(ps)[0])
+        np.testing.assert_array_equal(pairs.pair_histograms_exact(ps)[0], pairs.pair_histograms_bruteforce(ps)[0])

@@ -1,9 +1,10 @@
 """inputs/run.py: the contract between decks and the launcher, on both real engines (tiny decks, < 1 s each)."""
+
 import json
 
 import pytest
-
 from engines import needs, uses
+
 from inputs.run import DeckError, run_deck
 
 ENGINES = ["lammps", "liggghts"]
@@ -18,11 +19,14 @@ def _deck(tmp_path, body):
 @uses("lammps")
 def test_negative_value_reaches_the_lammps_deck(tmp_path):
     """Reason: every deck parameter travels as -var; LAMMPS takes negative numbers there as values."""
-    deck = _deck(tmp_path, 'variable twice equal 2*${shift}\nprint "DECK_META twice ${twice}"\n'
-                           'print "DECK_META tc ${tc}"\nprint DECK_DONE\n')
+    deck = _deck(
+        tmp_path,
+        'variable twice equal 2*${shift}\nprint "DECK_META twice ${twice}"\n'
+        'print "DECK_META tc ${tc}"\nprint DECK_DONE\n',
+    )
     meta = run_deck("lammps", "collision", tmp_path / "out", {"shift": "-1.5"}, deck=deck, quiet=True)
     assert meta["deck_meta"]["twice"] == pytest.approx(-3.0)
-    assert meta["deck_meta"]["tc"] == pytest.approx(2.2355262e-3, rel=1e-6)   # physics.in
+    assert meta["deck_meta"]["tc"] == pytest.approx(2.2355262e-3, rel=1e-6)  # physics.in
     assert json.loads((tmp_path / "out" / "meta.json").read_text())["ok"] is True
 
 
@@ -46,10 +50,13 @@ def test_physics_include_gives_the_same_tc_in_both_engines(tmp_path, engine):
 
 @pytest.mark.engine
 @pytest.mark.parametrize("engine", [pytest.param(e, marks=needs(e)) for e in ENGINES])
-@pytest.mark.parametrize("body,reason", [
-    ('print "DECK_FAILED: overlap 0.9 d_p > overlap_max"\nprint DECK_DONE\n', "overlap 0.9"),
-    ('print "no completion marker"\n', "DECK_DONE"),
-])
+@pytest.mark.parametrize(
+    "body,reason",
+    [
+        ('print "DECK_FAILED: overlap 0.9 d_p > overlap_max"\nprint DECK_DONE\n', "overlap 0.9"),
+        ('print "no completion marker"\n', "DECK_DONE"),
+    ],
+)
 def test_failed_run_leaves_nothing_that_looks_complete(tmp_path, engine, body, reason):
     """Reason: a deck's failure marker, or a deck that stops early, must give an error and no output dir."""
     out = tmp_path / "out"
@@ -87,6 +94,7 @@ def test_liggghts_ranks_are_not_bound_to_core_0():
     import shutil
 
     from inputs.run import engine_command
+
     if shutil.which("liggghts") is None:
         pytest.skip("LIGGGHTS not installed")
     two = engine_command("liggghts", 2, None)

@@ -13,6 +13,7 @@ paper's contact model from inputs/common/physics.in):
   at each segment zeroes the region's velocity for the setup force and perturbs every touching grain
   (the control case shows that this test can fail).
 """
+
 from __future__ import annotations
 
 import math
@@ -26,10 +27,10 @@ ROOT = Path(__file__).resolve().parent.parent
 from engines import exe, marks  # noqa: E402
 
 LMP = exe("lammps")
-pytestmark = marks("lammps")          # every test here starts LAMMPS
+pytestmark = marks("lammps")  # every test here starts LAMMPS
 
 KN, GAMMA_N = 1.0e6, 317.0
-DT = 0.01 * math.pi / math.sqrt(2.0 * KN - GAMMA_N ** 2 / 4.0)
+DT = 0.01 * math.pi / math.sqrt(2.0 * KN - GAMMA_N**2 / 4.0)
 
 DECK = """
 include {physics}
@@ -69,8 +70,13 @@ def run_grain(tmp: Path, *, V: float, y0: float, v0: float, g: float, run: str) 
     tmp.mkdir(parents=True, exist_ok=True)
     deck = DECK.format(physics=ROOT / "inputs" / "common" / "physics.in", y0=y0, v0=v0, V=V, g=g, run=run)
     (tmp / "in.grain").write_text(deck)
-    proc = subprocess.run([LMP, "-in", "in.grain", "-log", "log.lammps", "-screen", "none"], cwd=tmp,
-                          capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(
+        [LMP, "-in", "in.grain", "-log", "log.lammps", "-screen", "none"],
+        cwd=tmp,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     return np.loadtxt(tmp / "series.txt")
 
@@ -83,9 +89,9 @@ def test_rebound_off_a_moving_wall_has_the_wall_restitution(tmp_path, V):
     gap = s[:, 1] - 0.5 - s[:, 3]
     touching = np.flatnonzero(gap < 0.0)
     assert len(touching) > 10, "the grain never reached the wall"
-    after = s[touching[-1] + 5:]
+    after = s[touching[-1] + 5 :]
     v_rel_out = np.median(after[:, 2]) - V
-    omega_d = math.sqrt(KN - GAMMA_N ** 2 / 4.0)
+    omega_d = math.sqrt(KN - GAMMA_N**2 / 4.0)
     e_wall = math.exp(-0.5 * GAMMA_N * math.pi / omega_d)
     assert e_wall == pytest.approx(0.604, abs=1e-3)
     assert v_rel_out / 3.0 == pytest.approx(e_wall, rel=5e-3)

@@ -1,4 +1,5 @@
 """CLI end to end: `python -m postproc analyse` output layout and `compare` (Fig. 4 + table)."""
+
 import json
 import subprocess
 import sys
@@ -11,15 +12,15 @@ import pytest
 sys.path.insert(0, str(Path(__file__).parent / "fixtures" / "postproc"))
 import cases  # noqa: E402
 
-
 ROOT = Path(__file__).resolve().parents[1]
 FIX = Path(__file__).parent / "fixtures" / "postproc" / "lammps_chain"
 
 
 def _cli(*args):
     """Run the CLI as a subprocess (used once, for the exit status of a failing run)."""
-    return subprocess.run([sys.executable, "-m", "postproc", *args], cwd=ROOT, capture_output=True,
-                          text=True, timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "postproc", *args], cwd=ROOT, capture_output=True, text=True, timeout=120
+    )
 
 
 class _R:
@@ -30,11 +31,12 @@ class _R:
 def _main(capsys, *args):
     """The same CLI in-process (saves interpreter start-up and imports per call)."""
     from postproc.__main__ import main
+
     rc = main(list(args))
     return _R(rc, capsys.readouterr().err)
 
 
-IFC_POWER = 3          # the stand-in IFC: P(x) = (x / 90)^3 for delta, alpha, beta; P(A) = (A + 3) / 6 on [-3, 3]
+IFC_POWER = 3  # the stand-in IFC: P(x) = (x / 90)^3 for delta, alpha, beta; P(A) = (A + 3) / 6 on [-3, 3]
 
 
 def _fake_ifc(path):
@@ -44,11 +46,31 @@ def _fake_ifc(path):
     e = np.arange(0, 91, 1.0)
     for q in ("delta", "alpha", "beta"):
         F = (e[1:] / 90.0) ** IFC_POWER
-        rows.append(pd.DataFrame({"constraint": "both", "quantity": q, "bin_lo": e[:-1], "bin_hi": e[1:],
-                                  "pdf": np.diff(np.r_[0, F]), "cdf": F}))
+        rows.append(
+            pd.DataFrame(
+                {
+                    "constraint": "both",
+                    "quantity": q,
+                    "bin_lo": e[:-1],
+                    "bin_hi": e[1:],
+                    "pdf": np.diff(np.r_[0, F]),
+                    "cdf": F,
+                }
+            )
+        )
     a = np.linspace(-3, 3, 61)
-    rows.append(pd.DataFrame({"constraint": "both", "quantity": "A", "bin_lo": a[:-1], "bin_hi": a[1:],
-                              "pdf": 1 / 6, "cdf": (a[1:] + 3) / 6}))
+    rows.append(
+        pd.DataFrame(
+            {
+                "constraint": "both",
+                "quantity": "A",
+                "bin_lo": a[:-1],
+                "bin_hi": a[1:],
+                "pdf": 1 / 6,
+                "cdf": (a[1:] + 3) / 6,
+            }
+        )
+    )
     pd.concat(rows).to_csv(path, index=False)
 
 
@@ -67,13 +89,40 @@ def _grid_stats(alpha: np.ndarray):
 def test_analyse_and_compare(tmp_path, capsys, monkeypatch):
     """Reason: the interface other tools read -- file names, columns, summary keys -- and Fig. 4's table
     and axes hold numbers computed here independently from the parquet and cdfs.csv outputs."""
-    r = _main(capsys, "analyse", "--pairs", str(FIX / "pairs.dump"), "--atoms", str(FIX / "atoms.dump"),
-             "--out", str(tmp_path / "a1"), "--case", "chain", "--alpha-max", "90")
+    r = _main(
+        capsys,
+        "analyse",
+        "--pairs",
+        str(FIX / "pairs.dump"),
+        "--atoms",
+        str(FIX / "atoms.dump"),
+        "--out",
+        str(tmp_path / "a1"),
+        "--case",
+        "chain",
+        "--alpha-max",
+        "90",
+    )
     assert r.returncode == 0, r.stderr
     part = pd.read_parquet(tmp_path / "a1" / "particles.parquet")
     con = pd.read_parquet(tmp_path / "a1" / "contacts.parquet")
-    for c in ["snapshot", "id", "x", "y", "z", "radius", "n_contacts", "sigma1", "sigma2", "A",
-              "minor_x", "minor_y", "minor_z", "minor_stress", "chain_id"]:
+    for c in [
+        "snapshot",
+        "id",
+        "x",
+        "y",
+        "z",
+        "radius",
+        "n_contacts",
+        "sigma1",
+        "sigma2",
+        "A",
+        "minor_x",
+        "minor_y",
+        "minor_z",
+        "minor_stress",
+        "chain_id",
+    ]:
         assert c in part.columns
     for c in ["snapshot", "i", "j", "fn", "ft", "beta_i", "beta_j", "delta", "alpha"]:
         assert c in con.columns
@@ -98,10 +147,23 @@ def test_analyse_and_compare(tmp_path, capsys, monkeypatch):
     ifc = tmp_path / "ifc.csv"
     _fake_ifc(ifc)
     import matplotlib.pyplot as plt
+
     figures = []
-    monkeypatch.setattr(plt, "close", lambda fig=None: figures.append(fig))   # keep Fig. 4 for inspection
-    r = _main(capsys, "compare", "--analyses", str(tmp_path / "a1"), str(tmp_path / "a2"), "--labels", "chain", "random",
-             "--ifc", str(ifc), "--out", str(tmp_path / "fig" / "fig4.png"))
+    monkeypatch.setattr(plt, "close", lambda fig=None: figures.append(fig))  # keep Fig. 4 for inspection
+    r = _main(
+        capsys,
+        "compare",
+        "--analyses",
+        str(tmp_path / "a1"),
+        str(tmp_path / "a2"),
+        "--labels",
+        "chain",
+        "random",
+        "--ifc",
+        str(ifc),
+        "--out",
+        str(tmp_path / "fig" / "fig4.png"),
+    )
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "fig" / "fig4.png").stat().st_size > 10_000
     t = pd.read_csv(tmp_path / "fig" / "fig4_table.csv").set_index("case")
@@ -126,7 +188,7 @@ def test_analyse_and_compare(tmp_path, capsys, monkeypatch):
         want = np.max(np.abs(c.cdf - np.clip((c.x + 3) / 6, 0, 1)))
         assert row.ks_A_ifc_both == pytest.approx(want, abs=1e-12)
     assert t.loc["chain", "alpha50_deg"] == pytest.approx(0.0, abs=0.05)
-    assert t.loc["random", "ks_alpha_ifc_both"] > 0.05          # the random case is not the stand-in
+    assert t.loc["random", "ks_alpha_ifc_both"] > 0.05  # the random case is not the stand-in
     # Fig. 4 itself: five panels (b)-(f) with the case curves, baselines, IFC curves and the 0.5 line
     (fig,) = figures
     ax = fig.axes

@@ -4,6 +4,7 @@ Expected values are hand calculations: a single sliding contact, a monolayer gra
 compressive eigenvalues, a grain whose unsymmetrised tensor has a complex eigenvalue pair,
 a funnel of known area fraction, a stress series of known mean.  The peer check holds every
 sigma1 rule against the Force Chain Finder's own principal stresses."""
+
 import json
 import math
 import os
@@ -20,7 +21,7 @@ import cases  # noqa: E402
 from postproc import angles, scene, stress  # noqa: E402
 from postproc.pipeline import Options, analyse  # noqa: E402
 
-PHI = math.atan(0.5)          # a contact sliding at mu = 0.5
+PHI = math.atan(0.5)  # a contact sliding at mu = 0.5
 R = 0.5
 
 
@@ -33,8 +34,7 @@ def sliding_contact_tensor():
 
 
 def beta_of(pr):
-    return float(angles.line_angle_2d(np.array([1.0]), np.array([0.0]),
-                                      pr.minor_axis[:, 0], pr.minor_axis[:, 1])[0])
+    return float(angles.line_angle_2d(np.array([1.0]), np.array([0.0]), pr.minor_axis[:, 0], pr.minor_axis[:, 1])[0])
 
 
 def test_sliding_contact_symmetric_part_bisects_force_and_normal():
@@ -65,7 +65,7 @@ def test_sigma1_rules_on_a_monolayer_grain(tensor):
     three = np.zeros((2, 3, 3))
     three[:, :2, :2] = two
     rot = np.array([[math.cos(0.3), -math.sin(0.3)], [math.sin(0.3), math.cos(0.3)]])
-    two_rot = rot @ two @ rot.T                    # not diagonal: the rules must not depend on axes
+    two_rot = rot @ two @ rot.T  # not diagonal: the rules must not depend on axes
     for sig in (two, two_rot, three):
         inplane = stress.principal(sig, tensor, "in-plane", 1e-2)
         flat = stress.principal(sig, tensor, "3d", 1e-2)
@@ -94,7 +94,7 @@ def spinning_grain_case():
     (eigenvalues -a +- i t); plus a straight chain of 6 far away (4 stressed grains)."""
     a, t = 2.0, 1.0
     normals = np.array([[1, 0], [-1, 0], [0, 1], [0, -1]], float)
-    tangents = np.c_[-normals[:, 1], normals[:, 0]]          # n rotated by +90 deg
+    tangents = np.c_[-normals[:, 1], normals[:, 0]]  # n rotated by +90 deg
     pos = np.vstack([[0, 0], (2 * R - 1e-3) * normals])
     force = -a * normals + t * tangents
     pairs = np.c_[np.zeros(4, int), np.arange(1, 5)]
@@ -161,19 +161,26 @@ def test_pile_surface_of_a_hand_filled_channel():
 def test_funnel_width_of_an_inclined_wall():
     """Reason: at psi = 45 the funnel widens by 2 per unit height; the box width caps it."""
     funnel = scene.Funnel(0.0, 45.0, 30.0, 90.0)
-    np.testing.assert_allclose(funnel.width(np.array([1.0, 10.0, 60.0, -1.0, 95.0]), 120.0),
-                               [32.0, 50.0, 120.0, 120.0, 120.0])
+    np.testing.assert_allclose(
+        funnel.width(np.array([1.0, 10.0, 60.0, -1.0, 95.0]), 120.0), [32.0, 50.0, 120.0, 120.0, 120.0]
+    )
 
 
 def test_shear_state_mean_pressure_and_inertial_number(tmp_path):
     """Reason: LAMMPS rows every 1000 steps from the start of the shear, transient 2000 steps:
     the rows ending at 3000 and 4000 are sampled (P = 100, 300 -> 200); I = gdot sqrt((4/pi)/P)."""
-    rows = [(1000, 0, 0, 0, 0, 0, 10, 10), (2000, 0, 0, 0, 0, 0, 50, 50), (3000, 0, 0, 0, 0, 0, 90, 110),
-            (4000, 0, 0, 0, 0, 0, 300, 300)]
-    (tmp_path / "stress.txt").write_text("# step strain phi Pc_xx Pc_yy Pc_xy P_xx P_yy\n"
-                                         + "\n".join(" ".join(map(str, r)) for r in rows) + "\n")
-    (tmp_path / "meta.json").write_text(json.dumps({"engine": "lammps", "variables": {"steps_transient": "2000"},
-                                                    "deck_meta": {"gdot": 0.01}}))
+    rows = [
+        (1000, 0, 0, 0, 0, 0, 10, 10),
+        (2000, 0, 0, 0, 0, 0, 50, 50),
+        (3000, 0, 0, 0, 0, 0, 90, 110),
+        (4000, 0, 0, 0, 0, 0, 300, 300),
+    ]
+    (tmp_path / "stress.txt").write_text(
+        "# step strain phi Pc_xx Pc_yy Pc_xy P_xx P_yy\n" + "\n".join(" ".join(map(str, r)) for r in rows) + "\n"
+    )
+    (tmp_path / "meta.json").write_text(
+        json.dumps({"engine": "lammps", "variables": {"steps_transient": "2000"}, "deck_meta": {"gdot": 0.01}})
+    )
     st = scene.shear_state(tmp_path)
     assert st["rows"] == 2 and st["pressure_2d"] == pytest.approx(200.0)
     assert st["inertial_number"] == pytest.approx(0.01 * math.sqrt(4 / math.pi / 200.0))
@@ -189,9 +196,15 @@ def test_sigma1_rules_match_the_tools_principal_stresses(rule, T):
     largest, 'in-plane' the largest in-plane one other than the minor, for every chain member
     (6 printed digits: 2e-5 of the minor stress); minor stress and chains stay the tool's."""
     from postproc.peer import compare_with_fcf
+
     c = PEER / "compression_2d"
-    r = compare_with_fcf(str(c / f"post/pair{T}.txt"), str(c / f"post/compress{T}.liggghts"),
-                         str(c / "alpha_pi_2" / f"forceChains_{T}.csv"), 90.0, sigma1=rule)
+    r = compare_with_fcf(
+        str(c / f"post/pair{T}.txt"),
+        str(c / f"post/compress{T}.liggghts"),
+        str(c / "alpha_pi_2" / f"forceChains_{T}.csv"),
+        90.0,
+        sigma1=rule,
+    )
     assert r["jaccard"] == 1.0 and r["n_tool"] > 0
     assert r["max_rel_minor_stress"] <= 2e-5
     assert r["max_sigma1_error"] <= 2e-5 and r["sigma1_undefined_mismatch"] == 0
@@ -208,18 +221,32 @@ def chain_and_dimer_case():
     return pos, R, pairs, force
 
 
-@pytest.mark.parametrize("sample,min_contacts,n_A,n_alpha", [
-    ("stressed", 2, 5, 4),      # the 5 inner grains; the 4 contacts between two of them
-    ("stressed", 1, 9, 7),      # every loaded grain and every contact
-    ("chains", 1, 7, 6),        # the chain of 7 and its 6 contacts; the dimer is a cluster of 2
-    ("chains", 2, 5, 4),        # the 5 inner grains form the chain
-])
+@pytest.mark.parametrize(
+    "sample,min_contacts,n_A,n_alpha",
+    [
+        ("stressed", 2, 5, 4),  # the 5 inner grains; the 4 contacts between two of them
+        ("stressed", 1, 9, 7),  # every loaded grain and every contact
+        ("chains", 1, 7, 6),  # the chain of 7 and its 6 contacts; the dimer is a cluster of 2
+        ("chains", 2, 5, 4),  # the 5 inner grains form the chain
+    ],
+)
 def test_sample_chains_counts_the_chain_members(tmp_path, sample, min_contacts, n_A, n_alpha):
     """Reason: the statistics' sample under --sample and --min-contacts, counted by hand."""
     p, at = cases.write_case(tmp_path / "c", *chain_and_dimer_case())
-    s = analyse([p], [at], tmp_path / "out", Options(layout="liggghts", dim=2, sample=sample,
-                                                     min_contacts=min_contacts, tensor="unsymmetrised",
-                                                     sigma1="3d", n_boot=20))
+    s = analyse(
+        [p],
+        [at],
+        tmp_path / "out",
+        Options(
+            layout="liggghts",
+            dim=2,
+            sample=sample,
+            min_contacts=min_contacts,
+            tensor="unsymmetrised",
+            sigma1="3d",
+            n_boot=20,
+        ),
+    )
     assert s["quantities"]["A"]["n"] == n_A
     assert s["quantities"]["alpha"]["n"] == n_alpha
     assert s["conventions"]["sample"] == sample

@@ -7,20 +7,20 @@ The dumps are taken at the setup of a `run 0`: LAMMPS' compute pair/local re-eva
 tangential force through pair granular's single(), which at an ordinary step differs from
 the applied force by one history increment (measured ~1 % of |ft| here); at setup both agree.
 """
+
 import json
 import subprocess
 
 import numpy as np
 import pytest
+from engines import exe, marks  # noqa: E402
 
 from postproc import readers, stress
 from postproc.geometry import minimum_image
 from postproc.pipeline import Options, analyse, atoms_from_snapshot, contacts_from_snapshot
 
-from engines import exe, marks  # noqa: E402
-
 LMP = exe("lammps")
-pytestmark = marks("lammps")          # every test here uses the module's LAMMPS run
+pytestmark = marks("lammps")  # every test here uses the module's LAMMPS run
 
 DECK = """
 units lj
@@ -59,8 +59,7 @@ run 0
 def lammps_run(tmp_path_factory):
     d = tmp_path_factory.mktemp("lmp")
     (d / "in.deck").write_text(DECK)
-    subprocess.run([LMP, "-in", "in.deck", "-log", "none", "-screen", "none"], cwd=d,
-                   check=True, timeout=120)
+    subprocess.run([LMP, "-in", "in.deck", "-log", "none", "-screen", "none"], cwd=d, check=True, timeout=120)
     (d / "meta.json").write_text(json.dumps({"pair_columns": readers.LAMMPS_PAIR_COLUMNS, "dimension": 2}))
     return d
 
@@ -100,15 +99,14 @@ def test_summed_stress_equals_lammps_virial(lammps_run):
 
     def summed(c):
         lever_i, lever_j = c.levers()
-        sig = stress.accumulate_stress(len(atoms.ids), c.i, c.j, c.force[:, :2], lever_i[:, :2],
-                                       lever_j[:, :2], vol, 2)
+        sig = stress.accumulate_stress(len(atoms.ids), c.i, c.j, c.force[:, :2], lever_i[:, :2], lever_j[:, :2], vol, 2)
         S = (sig * vol[:, None, None]).sum(axis=0)
         # LAMMPS' xy is sum (x_j - x_i)_x f_y = our [y, x] component (sigma_ab = f_a r_b)
         return np.array([S[0, 0], S[1, 1], S[1, 0]]), S
 
     mine, S = summed(con)
     np.testing.assert_allclose(mine, L, rtol=1e-9, atol=1e-9 * np.abs(L).max())
-    assert abs(S[0, 1] - S[1, 0]) > 1e-3 * np.abs(L).max()     # friction: tensor not symmetric
+    assert abs(S[0, 1] - S[1, 0]) > 1e-3 * np.abs(L).max()  # friction: tensor not symmetric
     _, _, _, con_r = _load(lammps_run, "radius")
     mine_r, _ = summed(con_r)
     dist = np.linalg.norm(con_r.branch, axis=1)
@@ -119,7 +117,11 @@ def test_summed_stress_equals_lammps_virial(lammps_run):
 
 def test_cli_on_lammps_run(lammps_run, tmp_path):
     """Reason: the whole analyse path runs on real engine output with layout from meta.json."""
-    s = analyse([str(lammps_run / "pairs.dump")], [str(lammps_run / "atoms.dump")], tmp_path / "o",
-                Options(layout="lammps", dim=2, n_boot=20))
+    s = analyse(
+        [str(lammps_run / "pairs.dump")],
+        [str(lammps_run / "atoms.dump")],
+        tmp_path / "o",
+        Options(layout="lammps", dim=2, n_boot=20),
+    )
     assert s["counts"]["contacts_with_angles"] > 10
     assert 0 < s["quantities"]["alpha"]["alpha50_deg"] < 90

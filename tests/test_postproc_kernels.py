@@ -2,6 +2,7 @@
 snapshots and on the tensors where closed forms are fragile.  Sums, branch vectors and the 2D
 angles must be bit-identical (the angles: the same tangent formula, then numpy's arctan on both
 paths)."""
+
 import sys
 from pathlib import Path
 
@@ -13,21 +14,25 @@ sys.path.insert(0, str(Path(__file__).parent / "fixtures" / "postproc"))
 from postproc import angles, chains, geometry, kernels, pipeline, stress  # noqa: E402
 from postproc.geometry import Box  # noqa: E402
 
-ANGLE_TOL_DEG = 1e-11      # angles of the whole pipeline, whose axes agree to a few ulp (deg)
+ANGLE_TOL_DEG = 1e-11  # angles of the whole pipeline, whose axes agree to a few ulp (deg)
+
 
 @pytest.fixture(autouse=True)
 def compiled():
-    assert kernels.available(), ("postproc/_kernels.so is not built (run `make setup`); the "
-                                 "analysis would fall back to numpy")
+    assert kernels.available(), (
+        "postproc/_kernels.so is not built (run `make setup`); the analysis would fall back to numpy"
+    )
 
 
 @pytest.fixture
 def numpy_only(monkeypatch):
     """Switch the compiled loops off inside one test (the numpy reference runs)."""
+
     def run(f, *a, **kw):
         with monkeypatch.context() as m:
             m.setattr(kernels, "_LIB", None)
             return f(*a, **kw)
+
     return run
 
 
@@ -35,13 +40,14 @@ def random_snapshot(seed=3, n=3000, m=6000, tilt=0.0):
     """Seeded particles in a periodic box (tilted when ``tilt``) and random pairs, some across
     each boundary (positions span the box, pairs are random, so images matter)."""
     rng = np.random.default_rng(seed)
-    box = Box(np.array([-10.0, -8.0, -0.5]), np.array([10.0, 8.0, 0.5]), xy=tilt,
-              periodic=np.array([True, True, False]))
+    box = Box(
+        np.array([-10.0, -8.0, -0.5]), np.array([10.0, 8.0, 0.5]), xy=tilt, periodic=np.array([True, True, False])
+    )
     pos = np.c_[rng.uniform(-10, 10, n), rng.uniform(-8, 8, n), rng.uniform(-0.1, 0.1, n)]
     i = rng.integers(0, n, m)
     j = (i + rng.integers(1, n, m)) % n
     force = rng.normal(size=(m, 3))
-    force[rng.random(m) < 0.05] = 0.0                         # some unloaded contacts
+    force[rng.random(m) < 0.05] = 0.0  # some unloaded contacts
     radius = rng.uniform(0.45, 0.55, n)
     return box, pos, i, j, force, radius
 
@@ -52,8 +58,7 @@ def test_branch_vectors_bit_identical(tilt, dim):
     """Reason: the compiled minimum image (round half to even without a libm call) must give the
     reference's bits in orthogonal and tilted boxes."""
     box, pos, i, j, _, radius = random_snapshot(tilt=tilt)
-    branch, normal, dist, li, lj = kernels.branch_vectors(i, j, pos, box.h, box.periodic,
-                                                          box.triclinic, dim, radius)
+    branch, normal, dist, li, lj = kernels.branch_vectors(i, j, pos, box.h, box.periodic, box.triclinic, dim, radius)
     ref = geometry.minimum_image(pos[j] - pos[i], box)
     if dim == 2:
         ref[:, 2] = 0.0
@@ -68,7 +73,7 @@ def test_round_half_even_edges():
     """Reason: exact halves round to even like numpy.round (0.5 -> 0, 1.5 -> 2, -2.5 -> -2), and
     a separation of exactly half a box goes to the same image in both."""
     box = Box(np.zeros(3), np.array([4.0, 4.0, 4.0]))
-    d = np.array([[2.0, 6.0, -2.0], [-6.0, 10.0, 0.5], [1e17, -2.0 ** 52, 2.0]])
+    d = np.array([[2.0, 6.0, -2.0], [-6.0, 10.0, 0.5], [1e17, -(2.0**52), 2.0]])
     pos = np.vstack([np.zeros((3, 3)), d])
     i, j = np.arange(3), np.arange(3, 6)
     branch = kernels.branch_vectors(i, j, pos, box.h, box.periodic, False, 3)[0]
@@ -100,8 +105,20 @@ def test_radius_levers_formed_in_the_loop_same_bits(numpy_only, dim):
     vol = stress.volume(radius, "disk")
     stored = stress.accumulate_stress(len(pos), i, j, force, lev_i, lev_j, vol, dim, count_loaded=True)
     for run in (lambda f, *a, **k: f(*a, **k), numpy_only):
-        formed = run(stress.accumulate_stress, len(pos), i, j, force, None, None, vol, dim,
-                     count_loaded=True, normal=normal, radius=radius)
+        formed = run(
+            stress.accumulate_stress,
+            len(pos),
+            i,
+            j,
+            force,
+            None,
+            None,
+            vol,
+            dim,
+            count_loaded=True,
+            normal=normal,
+            radius=radius,
+        )
         np.testing.assert_array_equal(formed[0], stored[0])
         np.testing.assert_array_equal(formed[1], stored[1])
     con = pipeline.Contacts(i, j, force, normal, None, None, normal, lever_radius=radius)
@@ -139,10 +156,20 @@ def fragile_tensors():
     unsymmetrised tensor, pure antisymmetric, tension, tiny and huge scales (squares must stay
     normal doubles: components within ~1e-150..1e150, see stress.minor_axis_2d), plus seeded
     noise."""
-    t = [[[0, 0], [0, 0]], [[-3, 0], [0, -3]], [[-1, 0], [0, -5]], [[-5, 0], [0, -1]],
-         [[-5, -0.0], [-0.0, -1]], [[-2, 3], [-3, -2]], [[0, 1], [-1, 0]], [[4, 1], [1, 2]],
-         [[-1e-140, 2e-141], [2e-141, -3e-140]], [[-1e150, 1e149], [3e149, -2e150]],
-         [[-1, 1e-17], [1e-17, -1]], [[-1, 0], [0, -1 - 1e-15]]]
+    t = [
+        [[0, 0], [0, 0]],
+        [[-3, 0], [0, -3]],
+        [[-1, 0], [0, -5]],
+        [[-5, 0], [0, -1]],
+        [[-5, -0.0], [-0.0, -1]],
+        [[-2, 3], [-3, -2]],
+        [[0, 1], [-1, 0]],
+        [[4, 1], [1, 2]],
+        [[-1e-140, 2e-141], [2e-141, -3e-140]],
+        [[-1e150, 1e149], [3e149, -2e150]],
+        [[-1, 1e-17], [1e-17, -1]],
+        [[-1, 0], [0, -1 - 1e-15]],
+    ]
     rng = np.random.default_rng(11)
     noise = rng.normal(size=(4000, 2, 2)) * 10.0 ** rng.uniform(-3, 3, (4000, 1, 1))
     return np.concatenate([np.array(t, float), noise])
@@ -154,8 +181,7 @@ def test_principal_2d_same_as_reference(numpy_only):
     sig = fragile_tensors()
     c = stress.principal_symmetric(sig, isotropic_tol=1e-2)
     r = numpy_only(stress.principal_symmetric, sig, isotropic_tol=1e-2)
-    for name in ("sigma1", "sigma2", "A", "minor_axis", "asym", "axis_shift", "zero",
-                 "near_isotropic", "has_minor"):
+    for name in ("sigma1", "sigma2", "A", "minor_axis", "asym", "axis_shift", "zero", "near_isotropic", "has_minor"):
         np.testing.assert_array_equal(getattr(c, name), getattr(r, name), err_msg=name)
     ok = ~c.zero
     sym = 0.5 * (sig + np.swapaxes(sig, 1, 2))[ok]
@@ -180,8 +206,8 @@ def test_contact_angles_same_as_reference(numpy_only):
     rng = np.random.default_rng(5)
     phi = rng.uniform(0, np.pi, len(pos))
     axis = np.c_[np.cos(phi), np.sin(phi), np.zeros(len(pos))]
-    axis[:3] = [[1, 0, 0], [0, 1, 0], [-1, 0, 0]]              # axes along and across x
-    normal[:4, :2] = [[1, 0], [0, 1], [-1, 0], [0, -1]]        # ... against normals along x, y
+    axis[:3] = [[1, 0, 0], [0, 1, 0], [-1, 0, 0]]  # axes along and across x
+    normal[:4, :2] = [[1, 0], [0, 1], [-1, 0], [0, -1]]  # ... against normals along x, y
     i[:4], j[:4] = [0, 1, 2, 0], [1, 2, 0, 2]
     has = rng.random(len(pos)) > 0.1
     force[:, 2] = 0.0
@@ -206,6 +232,7 @@ def test_pipeline_same_with_and_without_compiled_loops(tmp_path, numpy_only):
     contacts) gives the same particle and contact tables either way."""
     box, pos, i, j, force, radius = random_snapshot(n=800, m=1500, tilt=2.5)
     import cases
+
     # touching pairs only (the analysis refuses grains that do not touch): every pair of the seeded
     # particles within R_i + R_j by minimum image, the first 1500 of them with the seeded forces
     a, b = np.triu_indices(len(pos), 1)
@@ -214,6 +241,7 @@ def test_pipeline_same_with_and_without_compiled_loops(tmp_path, numpy_only):
     pairs, force = np.c_[a[near], b[near]], force[: len(near)]
     pair_path, atom_path = cases.write_case(tmp_path / "d", pos, radius, pairs, force, box=box)
     from postproc import readers
+
     cols = readers.pair_columns("liggghts", cases.LIGGGHTS_KW)
     ps = next(readers.iter_snapshots(pair_path, names=cols))
     at = next(readers.iter_snapshots(atom_path))
@@ -223,6 +251,7 @@ def test_pipeline_same_with_and_without_compiled_loops(tmp_path, numpy_only):
         atoms = pipeline.atoms_from_snapshot(at)
         con = pipeline.contacts_from_snapshot(ps, atoms, opts, cols)
         return pipeline.analyse_snapshot(atoms, con, opts, ps.timestep)
+
     c, r = run(), numpy_only(run)
     assert c.n_rattlers == r.n_rattlers and c.chains.count == r.chains.count > 0
     for table in ("particle_columns", "contact_columns"):
@@ -244,9 +273,9 @@ def test_chain_numbering_fast_path_equals_general():
     ok = i != j
     i, j = i[ok], j[ok]
     q = rng.random(len(i)) < 0.8
-    ids = np.arange(n) * 3 + 7                                  # increasing: the shortcut
+    ids = np.arange(n) * 3 + 7  # increasing: the shortcut
     fast = chains.find_chains(n, i, j, q, ids)
-    perm = rng.permutation(n)                                   # same graph, shuffled storage
+    perm = rng.permutation(n)  # same graph, shuffled storage
     inv = np.argsort(perm)
     slow = chains.find_chains(n, inv[i], inv[j], q, ids[perm])
     assert fast.count == slow.count > 10
@@ -270,11 +299,19 @@ def test_fine_counts_same_as_searchsorted():
     """Reason: the compiled histogram must bin exactly as searchsorted(edges, v, 'left') does,
     edges and their float neighbours included, with masks and |v|, NaN and inf skipped."""
     from postproc.cdfs import FINE_EDGES
+
     rng = np.random.default_rng(9)
     for e in FINE_EDGES.values():
-        v = np.concatenate([rng.uniform(e[0] - 10, e[-1] + 10, 100_000), e, -e,
-                            np.nextafter(e, np.inf), np.nextafter(e, -np.inf),
-                            [-1e300, 1e300, -0.0, np.nan, np.inf, -np.inf]])
+        v = np.concatenate(
+            [
+                rng.uniform(e[0] - 10, e[-1] + 10, 100_000),
+                e,
+                -e,
+                np.nextafter(e, np.inf),
+                np.nextafter(e, -np.inf),
+                [-1e300, 1e300, -0.0, np.nan, np.inf, -np.inf],
+            ]
+        )
         mask = rng.random(len(v)) < 0.7
         for take_abs in (False, True):
             counts = np.zeros(len(e) + 1, np.int64)

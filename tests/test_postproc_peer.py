@@ -4,6 +4,7 @@ Tolerances: the tool prints 6 significant digits, so minor stress is compared to
 relative and minor axes to 1 - |cos| <= 1e-5; chain membership by the Jaccard index of
 chain-member ids per snapshot (exactly 1 here: with the tool's conventions its recursive
 search and our connected components select the same particles)."""
+
 import os
 from pathlib import Path
 
@@ -20,8 +21,12 @@ PEER = Path(os.environ.get("POSTPROC_PEER_DIR", Path(__file__).resolve().parent 
 def test_compression_matches_tool(T, alpha, sub):
     """Reason: 415-sphere quasi-2D compression, alpha = pi/2 and pi/4, every snapshot."""
     c = PEER / "compression_2d"
-    r = compare_with_fcf(str(c / f"post/pair{T}.txt"), str(c / f"post/compress{T}.liggghts"),
-                         str(c / sub / f"forceChains_{T}.csv"), alpha)
+    r = compare_with_fcf(
+        str(c / f"post/pair{T}.txt"),
+        str(c / f"post/compress{T}.liggghts"),
+        str(c / sub / f"forceChains_{T}.csv"),
+        alpha,
+    )
     assert r["jaccard"] == 1.0, (r["only_mine"], r["only_tool"])
     assert r["n_chains_mine"] == r["n_chains_tool"]
     if r["n_tool"]:
@@ -32,8 +37,9 @@ def test_compression_matches_tool(T, alpha, sub):
 def test_fabricated_alpha_pi_exact():
     """Reason: the hand-made 9-disk case at alpha = pi matches the tool exactly."""
     f = PEER / "fabricated"
-    r = compare_with_fcf(str(f / "pair_test_1.txt"), str(f / "test_1.liggghts"),
-                         str(f / "alpha_pi" / "forceChains.csv"), 180.0)
+    r = compare_with_fcf(
+        str(f / "pair_test_1.txt"), str(f / "test_1.liggghts"), str(f / "alpha_pi" / "forceChains.csv"), 180.0
+    )
     assert r["jaccard"] == 1.0 and r["n_tool"] == 8
     assert r["max_rel_minor_stress"] <= 2e-5 and r["max_axis_1_minus_cos"] <= 1e-5
 
@@ -47,8 +53,9 @@ def test_fabricated_alpha_pi_2_explained(tmp_path):
     csv = str(f / "forceChains.csv")
     r = compare_with_fcf(str(f / "pair_test_1.txt"), str(f / "test_1.liggghts"), csv, 90.0)
     assert r["jaccard"] == 1.0
-    bad = {k for k, v in r["rel_minor_stress"].items() if v > 2e-5} | \
-          {k for k, v in r["axis_1_minus_cos"].items() if v > 1e-5}
+    bad = {k for k, v in r["rel_minor_stress"].items() if v > 2e-5} | {
+        k for k, v in r["axis_1_minus_cos"].items() if v > 1e-5
+    }
     assert bad == {2, 3, 8, 9}
     lines = (f / "pair_test_1.txt").read_text().splitlines(keepends=True)
     out = []

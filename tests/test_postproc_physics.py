@@ -1,4 +1,5 @@
 """Exact and seeded-noise physics cases for postproc (stress, beta/delta/alpha, chains)."""
+
 import sys
 from pathlib import Path
 
@@ -20,8 +21,7 @@ def run(tmp_path, *case, name="c", **kw):
     window = kw.pop("y_window", None)
     p, a = cases.write_case(tmp_path / name, *case, layout=layout, **kw)
     out = tmp_path / (name + "_out")
-    s = analyse([p], [a], out, Options(layout=layout, dim=2, alpha_max=alpha, case=name, n_boot=20,
-                                       y_window=window))
+    s = analyse([p], [a], out, Options(layout=layout, dim=2, alpha_max=alpha, case=name, n_boot=20, y_window=window))
     return (s, pd.read_parquet(out / "particles.parquet"), pd.read_parquet(out / "contacts.parquet"))
 
 
@@ -29,7 +29,7 @@ def test_straight_chain_exact(tmp_path):
     """Reason: the simplest load path has beta = delta = alpha = 0, A = -1 and one chain."""
     s, part, con = run(tmp_path, *cases.straight_chain(7))
     inner = part[~part.rattler]
-    assert s["counts"]["rattlers"] == 2            # the two end loaders have one contact each
+    assert s["counts"]["rattlers"] == 2  # the two end loaders have one contact each
     assert len(inner) == 5
     np.testing.assert_allclose(inner["A"], -1.0, atol=1e-12)
     np.testing.assert_allclose(inner["sigma1"], 0.0, atol=1e-9)
@@ -63,7 +63,7 @@ def test_four_disk_cluster_matches_closed_form(tmp_path, t2, t3):
     den = 1 + F2 * np.cos(2 * r2) + F3 * np.cos(2 * r3)
     beta_exp = wrap_acute(np.degrees(0.5 * np.arctan2(num, den)))
     A_exp = -np.hypot(num, den) / (1 + F2 + F3)
-    row = con[(con.i == 1) & (con.j == 2)].iloc[0]     # contact 1 of P1
+    row = con[(con.i == 1) & (con.j == 2)].iloc[0]  # contact 1 of P1
     assert abs(wrap_acute(row.beta_i - beta_exp)) < 1e-9
     p1 = part[part.id == 1].iloc[0]
     assert p1.A == pytest.approx(A_exp, abs=1e-12)
@@ -99,7 +99,7 @@ def test_contact_across_each_periodic_boundary(tmp_path, xy):
         frac = np.linalg.solve(H, (pos - box.lo).T).T
         frac[:, :2] -= np.floor(frac[:, :2])
         wrapped = box.lo + frac @ H.T
-        assert np.abs(wrapped - pos).max() > 1.0          # at least one disk really wrapped
+        assert np.abs(wrapped - pos).max() > 1.0  # at least one disk really wrapped
         s1, p1, c1 = run(tmp_path, wrapped, R, pairs, f, box=box, name=f"wrap{k}{xy}")
         np.testing.assert_allclose(p1["sigma2"], p0["sigma2"], rtol=1e-9)
         np.testing.assert_allclose(c1["alpha"].fillna(-1), c0["alpha"].fillna(-1), atol=1e-7)
@@ -118,12 +118,12 @@ def test_minimum_image_triclinic_exact():
 def test_y_window_keeps_inside_particles_with_their_full_stress(tmp_path):
     """Reason: a hopper is analysed in its funnel only (--y-window); a particle at the window's edge keeps
     the stress of ALL its contacts, while particles outside and contacts touching them are dropped."""
-    case = cases.straight_chain(7, angle_deg=90.0)           # y = 0, 0.999, ..., 5.994
+    case = cases.straight_chain(7, angle_deg=90.0)  # y = 0, 0.999, ..., 5.994
     s_all, part_all, _ = run(tmp_path, *case, name="all")
     s, part, con = run(tmp_path, *case, name="win", y_window=(1.5, 4.5))
     assert list(part["id"]) == [3, 4, 5] and not part["rattler"].any()
     merged = part.merge(part_all, on="id", suffixes=("", "_all"))
-    np.testing.assert_allclose(merged["sigma2"], merged["sigma2_all"], rtol=1e-12)   # edge particles too
+    np.testing.assert_allclose(merged["sigma2"], merged["sigma2_all"], rtol=1e-12)  # edge particles too
     np.testing.assert_allclose(merged["A"], -1.0, atol=1e-12)
     assert sorted(map(tuple, con[["i", "j"]].to_numpy())) == [(3, 4), (4, 5)]
     c = s["counts"]
@@ -137,7 +137,7 @@ def test_rattlers_counted(tmp_path):
     pos, R, pairs, f = cases.straight_chain(5)
     pos = np.vstack([pos, [[20, 20, 0], [30, 30, 0], [31 - 1e-3, 30, 0]]])
     pairs = np.vstack([pairs, [[6, 7]]])
-    f = np.vstack([f, [[0, 0, 0]]])                   # a touching pair with zero force
+    f = np.vstack([f, [[0, 0, 0]]])  # a touching pair with zero force
     s, part, con = run(tmp_path, pos, R, pairs, f)
     # loaders 1 and 5, isolated 6, zero-force pair 7-8
     assert s["counts"]["rattlers"] == 5
@@ -155,7 +155,7 @@ def test_angle_signs_exact():
     assert (bi[0], bj[0], d[0], a[0]) == pytest.approx((30, -30, 0, 30))
     bi, bj, d, a = contact_angles_2d(n, ax(30), ax(-20))
     assert (bi[0], bj[0], d[0], a[0]) == pytest.approx((30, 20, 50, 30))
-    bi, bj, d, a = contact_angles_2d(n, ax(80), ax(-70))   # |b1 + b2| = 150 -> 30
+    bi, bj, d, a = contact_angles_2d(n, ax(80), ax(-70))  # |b1 + b2| = 150 -> 30
     assert (d[0], a[0]) == pytest.approx((30, 80))
 
 
@@ -195,8 +195,9 @@ def test_dim3_chain_along_oblique_axis(tmp_path):
     con = pd.read_parquet(tmp_path / "o3" / "contacts.parquet").dropna(subset=["alpha"])
     inner = part[~part.rattler]
     np.testing.assert_allclose(np.abs(inner[["minor_x", "minor_y", "minor_z"]].to_numpy() @ u), 1.0, atol=1e-9)
-    np.testing.assert_allclose(inner["sigma2"], -10.0 * (2 * R - 1e-3) / (4 / 3 * np.pi * R**3) * 2 * R / (2 * R - 1e-3),
-                               rtol=1e-9)
+    np.testing.assert_allclose(
+        inner["sigma2"], -10.0 * (2 * R - 1e-3) / (4 / 3 * np.pi * R**3) * 2 * R / (2 * R - 1e-3), rtol=1e-9
+    )
     np.testing.assert_allclose(con[["beta_i", "beta_j", "delta", "alpha"]].to_numpy(), 0.0, atol=1e-6)
     assert s["counts"]["chains"] == 1 and s["dim"] == 3
 
@@ -206,9 +207,10 @@ def test_liggghts_split_forces_and_contact_point(tmp_path):
     same stress as the total force with the R n lever (equal disks, contact point at R n)."""
     from postproc.dumpwrite import ATOM_COLUMNS, atoms_array, format_snapshot
     from postproc.readers import liggghts_pair_columns
+
     rng = np.random.default_rng(5)
     pos, R, pairs, f, _ = cases.ifc_cluster(110.0, 240.0)
-    f = f + np.c_[rng.normal(0, 0.2, (3, 2)), np.zeros(3)]          # add friction-like parts
+    f = f + np.c_[rng.normal(0, 0.2, (3, 2)), np.zeros(3)]  # add friction-like parts
     ids = np.arange(1, 5)
     i, j = pairs[:, 0], pairs[:, 1]
     n = (pos[j] - pos[i]) / np.linalg.norm(pos[j] - pos[i], axis=1, keepdims=True)
@@ -227,9 +229,12 @@ def test_liggghts_split_forces_and_contact_point(tmp_path):
     p_split = pd.read_parquet(tmp_path / "o1" / "particles.parquet").set_index("id")
     s, p_tot, _ = run(tmp_path, pos, R, pairs, f, name="tot")
     p_tot = p_tot.set_index("id")
-    np.testing.assert_allclose(p_split.loc[1, ["sigma1", "sigma2", "A"]].to_numpy(float),
-                               p_tot.loc[1, ["sigma1", "sigma2", "A"]].to_numpy(float), rtol=1e-9)
-    assert p_tot.loc[1, "asym"] > 1e-3          # tangential parts make the tensor asymmetric
+    np.testing.assert_allclose(
+        p_split.loc[1, ["sigma1", "sigma2", "A"]].to_numpy(float),
+        p_tot.loc[1, ["sigma1", "sigma2", "A"]].to_numpy(float),
+        rtol=1e-9,
+    )
+    assert p_tot.loc[1, "asym"] > 1e-3  # tangential parts make the tensor asymmetric
 
 
 @pytest.mark.parametrize("t2,t3,flagged", [(120.0, 240.0, True), (125.0, 240.0, False)])
@@ -243,20 +248,32 @@ def test_isotropic_cluster_is_flagged_not_random(tmp_path, t2, t3, flagged):
     assert bool(p1.near_isotropic) is flagged
     assert s["counts"]["near_isotropic"] == int(flagged)
     assert bool(abs(p1.A) < 1e-9) is flagged
-    assert not part.loc[part.rattler, "near_isotropic"].any()    # rattlers are never flagged
+    assert not part.loc[part.rattler, "near_isotropic"].any()  # rattlers are never flagged
 
 
 def test_fast_binning_and_wrapping_equal_numpy_reference():
     """Reason: the O(1) histogram index and the floor-based angle wrap replace searchsorted and
     np.mod on the hot path; they must agree exactly, edges and their float neighbours included."""
     from postproc.cdfs import FINE_EDGES, _edge_index
+
     rng = np.random.default_rng(7)
     for e in FINE_EDGES.values():
-        v = np.concatenate([rng.uniform(e[0] - 10, e[-1] + 10, 200_000), e,
-                            np.nextafter(e, np.inf), np.nextafter(e, -np.inf), [-1e300, 1e300, -0.0]])
+        v = np.concatenate(
+            [
+                rng.uniform(e[0] - 10, e[-1] + 10, 200_000),
+                e,
+                np.nextafter(e, np.inf),
+                np.nextafter(e, -np.inf),
+                [-1e300, 1e300, -0.0],
+            ]
+        )
         assert np.array_equal(_edge_index(v, e), np.searchsorted(e, v, side="left"))
-    x = np.concatenate([rng.uniform(-1e3, 1e3, 200_000), [-90.0, 90.0, 270.0, -270.0, -90 - 1e-15,
-                                                         np.nextafter(90.0, 0), 1e-300, -1e-300]])
+    x = np.concatenate(
+        [
+            rng.uniform(-1e3, 1e3, 200_000),
+            [-90.0, 90.0, 270.0, -270.0, -90 - 1e-15, np.nextafter(90.0, 0), 1e-300, -1e-300],
+        ]
+    )
     w = wrap_acute(x)
     assert np.array_equal(w, np.mod(x + 90.0, 180.0) - 90.0)
     assert w.min() >= -90.0 and w.max() < 90.0
@@ -271,15 +288,16 @@ def test_axis_shift_2d_closed_form_matches_general_eigensolver():
     """Reason: the 2D symmetrising shift (closed form, computed with the principal axes) must
     equal the general eigen-solution of the unsymmetrised tensor (seeded compressive tensors)."""
     from postproc import stress
+
     rng = np.random.default_rng(11)
     n = 2000
     sym = rng.normal(size=(n, 2, 2))
-    sym = -(np.einsum("nij,nkj->nik", sym, sym) + 0.1 * np.eye(2))      # compressive, symmetric
+    sym = -(np.einsum("nij,nkj->nik", sym, sym) + 0.1 * np.eye(2))  # compressive, symmetric
     sig = sym + 0.3 * rng.normal(size=(n, 1, 1)) * np.array([[0.0, 1.0], [-1.0, 0.0]])
     pr = stress.principal_symmetric(sig)
     emb = np.zeros((n, 3, 3))
     emb[:, :2, :2] = sig
-    emb[:, 2, 2] = 1.0                         # tensile out of plane: never the minor axis
+    emb[:, 2, 2] = 1.0  # tensile out of plane: never the minor axis
     g = stress.principal_general(emb).minor_axis
     expected = 1.0 - np.abs(np.einsum("ij,ij->i", g, pr.minor_axis))
     ok = np.isfinite(expected)

@@ -1,4 +1,5 @@
 """Readers: layouts, streaming, and bad input that must name file, snapshot and line."""
+
 import json
 import re
 import sys
@@ -23,7 +24,8 @@ def parser(request, monkeypatch):
     and pyarrow's CSV reader; both hand doubtful blocks to the same checking path."""
     if request.param == "c":
         assert readers._COMPILED is not None, (
-            "postproc/_fastparse.so is not built (run `make setup`); the readers would fall back to pyarrow")
+            "postproc/_fastparse.so is not built (run `make setup`); the readers would fall back to pyarrow"
+        )
     else:
         monkeypatch.setattr(readers, "_COMPILED", None)
     return request.param
@@ -39,9 +41,24 @@ def test_liggghts_keyword_order_is_engine_order():
     b = readers.liggghts_pair_columns(["pos", "id", "force", "delta"])
     assert a == b and len(a) == 13 and a[6:9] == ["id_i", "id_j", "periodic"]
     c = readers.liggghts_pair_columns(["contactPoint", "force_tangential", "id", "force_normal", "history"])
-    assert c == ["id_i", "id_j", "periodic", "fnx", "fny", "fnz", "ftx", "fty", "ftz",
-                 "hist0", "hist1", "hist2", "cpx", "cpy", "cpz"]
-    assert len(readers.liggghts_pair_columns([])) == 6 + 6 + 3 + 3 + 3 + 3 + 1   # engine default set
+    assert c == [
+        "id_i",
+        "id_j",
+        "periodic",
+        "fnx",
+        "fny",
+        "fnz",
+        "ftx",
+        "fty",
+        "ftz",
+        "hist0",
+        "hist1",
+        "hist2",
+        "cpx",
+        "cpy",
+        "cpz",
+    ]
+    assert len(readers.liggghts_pair_columns([])) == 6 + 6 + 3 + 3 + 3 + 3 + 1  # engine default set
     with pytest.raises(ValueError, match="unknown compute pair/gran/local keyword"):
         readers.liggghts_pair_columns(["pos", "forces"])
 
@@ -68,10 +85,19 @@ def test_meta_json_sets_layout(tmp_path):
     vel = np.zeros((len(snap.data), 6))
     data = np.c_[snap.data[:, :6], vel, snap.data[:, 6:]]
     from postproc.dumpwrite import format_snapshot
-    Path(p).write_text(format_snapshot(0, snap.box, ["xi", "yi", "zi", "xj", "yj", "zj"] + [f"v{k}" for k in range(6)]
-                                       + cols[6:], data, kind="entries"))
-    (Path(p).parent / "meta.json").write_text(json.dumps({"pair_keywords": ["delta", "force", "id", "vel", "pos"],
-                                                          "dimension": 2}))
+
+    Path(p).write_text(
+        format_snapshot(
+            0,
+            snap.box,
+            ["xi", "yi", "zi", "xj", "yj", "zj"] + [f"v{k}" for k in range(6)] + cols[6:],
+            data,
+            kind="entries",
+        )
+    )
+    (Path(p).parent / "meta.json").write_text(
+        json.dumps({"pair_keywords": ["delta", "force", "id", "vel", "pos"], "dimension": 2})
+    )
     s = analyse([p], [a], tmp_path / "o", Options(layout="liggghts", n_boot=10))
     assert s["counts"]["chains"] == 1
 
@@ -85,7 +111,7 @@ def _corrupt(path, line_no, new):
 def _err(tmp_path, p, a, **kw):
     with pytest.raises(DumpFormatError) as ei:
         analyse([p], [a], tmp_path / "out", Options(n_boot=10, **kw))
-    assert not (tmp_path / "out" / "summary.json").exists()     # nothing half-written
+    assert not (tmp_path / "out" / "summary.json").exists()  # nothing half-written
     assert not list((tmp_path / "out").glob("*.parquet"))
     return str(ei.value)
 
@@ -123,8 +149,8 @@ def test_missing_particle_id(tmp_path):
     """Reason: a contact naming a particle absent from the particle file is an error."""
     p, a = _case(tmp_path)
     txt = Path(a).read_text().splitlines(keepends=True)
-    del txt[15 + 9 + 2]          # drop particle 3 of snapshot 1 (15 lines per snapshot) ...
-    txt[15 + 3] = "5\n"          # ... and fix its count so the file itself is consistent
+    del txt[15 + 9 + 2]  # drop particle 3 of snapshot 1 (15 lines per snapshot) ...
+    txt[15 + 3] = "5\n"  # ... and fix its count so the file itself is consistent
     Path(a).write_text("".join(txt))
     msg = _err(tmp_path, p, a)
     assert "is missing from the particle file" in msg and "snapshot 1" in msg and p in msg
@@ -153,9 +179,13 @@ def test_unknown_layout_and_mismatched_declaration(tmp_path):
 
 def test_checked_in_fixture_reads(tmp_path):
     """Reason: the checked-in LAMMPS-layout fixture (made by make_fixtures.py) stays readable."""
-    s = analyse([str(FIX / "lammps_chain" / "pairs.dump")], [str(FIX / "lammps_chain" / "atoms.dump")],
-                tmp_path / "o", Options(layout="lammps", n_boot=10))
-    assert s["counts"]["snapshots"] == 2 and s["counts"]["chains"] == 4   # 2 chains per snapshot
+    s = analyse(
+        [str(FIX / "lammps_chain" / "pairs.dump")],
+        [str(FIX / "lammps_chain" / "atoms.dump")],
+        tmp_path / "o",
+        Options(layout="lammps", n_boot=10),
+    )
+    assert s["counts"]["snapshots"] == 2 and s["counts"]["chains"] == 4  # 2 chains per snapshot
 
 
 def _token_zoo(rng, n):
@@ -163,10 +193,22 @@ def _token_zoo(rng, n):
     write, 17 significant digits, exponents near the double limits, more than 19 digits (the
     compiled parser's strtod path), signs, '-0', '.5', '5.', integers."""
     v = rng.standard_normal(n) * 10.0 ** rng.integers(-12, 12, n)
-    spell = [lambda x: f"{x:.6g}", lambda x: f"{x:.17g}", lambda x: f"{x:.3e}", lambda x: f"{x:+.10f}",
-             lambda x: f"{x * 1e290:.8e}", lambda x: f"{x * 1e-300:.8e}", lambda x: f"{x:.30f}",
-             lambda x: f"{int(x * 1e6)}", lambda x: "-0", lambda x: ".5", lambda x: "5.", lambda x: "1E+05",
-             lambda x: "123456789012345678901234567890", lambda x: "4.9406564584124654e-324"]
+    spell = [
+        lambda x: f"{x:.6g}",
+        lambda x: f"{x:.17g}",
+        lambda x: f"{x:.3e}",
+        lambda x: f"{x:+.10f}",
+        lambda x: f"{x * 1e290:.8e}",
+        lambda x: f"{x * 1e-300:.8e}",
+        lambda x: f"{x:.30f}",
+        lambda x: f"{int(x * 1e6)}",
+        lambda x: "-0",
+        lambda x: ".5",
+        lambda x: "5.",
+        lambda x: "1E+05",
+        lambda x: "123456789012345678901234567890",
+        lambda x: "4.9406564584124654e-324",
+    ]
     return [spell[k](x) for k, x in zip(rng.integers(0, len(spell), n), v)]
 
 
@@ -183,25 +225,38 @@ def test_compiled_parser_gives_the_same_bits_as_pyarrow(tmp_path, monkeypatch, p
     for t in range(3):
         toks = np.array(_token_zoo(rng, rows * ncol), dtype=object).reshape(rows, ncol)
         lines = [sep.join(r) + (" " if k % 5 == 0 else "") for k, r in enumerate(toks)]
-        blocks.append(eol.join([f"ITEM: TIMESTEP", str(t), "ITEM: NUMBER OF ATOMS", str(rows),
-                                "ITEM: BOX BOUNDS pp pp pp", "0 1", "0 1", "0 1",
-                                "ITEM: ATOMS " + " ".join(f"c{k}" for k in range(ncol))] + lines))
+        blocks.append(
+            eol.join(
+                [
+                    "ITEM: TIMESTEP",
+                    str(t),
+                    "ITEM: NUMBER OF ATOMS",
+                    str(rows),
+                    "ITEM: BOX BOUNDS pp pp pp",
+                    "0 1",
+                    "0 1",
+                    "0 1",
+                    "ITEM: ATOMS " + " ".join(f"c{k}" for k in range(ncol)),
+                ]
+                + lines
+            )
+        )
     p = tmp_path / "zoo.dump"
     p.write_bytes((eol.join(blocks) + (eol if final_newline else "")).encode())
     use = ["c0", "c2", "c3", "c4", "c5", "c6"]
     got = {}
     for which in ("c", "pyarrow"):
         with monkeypatch.context() as m:
-            if which == "c":        # the compiled fast path must take every block itself
+            if which == "c":  # the compiled fast path must take every block itself
                 m.setattr(readers, "_parse_block", lambda *a, **k: pytest.fail("checking path used"))
                 m.setattr(readers, "_parse_fast_pyarrow", lambda *a, **k: pytest.fail("pyarrow used"))
-            else:                   # pyarrow, or pandas' checking path for what it refuses
+            else:  # pyarrow, or pandas' checking path for what it refuses
                 m.setattr(readers, "_COMPILED", None)
             got[which] = [s.data for s in readers.iter_snapshots(p, use=use)]
     assert len(got["c"]) == len(got["pyarrow"]) == 3
     for a, b in zip(got["c"], got["pyarrow"]):
         assert a.shape == b.shape == (rows, len(use))
-        assert np.array_equal(a.view(np.int64), b.view(np.int64))     # bit for bit, -0.0 included
+        assert np.array_equal(a.view(np.int64), b.view(np.int64))  # bit for bit, -0.0 included
     assert np.signbit(got["c"][0]).any() and (got["c"][0] == 0).any()
 
 
@@ -224,7 +279,7 @@ def test_more_rows_than_declared_is_named(tmp_path, parser):
     error naming the snapshot, not the start of a bogus next snapshot."""
     p, a = _case(tmp_path)
     txt = Path(p).read_text().splitlines(keepends=True)
-    txt.insert(9 + 5, txt[9 + 4])            # duplicate the last row of snapshot 0
+    txt.insert(9 + 5, txt[9 + 4])  # duplicate the last row of snapshot 0
     Path(p).write_text("".join(txt))
     with pytest.raises(DumpFormatError, match=r"snapshot 0 \(timestep 0\).*more data lines than declared"):
         list(readers.iter_snapshots(p))
@@ -238,6 +293,7 @@ def test_compiled_parser_agrees_with_float_on_random_spellings(parser):
         pytest.skip("tests the compiled parser itself; runs once")
     import ctypes
     import random
+
     lib = readers._COMPILED
     rng = random.Random(5)
 
@@ -254,19 +310,33 @@ def test_compiled_parser_agrees_with_float_on_random_spellings(parser):
     accepted = 0
     for _ in range(5000):
         ncol, nrow = rng.randint(1, 4), rng.randint(1, 4)
-        text = "\n".join(rng.choice([" ", "\t", "  "]).join(token() for _ in range(ncol)) + rng.choice(["", " ", "\r"])
-                         for _ in range(nrow)) + rng.choice(["", "\n", "\n\n  "])
+        text = "\n".join(
+            rng.choice([" ", "\t", "  "]).join(token() for _ in range(ncol)) + rng.choice(["", " ", "\r"])
+            for _ in range(nrow)
+        ) + rng.choice(["", "\n", "\n\n  "])
         buf = np.frombuffer(text.encode(), np.uint8).copy()
         rows = lib.fp_count_rows(buf.ctypes.data, len(buf))
         if rows == 0:
             continue
         out = np.empty((rows, ncol), order="F")
         got, bad, used = ctypes.c_int64(), ctypes.c_int64(), ctypes.c_int64()
-        rc = lib.fp_parse_rows(buf.ctypes.data, len(buf), ncol, np.arange(ncol, dtype=np.int32).ctypes.data, rows, 0,
-                               out.ctypes.data, ctypes.byref(got), ctypes.byref(bad), ctypes.byref(used))
+        rc = lib.fp_parse_rows(
+            buf.ctypes.data,
+            len(buf),
+            ncol,
+            np.arange(ncol, dtype=np.int32).ctypes.data,
+            rows,
+            0,
+            out.ctypes.data,
+            ctypes.byref(got),
+            ctypes.byref(bad),
+            ctypes.byref(used),
+        )
         try:
             ref = np.array([[float(t) for t in ln.split()] for ln in text.rstrip(" \t\r\n").split("\n")], dtype=float)
-            ok = ref.shape == (rows, ncol) and np.isfinite(ref).all() and not any(x in text for x in ("nan", "inf", "x"))
+            ok = (
+                ref.shape == (rows, ncol) and np.isfinite(ref).all() and not any(x in text for x in ("nan", "inf", "x"))
+            )
         except ValueError:
             ok = False
         assert (rc == 0) == ok, (text, rc)

@@ -27,6 +27,7 @@ quick_vs_reference.json; a LIGGGHTS one, made by the same command with the LIGGG
 quick_vs_reference_liggghts.json, and until it exists the LIGGGHTS cases skip with the intended reason
 of tests/suite_policy.py.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -37,11 +38,13 @@ from engines import marks
 from preset_support import ENGINES, deck_vars, resolved_preset, run_and_analyse, settings_mismatch, stored_case
 
 ROOT = Path(__file__).resolve().parent.parent
-FIXTURES = {"lammps": ROOT / "tests" / "fixtures" / "speed_accuracy" / "quick_vs_reference.json",
-            "liggghts": ROOT / "tests" / "fixtures" / "speed_accuracy" / "quick_vs_reference_liggghts.json"}
+FIXTURES = {
+    "lammps": ROOT / "tests" / "fixtures" / "speed_accuracy" / "quick_vs_reference.json",
+    "liggghts": ROOT / "tests" / "fixtures" / "speed_accuracy" / "quick_vs_reference_liggghts.json",
+}
 
 QUANTITIES = ("A", "delta", "alpha")
-INSIDE = QUANTITIES              # quantities the quick preset is claimed to reproduce at paper scale
+INSIDE = QUANTITIES  # quantities the quick preset is claimed to reproduce at paper scale
 
 
 def grid_cdf(values: np.ndarray, q: str):
@@ -51,6 +54,7 @@ def grid_cdf(values: np.ndarray, q: str):
     shear 6 % of the grains have A in the single bin (-1, -0.995], so the raw ECDF at the interpolated
     reference quantile x(0.1) is 0.126, not 0.1, for the reference run itself."""
     from postproc.cdfs import FINE_EDGES, fine_counts
+
     e = FINE_EDGES[q]
     c = fine_counts(values, q)
     F = np.cumsum(c)[:-1] / max(c.sum(), 1)
@@ -97,15 +101,31 @@ def test_config_quick_preset_is_the_validated_one(engine):
     check_record(fix)
     quick = resolved_preset("quick")
     v = deck_vars(fix["quick"], engine)
-    got = {"dt_frac": float(quick["physics"]["dt_frac"]),
-           **{k: float(quick["scenes"]["shear"][k]) for k in
-              ("n_particles", "gdot_hat", "steps_compress", "steps_relax", "steps_transient", "steps_sample",
-               "dump_every") if k in quick["scenes"]["shear"]}}
+    got = {
+        "dt_frac": float(quick["physics"]["dt_frac"]),
+        **{
+            k: float(quick["scenes"]["shear"][k])
+            for k in (
+                "n_particles",
+                "gdot_hat",
+                "steps_compress",
+                "steps_relax",
+                "steps_transient",
+                "steps_sample",
+                "dump_every",
+            )
+            if k in quick["scenes"]["shear"]
+        },
+    }
     missing = [k for k in ("steps_relax",) if k not in got]
-    assert not missing, f"config.yaml scenes.shear lacks {missing}: the deck default would differ from the validated run"
+    assert not missing, (
+        f"config.yaml scenes.shear lacks {missing}: the deck default would differ from the validated run"
+    )
     bad = settings_mismatch(got, v)
-    assert not bad, (f"config.yaml quick preset differs from the validated settings in {FIXTURES[engine].name} "
-                     f"(key: (config, validated)) {bad}; run `{fix['workflow_target']}` after changing it")
+    assert not bad, (
+        f"config.yaml quick preset differs from the validated settings in {FIXTURES[engine].name} "
+        f"(key: (config, validated)) {bad}; run `{fix['workflow_target']}` after changing it"
+    )
 
 
 @pytest.mark.validate
@@ -117,10 +137,14 @@ def test_fresh_quick_run_reproduces_reference_cdfs(engine, tmp_path):
     fix = stored(engine)
     an = run_and_analyse("shear", deck_vars(fix["quick"], engine), tmp_path, engine)
     import pandas as pd
+
     P = pd.read_parquet(an / "particles.parquet", columns=["A", "rattler"])
     C = pd.read_parquet(an / "contacts.parquet", columns=["delta", "alpha"])
-    values = {"A": P.loc[~P["rattler"].astype(bool), "A"].to_numpy(),
-              "delta": C["delta"].to_numpy(), "alpha": C["alpha"].to_numpy()}
+    values = {
+        "A": P.loc[~P["rattler"].astype(bool), "A"].to_numpy(),
+        "delta": C["delta"].to_numpy(),
+        "alpha": C["alpha"].to_numpy(),
+    }
     report = []
     for q in QUANTITIES:
         x = values[q][np.isfinite(values[q])]
@@ -131,7 +155,7 @@ def test_fresh_quick_run_reproduces_reference_cdfs(engine, tmp_path):
         for p, xp in fix["reference"]["quantities"][q]["quantiles"].items():
             F = F_at(xp)
             report.append((q, float(p), xp, F))
-            if q in INSIDE:              # the accuracy claim: the reference's CDF within the band
+            if q in INSIDE:  # the accuracy claim: the reference's CDF within the band
                 assert abs(F - float(p)) <= band, (q, p, xp, F, band)
         # reproducibility of the preset itself: the fresh run at the stored quick quantiles
         for p, xq in fix["quick"]["quantities"][q]["quantiles"].items():

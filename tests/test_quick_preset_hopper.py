@@ -24,6 +24,7 @@ at its own quantiles within the two-sample floor, and the paper run's within the
 stored by the same command with ``--engines liggghts`` (key ``liggghts/<case>``); until it is, the LIGGGHTS
 fresh run skips with the intended reason of tests/suite_policy.py.
 """
+
 from __future__ import annotations
 
 import json
@@ -38,10 +39,10 @@ ROOT = Path(__file__).resolve().parent.parent
 FIXTURE = ROOT / "tests" / "fixtures" / "speed_accuracy" / "hopper_quick_vs_paper.json"
 
 QUANTITIES = ("A", "delta", "alpha")
-FRESH_CASE = "hopper60"             # the case a fresh run re-checks (~5 min of CPU)
-CASES = sorted(json.loads(FIXTURE.read_text())["cases"])   # every checked hopper case (<engine>/<case>)
+FRESH_CASE = "hopper60"  # the case a fresh run re-checks (~5 min of CPU)
+CASES = sorted(json.loads(FIXTURE.read_text())["cases"])  # every checked hopper case (<engine>/<case>)
 CHECKED_KEYS = ("n_particles", "wall_length", "opening", "steps_transient", "steps_sample", "dump_every")
-SCENE_KEYS = {"shaken": ("amplitude", "period_tc")}      # further keys checked per scene
+SCENE_KEYS = {"shaken": ("amplitude", "period_tc")}  # further keys checked per scene
 # measured shortfalls of the quick preset (README "Speed against accuracy"): (case, quantity) pairs whose
 # stored quick run must be OUTSIDE the floor (a strict expectation, like a strict xfail); none since psi 30
 # samples 4e5 steps (with 2e5 it was 1.3x / 1.1x outside in P(A) / P(alpha))
@@ -103,11 +104,15 @@ def test_config_quick_preset_is_the_validated_one(fix, name):
     scene = {**quick["scenes"][c["scene"]], **(c.get("vars") or {})}
     keys = CHECKED_KEYS + ("psi",) + SCENE_KEYS.get(c["scene"], ())
     missing = [k for k in keys if k not in scene]
-    assert not missing, f"config.yaml scenes.{c['scene']} lacks {missing}: the deck default would differ from the validated run"
+    assert not missing, (
+        f"config.yaml scenes.{c['scene']} lacks {missing}: the deck default would differ from the validated run"
+    )
     got = {"dt_frac": float(quick["physics"]["dt_frac"]), **{k: float(scene[k]) for k in keys}}
     bad = settings_mismatch(got, deck_vars(case["quick"], engine))
-    assert not bad, (f"config.yaml quick preset differs from the validated settings in {FIXTURE.name} "
-                     f"(key: (config, validated)) {bad}; regenerate it with `{fix['command']}` after changing it")
+    assert not bad, (
+        f"config.yaml quick preset differs from the validated settings in {FIXTURE.name} "
+        f"(key: (config, validated)) {bad}; regenerate it with `{fix['command']}` after changing it"
+    )
 
 
 @pytest.mark.validate
@@ -117,6 +122,7 @@ def test_fresh_quick_run_reproduces_reference_cdfs(fix, engine, tmp_path):
     postproc.samples.load_samples) at the paper run's stored quantiles within the floor (|F_fresh(x_p) - p| <=
     floor, a KS-type bound at 5 points), and at the stored quick run's quantiles within sqrt(2) q95_quick."""
     from postproc import cdfs, samples
+
     name = f"{engine}/{FRESH_CASE}"
     case = stored_case(FIXTURE, engine, name, lambda d: d["cases"].get(name))
     smp = samples.load_samples(run_and_analyse("hopper", deck_vars(case["quick"], engine), tmp_path, engine))
@@ -125,14 +131,14 @@ def test_fresh_quick_run_reproduces_reference_cdfs(fix, engine, tmp_path):
     report, bad = [], []
     for q in QUANTITIES:
         assert smp.n(q) > 100, q
-        F_at = lambda x: float(np.interp(x, cdfs.FINE_EDGES[q], smp.cdf(q)))  # noqa: E731  (inverse of Samples.quantile)
+        F_at = lambda x: float(np.interp(x, cdfs.FINE_EDGES[q], smp.cdf(q)))  # noqa: B023  (inverse of Samples.quantile, used in this pass)
         d = case["quick"]["quantities"][q]
         floor, floor_self = d["floor"], np.sqrt(2.0) * d["q95_boot_ks"]
         for (p, xp), (p2, xq) in zip(case["paper"]["quantities"][q]["quantiles"].items(), d["quantiles"].items()):
             assert p == p2
             Fp, Fq = F_at(xp), F_at(xq)
             report.append((q, float(p), xp, Fp, floor, xq, Fq, floor_self))
-            if abs(Fp - float(p)) > floor:      # the accuracy claim: the paper run's CDF within the floor
+            if abs(Fp - float(p)) > floor:  # the accuracy claim: the paper run's CDF within the floor
                 bad.append(("paper", q, p, xp, Fp, floor))
             if abs(Fq - float(p)) > floor_self:  # reproducibility of the preset itself (two-sample floor)
                 bad.append(("quick", q, p, xq, Fq, floor_self))

@@ -6,6 +6,7 @@ simulation on 2 MPI ranks (LAMMPS through `srun --mpi=pmi2`, LIGGGHTS through Op
 job's node) -- and stops the daemons by their PID files.  Skipped, with the reason, when not
 root or when slurm-wlm / munge are not installed (`make test-deps` installs them).
 """
+
 import json
 import os
 import re
@@ -23,7 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "profiles" / "slurm"))
 import loopback  # noqa: E402
 
-pytestmark = [pytest.mark.slurm, pytest.mark.engine]     # the SLURM jobs run both engines
+pytestmark = [pytest.mark.slurm, pytest.mark.engine]  # the SLURM jobs run both engines
 # the plugin polls with squeue (no accounting here) after 2 s instead of its 40 s default
 LOOPBACK_FLAGS = ["--slurm-status-command", "squeue", "--slurm-init-seconds-before-status-checks", "2"]
 # the shipped overlay: MPI launchers that work inside the plugin's job steps, 2 ranks per simulation
@@ -58,14 +59,33 @@ def test_tiny_subset_runs_through_the_slurm_executor(cluster, tmp_path):
     env, d = cluster
     workdir = tmp_path / "wd"
     res = "results/tiny"
-    targets = [f"{res}/ifc/summary.json"] + [f"{res}/analysis/{e}/shear/seed1/summary.json"
-                                             for e in ("lammps", "liggghts")]
-    cmd = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile"), "-d", str(workdir),
-           "--profile", str(ROOT / "profiles" / "slurm"), "--jobs", "2", *LOOPBACK_FLAGS,
-           "--config", "preset=tiny", "--configfile", str(CLUSTER_OVERLAY), "--", *targets]
+    targets = [f"{res}/ifc/summary.json"] + [
+        f"{res}/analysis/{e}/shear/seed1/summary.json" for e in ("lammps", "liggghts")
+    ]
+    cmd = [
+        sys.executable,
+        "-m",
+        "snakemake",
+        "-s",
+        str(ROOT / "Snakefile"),
+        "-d",
+        str(workdir),
+        "--profile",
+        str(ROOT / "profiles" / "slurm"),
+        "--jobs",
+        "2",
+        *LOOPBACK_FLAGS,
+        "--config",
+        "preset=tiny",
+        "--configfile",
+        str(CLUSTER_OVERLAY),
+        "--",
+        *targets,
+    ]
     t0 = time.time()
-    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            start_new_session=True)
+    proc = subprocess.Popen(
+        cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True
+    )
     try:
         out, _ = proc.communicate(timeout=420)
     except subprocess.TimeoutExpired:
@@ -86,5 +106,6 @@ def test_tiny_subset_runs_through_the_slurm_executor(cluster, tmp_path):
         meta = json.loads((sim / "meta.json").read_text())
         assert meta["ok"] and meta["ntasks"] == 2, meta
         assert "2 by 1 by 1 MPI processor grid" in (sim / "log.engine").read_text(errors="replace"), engine
-    assert "srun --mpi=pmi2" in " ".join(json.loads(
-        (workdir / res / "sim" / "lammps" / "shear" / "seed1" / "meta.json").read_text())["command"])
+    assert "srun --mpi=pmi2" in " ".join(
+        json.loads((workdir / res / "sim" / "lammps" / "shear" / "seed1" / "meta.json").read_text())["command"]
+    )

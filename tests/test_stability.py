@@ -16,6 +16,7 @@
 * Corrupt dumps are rejected before any analysis.
 Engine runs here are tiny (100 grains, a few thousand steps, ~1 s of CPU each).
 """
+
 from __future__ import annotations
 
 import math
@@ -28,8 +29,8 @@ from engines import marks, uses
 ROOT = Path(__file__).resolve().parent.parent
 
 KN, GN = 1.0e6, 317.0
-TC = math.pi / math.sqrt(2 * KN - GN**2 / 4)          # collision time of two m = 1 grains
-OMEGA0 = math.sqrt(2 * KN)                            # undamped pair frequency (reduced mass 1/2)
+TC = math.pi / math.sqrt(2 * KN - GN**2 / 4)  # collision time of two m = 1 grains
+OMEGA0 = math.sqrt(2 * KN)  # undamped pair frequency (reduced mass 1/2)
 
 
 # ------------------------------------------------------------------ velocity Verlet, exact ----
@@ -88,6 +89,7 @@ def test_paper_damping_lowers_the_limit_to_0p57_tc():
 # ------------------------------------------------------------------------ engine runs ----
 def _run(engine, scene, out, variables):
     from inputs.run import run_deck
+
     return run_deck(engine, scene, out, {k: str(v) for k, v in variables.items()}, ntasks=1, quiet=True)
 
 
@@ -95,8 +97,10 @@ def _tiny_shear(engine: str, dt_frac: float, override: bool) -> dict:
     """Tiny sheared packing: 100 grains over the same physical time at any dt (0.45 of
     compression, then a shear strain of 0.006 at the paper rate)."""
     from inputs.shear import ShearRun
-    st = ShearRun(engine=engine, n_particles=100, dt_frac=dt_frac, strain_transient=0.004,
-                  strain_sample=0.002, n_snapshots=2)
+
+    st = ShearRun(
+        engine=engine, n_particles=100, dt_frac=dt_frac, strain_transient=0.004, strain_sample=0.002, n_snapshots=2
+    )
     v = st.engine_vars()
     if not override:
         for k in ("allow_large_timestep", "dt_max_frac"):
@@ -104,30 +108,41 @@ def _tiny_shear(engine: str, dt_frac: float, override: bool) -> dict:
     return v
 
 
-@pytest.mark.parametrize("engine, name", [
-    pytest.param("lammps", "dt_max_frac", marks=marks("lammps")),
-    pytest.param("liggghts", "dt_max_frac", marks=marks("liggghts"))])
+@pytest.mark.parametrize(
+    "engine, name",
+    [
+        pytest.param("lammps", "dt_max_frac", marks=marks("lammps")),
+        pytest.param("liggghts", "dt_max_frac", marks=marks("liggghts")),
+    ],
+)
 def test_deck_refuses_large_timestep_without_override(tmp_path, engine, name):
     """dt = 0.06 t_c (above the 0.05 guard) without the override: refused, message names the limit."""
     from inputs.run import DeckError
+
     with pytest.raises(DeckError, match=name):
         _run(engine, "shear", tmp_path / "out", _tiny_shear(engine, 0.06, override=False))
     assert not (tmp_path / "out").exists()
 
 
-@pytest.mark.parametrize("engine, ok_dt, bad_dt, detector", [
-    pytest.param("lammps", 0.3, 0.55, "unstable run halted", marks=marks("lammps")),
-    pytest.param("liggghts", 0.3, 0.55, "overlap", marks=marks("liggghts"))])
+@pytest.mark.parametrize(
+    "engine, ok_dt, bad_dt, detector",
+    [
+        pytest.param("lammps", 0.3, 0.55, "unstable run halted", marks=marks("lammps")),
+        pytest.param("liggghts", 0.3, 0.55, "overlap", marks=marks("liggghts")),
+    ],
+)
 def test_packing_beyond_its_stability_limit_stops_with_clear_error(tmp_path, engine, ok_dt, bad_dt, detector):
     """Override on: below the measured limit the tiny packing runs; above it the deck's run-time
     check stops it (DECK_FAILED naming the check) and nothing is published under the output name."""
     from inputs.run import DeckError
+
     meta = _run(engine, "shear", tmp_path / "ok", _tiny_shear(engine, ok_dt, override=True))
     assert meta["ok"] and list((tmp_path / "ok").glob("pairs.*.dump"))
     with pytest.raises(DeckError, match=detector) as err:
         _run(engine, "shear", tmp_path / "bad", _tiny_shear(engine, bad_dt, override=True))
-    assert "DECK_FAILED" in (tmp_path / "bad.failed" / "log.engine").read_text(errors="replace") or \
-        "deck reported" in str(err.value)
+    assert "DECK_FAILED" in (tmp_path / "bad.failed" / "log.engine").read_text(
+        errors="replace"
+    ) or "deck reported" in str(err.value)
     assert not (tmp_path / "bad").exists(), "a failed run must not leave outputs under the final name"
 
 
@@ -139,8 +154,12 @@ def test_two_body_collision_gains_energy_beyond_half_tc(tmp_path):
     e_theory = math.exp(-GN * TC / 2)
     out = {}
     for dt in (0.01, 0.6):
-        _run("lammps", "collision", tmp_path / f"c{dt}", {"dt_frac": dt, "allow_large_timestep": "true",
-                                                          "dt_max_frac": 10.0})
+        _run(
+            "lammps",
+            "collision",
+            tmp_path / f"c{dt}",
+            {"dt_frac": dt, "allow_large_timestep": "true", "dt_max_frac": 10.0},
+        )
         arr = np.loadtxt(tmp_path / f"c{dt}" / "collision.txt", comments="#", ndmin=2)
         vrel = arr[:, 4] - arr[:, 5]
         out[dt] = -vrel[-1] / vrel[0]
@@ -153,12 +172,18 @@ def test_config_refuses_large_timestep_unless_overridden():
     accepted with physics.allow_large_timestep."""
     yaml = pytest.importorskip("yaml")
     from rules.scripts import configcheck
+
     cfg = yaml.safe_load((ROOT / "config.yaml").read_text())
     bad = {**cfg, "presets": {**cfg["presets"], "tiny": {**cfg["presets"]["tiny"], "physics": {"dt_frac": 0.2}}}}
     with pytest.raises(configcheck.ConfigError, match="dt_frac"):
         configcheck.resolve(bad, "tiny")
-    good = {**cfg, "presets": {**cfg["presets"], "tiny": {**cfg["presets"]["tiny"],
-                                                          "physics": {"dt_frac": 0.2, "allow_large_timestep": True}}}}
+    good = {
+        **cfg,
+        "presets": {
+            **cfg["presets"],
+            "tiny": {**cfg["presets"]["tiny"], "physics": {"dt_frac": 0.2, "allow_large_timestep": True}},
+        },
+    }
     assert configcheck.resolve(good, "tiny")["physics"]["dt_frac"] == 0.2
 
 
@@ -213,6 +238,7 @@ def test_beta_near_isotropic_stress_is_flagged_not_random():
     st = eq.solve_disk(np.array([120.0]), np.array([240.0]))
     assert st.status[0] == eq.ISOTROPIC and st.A[0] == 0.0 and np.isnan(st.beta[0])
     from postproc import stress
+
     rng = np.random.default_rng(7)
     n = 4000
     noise = rng.normal(size=(n, 2, 2))
@@ -220,7 +246,7 @@ def test_beta_near_isotropic_stress_is_flagged_not_random():
     base = -np.eye(2)[None] * 100.0
     for eps, expect_random in ((1e-9, True), (10.0, False)):
         aniso = np.zeros((n, 2, 2))
-        aniso[:, 0, 0] = 20.0                                 # a definite axis along y for eps -> large
+        aniso[:, 0, 0] = 20.0  # a definite axis along y for eps -> large
         sig = base + aniso * (not expect_random) + eps * noise * expect_random + 1e-3 * noise
         pr = stress.principal_symmetric(sig)
         axis = getattr(pr, "minor_axis", None)
@@ -230,10 +256,10 @@ def test_beta_near_isotropic_stress_is_flagged_not_random():
         hist, _ = np.histogram(ang, bins=18, range=(0, 180))
         if expect_random:
             assert flagged.mean() == 1.0
-            assert hist.min() > 0.6 * n / 18          # axes spread over every direction
+            assert hist.min() > 0.6 * n / 18  # axes spread over every direction
         else:
             assert flagged.mean() == 0.0
-            assert (np.abs(axis[:, 1]) > 0.999).mean() > 0.99   # one direction: the y axis
+            assert (np.abs(axis[:, 1]) > 0.999).mean() > 0.99  # one direction: the y axis
         # the flag the analysis computes with the axes (compiled kernel or numpy) is the same screen
         own = stress.principal_symmetric(sig, isotropic_tol=stress.ISOTROPIC_TOL)
         assert np.array_equal(own.near_isotropic, flagged)
@@ -245,15 +271,21 @@ def test_corrupt_dump_is_rejected(tmp_path):
     """A truncated LAMMPS pair dump: postproc raises DumpFormatError naming the file, before writing."""
     from postproc.pipeline import Options, analyse
     from postproc.readers import DumpFormatError
+
     box = "ITEM: BOX BOUNDS pp pp pp\n0 10\n0 10\n-0.5 0.5\n"
     atoms = tmp_path / "atoms.0.dump"
-    atoms.write_text("ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n2\n" + box +
-                     "ITEM: ATOMS id type x y z radius\n1 1 4.5 5 0 0.5\n2 1 5.49 5 0 0.5\n")
+    atoms.write_text(
+        "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n2\n"
+        + box
+        + "ITEM: ATOMS id type x y z radius\n1 1 4.5 5 0 0.5\n2 1 5.49 5 0 0.5\n"
+    )
     pairs = tmp_path / "pairs.0.dump"
-    pairs.write_text("ITEM: TIMESTEP\n0\nITEM: NUMBER OF ENTRIES\n2\n" + box +
-                     "ITEM: ENTRIES id_i id_j dx dy dz fnx fny fnz ftx fty ftz\n"
-                     "1 2 -0.99 0 0 -10 0 0 0 0 0\n")
+    pairs.write_text(
+        "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ENTRIES\n2\n"
+        + box
+        + "ITEM: ENTRIES id_i id_j dx dy dz fnx fny fnz ftx fty ftz\n"
+        "1 2 -0.99 0 0 -10 0 0 0 0 0\n"
+    )
     with pytest.raises(DumpFormatError, match="pairs.0.dump"):
-        analyse([str(pairs)], [str(atoms)], str(tmp_path / "an"),
-                Options(layout="lammps", dim=2, n_boot=5))
+        analyse([str(pairs)], [str(atoms)], str(tmp_path / "an"), Options(layout="lammps", dim=2, n_boot=5))
     assert not (tmp_path / "an" / "summary.json").exists()

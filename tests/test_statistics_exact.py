@@ -12,6 +12,7 @@ Named inputs (each a one-line reason):
   3/10 in (-1.01, -0.99] (under- and overflow count: the CDF is over every grain);
 * ``KS_HAND`` = [10, 20, 30, 40] deg against P = x/90: sup |F_n - F| = 1 - 40/90 = 5/9 at x = 40.
 """
+
 from __future__ import annotations
 
 import json
@@ -31,7 +32,7 @@ from postproc import cdfs, pipeline, stats  # noqa: E402
 from postproc.dumpwrite import ATOM_COLUMNS, atoms_array, format_snapshot  # noqa: E402
 from postproc.geometry import Box  # noqa: E402
 from postproc.pipeline import Options, analyse  # noqa: E402
-from postproc.readers import DumpFormatError, LAMMPS_PAIR_COLUMNS, liggghts_pair_columns  # noqa: E402
+from postproc.readers import LAMMPS_PAIR_COLUMNS, DumpFormatError, liggghts_pair_columns  # noqa: E402
 
 ALPHA_HAND = [5.0, 20.0, 20.0, 80.0]
 DELTA_HAND = [10.01, 10.02, 50.0]
@@ -51,9 +52,19 @@ def pooled(quantity, *blocks):
 
 def summarise(pooled_by_q, pooled_fn=None, sliding=None, n_boot=200, **opt):
     """pipeline._summarise on hand-made pooled histograms (no dumps), with empty counts."""
-    tot = dict(snapshots=1, contacts=0, contacts_with_angles=0, particles=0, rattlers=0, chains=0,
-               chain_members=0, near_isotropic=0, complex_pairs=0, particles_outside_window=0,
-               contacts_outside_window=0)
+    tot = dict(
+        snapshots=1,
+        contacts=0,
+        contacts_with_angles=0,
+        particles=0,
+        rattlers=0,
+        chains=0,
+        chain_members=0,
+        near_isotropic=0,
+        complex_pairs=0,
+        particles_outside_window=0,
+        contacts_outside_window=0,
+    )
     o = Options(n_boot=n_boot, **opt).resolved()
     return pipeline._summarise(pooled_by_q, tot, [], [], [], [], o, {}, pooled_fn, sliding)
 
@@ -91,7 +102,7 @@ def test_alpha_peak_of_a_known_histogram():
     assert q["alpha_peak_ci95_deg"] == pytest.approx([37.5, 37.5], abs=1e-12)
     tie = pooled("alpha", [12.2] * 4 + [60.9] * 4)
     assert tie.peak() == pytest.approx(12.5)
-    assert tie.peak(width=2.0) == pytest.approx(13.0)          # 2-deg bins (12, 14] -> centre 13
+    assert tie.peak(width=2.0) == pytest.approx(13.0)  # 2-deg bins (12, 14] -> centre 13
     assert math.isnan(pooled("alpha", []).peak())
     # alpha = 0 exactly (a straight load path) lies in the first bin [0, 1], not outside the histogram
     assert pooled("alpha", [0.0, 0.0, 0.4, 1.5]).peak() == pytest.approx(0.5)
@@ -118,15 +129,15 @@ def test_A_fractions_of_a_hand_sample():
     for key, want in (("P_A_below_m1.01", 0.4), ("jump_at_m1", 0.3), ("P_A_below_m3", 0.3)):
         assert q[key] == pytest.approx(want, abs=1e-12), key
         assert q[key + "_ci95"] == pytest.approx([want, want], abs=1e-12), key
-    assert q["ks_uniform_beta"] is None        # no uniform-beta baseline for A
+    assert q["ks_uniform_beta"] is None  # no uniform-beta baseline for A
 
 
 def test_A_fraction_interval_lies_between_the_block_fractions():
     """Reason: with equal block sizes a resampled fraction is a mean of block fractions, so its 95 %
     interval lies inside [min, max] of them (hand: 1/4 and 3/4 of each block below -1.01), and with
     10 + 10 blocks it is wider than zero."""
-    lo_block = [-2.0, 0.0, 0.1, 0.2]          # 1/4 below -1.01
-    hi_block = [-2.0, -3.0, -1.5, 0.2]        # 3/4 below -1.01
+    lo_block = [-2.0, 0.0, 0.1, 0.2]  # 1/4 below -1.01
+    hi_block = [-2.0, -3.0, -1.5, 0.2]  # 3/4 below -1.01
     q = summarise({"A": pooled("A", *([lo_block, hi_block] * 10))})["quantities"]["A"]
     assert q["P_A_below_m1.01"] == pytest.approx(0.5)
     lo, hi = q["P_A_below_m1.01_ci95"]
@@ -147,8 +158,8 @@ def test_fn_median_of_a_hand_sample_and_sliding_fraction():
     gives 0.25 with a zero-width interval."""
     fn = pooled("log10_fn", np.log10([1.0, 10.0, 10.0, 100.0]))
     f = summarise({}, pooled_fn=fn, sliding=([1, 1, 1], [4, 4, 4]))["forces"]
-    assert f["fn_median"] == pytest.approx(10 ** 0.9975, rel=1e-12)
-    assert f["fn_median_ci95"] == pytest.approx([10 ** 0.9975] * 2, rel=1e-12)
+    assert f["fn_median"] == pytest.approx(10**0.9975, rel=1e-12)
+    assert f["fn_median_ci95"] == pytest.approx([10**0.9975] * 2, rel=1e-12)
     assert f["n_loaded_contacts"] == 4
     assert f["sliding_fraction"] == pytest.approx(0.25) and f["sliding_fraction_ci95"] == pytest.approx([0.25, 0.25])
     assert f["sliding_ratio"] == 0.99
@@ -161,14 +172,14 @@ def test_sliding_contacts_counted_at_the_coulomb_cap_less_one_percent(tmp_path):
     0.6, 0.3: two of them (0.496 >= 0.99 mu = 0.495, and 0.6) slide -> sliding_fraction 0.5; every
     f_n is 10, so the median is 10^(0.995 + 0.0025) on the 0.005-wide log10 grid."""
     pos, R, pairs, f = cases.straight_chain(7, F=10.0)
-    ratio = np.array([0.0, 0.1, 0.496, 0.6, 0.3, 0.0])            # per contact 1-2 ... 6-7
-    f = f + np.c_[np.zeros(6), 10.0 * ratio, np.zeros(6)]          # tangential (y) part on i
+    ratio = np.array([0.0, 0.1, 0.496, 0.6, 0.3, 0.0])  # per contact 1-2 ... 6-7
+    f = f + np.c_[np.zeros(6), 10.0 * ratio, np.zeros(6)]  # tangential (y) part on i
     p, a = cases.write_case(tmp_path / "slide", pos, R, pairs, f, meta={"mu": 0.5})
     s = analyse([p], [a], tmp_path / "o", Options(layout="liggghts", n_boot=20))
     assert s["forces"]["n_loaded_contacts"] == 4
     assert s["forces"]["sliding_fraction"] == pytest.approx(0.5)
     assert s["forces"]["mu"] == 0.5
-    assert s["forces"]["fn_median"] == pytest.approx(10 ** 0.9975, rel=1e-9)
+    assert s["forces"]["fn_median"] == pytest.approx(10**0.9975, rel=1e-9)
     con = pd.read_parquet(tmp_path / "o" / "contacts.parquet")
     np.testing.assert_allclose(con["fn"], 10.0, rtol=1e-12)
     np.testing.assert_allclose(con["ft"], 10.0 * ratio, atol=1e-12)
@@ -228,8 +239,9 @@ def test_median_intervals_cover_the_true_median_at_the_stated_rate():
     n_seeds = 100
     for seed in range(n_seeds):
         blocks = _block_normal(np.random.default_rng(1000 + seed), k=40, m=30)
-        q = summarise({"alpha": pooled("alpha", *blocks), "delta": pooled("delta", *blocks)},
-                      seed=seed, n_boot=100)["quantities"]
+        q = summarise({"alpha": pooled("alpha", *blocks), "delta": pooled("delta", *blocks)}, seed=seed, n_boot=100)[
+            "quantities"
+        ]
         for name, key in (("alpha", "alpha50_ci95_deg"), ("delta", "delta50_ci95_deg")):
             lo, hi = q[name][key]
             assert hi > lo
@@ -264,8 +276,7 @@ def test_uniform_beta_baselines_against_a_simulated_uniform_beta():
     n = 40_000
     b1, b2 = rng.uniform(-90, 90, n), rng.uniform(-90, 90, n)
     s = np.abs(b1 + b2)
-    sample = {"delta": np.where(s > 90, 180 - s, s), "alpha": np.maximum(np.abs(b1), np.abs(b2)),
-              "beta": np.abs(b1)}
+    sample = {"delta": np.where(s > 90, 180 - s, s), "alpha": np.maximum(np.abs(b1), np.abs(b2)), "beta": np.abs(b1)}
     crit = 1.949 / math.sqrt(n)
     for q, v in sample.items():
         model = lambda x, q=q: cdfs.uniform_beta_cdf(q, x)  # noqa: E731
@@ -289,15 +300,30 @@ def test_summary_ks_values_against_a_hand_ifc_table(tmp_path):
     """Reason: ks_uniform_beta of KS_HAND is 5/9 for delta (x/90) and 1 - (40/90)^2 = 65/81 for alpha;
     ks_ifc_both against an IFC table whose CDF is (x/90)^3 (1-deg bins) is 1 - (40/90)^3."""
     e = np.arange(0.0, 91.0, 1.0)
-    rows = [pd.DataFrame({"constraint": "both", "quantity": q, "bin_lo": e[:-1], "bin_hi": e[1:],
-                          "pdf": np.diff((e / 90) ** 3), "cdf": (e[1:] / 90) ** 3}) for q in ("delta", "alpha")]
-    a = np.linspace(-1.0, 0.0, 11)          # the analysis needs an A curve too: uniform on [-1, 0]
-    rows.append(pd.DataFrame({"constraint": "both", "quantity": "A", "bin_lo": a[:-1], "bin_hi": a[1:],
-                              "pdf": 1.0, "cdf": a[1:] + 1.0}))
+    rows = [
+        pd.DataFrame(
+            {
+                "constraint": "both",
+                "quantity": q,
+                "bin_lo": e[:-1],
+                "bin_hi": e[1:],
+                "pdf": np.diff((e / 90) ** 3),
+                "cdf": (e[1:] / 90) ** 3,
+            }
+        )
+        for q in ("delta", "alpha")
+    ]
+    a = np.linspace(-1.0, 0.0, 11)  # the analysis needs an A curve too: uniform on [-1, 0]
+    rows.append(
+        pd.DataFrame(
+            {"constraint": "both", "quantity": "A", "bin_lo": a[:-1], "bin_hi": a[1:], "pdf": 1.0, "cdf": a[1:] + 1.0}
+        )
+    )
     csv = tmp_path / "ifc.csv"
     pd.concat(rows).to_csv(csv, index=False)
-    q = summarise({"delta": pooled("delta", KS_HAND), "alpha": pooled("alpha", KS_HAND)},
-                  ifc_csv=str(csv))["quantities"]
+    q = summarise({"delta": pooled("delta", KS_HAND), "alpha": pooled("alpha", KS_HAND)}, ifc_csv=str(csv))[
+        "quantities"
+    ]
     assert q["delta"]["ks_uniform_beta"] == pytest.approx(5 / 9, abs=1e-12)
     assert q["alpha"]["ks_uniform_beta"] == pytest.approx(65 / 81, abs=1e-12)
     assert q["alpha"]["ks_ifc_both"] == pytest.approx(1 - (40 / 90) ** 3, abs=1e-12)
@@ -343,7 +369,7 @@ def test_disk_stress_of_a_four_disk_cluster_against_numpy(tmp_path, t2, t3):
 
 # ------------------------------------------------------------------------ levers ----
 R_I, R_J, OVERLAP = 0.5, 0.3, 0.02
-CP_OFFSET = np.array([0.45, 0.1, 0.0])      # contact point - x_i: away from R_i n = (0.5, 0, 0)
+CP_OFFSET = np.array([0.45, 0.1, 0.0])  # contact point - x_i: away from R_i n = (0.5, 0, 0)
 
 
 def _two_disk_case(d: Path):
@@ -352,14 +378,15 @@ def _two_disk_case(d: Path):
     xi = np.array([1.0, 2.0, 0.0])
     dist = R_I + R_J - OVERLAP
     xj = xi + np.array([dist, 0.0, 0.0])
-    force = np.array([-8.0, 3.0, 0.0])                      # on i: compressive normal + tangential
+    force = np.array([-8.0, 3.0, 0.0])  # on i: compressive normal + tangential
     kw = ["pos", "id", "force", "delta", "contactPoint"]
     cols = liggghts_pair_columns(kw)
     row = np.r_[xi, xj, 1, 2, 0, force, OVERLAP, xi + CP_OFFSET][None, :]
     d.mkdir(parents=True, exist_ok=True)
     (d / "pairs.dump").write_text(format_snapshot(0, BOX, cols, row, kind="entries"))
-    (d / "atoms.dump").write_text(format_snapshot(0, BOX, ATOM_COLUMNS,
-                                                  atoms_array([1, 2], np.vstack([xi, xj]), [R_I, R_J])))
+    (d / "atoms.dump").write_text(
+        format_snapshot(0, BOX, ATOM_COLUMNS, atoms_array([1, 2], np.vstack([xi, xj]), [R_I, R_J]))
+    )
     (d / "meta.json").write_text(json.dumps({"pair_keywords": kw, "dimension": 2}))
     return xi, xj, force
 
@@ -383,8 +410,12 @@ def test_lever_conventions_with_the_contact_point_away_from_R_n(tmp_path, lever)
     lever rule (contact: cp - x; overlap: (R - delta/2) n; split: R/(R_i + R_j) of the branch; radius:
     R n), computed here with numpy; the four rules give four different tensors for this contact."""
     xi, xj, force = _two_disk_case(tmp_path / "d")
-    analyse([str(tmp_path / "d" / "pairs.dump")], [str(tmp_path / "d" / "atoms.dump")], tmp_path / "o",
-            Options(layout="liggghts", lever=lever, n_boot=5))
+    analyse(
+        [str(tmp_path / "d" / "pairs.dump")],
+        [str(tmp_path / "d" / "atoms.dump")],
+        tmp_path / "o",
+        Options(layout="liggghts", lever=lever, n_boot=5),
+    )
     part = pd.read_parquet(tmp_path / "o" / "particles.parquet").set_index("id")
     ri, rj = _expected_levers(lever, xi, xj)
     for pid, f, r, R in ((1, force, ri, R_I), (2, -force, rj, R_J)):
@@ -442,15 +473,17 @@ def test_timestep_mismatch_between_pair_and_atom_snapshots_is_refused(tmp_path):
     """Reason: a pair snapshot analysed with the particles of another timestep gives wrong branch vectors;
     the message names both timesteps, and nothing is written."""
     pos = np.array([[0.0, 0.0, 0.0], [0.99, 0.0, 0.0]])
-    pr, at = _write(tmp_path / "d", ([1, 2], pos, [0.5, 0.5]), [1, 2, -0.99, 0, 0, -5, 0, 0, 0, 0, 0],
-                    t_atoms=100, t_pairs=200)
+    pr, at = _write(
+        tmp_path / "d", ([1, 2], pos, [0.5, 0.5]), [1, 2, -0.99, 0, 0, -5, 0, 0, 0, 0, 0], t_atoms=100, t_pairs=200
+    )
     with pytest.raises(DumpFormatError, match=r"timestep 200 does not match particle snapshot .*\(timestep 100\)"):
         _run(tmp_path, pr, at)
     assert not (tmp_path / "o" / "summary.json").exists()
 
 
-@pytest.mark.parametrize("layout,kw", [("lammps", None), ("liggghts", ["pos", "id", "force"]),
-                                       ("liggghts", ["id", "force"])])
+@pytest.mark.parametrize(
+    "layout,kw", [("lammps", None), ("liggghts", ["pos", "id", "force"]), ("liggghts", ["id", "force"])]
+)
 def test_coincident_centres_are_refused(tmp_path, layout, kw):
     """Reason: a contact between two particles at the same place has no normal; each route to the branch
     vector (dumped dx, dumped positions, particle-file positions) stops with 'coincident centres'."""

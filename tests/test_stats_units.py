@@ -1,5 +1,6 @@
 """postproc.stats, function by function, on inputs whose answer is known by hand or from numpy / scipy
 written here (the statistics every comparison rests on; mutation testing showed which edges need pinning)."""
+
 from __future__ import annotations
 
 import math
@@ -19,9 +20,9 @@ def test_block_weights_are_multinomial_resamples_of_whole_blocks():
     assert w.shape == (4000, 5) and w.dtype == float
     assert np.array_equal(w, np.round(w)) and (w >= 0).all()
     np.testing.assert_array_equal(w.sum(axis=1), 5.0)
-    np.testing.assert_allclose(w.mean(axis=0), 1.0, atol=0.06)      # sd of a mean weight: sqrt(0.8/4000)
+    np.testing.assert_allclose(w.mean(axis=0), 1.0, atol=0.06)  # sd of a mean weight: sqrt(0.8/4000)
     assert np.array_equal(w, stats.block_weights(5, 4000, seed=3))
-    assert np.array_equal(stats.block_weights(5, 50), stats.block_weights(5, 50, seed=0))     # default seed 0
+    assert np.array_equal(stats.block_weights(5, 50), stats.block_weights(5, 50, seed=0))  # default seed 0
     assert not np.array_equal(w, stats.block_weights(5, 4000, seed=4))
     one = stats.block_weights(3, 1)
     assert one.shape == (1, 3) and one.sum() == 3.0
@@ -49,7 +50,7 @@ def test_cdf_from_counts_includes_under_and_overflow():
     total gives NaN; batches of histograms are handled row by row."""
     np.testing.assert_allclose(stats.cdf_from_counts(np.array([1, 2, 0, 1])), [0.25, 0.75, 0.75])
     with warnings.catch_warnings():
-        warnings.simplefilter("error")               # an empty histogram is NaN without a RuntimeWarning
+        warnings.simplefilter("error")  # an empty histogram is NaN without a RuntimeWarning
         assert np.isnan(stats.cdf_from_counts(np.zeros(4))).all()
     F = stats.cdf_from_counts(np.array([[1, 2, 0, 1], [0, 0, 2, 2]]))
     np.testing.assert_allclose(F, [[0.25, 0.75, 0.75], [0.0, 0.0, 0.5]])
@@ -74,14 +75,14 @@ def test_peak_bins_from_the_first_edge():
     """Reason: 0.5-wide fine steps grouped into 1-wide bins from edges[0] = 10: the fullest bin (11, 12]
     -> 11.5; a tie goes to the first bin; 2-wide bins; a width that is no multiple of the step, or
     narrower than it, is refused naming both; overflow never counts; nothing in the bins -> NaN."""
-    e = np.arange(10.0, 14.01, 0.5)                 # 9 edges, 8 fine steps
+    e = np.arange(10.0, 14.01, 0.5)  # 9 edges, 8 fine steps
     c = np.zeros(len(e) + 1)
-    c[1:len(e)] = [1, 0, 3, 2, 1, 1, 0, 0]          # fine steps (10, 10.5], ..., (13.5, 14]
-    c[-1] = 50                                       # overflow
+    c[1 : len(e)] = [1, 0, 3, 2, 1, 1, 0, 0]  # fine steps (10, 10.5], ..., (13.5, 14]
+    c[-1] = 50  # overflow
     assert stats.peak(e, c, 1.0) == pytest.approx(11.5)
     assert stats.peak(e, c, 2.0) == pytest.approx(11.0)
     c2 = c.copy()
-    c2[1:len(e)] = [2, 0, 1, 1, 0, 0, 0, 0]          # bins 10-11 and 11-12 both hold 2
+    c2[1 : len(e)] = [2, 0, 1, 1, 0, 0, 0, 0]  # bins 10-11 and 11-12 both hold 2
     assert stats.peak(e, c2, 1.0) == pytest.approx(10.5)
     with pytest.raises(ValueError, match=r"peak bin width 0.75 is not a multiple of the grid step 0.5"):
         stats.peak(e, c, 0.75)
@@ -92,13 +93,13 @@ def test_peak_bins_from_the_first_edge():
     assert math.isnan(stats.peak(e, empty, 1.0))
     # bins one grid step wide: the underflow (values equal to edges[0]) is the first step's, (10, 10.5] -> 10.25
     c4 = np.zeros(len(e) + 1)
-    c4[0], c4[2] = 2, 3                              # 2 at 10 exactly, 3 in (10.5, 11]
+    c4[0], c4[2] = 2, 3  # 2 at 10 exactly, 3 in (10.5, 11]
     assert stats.peak(e, c4, 0.5) == pytest.approx(10.75)
-    c4[1] = 2                                        # 2 more in (10, 10.5]: the first step holds 4
+    c4[1] = 2  # 2 more in (10, 10.5]: the first step holds 4
     assert stats.peak(e, c4, 0.5) == pytest.approx(10.25)
     # a last partial bin is dropped: 1.5-wide bins over 8 steps of 0.5 -> 2 full bins of 3 steps
     c3 = np.zeros(len(e) + 1)
-    c3[1:len(e)] = [0, 0, 0, 1, 0, 0, 5, 5]
+    c3[1 : len(e)] = [0, 0, 0, 1, 0, 0, 5, 5]
     assert stats.peak(e, c3, 1.5) == pytest.approx(10 + 1.5 * 1.5)
 
 
@@ -108,7 +109,7 @@ def test_ks_distance_is_the_sup_of_the_difference():
     assert stats.ks_distance([0.1, 0.1, 0.9], [0.0, 0.4, 1.0]) == pytest.approx(0.3)
     assert math.isnan(stats.ks_distance([0.0, np.nan], [0.0, 1.0]))
     assert math.isnan(stats.ks_distance([0.0, 1.0], [np.nan, 1.0]))
-    assert math.isnan(stats.ks_distance([0.0, np.inf], [0.0, 1.0]))      # undefined, not an infinite distance
+    assert math.isnan(stats.ks_distance([0.0, np.inf], [0.0, 1.0]))  # undefined, not an infinite distance
     assert math.isnan(stats.ks_distance([0.0, 1.0], [0.0, -np.inf]))
     assert math.isnan(stats.ks_distance([], []))
 
@@ -160,7 +161,7 @@ def test_fit_slope_against_scipy_linregress():
     ref = sps.linregress(x, y)
     s, se = stats.fit_slope(np.r_[x, np.nan], np.r_[y, 1.0])
     assert (s, se) == pytest.approx((ref.slope, ref.stderr), rel=1e-9)
-    x3, y3 = [0.0, 1.0, 2.0], [0.0, 2.0, 1.0]          # three points: the first with a standard error
+    x3, y3 = [0.0, 1.0, 2.0], [0.0, 2.0, 1.0]  # three points: the first with a standard error
     ref3 = sps.linregress(x3, y3)
     assert stats.fit_slope(x3, y3) == pytest.approx((ref3.slope, ref3.stderr), rel=1e-12)
     s2, se2 = stats.fit_slope([0, 2], [1, 5])

@@ -1,5 +1,6 @@
 """The suite's own rules (tests/suite_policy.py) on a scratch suite: an unlisted skip fails the run, a
 listed one does not, and a test launching an engine executable without the engine marker fails."""
+
 from __future__ import annotations
 
 import shutil
@@ -9,7 +10,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 
-SAMPLE = '''
+SAMPLE = """
 import subprocess
 import pytest
 
@@ -28,7 +29,7 @@ def test_launch_with_marker():
         subprocess.run(["lmp", "-h"])
     except FileNotFoundError:
         pass
-'''
+"""
 
 
 def _suite(tmp_path: Path, body: str) -> Path:
@@ -43,8 +44,14 @@ def _suite(tmp_path: Path, body: str) -> Path:
 
 def _pytest(d: Path, *args: str, env=None):
     import os
-    return subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *args], cwd=d,
-                          capture_output=True, text=True, env={**os.environ, "PATH": "/nonexistent", **(env or {})})
+
+    return subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *args],
+        cwd=d,
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PATH": "/nonexistent", **(env or {})},
+    )
 
 
 def test_unlisted_skip_fails_the_run_and_is_printed(tmp_path):
@@ -78,7 +85,9 @@ def test_engine_launch_needs_the_marker(tmp_path):
 def test_every_intended_skip_has_a_reason():
     """Reason: the list of intended skips says why each is intended, and every pattern is a valid regex."""
     import re
+
     import suite_policy
+
     assert suite_policy.INTENDED_SKIPS
     for pattern, why in suite_policy.INTENDED_SKIPS.items():
         re.compile(pattern)

@@ -5,6 +5,7 @@ working directory with the repository's Snakefile, then checks every figure and 
 second run has nothing to do, that one changed parameter reruns only what it affects, and that a
 run killed in the middle of a simulation resumes with --rerun-incomplete to the same results.
 """
+
 import json
 import os
 import re
@@ -43,8 +44,13 @@ def tmp_path():
 
 def snakemake(args, workdir, timeout=300, check=False):
     """Run snakemake in its own process group (killed whole on timeout); return (rc, output)."""
-    proc = subprocess.Popen(SNAKEMAKE + ["-d", str(workdir)] + list(args), stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    proc = subprocess.Popen(
+        SNAKEMAKE + ["-d", str(workdir)] + list(args),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        start_new_session=True,
+    )
     try:
         out, _ = proc.communicate(timeout=timeout)
     except subprocess.TimeoutExpired:
@@ -91,8 +97,19 @@ def test_dry_run_of_the_paper_workflow_has_the_whole_matrix(tmp_path):
     rc, out = snakemake(["-n", "--config", "preset=paper"], tmp_path, timeout=120)
     assert rc == 0, out[-3000:]
     counts = job_counts(out)
-    expected = {"all": 1, "analyse": 10, "analyse_convention": 100, "compare": 1, "fidelity": 1, "ifc": 1,
-                "report": 1, "simulate": 18, "contact_check": 10, "scene_picture": 10, "flow_profile": 8}
+    expected = {
+        "all": 1,
+        "analyse": 10,
+        "analyse_convention": 100,
+        "compare": 1,
+        "fidelity": 1,
+        "ifc": 1,
+        "report": 1,
+        "simulate": 18,
+        "contact_check": 10,
+        "scene_picture": 10,
+        "flow_profile": 8,
+    }
     assert counts == {**expected, "total": sum(expected.values())}, counts
     assert not (tmp_path / "results").exists(), "a dry run must not create outputs"
 
@@ -100,14 +117,22 @@ def test_dry_run_of_the_paper_workflow_has_the_whole_matrix(tmp_path):
 def simulate_commands(C):
     """{(engine, case): the argument list rule simulate runs}, built as its run: block builds it."""
     from types import SimpleNamespace as NS
+
     out = {}
     for engine, case, seed in workflow_lib.runs(C):
         wc = NS(engine=engine, case=case, seed=seed)
-        params = NS(engine=engine, scene=workflow_lib.scene_of(C, case), launcher=workflow_lib.launcher(C, engine),
-                    deck_vars=workflow_lib.var_args(C, engine, case, seed))
-        cmd = workflow_lib.simulate_command(NS(launcher=str(ROOT / "inputs" / "run.py")),
-                                            NS(sim=f"results/sim/{engine}/{case}/seed{seed}"), params,
-                                            C["resources"][engine]["tasks"])
+        params = NS(
+            engine=engine,
+            scene=workflow_lib.scene_of(C, case),
+            launcher=workflow_lib.launcher(C, engine),
+            deck_vars=workflow_lib.var_args(C, engine, case, seed),
+        )
+        cmd = workflow_lib.simulate_command(
+            NS(launcher=str(ROOT / "inputs" / "run.py")),
+            NS(sim=f"results/sim/{engine}/{case}/seed{seed}"),
+            params,
+            C["resources"][engine]["tasks"],
+        )
         out[(engine, case)] = " ".join(map(str, cmd))
         assert wc.engine == cmd[cmd.index("--engine") + 1]
     return out
@@ -119,12 +144,26 @@ def test_deck_parameters_reach_the_launcher_as_vars():
     cmds = simulate_commands(configcheck.resolve(config, "paper"))
     lammps, liggghts = cmds[("lammps", "hopper30")], cmds[("liggghts", "hopper30")]
     assert "--engine lammps --scene hopper --out results/sim/lammps/hopper30/" in lammps
-    for text in ("--var psi 30.0", "--var kn_hat 1000000.0", "--var gn_hat 317.0", "--var mu 0.5",
-                 "--var dt_frac 0.01", "--var n_particles 5000", "--var steps_transient 400000",
-                 "--var allow_large_timestep false", "--np 2"):
+    for text in (
+        "--var psi 30.0",
+        "--var kn_hat 1000000.0",
+        "--var gn_hat 317.0",
+        "--var mu 0.5",
+        "--var dt_frac 0.01",
+        "--var n_particles 5000",
+        "--var steps_transient 400000",
+        "--var allow_large_timestep false",
+        "--np 2",
+    ):
         assert text in lammps, (text, lammps)
-    for text in ("--var psi 30.0", "--var n_particles 5000", "--var steps_transient 400000",
-                 "--var allow_large_timestep false", "--var dt_max_frac 0.05", "--np 2"):
+    for text in (
+        "--var psi 30.0",
+        "--var n_particles 5000",
+        "--var steps_transient 400000",
+        "--var allow_large_timestep false",
+        "--var dt_max_frac 0.05",
+        "--np 2",
+    ):
         assert text in liggghts, (text, liggghts)
     # `mpi: auto` leaves the launcher to run.py (its engine's own; none for one rank)
     assert "--launcher" not in lammps and "--launcher" not in liggghts, (lammps, liggghts)
@@ -144,8 +183,11 @@ def test_every_schema_key_has_type_description_unit_default_and_bounds():
         elif path:
             leaves.append((".".join(path), node, path[-1] in required))
             # into the schema of map entries (a case), not into verbatim engine-only deck values
-            if node.get("type") == "object" and isinstance(node.get("additionalProperties"), dict) \
-                    and "engine_vars" not in path:
+            if (
+                node.get("type") == "object"
+                and isinstance(node.get("additionalProperties"), dict)
+                and "engine_vars" not in path
+            ):
                 walk(node["additionalProperties"], path + ["<name>"])
 
     walk(schema, [])
@@ -161,8 +203,9 @@ def test_every_schema_key_has_type_description_unit_default_and_bounds():
             continue  # a mapping (case table, overrides, engine-only deck variables): no unit, no bounds
         assert re.search(r"\[[^\]]+\]", node["description"]), f"{key}: no [unit] in description"
         if t in ("number", "integer", ["number", "null"]) and "enum" not in node:
-            assert ("minimum" in node or "exclusiveMinimum" in node) and \
-                   ("maximum" in node or "exclusiveMaximum" in node or "enum" in node), key
+            assert ("minimum" in node or "exclusiveMinimum" in node) and (
+                "maximum" in node or "exclusiveMaximum" in node or "enum" in node
+            ), key
         elif t == "string":
             assert "enum" in node or "pattern" in node or "minLength" in node, key
         elif t == "array":
@@ -175,8 +218,13 @@ def test_presets_are_valid_and_schema_defaults_are_the_papers():
     for preset in ("paper", "quick", "tiny"):
         configcheck.resolve(config, preset)
     bare = configcheck.resolve({"presets": {"paper": {}}})
-    assert bare["physics"] == {"kn_hat": 1.0e6, "gn_hat": 317.0, "mu": 0.5, "dt_frac": 0.01,
-                               "allow_large_timestep": False}
+    assert bare["physics"] == {
+        "kn_hat": 1.0e6,
+        "gn_hat": 317.0,
+        "mu": 0.5,
+        "dt_frac": 0.01,
+        "allow_large_timestep": False,
+    }
     assert bare["scenes"]["shear"]["phi"] == 0.82 and bare["scenes"]["shear"]["gdot_hat"] == 8.23e-6
     assert bare["scenes"]["shaken"]["amplitude"] == 8.0 and bare["scenes"]["shaken"]["period_tc"] == 640.0
     assert [bare["cases"][c].get("vars", {}).get("psi") for c in ("hopper30", "hopper45", "hopper60")] == [30, 45, 60]
@@ -186,6 +234,7 @@ def test_schema_timestep_bounds_are_the_physics_in_limits():
     """The schema's bounds of physics.dt_frac restate inputs/common/physics.in's dt_max_frac and
     dt_max_frac_hard (their one definition), which the workflow passes to the decks' guard."""
     from inputs.physics import timestep_limits
+
     physics = configcheck.load_schema()["properties"]["physics"]
     limits = timestep_limits()
     assert (limits.guard, limits.hard) == (0.05, 0.64)
@@ -216,11 +265,14 @@ def test_every_deck_variable_the_workflow_passes_is_declared_by_its_deck():
     for preset in ("paper", "quick", "tiny"):
         C = configcheck.resolve(config, preset)
         assert workflow_lib.check_deck_variables(C, ROOT / "inputs") == []
-    bogus = configcheck.deep_merge(config, {"presets": {"tiny": {"scenes": {"shear": {
-        "engine_vars": {"lammps": {"no_such_variable": 1}}}}}}})
+    bogus = configcheck.deep_merge(
+        config, {"presets": {"tiny": {"scenes": {"shear": {"engine_vars": {"lammps": {"no_such_variable": 1}}}}}}}
+    )
     problems = workflow_lib.check_deck_variables(configcheck.resolve(bogus, "tiny", inputs_dir=None), ROOT / "inputs")
     assert problems and "scenes.shear.engine_vars.lammps.no_such_variable" in problems[0]
-    with pytest.raises(configcheck.ConfigError, match=r"presets\.tiny\.scenes\.shear\.engine_vars\.lammps\.no_such_variable"):
+    with pytest.raises(
+        configcheck.ConfigError, match=r"presets\.tiny\.scenes\.shear\.engine_vars\.lammps\.no_such_variable"
+    ):
         configcheck.resolve(bogus, "tiny")
 
 
@@ -239,8 +291,11 @@ INVALID = [
 def test_invalid_config_fails_before_any_job_naming_the_key(tmp_path, override, key, allowed):
     """A real (not dry) run with a bad value stops at start-up, names the key and the range, runs nothing."""
     extra = write_override(tmp_path / "bad.yaml", "tiny", override)
-    rc, out = snakemake(["--cores", "1", "--config", "preset=tiny", "--configfile", str(ROOT / "config.yaml"),
-                         str(extra)], tmp_path / "wd", timeout=120)
+    rc, out = snakemake(
+        ["--cores", "1", "--config", "preset=tiny", "--configfile", str(ROOT / "config.yaml"), str(extra)],
+        tmp_path / "wd",
+        timeout=120,
+    )
     assert rc != 0
     assert key in out and allowed in out, out[-3000:]
     assert not (tmp_path / "wd" / "results").exists(), "no job may run on an invalid config"
@@ -248,8 +303,10 @@ def test_invalid_config_fails_before_any_job_naming_the_key(tmp_path, override, 
 
 def test_large_timestep_needs_the_explicit_override():
     """dt/t_c = 0.2 is accepted with physics.allow_large_timestep and reaches both decks' guards."""
-    config = configcheck.deep_merge(yaml.safe_load((ROOT / "config.yaml").read_text()), {"presets": {"tiny": {
-        "physics": {"dt_frac": 0.2, "allow_large_timestep": True}}}})
+    config = configcheck.deep_merge(
+        yaml.safe_load((ROOT / "config.yaml").read_text()),
+        {"presets": {"tiny": {"physics": {"dt_frac": 0.2, "allow_large_timestep": True}}}},
+    )
     cmds = simulate_commands(configcheck.resolve(config, "tiny"))
     assert len(cmds) == 10
     for cmd in cmds.values():
@@ -271,7 +328,7 @@ def tiny_run():
         shutil.rmtree(workdir, ignore_errors=True)
 
 
-@pytest.mark.engine          # the tiny preset's simulations (snakemake starts both engines)
+@pytest.mark.engine  # the tiny preset's simulations (snakemake starts both engines)
 def test_tiny_end_to_end_produces_every_figure_and_the_report(tiny_run):
     workdir, rc, out = tiny_run
     assert rc == 0, out[-8000:]
@@ -307,6 +364,7 @@ def test_tiny_end_to_end_produces_every_figure_and_the_report(tiny_run):
     assert "## The simulations, per case" in report
     assert "## The paper's statements against this reproduction" in report
     from postproc.fidelity import STATEMENTS
+
     verdicts = pd.read_csv(res / "fidelity" / "statements.csv")
     assert list(verdicts["key"]) == [st.key for st in STATEMENTS]
     assert verdicts["verdict"].str.match(r"^(reproduced|not reproduced|not testable)").all()
@@ -334,6 +392,7 @@ def test_snakemake_report_html_holds_every_figure(tiny_run):
     figures += sorted(res.glob("pictures/*/*/seed1/*.png"))
     assert len(figures) == 3 + len(CASES) * len(ENGINES) + (len(CASES) - 1) * len(ENGINES)
     import base64
+
     for fig in figures:
         encoded = base64.b64encode(fig.read_bytes()).decode()
         assert encoded[:2000] in text, f"{fig} is not embedded in {html}"
@@ -345,18 +404,21 @@ def test_hopper_analysis_window_is_the_funnel_of_each_deck():
     the lowest outlet position to the calm zone's bottom, LIGGGHTS hoppers from the lowest outlet to 1 d_p
     above the highest wall top (its head zone), LIGGGHTS shear |y| <= wall_inner_y, LAMMPS shear none."""
     from postproc.scene import analysis_window
-    lammps = {"scene_geometry": {"outlet_y": 0.0, "calm_zone": [87.94, 90.94]},
-              "shaking": {"amplitude": 8, "angle_deg": 90.0}}
+
+    lammps = {
+        "scene_geometry": {"outlet_y": 0.0, "calm_zone": [87.94, 90.94]},
+        "shaking": {"amplitude": 8, "angle_deg": 90.0},
+    }
     assert analysis_window(lammps) == pytest.approx((-8.0, 87.94))
     lammps["shaking"] = {"amplitude": 0, "angle_deg": 90.0}
     assert analysis_window(lammps) == pytest.approx((0.0, 87.94))
     liggghts = {"outlet_y": 16, "wall_top_y": 41.98, "amplitude": 2, "shake_angle": 90.0}
     assert analysis_window(liggghts) == pytest.approx((14.0, 44.98))
-    assert analysis_window({"gdot": 0.006, "box_side": 69.3}) is None            # LAMMPS shear
+    assert analysis_window({"gdot": 0.006, "box_side": 69.3}) is None  # LAMMPS shear
     assert analysis_window({"wall_inner_y": 6.48, "wall_speed": 3.86}) == pytest.approx((-6.48, 6.48))
 
 
-@pytest.mark.engine          # the tiny preset's simulations (snakemake starts both engines)
+@pytest.mark.engine  # the tiny preset's simulations (snakemake starts both engines)
 def test_second_run_has_nothing_to_do(tiny_run):
     workdir, rc, _ = tiny_run
     assert rc == 0
@@ -364,24 +426,33 @@ def test_second_run_has_nothing_to_do(tiny_run):
     assert rc == 0 and "Nothing to be done" in out, out[-3000:]
 
 
-@pytest.mark.engine          # the tiny preset's simulations (snakemake starts both engines)
+@pytest.mark.engine  # the tiny preset's simulations (snakemake starts both engines)
 def test_one_changed_parameter_reruns_only_what_it_affects(tiny_run, tmp_path):
     """psi of hopper30 changes: its 2 simulations + 2 analyses, then compare and report; not the IFC."""
     workdir, rc, _ = tiny_run
     assert rc == 0
     extra = write_override(tmp_path / "psi.yaml", "tiny", {"cases": {"hopper30": {"vars": {"psi": 31.0}}}})
-    rc, out = snakemake(["-n", "--config", "preset=tiny", "--configfile", str(ROOT / "config.yaml"), str(extra)],
-                        workdir, timeout=120)
+    rc, out = snakemake(
+        ["-n", "--config", "preset=tiny", "--configfile", str(ROOT / "config.yaml"), str(extra)], workdir, timeout=120
+    )
     assert rc == 0, out[-3000:]
     counts = job_counts(out)
-    expected = {"all": 1, "analyse": 2, "compare": 1, "report": 1, "simulate": 2, "contact_check": 2,
-                "scene_picture": 2, "flow_profile": 2}
+    expected = {
+        "all": 1,
+        "analyse": 2,
+        "compare": 1,
+        "report": 1,
+        "simulate": 2,
+        "contact_check": 2,
+        "scene_picture": 2,
+        "flow_profile": 2,
+    }
     assert {k: counts.get(k) for k in expected} == expected and "ifc" not in counts, counts
     rerun = set(re.findall(r"output: results/tiny/sim/(\w+)/(\w+)/seed1", out))
     assert rerun == {("liggghts", "hopper30"), ("lammps", "hopper30")}, rerun
 
 
-@pytest.mark.engine          # the tiny preset's simulations (snakemake starts both engines)
+@pytest.mark.engine  # the tiny preset's simulations (snakemake starts both engines)
 def test_killed_run_resumes_with_rerun_incomplete_to_the_same_results(tiny_run):
     """Take one run (lammps/shear) back to "not done yet", start the workflow for its analysis and SIGKILL
     the whole process group while the simulation runs: nothing that looks complete is left; after the documented
@@ -397,8 +468,12 @@ def test_killed_run_resumes_with_rerun_incomplete_to_the_same_results(tiny_run):
     log = res / "logs" / "simulate" / "lammps" / "shear" / "seed1.log"
     log.unlink()
     target = str((analysis / "contacts.parquet").relative_to(workdir))
-    proc = subprocess.Popen(SNAKEMAKE + ["-d", str(workdir), "--cores", "1", "--config", "preset=tiny", "--", target],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    proc = subprocess.Popen(
+        SNAKEMAKE + ["-d", str(workdir), "--cores", "1", "--config", "preset=tiny", "--", target],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
     deadline = time.time() + 120
     while time.time() < deadline and not (log.exists() and "Step" in log.read_text(errors="replace")):
         time.sleep(0.2)
@@ -409,8 +484,9 @@ def test_killed_run_resumes_with_rerun_incomplete_to_the_same_results(tiny_run):
     assert not (analysis / "contacts.parquet").exists()
     # a SIGKILL leaves snakemake's lock behind: release it (the documented step), then resume
     snakemake(["--unlock", "--config", "preset=tiny"], workdir, timeout=120, check=True)
-    rc, out = snakemake(["--cores", "1", "--config", "preset=tiny", "--rerun-incomplete", "--", target], workdir,
-                        timeout=300)
+    rc, out = snakemake(
+        ["--cores", "1", "--config", "preset=tiny", "--rerun-incomplete", "--", target], workdir, timeout=300
+    )
     assert rc == 0, out[-4000:]
     assert json.loads((sim / "meta.json").read_text())["ok"]
     assert not list(sim.parent.glob("seed1.tmp-*")), "the killed run's scratch folder was not cleaned up"

@@ -1,5 +1,6 @@
 """Shared checks of real engine dumps (used by test_decks_lammps.py and test_decks_liggghts.py): MDAnalysis'
 LAMMPS dump reader against the project's reader, and corrupted copies of a run's pair dump."""
+
 from __future__ import annotations
 
 import shutil
@@ -17,6 +18,7 @@ def assert_mdanalysis_reads_as_the_project_reader(run: Path) -> int:
     origin), velocities, radii (exact) and the box (edge vectors, incl. a Lees-Edwards tilt) equal the project
     reader's; returns the largest |tilt| seen."""
     from MDAnalysis.lib.mdamath import triclinic_vectors
+
     files = scene.run_dumps(run, "atoms")
     u = flow.universe(files)
     assert len(u.trajectory) == len(files) >= 2
@@ -34,7 +36,7 @@ def assert_mdanalysis_reads_as_the_project_reader(run: Path) -> int:
         vel = np.stack([snap.col(c) for c in ("vx", "vy", "vz")], axis=1)[order]
         np.testing.assert_allclose(ts.velocities, vel, rtol=2 * F32, atol=2 * F32 * float(np.abs(vel).max()))
         np.testing.assert_array_equal(ts.data["radius"], snap.col("radius")[order])
-        vectors = triclinic_vectors(ts.dimensions)            # rows a, b, c
+        vectors = triclinic_vectors(ts.dimensions)  # rows a, b, c
         edge = float(snap.box.lengths.max())
         np.testing.assert_allclose(vectors, snap.box.h.T, rtol=0, atol=4 * F32 * edge)
         max_tilt = max(max_tilt, abs(snap.box.xy))
@@ -56,7 +58,7 @@ def corrupted_copy(run: Path, dest: Path, how: str) -> tuple[Path, tuple[int, in
     elif how == "apart":
         atoms = next(readers.iter_snapshots(scene.run_dumps(dest, "atoms")[-1]))
         ids, x, y = atoms.col("id").astype(int), atoms.col("x"), atoms.col("y")
-        a, b = int(np.argmin(x + y)), int(np.argmax(x + y))           # two far corners of the packing
+        a, b = int(np.argmin(x + y)), int(np.argmax(x + y))  # two far corners of the packing
         fields = rows[0].split()
         fields[k_i], fields[k_j] = str(ids[a]), str(ids[b])
         rows.append(" ".join(fields) + "\n")

@@ -19,6 +19,7 @@ Needs root and the Debian packages ``slurm-wlm`` and ``munge`` (``make test-deps
 
 ``stop`` ends exactly the daemons it started, by the PID files in DIR, and removes its link.
 """
+
 import argparse
 import json
 import os
@@ -49,8 +50,11 @@ def available() -> str | None:
     """None when a loopback cluster can be started here, else the reason why not."""
     if os.geteuid() != 0:
         return "needs root (munged, slurmctld and slurmd are started directly)"
-    missing = [exe for exe in ("munged", "slurmctld", "slurmd", "sbatch", "squeue", "sinfo")
-               if shutil.which(exe) is None and not Path("/usr/sbin", exe).exists()]
+    missing = [
+        exe
+        for exe in ("munged", "slurmctld", "slurmd", "sbatch", "squeue", "sinfo")
+        if shutil.which(exe) is None and not Path("/usr/sbin", exe).exists()
+    ]
     if missing:
         return f"missing {', '.join(missing)} (install Debian slurm-wlm and munge: make test-deps)"
     return None
@@ -97,23 +101,41 @@ def write_conf(d: Path, cpus: int | None = None, min_job_age: int = 300) -> Path
     for sub in ("state", "spool"):
         (d / sub).mkdir(parents=True, exist_ok=True)
     conf = d / "slurm.conf"
-    conf.write_text("\n".join([
-        "ClusterName=loopback",
-        f"SlurmctldHost={host}(127.0.0.1)",
-        "SlurmUser=root", "SlurmdUser=root",
-        "AuthType=auth/munge", "CredType=cred/munge",
-        f"StateSaveLocation={d}/state", f"SlurmdSpoolDir={d}/spool",
-        f"SlurmctldPidFile={d}/slurmctld.pid", f"SlurmdPidFile={d}/slurmd.pid",
-        f"SlurmctldLogFile={d}/slurmctld.log", f"SlurmdLogFile={d}/slurmd.log",
-        "ProctrackType=proctrack/linuxproc", "TaskPlugin=task/none",
-        "JobAcctGatherType=jobacct_gather/none", "AccountingStorageType=accounting_storage/none",
-        "SchedulerType=sched/backfill", "SelectType=select/cons_tres", "SelectTypeParameters=CR_Core_Memory",
-        "MpiDefault=none", "ReturnToService=2", f"MinJobAge={min_job_age}", "KillWait=5",
-        "SlurmctldTimeout=30", "SlurmdTimeout=30", "InactiveLimit=0",
-        f"NodeName={host} NodeAddr=127.0.0.1 CPUs={cpus} RealMemory={_mem_mb()} State=UNKNOWN",
-        f"PartitionName=debug Nodes={host} Default=YES MaxTime=INFINITE State=UP",
-        "",
-    ]))
+    conf.write_text(
+        "\n".join(
+            [
+                "ClusterName=loopback",
+                f"SlurmctldHost={host}(127.0.0.1)",
+                "SlurmUser=root",
+                "SlurmdUser=root",
+                "AuthType=auth/munge",
+                "CredType=cred/munge",
+                f"StateSaveLocation={d}/state",
+                f"SlurmdSpoolDir={d}/spool",
+                f"SlurmctldPidFile={d}/slurmctld.pid",
+                f"SlurmdPidFile={d}/slurmd.pid",
+                f"SlurmctldLogFile={d}/slurmctld.log",
+                f"SlurmdLogFile={d}/slurmd.log",
+                "ProctrackType=proctrack/linuxproc",
+                "TaskPlugin=task/none",
+                "JobAcctGatherType=jobacct_gather/none",
+                "AccountingStorageType=accounting_storage/none",
+                "SchedulerType=sched/backfill",
+                "SelectType=select/cons_tres",
+                "SelectTypeParameters=CR_Core_Memory",
+                "MpiDefault=none",
+                "ReturnToService=2",
+                f"MinJobAge={min_job_age}",
+                "KillWait=5",
+                "SlurmctldTimeout=30",
+                "SlurmdTimeout=30",
+                "InactiveLimit=0",
+                f"NodeName={host} NodeAddr=127.0.0.1 CPUs={cpus} RealMemory={_mem_mb()} State=UNKNOWN",
+                f"PartitionName=debug Nodes={host} Default=YES MaxTime=INFINITE State=UP",
+                "",
+            ]
+        )
+    )
     return conf
 
 
@@ -148,8 +170,9 @@ def start(d, timeout: float = 60.0) -> dict:
         DEFAULT_CONF.unlink()  # a dangling link left by an earlier loopback run
     if DEFAULT_CONF.exists() or DEFAULT_CONF.is_symlink():
         if DEFAULT_CONF.resolve() != conf:
-            raise LoopbackError(f"{DEFAULT_CONF} exists (a real SLURM configuration?): not starting a loopback "
-                                "cluster next to it")
+            raise LoopbackError(
+                f"{DEFAULT_CONF} exists (a real SLURM configuration?): not starting a loopback cluster next to it"
+            )
     else:
         DEFAULT_CONF.parent.mkdir(parents=True, exist_ok=True)
         DEFAULT_CONF.symlink_to(conf)

@@ -10,6 +10,7 @@ where no artificial force acts (a hopper's funnel; the LIGGGHTS shear without it
 and a static hopper's ``--funnel`` (:func:`postproc.scene.funnel_of`, used by ``--pile-phi``).  Fails with a clear message when the folder has no dumps
 or the pair and atom snapshots do not match.
 """
+
 import json
 import subprocess
 import sys
@@ -42,8 +43,10 @@ def main(argv=None) -> int:
         return 1
     steps = lambda files: [scene.dump_step(p) for p in files]  # noqa: E731
     if steps(pairs) != steps(atoms):
-        print(f"analyse_sim.py: {sim}: pair dumps at steps {steps(pairs)} but atom dumps at {steps(atoms)}",
-              file=sys.stderr)
+        print(
+            f"analyse_sim.py: {sim}: pair dumps at steps {steps(pairs)} but atom dumps at {steps(atoms)}",
+            file=sys.stderr,
+        )
         return 1
     try:
         meta = scene.read_run_meta(sim)
@@ -53,16 +56,33 @@ def main(argv=None) -> int:
     try:
         layout = layout_args(meta)
     except (json.JSONDecodeError, TypeError) as exc:
-        print(f"analyse_sim.py: {sim / 'meta.json'}: pair_keywords / pair_columns are not JSON lists ({exc})",
-              file=sys.stderr)
+        print(
+            f"analyse_sim.py: {sim / 'meta.json'}: pair_keywords / pair_columns are not JSON lists ({exc})",
+            file=sys.stderr,
+        )
         return 1
     window = scene.analysis_window(meta.get("deck_meta") or {})
     window_args = [] if window is None or "--y-window" in rest else ["--y-window", repr(window[0]), repr(window[1])]
     funnel = scene.funnel_of(meta)
-    funnel_args = [] if funnel is None or "--funnel" in rest else [
-        "--funnel", *(repr(v) for v in (funnel.outlet_y, funnel.psi_deg, funnel.opening, funnel.wall_top_y))]
-    cmd = [sys.executable, "-m", "postproc", "analyse", "--pairs", *map(str, pairs), "--atoms", *map(str, atoms),
-           *layout, *window_args, *funnel_args, *rest]
+    funnel_args = (
+        []
+        if funnel is None or "--funnel" in rest
+        else ["--funnel", *(repr(v) for v in (funnel.outlet_y, funnel.psi_deg, funnel.opening, funnel.wall_top_y))]
+    )
+    cmd = [
+        sys.executable,
+        "-m",
+        "postproc",
+        "analyse",
+        "--pairs",
+        *map(str, pairs),
+        "--atoms",
+        *map(str, atoms),
+        *layout,
+        *window_args,
+        *funnel_args,
+        *rest,
+    ]
     return subprocess.call(cmd)
 
 

@@ -17,6 +17,7 @@ snakemake's own ``validate`` (which fills the schema's defaults).  Rules:
   the variable's kind (``inputs/deckvars.py``: integer, number, boolean, word), named by its key;
 * a config file that is not valid YAML is reported with its file, line and column.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -72,7 +73,8 @@ def _finite_number(checker, instance) -> bool:
 
 Validator = jsonschema.validators.extend(
     jsonschema.Draft202012Validator,
-    type_checker=jsonschema.Draft202012Validator.TYPE_CHECKER.redefine("number", _finite_number))
+    type_checker=jsonschema.Draft202012Validator.TYPE_CHECKER.redefine("number", _finite_number),
+)
 
 
 def nonfinite_keys(tree, path=()) -> list[tuple[str, float]]:
@@ -122,10 +124,16 @@ def _allowed(sub: dict) -> str:
         parts.append("one of " + ", ".join(map(str, sub["enum"])))
     if "const" in sub:
         parts.append(f"exactly {sub['const']}")
-    lo = ("> " + str(sub["exclusiveMinimum"])) if "exclusiveMinimum" in sub else \
-        ((">= " + str(sub["minimum"])) if "minimum" in sub else None)
-    hi = ("< " + str(sub["exclusiveMaximum"])) if "exclusiveMaximum" in sub else \
-        ((("<= " + str(sub["maximum"])) if "maximum" in sub else None))
+    lo = (
+        ("> " + str(sub["exclusiveMinimum"]))
+        if "exclusiveMinimum" in sub
+        else ((">= " + str(sub["minimum"])) if "minimum" in sub else None)
+    )
+    hi = (
+        ("< " + str(sub["exclusiveMaximum"]))
+        if "exclusiveMaximum" in sub
+        else (("<= " + str(sub["maximum"])) if "maximum" in sub else None)
+    )
     if lo or hi:
         parts.append(" and ".join(x for x in (lo, hi) if x))
     if "type" in sub and not parts:
@@ -144,8 +152,10 @@ def _format(err: jsonschema.ValidationError, preset: str, raw_preset: dict) -> s
         path = path + [extra[0]] if extra else path
         _, in_preset = _get(raw_preset, path)
         owner = preset if in_preset else BASE_PRESET
-        return (f"config key presets.{owner}.{'.'.join(path)} is unknown; allowed keys here: "
-                f"{', '.join(err.schema.get('properties', {}))}")
+        return (
+            f"config key presets.{owner}.{'.'.join(path)} is unknown; allowed keys here: "
+            f"{', '.join(err.schema.get('properties', {}))}"
+        )
     _, in_preset = _get(raw_preset, path)
     owner = preset if in_preset else BASE_PRESET
     key = f"presets.{owner}." + ".".join(path) if path else f"presets.{owner}"
@@ -156,8 +166,10 @@ def _format(err: jsonschema.ValidationError, preset: str, raw_preset: dict) -> s
     if isinstance(err.instance, str) and err.validator == "type":
         try:
             float(err.instance)
-            msg += (" (YAML reads 1e6 as text: write 1.0e+6; snakemake --config passes nested values"
-                    " as text: put nested overrides in a file and use --configfile FILE)")
+            msg += (
+                " (YAML reads 1e6 as text: write 1.0e+6; snakemake --config passes nested values"
+                " as text: put nested overrides in a file and use --configfile FILE)"
+            )
         except ValueError:
             pass
     return msg
@@ -170,9 +182,14 @@ def _cross_checks(cfg: dict) -> list[tuple[str, str]]:
     defaults = index_defaults()
     kn, gn = ph.get("kn_hat", defaults["kn_hat"]), ph.get("gn_hat", defaults["gn_hat"])
     if isinstance(kn, (int, float)) and isinstance(gn, (int, float)) and gn >= critical_gamma(kn):
-        problems.append(("physics.gn_hat", f"= {gn}: at or above critical damping 2 sqrt(2 k_n m) = "
-                         f"{critical_gamma(kn):.4g} for kn_hat = {kn} (t_c undefined); allowed: "
-                         f"0 <= gn_hat < {critical_gamma(kn):.4g}"))
+        problems.append(
+            (
+                "physics.gn_hat",
+                f"= {gn}: at or above critical damping 2 sqrt(2 k_n m) = "
+                f"{critical_gamma(kn):.4g} for kn_hat = {kn} (t_c undefined); allowed: "
+                f"0 <= gn_hat < {critical_gamma(kn):.4g}",
+            )
+        )
     scenes = cfg.get("scenes", {})
     cases = cfg.get("cases") or {}
     fidelity = cfg.get("fidelity") or {}
@@ -186,36 +203,73 @@ def _cross_checks(cfg: dict) -> list[tuple[str, str]]:
         merged = {**scenes.get(case["scene"], {}), **overrides}
         de, ns = merged.get("dump_every"), merged.get("steps_sample")
         if isinstance(de, int) and isinstance(ns, int) and de > ns:
-            where = (f"{where_case}.{name}.vars" if "dump_every" in overrides or "steps_sample" in overrides
-                     else f"scenes.{case['scene']}")
-            problems.append((f"{where}.dump_every",
-                             f"= {de}: longer than steps_sample = {ns}, no snapshot would be written; "
-                             f"allowed: 1 <= dump_every <= steps_sample"))
+            where = (
+                f"{where_case}.{name}.vars"
+                if "dump_every" in overrides or "steps_sample" in overrides
+                else f"scenes.{case['scene']}"
+            )
+            problems.append(
+                (
+                    f"{where}.dump_every",
+                    f"= {de}: longer than steps_sample = {ns}, no snapshot would be written; "
+                    f"allowed: 1 <= dump_every <= steps_sample",
+                )
+            )
         own = case.get("engines")
         if own is not None and not set(own) & set(engines):
-            problems.append((f"{where_case}.{name}.engines",
-                             f"= {own}: none of the preset's engines {engines}; the case would never run; "
-                             f"allowed: a subset of engines"))
+            problems.append(
+                (
+                    f"{where_case}.{name}.engines",
+                    f"= {own}: none of the preset's engines {engines}; the case would never run; "
+                    f"allowed: a subset of engines",
+                )
+            )
     conventions = (cfg.get("analysis") or {}).get("conventions") or {}
     main = (cfg.get("analysis") or {}).get("convention", "symmetric")
     if main not in conventions:
-        problems.append(("analysis.convention", f"= {main!r}: not a key of analysis.conventions; allowed: "
-                         f"one of {', '.join(conventions)}"))
+        problems.append(
+            (
+                "analysis.convention",
+                f"= {main!r}: not a key of analysis.conventions; allowed: one of {', '.join(conventions)}",
+            )
+        )
     elif conventions[main].get("pile_phi") is not None or conventions[main].get("scenes"):
-        problems.append(("analysis.convention", f"= {main!r}: the main convention must apply to every scene "
-                         f"(no pile_phi, no scenes); allowed: a convention without them"))
+        problems.append(
+            (
+                "analysis.convention",
+                f"= {main!r}: the main convention must apply to every scene "
+                f"(no pile_phi, no scenes); allowed: a convention without them",
+            )
+        )
     if main in conventions and fidelity.get("conventions") and main not in fidelity["conventions"]:
-        problems.append(("fidelity.conventions", f"= {fidelity['conventions']}: lacks the main convention "
-                         f"analysis.convention = {main!r}; allowed: a list that holds it"))
+        problems.append(
+            (
+                "fidelity.conventions",
+                f"= {fidelity['conventions']}: lacks the main convention "
+                f"analysis.convention = {main!r}; allowed: a list that holds it",
+            )
+        )
     for key in ("conventions", "lever_conventions"):
         for k, name in enumerate(fidelity.get(key) or []):
             if name not in conventions:
-                problems.append((f"fidelity.{key}.{k}", f"= {name!r}: not a key of analysis.conventions; "
-                                 f"allowed: one of {', '.join(conventions)}"))
+                problems.append(
+                    (
+                        f"fidelity.{key}.{k}",
+                        f"= {name!r}: not a key of analysis.conventions; allowed: one of {', '.join(conventions)}",
+                    )
+                )
     for name, conv in conventions.items():
-        if isinstance(conv, dict) and conv.get("pile_phi") is not None and set(conv.get("scenes") or ["shear"]) - {"hopper"}:
-            problems.append((f"analysis.conventions.{name}.scenes",
-                             f"= {conv.get('scenes')}: pile_phi needs a static hopper's funnel; allowed: [hopper]"))
+        if (
+            isinstance(conv, dict)
+            and conv.get("pile_phi") is not None
+            and set(conv.get("scenes") or ["shear"]) - {"hopper"}
+        ):
+            problems.append(
+                (
+                    f"analysis.conventions.{name}.scenes",
+                    f"= {conv.get('scenes')}: pile_phi needs a static hopper's funnel; allowed: [hopper]",
+                )
+            )
     for name, lever in levers.items():
         if not isinstance(lever, dict):
             continue
@@ -223,11 +277,17 @@ def _cross_checks(cfg: dict) -> list[tuple[str, str]]:
             problems.append((f"fidelity.levers.{name}", "is also a key of cases; allowed: a name no case has"))
         base = lever.get("base")
         if base not in cases:
-            problems.append((f"fidelity.levers.{name}.base", f"= {base!r}: not a key of cases; allowed: one of "
-                             f"{', '.join(cases)}"))
+            problems.append(
+                (f"fidelity.levers.{name}.base", f"= {base!r}: not a key of cases; allowed: one of {', '.join(cases)}")
+            )
         elif cases[base].get("scene") != lever.get("scene"):
-            problems.append((f"fidelity.levers.{name}.scene", f"= {lever.get('scene')!r}: its base case {base} "
-                             f"is a {cases[base].get('scene')} case; allowed: {cases[base].get('scene')}"))
+            problems.append(
+                (
+                    f"fidelity.levers.{name}.scene",
+                    f"= {lever.get('scene')!r}: its base case {base} "
+                    f"is a {cases[base].get('scene')} case; allowed: {cases[base].get('scene')}",
+                )
+            )
     return problems
 
 
@@ -273,11 +333,13 @@ def resolve(config: dict, preset: str | None = None, defaults: bool = True, inpu
     messages = []
     for key, value in nonfinite_keys(cfg):
         _, in_preset = _get(raw, key.split("."))
-        messages.append(f"config key presets.{preset if in_preset else BASE_PRESET}.{key} = {value}: "
-                        f"not a finite number; allowed: a finite value within the key's range "
-                        f"(rules/schemas/config.schema.yaml)")
+        messages.append(
+            f"config key presets.{preset if in_preset else BASE_PRESET}.{key} = {value}: "
+            f"not a finite number; allowed: a finite value within the key's range "
+            f"(rules/schemas/config.schema.yaml)"
+        )
     if messages:
-        raise ConfigError("invalid configuration (preset %r):\n  " % preset + "\n  ".join(messages))
+        raise ConfigError(f"invalid configuration (preset {preset!r}):\n  " + "\n  ".join(messages))
     validator = Validator(schema)
     errors = sorted(validator.iter_errors(cfg), key=lambda e: list(map(str, e.absolute_path)))
     for err in errors:
@@ -292,12 +354,14 @@ def resolve(config: dict, preset: str | None = None, defaults: bool = True, inpu
             messages.append(f"config key presets.{preset if in_preset else BASE_PRESET}.{key} {problem}")
     if not messages and inputs_dir is not None:
         from rules.scripts import workflow_lib  # noqa: PLC0415  (lazy: only the deck check needs it)
-        for key, problem in workflow_lib.deck_variable_problems(fill_defaults(copy.deepcopy(cfg), schema, schema),
-                                                                 inputs_dir):
+
+        for key, problem in workflow_lib.deck_variable_problems(
+            fill_defaults(copy.deepcopy(cfg), schema, schema), inputs_dir
+        ):
             _, in_preset = _get(raw, key.split(" ")[0].split("."))
             messages.append(f"config key presets.{preset if in_preset else BASE_PRESET}.{key} {problem}")
     if messages:
-        raise ConfigError("invalid configuration (preset %r):\n  " % preset + "\n  ".join(dict.fromkeys(messages)))
+        raise ConfigError(f"invalid configuration (preset {preset!r}):\n  " + "\n  ".join(dict.fromkeys(messages)))
     return fill_defaults(cfg, schema, schema) if defaults else cfg
 
 
@@ -311,8 +375,9 @@ def speed_accuracy_config(config: dict) -> dict:
     node = schema["$defs"]["speed_accuracy"]
     if not isinstance(section, dict):
         raise ConfigError(f"config key speed_accuracy = {section!r}: must be a mapping of keys")
-    messages = [f"config key speed_accuracy.{key} = {value}: not a finite number"
-                for key, value in nonfinite_keys(section)]
+    messages = [
+        f"config key speed_accuracy.{key} = {value}: not a finite number" for key, value in nonfinite_keys(section)
+    ]
     for err in sorted(Validator(node).iter_errors(section), key=lambda e: list(map(str, e.absolute_path))):
         path = ".".join(["speed_accuracy", *map(str, err.absolute_path)])
         messages.append(f"config key {path} = {err.instance!r}: {err.message}; allowed: {_allowed(err.schema)}")
@@ -323,8 +388,13 @@ def speed_accuracy_config(config: dict) -> dict:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description="validate one preset of config.yaml")
-    ap.add_argument("--config", type=Path, nargs="+", default=[HERE.parents[1] / "config.yaml"],
-                    help="config files, merged in order (as snakemake --configfile A B)")
+    ap.add_argument(
+        "--config",
+        type=Path,
+        nargs="+",
+        default=[HERE.parents[1] / "config.yaml"],
+        help="config files, merged in order (as snakemake --configfile A B)",
+    )
     ap.add_argument("--preset", default=None)
     ap.add_argument("--results-dir", action="store_true", help="print only the preset's results_dir")
     args = ap.parse_args(argv)
@@ -337,8 +407,10 @@ def main(argv=None) -> int:
     if args.results_dir:
         print(cfg["results_dir"])
     else:
-        print(f"{' + '.join(map(str, args.config))}: preset {args.preset or config.get('preset', BASE_PRESET)!r} is valid; "
-              f"outputs in {cfg['results_dir']}/")
+        print(
+            f"{' + '.join(map(str, args.config))}: preset {args.preset or config.get('preset', BASE_PRESET)!r} is valid; "
+            f"outputs in {cfg['results_dir']}/"
+        )
     return 0
 
 

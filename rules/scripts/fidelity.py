@@ -5,6 +5,7 @@ Reads every analysis the study lists (``snakemake.input.summaries`` / ``cdfs``, 
 output under a temporary name in its folder and renames it, so a failed job leaves no
 complete-looking file.  The statements and their criteria live in ``postproc/fidelity.py``.
 """
+
 import datetime as _dt
 import json
 import os
@@ -40,10 +41,24 @@ def _finite(obj):
 
 def machine() -> dict:
     """Facts of the machine the study ran on (for the record)."""
-    cpu = next((ln.split(":", 1)[1].strip() for ln in Path("/proc/cpuinfo").read_text().splitlines()
-                if ln.startswith("model name")), "unknown") if Path("/proc/cpuinfo").exists() else "unknown"
-    return {"cpus": os.cpu_count(), "cpu_model": cpu, "python": platform.python_version(),
-            "system": platform.platform()}
+    cpu = (
+        next(
+            (
+                ln.split(":", 1)[1].strip()
+                for ln in Path("/proc/cpuinfo").read_text().splitlines()
+                if ln.startswith("model name")
+            ),
+            "unknown",
+        )
+        if Path("/proc/cpuinfo").exists()
+        else "unknown"
+    )
+    return {
+        "cpus": os.cpu_count(),
+        "cpu_model": cpu,
+        "python": platform.python_version(),
+        "system": platform.platform(),
+    }
 
 
 def run_costs(sims: dict, results: Path) -> list[dict]:
@@ -58,8 +73,16 @@ def run_costs(sims: dict, results: Path) -> list[dict]:
             if len(lines) > 1:
                 head, vals = lines[0].split("\t"), lines[1].split("\t")
                 cpu = float(vals[head.index("cpu_time")]) if "cpu_time" in head else None
-        rows.append({"engine": engine, "case": case, "seed": seed, "ranks": meta.get("ntasks"),
-                     "engine_seconds": meta.get("seconds"), "cpu_seconds": cpu})
+        rows.append(
+            {
+                "engine": engine,
+                "case": case,
+                "seed": seed,
+                "ranks": meta.get("ntasks"),
+                "engine_seconds": meta.get("seconds"),
+                "cpu_seconds": cpu,
+            }
+        )
     return rows
 
 
@@ -82,11 +105,17 @@ def main(sm) -> int:
     _atomic(sm.output.values, values.to_csv(index=False))
     _atomic(sm.output.section, fidelity.markdown(statements, shear, study.main))
     results = Path(sm.params.study["results_dir"])
-    record = {"command": f"snakemake --cores N fidelity --config preset={sm.params.preset}",
-              "generated_utc": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
-              "machine": machine(), "preset": sm.params.preset, "main_convention": study.main,
-              "conventions": sm.params.study["conventions"], "levers": sm.params.study["levers"],
-              "runs": run_costs(sims, results), "shear_states": shear.to_dict(orient="records")}
+    record = {
+        "command": f"snakemake --cores N fidelity --config preset={sm.params.preset}",
+        "generated_utc": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        "machine": machine(),
+        "preset": sm.params.preset,
+        "main_convention": study.main,
+        "conventions": sm.params.study["conventions"],
+        "levers": sm.params.study["levers"],
+        "runs": run_costs(sims, results),
+        "shear_states": shear.to_dict(orient="records"),
+    }
     _atomic(sm.output.record, json.dumps(_finite(record), indent=1, default=str, allow_nan=False))
     for _, r in statements.iterrows():
         print(f"{r['key']}: {r['verdict']} {r['reproduced_under']}")

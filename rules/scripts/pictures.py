@@ -8,6 +8,7 @@
 postproc.pictures.profile_picture; the frame-averaged profile as CSV and the diagnostics (grains in the
 funnel per frame, outflow, discharge, steadiness) as JSON.
 """
+
 import argparse
 import json
 import sys
@@ -36,8 +37,11 @@ def main(argv=None) -> int:
         return 0
     result = flow.run_flow(args.sim)
     if result is None:
-        print(f"pictures.py: {args.sim} is not a hopper run (meta.json scene "
-              f"{scene.read_run_meta(args.sim).get('scene')!r}): no height profile", file=sys.stderr)
+        print(
+            f"pictures.py: {args.sim} is not a hopper run (meta.json scene "
+            f"{scene.read_run_meta(args.sim).get('scene')!r}): no height profile",
+            file=sys.stderr,
+        )
         return 1
     meta = scene.read_run_meta(args.sim)
     pictures.profile_picture(result, meta, args.out, title=args.title)

@@ -9,6 +9,7 @@ folder's other entries and the new files is swapped in), so a reader sees all th
 all the new ones, never a mix, and a killed or failed run never removes the previous good set.
 On failure the scratch folder is kept for inspection and the exit code is non-zero.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -32,30 +33,39 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv[:cut])
     folders = {Path(dest).resolve().parent for _, dest in args.put}
     if len(folders) > 1:
-        print(f"publish.py: the outputs lie in {len(folders)} folders ({', '.join(sorted(map(str, folders)))}); "
-              f"one set is published into one folder", file=sys.stderr)
+        print(
+            f"publish.py: the outputs lie in {len(folders)} folders ({', '.join(sorted(map(str, folders)))}); "
+            f"one set is published into one folder",
+            file=sys.stderr,
+        )
         return 2
     names = [Path(dest).name for _, dest in args.put]
     if len(set(names)) != len(names):
         print(f"publish.py: two outputs share a file name: {names}", file=sys.stderr)
         return 2
-    cmd = [a.replace("{scratch}", str(args.scratch)) for a in argv[cut + 1:]]
+    cmd = [a.replace("{scratch}", str(args.scratch)) for a in argv[cut + 1 :]]
     shutil.rmtree(args.scratch, ignore_errors=True)
     args.scratch.mkdir(parents=True)
     rc = subprocess.call(cmd)
     if rc != 0:
-        print(f"publish.py: command failed with exit code {rc}: {' '.join(cmd)} "
-              f"(partial outputs kept in {args.scratch})", file=sys.stderr)
+        print(
+            f"publish.py: command failed with exit code {rc}: {' '.join(cmd)} (partial outputs kept in {args.scratch})",
+            file=sys.stderr,
+        )
         return rc
     missing = [name for name, _ in args.put if not (args.scratch / name).is_file()]
     if missing:
-        print(f"publish.py: command succeeded but did not write {', '.join(missing)} in {args.scratch}",
-              file=sys.stderr)
+        print(
+            f"publish.py: command succeeded but did not write {', '.join(missing)} in {args.scratch}", file=sys.stderr
+        )
         return 1
     if args.put:
         try:
-            atomic.publish_files({Path(dest).name: args.scratch / name for name, dest in args.put},
-                                 folders.pop(), skip=(args.scratch.name,))
+            atomic.publish_files(
+                {Path(dest).name: args.scratch / name for name, dest in args.put},
+                folders.pop(),
+                skip=(args.scratch.name,),
+            )
         except (atomic.PublishError, OSError) as exc:
             print(f"publish.py: {exc} (outputs kept in {args.scratch})", file=sys.stderr)
             return 1

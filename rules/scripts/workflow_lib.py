@@ -2,6 +2,7 @@
 
 All functions take the resolved, validated preset ``C`` (see configcheck.resolve).
 """
+
 import functools
 import os
 import sys
@@ -139,8 +140,9 @@ def deck_variable_problems(C, inputs_dir):
         for name, value in deck_vars(C, engine, case, seed).items():
             key = config_key_of(C, engine, case, name)
             if name not in declared:
-                problems.append((key, f"reaches deck {deck} as -var {name}, but the deck declares no "
-                                      f"`variable {name} index ...`"))
+                problems.append(
+                    (key, f"reaches deck {deck} as -var {name}, but the deck declares no `variable {name} index ...`")
+                )
                 continue
             why = deckvars.problem(name, format_value(value), declared, deck)
             if why:
@@ -208,18 +210,31 @@ def fidelity_analyses(C):
     case under each of fidelity.conventions, each lever run under each of
     fidelity.lever_conventions (where the convention applies to the scene)."""
     fid = C.get("fidelity") or {}
-    out = [(k, e, c, s) for k in fid.get("conventions", []) for e, c, s in runs(C)
-           if convention_applies(C, k, c)]
-    out += [(k, e, c, s) for k in fid.get("lever_conventions", []) for e, c, s in lever_runs(C)
-            if convention_applies(C, k, c)]
+    out = [(k, e, c, s) for k in fid.get("conventions", []) for e, c, s in runs(C) if convention_applies(C, k, c)]
+    out += [
+        (k, e, c, s)
+        for k in fid.get("lever_conventions", [])
+        for e, c, s in lever_runs(C)
+        if convention_applies(C, k, c)
+    ]
     return out
 
 
 def convention_args(C, name):
     """postproc analyse options of one named analysis convention, as an argument list."""
     conv = C["analysis"]["conventions"][name]
-    args = ["--tensor", conv["tensor"], "--sigma1", conv["sigma1"], "--lever", conv.get("lever", "auto"),
-            "--min-contacts", str(int(conv.get("min_contacts", 2))), "--sample", conv.get("sample", "stressed")]
+    args = [
+        "--tensor",
+        conv["tensor"],
+        "--sigma1",
+        conv["sigma1"],
+        "--lever",
+        conv.get("lever", "auto"),
+        "--min-contacts",
+        str(int(conv.get("min_contacts", 2))),
+        "--sample",
+        conv.get("sample", "stressed"),
+    ]
     if conv.get("pile_phi") is not None:
         args += ["--pile-phi", repr(float(conv["pile_phi"]))]
     return args
@@ -233,8 +248,11 @@ def report_settings(C):
     out["n_boot"] = C["analysis"]["n_boot"]
     out["ifc_step"] = C["ifc"]["step"]
     for key in ("n_particles", "psi", "wall_length", "opening", "amplitude", "period_tc", "gdot_hat", "phi"):
-        vals = {c: case_params(C, c)[key] for c in C["cases"] if key in case_params(C, c)
-                and not isinstance(case_params(C, c)[key], dict)}
+        vals = {
+            c: case_params(C, c)[key]
+            for c in C["cases"]
+            if key in case_params(C, c) and not isinstance(case_params(C, c)[key], dict)
+        }
         if not vals:
             continue
         if len(set(vals.values())) == 1:
@@ -255,8 +273,15 @@ def run_logged(cmd, log, echo=False, env=None):
     full_env = {**os.environ, **(env or {})}
     with open(log, "w") as sink:
         if echo:
-            proc = subprocess.Popen([str(c) for c in cmd], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                    env=full_env, text=True, errors="replace", bufsize=1)
+            proc = subprocess.Popen(
+                [str(c) for c in cmd],
+                stdout=subprocess.PIPE,
+                stderr=subprocess.STDOUT,
+                env=full_env,
+                text=True,
+                errors="replace",
+                bufsize=1,
+            )
             for line in proc.stdout:
                 sink.write(line)
                 sink.flush()
@@ -266,8 +291,9 @@ def run_logged(cmd, log, echo=False, env=None):
             rc = subprocess.call([str(c) for c in cmd], stdout=sink, stderr=subprocess.STDOUT, env=full_env)
     if rc != 0:
         tail = Path(log).read_text(errors="replace").strip().splitlines()[-5:]
-        raise RuntimeError(f"command failed with exit code {rc} (log: {log}): {' '.join(map(str, cmd))}\n"
-                           + "\n".join(tail))
+        raise RuntimeError(
+            f"command failed with exit code {rc} (log: {log}): {' '.join(map(str, cmd))}\n" + "\n".join(tail)
+        )
 
 
 def report_beside(C):
@@ -281,9 +307,20 @@ def simulate_command(inputs, outputs, params, threads):
     """Argument list of rule simulate: inputs/run.py for one (engine, case, seed) with the deck
     variables of ``params.deck_vars`` and ``threads`` MPI ranks (snakemake caps a job's threads at
     --cores, so `--cores 1` runs one rank)."""
-    return [sys.executable, inputs.launcher, "--engine", params.engine, "--scene", params.scene,
-            "--out", outputs.sim, *([] if params.launcher == "auto" else ["--launcher", params.launcher]),
-            "--np", str(int(threads)), *params.deck_vars]
+    return [
+        sys.executable,
+        inputs.launcher,
+        "--engine",
+        params.engine,
+        "--scene",
+        params.scene,
+        "--out",
+        outputs.sim,
+        *([] if params.launcher == "auto" else ["--launcher", params.launcher]),
+        "--np",
+        str(int(threads)),
+        *params.deck_vars,
+    ]
 
 
 def scratch_of(path):
@@ -294,19 +331,53 @@ def scratch_of(path):
 def analyse_options(C, wildcards):
     """postproc analyse options of rule analyse (the main convention) for one run, as an argument list."""
     an = C["analysis"]
-    return ["--layout", wildcards.engine, "--dim", str(an["dim"]), "--alpha-max", repr(float(an["alpha_max"])),
-            "--mu", repr(float(C["physics"]["mu"])), "--n-boot", str(an["n_boot"]),
-            *convention_args(C, an["convention"]),
-            "--case", f"{wildcards.case}-{wildcards.engine}-s{wildcards.seed}"]
+    return [
+        "--layout",
+        wildcards.engine,
+        "--dim",
+        str(an["dim"]),
+        "--alpha-max",
+        repr(float(an["alpha_max"])),
+        "--mu",
+        repr(float(C["physics"]["mu"])),
+        "--n-boot",
+        str(an["n_boot"]),
+        *convention_args(C, an["convention"]),
+        "--case",
+        f"{wildcards.case}-{wildcards.engine}-s{wildcards.seed}",
+    ]
 
 
 def analyse_command(inputs, outputs, params):
     """Argument list of rule analyse: publish.py around analyse_sim.py, publishing the four outputs
     of one run as one set."""
-    return [sys.executable, inputs.publish, "--scratch", scratch_of(outputs.summary),
-            "--put", "particles.parquet", outputs.particles, "--put", "contacts.parquet", outputs.contacts,
-            "--put", "cdfs.csv", outputs.cdfs, "--put", "summary.json", outputs.summary, "--",
-            sys.executable, inputs.runner, inputs.sim, *params.options, "--ifc", inputs.ifc, "--out", "{scratch}"]
+    return [
+        sys.executable,
+        inputs.publish,
+        "--scratch",
+        scratch_of(outputs.summary),
+        "--put",
+        "particles.parquet",
+        outputs.particles,
+        "--put",
+        "contacts.parquet",
+        outputs.contacts,
+        "--put",
+        "cdfs.csv",
+        outputs.cdfs,
+        "--put",
+        "summary.json",
+        outputs.summary,
+        "--",
+        sys.executable,
+        inputs.runner,
+        inputs.sim,
+        *params.options,
+        "--ifc",
+        inputs.ifc,
+        "--out",
+        "{scratch}",
+    ]
 
 
 def compare_labels(C):
@@ -316,20 +387,65 @@ def compare_labels(C):
 
 def compare_command(inputs, outputs, params):
     """Argument list of rule compare: Fig. 4 and its table from every analysis of the matrix."""
-    return [sys.executable, inputs.publish, "--scratch", scratch_of(outputs.fig4),
-            "--put", "fig4.png", outputs.fig4, "--put", "table.csv", outputs.table, "--",
-            sys.executable, "-m", "postproc", "compare",
-            "--analyses", *[os.path.dirname(p) for p in inputs.cdfs], "--labels", *params.labels,
-            "--ifc", inputs.ifc, "--out", "{scratch}/fig4.png", "--table", "{scratch}/table.csv"]
+    return [
+        sys.executable,
+        inputs.publish,
+        "--scratch",
+        scratch_of(outputs.fig4),
+        "--put",
+        "fig4.png",
+        outputs.fig4,
+        "--put",
+        "table.csv",
+        outputs.table,
+        "--",
+        sys.executable,
+        "-m",
+        "postproc",
+        "compare",
+        "--analyses",
+        *[os.path.dirname(p) for p in inputs.cdfs],
+        "--labels",
+        *params.labels,
+        "--ifc",
+        inputs.ifc,
+        "--out",
+        "{scratch}/fig4.png",
+        "--table",
+        "{scratch}/table.csv",
+    ]
 
 
 def ifc_command(inputs, outputs, params):
     """Argument list of rule ifc: the IFC model on the preset's grid, its four outputs as one set."""
-    return [sys.executable, inputs.publish, "--scratch", scratch_of(outputs.summary),
-            "--put", "distributions.csv", outputs.distributions, "--put", "summary.json", outputs.summary,
-            "--put", "fig2.png", outputs.fig2, "--put", "fig3.png", outputs.fig3, "--",
-            sys.executable, "-m", "ifc", "--step", repr(float(params.step)), "--sampling", params.sampling,
-            "--out", "{scratch}"]
+    return [
+        sys.executable,
+        inputs.publish,
+        "--scratch",
+        scratch_of(outputs.summary),
+        "--put",
+        "distributions.csv",
+        outputs.distributions,
+        "--put",
+        "summary.json",
+        outputs.summary,
+        "--put",
+        "fig2.png",
+        outputs.fig2,
+        "--put",
+        "fig3.png",
+        outputs.fig3,
+        "--",
+        sys.executable,
+        "-m",
+        "ifc",
+        "--step",
+        repr(float(params.step)),
+        "--sampling",
+        params.sampling,
+        "--out",
+        "{scratch}",
+    ]
 
 
 #: environment of the engine runs: one OpenMP thread per MPI rank
@@ -345,10 +461,17 @@ def fidelity_study(C):
     def case_facts(name):
         d = case_def(C, name)
         params = case_params(C, name)
-        return {"scene": d["scene"], "engines": case_engines(C, name),
-                "mu": case_physics(C, name)["mu"], "phi": params.get("phi"),
-                "n_particles": params.get("n_particles"), "psi": params.get("psi"),
-                "family": d.get("family"), "base": d.get("base"), "why": d.get("why", "")}
+        return {
+            "scene": d["scene"],
+            "engines": case_engines(C, name),
+            "mu": case_physics(C, name)["mu"],
+            "phi": params.get("phi"),
+            "n_particles": params.get("n_particles"),
+            "psi": params.get("psi"),
+            "family": d.get("family"),
+            "base": d.get("base"),
+            "why": d.get("why", ""),
+        }
 
     used = list(dict.fromkeys(list(fid.get("conventions", [])) + list(fid.get("lever_conventions", []))))
     return {
@@ -366,10 +489,35 @@ def convention_command(C, inputs, outputs, params, wildcards):
     cdfs.csv and summary.json of one run under the convention ``wildcards.convention``."""
     scratch = scratch_of(outputs.summary)
     an = C["analysis"]
-    return [sys.executable, inputs.publish, "--scratch", scratch,
-            "--put", "cdfs.csv", outputs.cdfs, "--put", "summary.json", outputs.summary, "--",
-            sys.executable, inputs.runner, inputs.sim, "--layout", wildcards.engine,
-            "--dim", str(an["dim"]), "--alpha-max", repr(float(an["alpha_max"])),
-            "--n-boot", str(an["n_boot"]), "--ifc", inputs.ifc, "--no-parquet",
-            *params.options,
-            "--case", f"{wildcards.case}-{wildcards.engine}-s{wildcards.seed}", "--out", "{scratch}"]
+    return [
+        sys.executable,
+        inputs.publish,
+        "--scratch",
+        scratch,
+        "--put",
+        "cdfs.csv",
+        outputs.cdfs,
+        "--put",
+        "summary.json",
+        outputs.summary,
+        "--",
+        sys.executable,
+        inputs.runner,
+        inputs.sim,
+        "--layout",
+        wildcards.engine,
+        "--dim",
+        str(an["dim"]),
+        "--alpha-max",
+        repr(float(an["alpha_max"])),
+        "--n-boot",
+        str(an["n_boot"]),
+        "--ifc",
+        inputs.ifc,
+        "--no-parquet",
+        *params.options,
+        "--case",
+        f"{wildcards.case}-{wildcards.engine}-s{wildcards.seed}",
+        "--out",
+        "{scratch}",
+    ]

@@ -10,6 +10,7 @@ tests/mutation/equivalent.txt lists the survivors that are equivalent to the ori
 them apart), one ``<mutant name>  <reason>`` per line; every other survivor is a gap in the tests.  Exit
 status 1 when a survivor is neither killed nor listed there.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -44,6 +45,7 @@ def mutant_states() -> dict[str, str]:
     """{mutant name: status} of every mutant mutmut has run (its meta files under mutants/)."""
     os.chdir(ROOT)
     from mutmut.__main__ import SourceFileMutationData, status_by_exit_code, walk_mutatable_files
+
     states = {}
     for path in walk_mutatable_files():
         m = SourceFileMutationData(path=path)
@@ -58,7 +60,9 @@ def states_from_logs(paths) -> dict[str, str]:
     later files winning.  mutmut resets the stored results of a module when it is run again for some of its
     mutants, so the logs of every run are the complete record."""
     import re
+
     from mutmut.stats import emoji_by_status
+
     status_by_emoji = {e: st for st, e in emoji_by_status.items()}
     line = re.compile(r"^(\S+) ((?:postproc|ifc)\.\S+__mutmut_\d+)$")
     out = {}
@@ -73,12 +77,14 @@ def states_from_logs(paths) -> dict[str, str]:
 def diff_of(name: str) -> str:
     """The mutant's diff against the original (what ``mutmut show NAME`` prints)."""
     from mutmut.__main__ import find_mutant, get_diff_for_mutant
+
     return get_diff_for_mutant(name, path=find_mutant(name).path).strip()
 
 
 def module_of(name: str) -> str:
     """'postproc.stats' of 'postproc.stats.x_quantile__mutmut_3' (or of a method's 'postproc.cdfs.x\u01c1...')."""
     import re
+
     return re.split(r"\.x(?:_|\u01c1)", name, maxsplit=1)[0]
 
 
@@ -89,8 +95,9 @@ def main(argv=None) -> int:
     ap.add_argument("--listed", default=None, help="tests/mutation/listed.py's JSON, folded into --out")
     ap.add_argument("--command", default="make mutation")
     ap.add_argument("--logs", nargs="*", default=[], help="outputs of the `mutmut run`s, in run order")
-    ap.add_argument("--results-out", default=None,
-                    help="write '<emoji> <mutant>' per mutant run (readable again with --logs)")
+    ap.add_argument(
+        "--results-out", default=None, help="write '<emoji> <mutant>' per mutant run (readable again with --logs)"
+    )
     a = ap.parse_args(argv)
     states = mutant_states()
     states.update(states_from_logs(a.logs))
@@ -103,28 +110,31 @@ def main(argv=None) -> int:
         d = per_module.setdefault(module_of(k), {})
         d[s] = d.get(s, 0) + 1
     with open(a.survivors, "w") as f:
-        f.write("# Surviving mutants of the last `make mutation` (tests/mutation/report.py); equivalent ones\n"
-                "# are listed with their reason in tests/mutation/equivalent.txt.\n\n")
+        f.write(
+            "# Surviving mutants of the last `make mutation` (tests/mutation/report.py); equivalent ones\n"
+            "# are listed with their reason in tests/mutation/equivalent.txt.\n\n"
+        )
         for k in survived:
             f.write(f"## {k}  [{'equivalent: ' + equivalent[k] if k in equivalent else 'NOT EXPLAINED'}]\n")
             f.write(diff_of(k) + "\n\n")
     counts = {s: sum(1 for v in states.values() if v == s) for s in sorted(set(states.values()))}
     killed = counts.get("killed", 0) + counts.get("timeout", 0)
     n_eq = len(survived) - len(unexplained)
-    scored = killed + counts.get("survived", 0)          # mutants run against covering tests
+    scored = killed + counts.get("survived", 0)  # mutants run against covering tests
     for d in per_module.values():
         d["complete"] = "not checked" not in d
     result = {
         "command": a.command,
         "tool": "mutmut 3.8.1 (requirements-dev.txt), configuration in setup.cfg",
         "date": time.strftime("%Y-%m-%d", time.gmtime()),
-        "machine": {"platform": platform.platform(), "python": platform.python_version(),
-                    "cpus": os.cpu_count()},
+        "machine": {"platform": platform.platform(), "python": platform.python_version(), "cpus": os.cpu_count()},
         "counts": {**counts, "total": len(states), "equivalent": n_eq, "survived_unexplained": len(unexplained)},
-        "score": {"killed_over_run": killed / max(scored, 1),
-                  "killed_over_non_equivalent": killed / max(scored - n_eq, 1),
-                  "definition": "(killed + timeout) / (killed + timeout + survived - equivalent survivors), "
-                                "over the mutants that were run ('not checked' ones are not in it)"},
+        "score": {
+            "killed_over_run": killed / max(scored, 1),
+            "killed_over_non_equivalent": killed / max(scored - n_eq, 1),
+            "definition": "(killed + timeout) / (killed + timeout + survived - equivalent survivors), "
+            "over the mutants that were run ('not checked' ones are not in it)",
+        },
         "modules_not_complete": sorted(m for m, d in per_module.items() if not d["complete"]),
         "per_module": per_module,
         "unexplained_survivors": unexplained,
@@ -134,9 +144,13 @@ def main(argv=None) -> int:
         result["listed_mutations"] = json.loads(Path(a.listed).read_text())
     if a.results_out:
         from mutmut.stats import emoji_by_status
+
         with open(a.results_out, "w") as f:
-            f.write("# status of every mutant run (tests/mutation/report.py --results-out); "
-                    + ", ".join(f"{e} {st}" for st, e in emoji_by_status.items()) + "\n")
+            f.write(
+                "# status of every mutant run (tests/mutation/report.py --results-out); "
+                + ", ".join(f"{e} {st}" for st, e in emoji_by_status.items())
+                + "\n"
+            )
             for k in sorted(states):
                 if states[k] != "not checked":
                     f.write(f"{emoji_by_status.get(states[k], '?')} {k}\n")
