@@ -63,13 +63,14 @@ lint: $(VENV)/.installed
 	$(VENV)/bin/ruff format --check .
 	$(VENV)/bin/snakefmt --check Snakefile rules
 
-# Lint, then the unit, exact and tiny-engine tests (pytest marker `validate` left out).
+# Lint, then the unit, exact and tiny-engine tests (pytest markers `validate` and `slurm` left out).
 test: setup test-deps lint
-	$(PY) -m pytest -q -ra -m "not validate" tests
+	$(PY) -m pytest -q -ra -m "not validate and not slurm" tests
 
-# The fresh quick-preset reproductions held against stored paper-scale numbers (marker `validate`).
+# The long checks: the fresh quick-preset reproductions held against stored paper-scale numbers (marker
+# `validate`) and the tiny workflow through a one-node SLURM cluster on loopback (marker `slurm`).
 validate: setup test-deps
-	$(PY) -m pytest -q -ra -m validate tests
+	$(PY) -m pytest -q -ra -m "validate or slurm" tests
 
 # Is `quick` inside the noise band of the paper-scale run?  Builds (if needed) the paper-scale and
 # quick analyses of CHECK_CASES with LAMMPS, then compares them: results/speed_accuracy/presets.{csv,png}.
