@@ -202,6 +202,88 @@ def _check_box(box: Box, rows, path, index, timestep, lines) -> None:
             )
 
 
+class _Lines:
+    """A line cursor over a memory-mapped dump: byte offset ``pos`` and 1-based ``line_no`` of the next line."""
+
+    def __init__(self, mm):
+        self.mm, self.n, self.pos, self.line_no = mm, len(mm), 0, 1
+
+    def readline(self) -> bytes | None:
+        """The next line without its newline (None at the end of the file)."""
+        if self.pos >= self.n:
+            return None
+        e = self.mm.find(b"\n", self.pos)
+        e = self.n if e < 0 else e
+        s = self.mm[self.pos : e]
+        self.pos = e + 1
+        self.line_no += 1
+        return s
+
+    def skip_blank(self) -> bool:
+        """Skip blank lines (between snapshots, at the end); False when the file is done."""
+        while self.pos < self.n:
+            e = self.mm.find(b"\n", self.pos)
+            e = self.n if e < 0 else e
+            if self.mm[self.pos : e].strip():
+                return True
+            self.pos = e + 1
+            self.line_no += 1
+        return False
+
+
+def _read_header(cur: _Lines, path: str, index: int) -> tuple[int, int, int, Box, list[str]]:
+    """Parse the nine header lines of snapshot ``index`` at the cursor: (timestep, declared row count,
+    line of the count, box, column names of the ``ITEM: ATOMS/ENTRIES`` line).  Every malformed line is
+    refused with file, snapshot and line (DumpFormatError)."""
+    hdr_line = cur.line_no
+    l1 = cur.readline()
+    if not l1.startswith(b"ITEM: TIMESTEP"):
+        raise DumpFormatError(f"{_where(path, index, None, hdr_line)}: expected 'ITEM: TIMESTEP', found {l1[:60]!r}")
+    timestep = _header_integer(cur.readline() or b"")
+    if timestep is None:
+        raise DumpFormatError(f"{_where(path, index, None, cur.line_no - 1)}: bad timestep") from None
+    l3 = cur.readline() or b""
+    if not l3.startswith(b"ITEM: NUMBER OF"):
+        raise DumpFormatError(
+            f"{_where(path, index, timestep, cur.line_no - 1)}: expected 'ITEM: NUMBER OF ...', found {l3[:60]!r}"
+        )
+    count = _header_integer(cur.readline() or b"")
+    if count is None or count < 0:
+        raise DumpFormatError(
+            f"{_where(path, index, timestep, cur.line_no - 1)}: bad count (a row count must be an integer >= 0)"
+        ) from None
+    count_line = cur.line_no - 1
+    l5 = cur.readline() or b""
+    if not l5.startswith(b"ITEM: BOX BOUNDS"):
+        raise DumpFormatError(
+            f"{_where(path, index, timestep, cur.line_no - 1)}: expected 'ITEM: BOX BOUNDS', found {l5[:60]!r}"
+        )
+    flags = l5.decode().split()[3:]
+    tri = bool(flags) and flags[0] == "xy"
+    rows, box_lines = [], []
+    for _ in range(3):
+        ln = cur.line_no
+        box_lines.append(ln)
+        toks = (cur.readline() or b"").split()
+        try:
+            rows.append([float(t) for t in toks[: 3 if tri else 2]])
+            if len(rows[-1]) < (3 if tri else 2):
+                raise ValueError
+        except ValueError:
+            raise DumpFormatError(
+                f"{_where(path, index, timestep, ln)}: bad box bounds line {b' '.join(toks)[:60]!r}"
+            ) from None
+    box = box_from_header(flags, rows)
+    _check_box(box, rows, path, index, timestep, box_lines)
+    l9 = cur.readline() or b""
+    if not (l9.startswith(b"ITEM: ATOMS") or l9.startswith(b"ITEM: ENTRIES")):
+        raise DumpFormatError(
+            f"{_where(path, index, timestep, cur.line_no - 1)}: expected "
+            f"'ITEM: ATOMS' or 'ITEM: ENTRIES', found {l9[:60]!r}"
+        )
+    return timestep, count, count_line, box, l9.decode().split()[2:]
+
+
 def iter_snapshots(
     path: str | os.PathLike,
     trust_count: bool = True,
@@ -232,81 +314,14 @@ def iter_snapshots(
     if size == 0:
         raise DumpFormatError(f"{path}: empty file")
     with open(path, "rb") as fh, mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm, pa.memory_map(path) as amap:
-        pos, line_no, index = 0, 1, 0
+        cur = _Lines(mm)
         n = len(mm)
-
-        def readline():
-            nonlocal pos, line_no
-            if pos >= n:
-                return None
-            e = mm.find(b"\n", pos)
-            e = n if e < 0 else e
-            s = mm[pos:e]
-            pos = e + 1
-            line_no += 1
-            return s
-
+        index = 0
         while True:
-            # skip blank lines between snapshots / at the end
-            while pos < n:
-                e = mm.find(b"\n", pos)
-                e = n if e < 0 else e
-                if mm[pos:e].strip():
-                    break
-                pos = e + 1
-                line_no += 1
-            if pos >= n:
+            if not cur.skip_blank():
                 break
-            hdr_line = line_no
-            l1 = readline()
-            if not l1.startswith(b"ITEM: TIMESTEP"):
-                raise DumpFormatError(
-                    f"{_where(path, index, None, hdr_line)}: expected 'ITEM: TIMESTEP', found {l1[:60]!r}"
-                )
-            timestep = _header_integer(readline() or b"")
-            if timestep is None:
-                raise DumpFormatError(f"{_where(path, index, None, line_no - 1)}: bad timestep") from None
-            l3 = readline() or b""
-            if not l3.startswith(b"ITEM: NUMBER OF"):
-                raise DumpFormatError(
-                    f"{_where(path, index, timestep, line_no - 1)}: expected 'ITEM: NUMBER OF ...', found {l3[:60]!r}"
-                )
-            count = _header_integer(readline() or b"")
-            if count is None or count < 0:
-                raise DumpFormatError(
-                    f"{_where(path, index, timestep, line_no - 1)}: bad count (a row count must be an integer >= 0)"
-                ) from None
-            count_line = line_no - 1
-            l5 = readline() or b""
-            if not l5.startswith(b"ITEM: BOX BOUNDS"):
-                raise DumpFormatError(
-                    f"{_where(path, index, timestep, line_no - 1)}: expected 'ITEM: BOX BOUNDS', found {l5[:60]!r}"
-                )
-            flags = l5.decode().split()[3:]
-            tri = bool(flags) and flags[0] == "xy"
-            rows, box_lines = [], []
-            for _ in range(3):
-                ln = line_no
-                box_lines.append(ln)
-                toks = (readline() or b"").split()
-                try:
-                    rows.append([float(t) for t in toks[: 3 if tri else 2]])
-                    if len(rows[-1]) < (3 if tri else 2):
-                        raise ValueError
-                except ValueError:
-                    raise DumpFormatError(
-                        f"{_where(path, index, timestep, ln)}: bad box bounds line {b' '.join(toks)[:60]!r}"
-                    ) from None
-            box = box_from_header(flags, rows)
-            _check_box(box, rows, path, index, timestep, box_lines)
-            l9 = readline() or b""
-            if not (l9.startswith(b"ITEM: ATOMS") or l9.startswith(b"ITEM: ENTRIES")):
-                raise DumpFormatError(
-                    f"{_where(path, index, timestep, line_no - 1)}: expected "
-                    f"'ITEM: ATOMS' or 'ITEM: ENTRIES', found {l9[:60]!r}"
-                )
-            header_cols = l9.decode().split()[2:]
-            first_line = line_no
+            timestep, count, count_line, box, header_cols = _read_header(cur, path, index)
+            pos, first_line = cur.pos, cur.line_no
             ncol = n_columns if n_columns is not None else len(header_cols)
             cols = (
                 names
@@ -335,7 +350,7 @@ def iter_snapshots(
                 if fast is not None:
                     data, stop = fast
                     yield Snapshot(path, index, timestep, box, [cols[k] for k in keep], data, first_line)
-                    pos, line_no = stop, first_line + count
+                    cur.pos, cur.line_no = stop, first_line + count
                     index += 1
                     continue
             nxt = mm.find(b"\nITEM: TIMESTEP", pos - 1)
@@ -346,8 +361,7 @@ def iter_snapshots(
             if fast is not None and (not trust_count or fast[1] == count):
                 data, _, n_newlines = fast
                 yield Snapshot(path, index, timestep, box, [cols[k] for k in keep], data, first_line)
-                pos = end
-                line_no = first_line + n_newlines
+                cur.pos, cur.line_no = end, first_line + n_newlines
                 index += 1
                 continue
             # checking path: exact line / field accounting and precise errors
@@ -369,8 +383,7 @@ def iter_snapshots(
                 )
             data = _parse_block(block, k_end, n_lines, n_spaces, ncol, keep, path, index, timestep, first_line)
             yield Snapshot(path, index, timestep, box, [cols[k] for k in keep], data, first_line)
-            pos = end
-            line_no = first_line + n_newlines
+            cur.pos, cur.line_no = end, first_line + n_newlines
             index += 1
 
 
