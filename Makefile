@@ -56,12 +56,14 @@ report: setup
 	$(VENV)/bin/snakemake --config preset=$(PRESET) --report \
 	  "$$($(PY) -m rules.scripts.configcheck --preset $(PRESET) --results-dir)/report.html"
 
-# The tree is clean under the linter and both formatters (configuration in pyproject.toml).
-# `ruff format . && ruff check --fix . && snakefmt Snakefile rules` makes it so.
+# The tree is clean under the linter and both formatters (configuration in pyproject.toml), and the
+# workflow under Snakemake's own linter.  `ruff format . && ruff check --fix . && snakefmt Snakefile rules`
+# makes the first three so.
 lint: $(VENV)/.installed
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
 	$(VENV)/bin/snakefmt --check Snakefile rules
+	$(VENV)/bin/snakemake --lint --config preset=tiny
 
 # Lint, then the unit, exact and tiny-engine tests (pytest markers `validate` and `slurm` left out).
 test: setup test-deps lint
