@@ -21,11 +21,21 @@ comparison succeeded): the command that made it, and per compared ``<engine>/<ca
 ``quick`` the results dir, CPU seconds, snapshot count, the run's deck variables (``<engine>_deck_vars``,
 as in ``<dir>/sim/<engine>/<case>/seed<k>/meta.json``) and per quantity the quantiles at
 p = 0.05 ... 0.95, the bootstrap q95 and n; under ``quick`` also KS to the paper run, floor and inside.
+An existing fixture is merged by case key: the compared ``<engine>/<case>`` entries are replaced or added
+and every other case is kept as it was (byte for byte).  The fixture's top-level ``command``,
+``generated_utc``, ``rule`` and ``workflow_target`` describe the cases that carry no such keys of their own;
+when a run replaces every such case (or the file is new) it writes the top-level keys, else each case it
+writes carries its own four (:data:`PROVENANCE`, read with :func:`provenance`).
 tests/test_quick_preset_hopper.py reads tests/fixtures/speed_accuracy/hopper_quick_vs_paper.json, made by
 
     python benchmarks/preset_check.py --paper results --quick results/quick \
         --cases hopper60,hopper45,hopper30,shaken --engines lammps --out results/speed_accuracy/presets_hoppers \
         --fixture tests/fixtures/speed_accuracy/hopper_quick_vs_paper.json
+    python benchmarks/preset_check.py --paper results --quick results/quick --cases hopper60 --engines liggghts \
+        --workflow-cores 1 --out results/speed_accuracy/presets_liggghts \
+        --fixture tests/fixtures/speed_accuracy/hopper_quick_vs_paper.json
+
+(the LAMMPS cases under the top-level keys, ``liggghts/hopper60`` with its own).
 """
 
 from __future__ import annotations
@@ -162,15 +172,18 @@ def _command(argv: list[str]) -> str:
 
 
 def _workflow_target(a, pairs) -> str:
-    """The commands that build both result dirs (Makefile `preset-check`)."""
+    """The commands that build both result dirs (for LAMMPS alone: Makefile `preset-check`)."""
     cases = sorted({c for _, c in pairs})
     engines = sorted({e for e, _ in pairs})
     snake = "; ".join(
-        f".venv/bin/snakemake --cores 2 --config preset={preset} --rerun-incomplete "
+        f".venv/bin/snakemake --cores {a.workflow_cores} --config preset={preset} --rerun-incomplete "
         + " ".join(f"{d}/analysis/{e}/{c}/seed{a.seed}/summary.json" for e in engines for c in cases)
         for preset, d in (("paper", "results"), ("quick", "results/quick"))
     )
-    text = f"make preset-check CHECK_CASES='{' '.join(cases)}'  (= {snake})"
+    if engines == ["lammps"]:
+        text = f"make preset-check CHECK_CASES='{' '.join(cases)}'  (= {snake})"
+    else:  # `make preset-check` builds and compares LAMMPS only
+        text = snake
     if _rel(a.paper) != "results" or _rel(a.quick) != "results/quick":
         text += (
             f"; this fixture read --paper {_rel(a.paper)} --quick {_rel(a.quick)}: the workflow writes those "
@@ -178,6 +191,33 @@ def _workflow_target(a, pairs) -> str:
             "deck variables"
         )
     return text
+
+
+PROVENANCE = ("command", "generated_utc", "rule", "workflow_target")  # per fixture, or per case (merge)
+
+
+def provenance(fixture: dict, name: str) -> dict:
+    """The command, date, rule and workflow target that made case ``name`` of a fixture: the case's own
+    keys where a merge gave it them, else the fixture's top-level ones."""
+    case = fixture["cases"][name]
+    return {k: case.get(k, fixture.get(k)) for k in PROVENANCE}
+
+
+def merge_fixture(old: dict | None, new: dict) -> dict:
+    """``new`` (a fixture of the compared cases) merged into ``old`` by case key: every case of ``old`` that
+    ``new`` does not compare is kept unchanged; the cases of ``new`` replace or join the others.  When
+    ``new`` replaces every case of ``old`` that relies on the top-level provenance, ``new``'s provenance
+    becomes the top level; otherwise the top level stays and each case of ``new`` carries its own."""
+    if not old:
+        return new
+    prov = {k: new[k] for k in PROVENANCE}
+    shared = [n for n, c in old["cases"].items() if not any(k in c for k in PROVENANCE)]
+    top = set(shared) <= set(new["cases"])
+    cases = dict(old["cases"])
+    for name, entry in new["cases"].items():
+        cases[name] = entry if top else {**prov, **entry}
+    head = prov if top else {k: old[k] for k in PROVENANCE}
+    return {**head, "cases": cases}
 
 
 def _fixture(a, argv: list[str], pairs, stats: list[dict]) -> dict:
@@ -257,7 +297,14 @@ def main(argv=None) -> int:
         "--fixture",
         type=Path,
         default=None,
-        help="also write a test fixture JSON here (e.g. tests/fixtures/speed_accuracy/hopper_quick_vs_paper.json)",
+        help="also write a test fixture JSON here (e.g. tests/fixtures/speed_accuracy/hopper_quick_vs_paper.json); "
+        "an existing one is merged by case key",
+    )
+    ap.add_argument(
+        "--workflow-cores",
+        type=int,
+        default=2,
+        help="snakemake --cores of the runs, as the fixture's workflow_target records it (1: one rank per job)",
     )
     a = ap.parse_args(argv)
     pairs = [
@@ -280,7 +327,9 @@ def main(argv=None) -> int:
     with pd.option_context("display.width", 220, "display.max_columns", 30, "display.precision", 3):
         print(df[cols].to_string(index=False))
     if fixture is not None:
-        atomic.write_text(Path(a.fixture), json.dumps(fixture, indent=2, default=float) + "\n")
+        f = Path(a.fixture)
+        fixture = merge_fixture(json.loads(f.read_text()) if f.is_file() else None, fixture)
+        atomic.write_text(f, json.dumps(fixture, indent=2, default=float) + "\n")
         print(f"[preset_check] wrote {_rel(a.fixture)}")
     return 0
 

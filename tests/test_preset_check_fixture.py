@@ -1,0 +1,116 @@
+"""benchmarks/preset_check.py --fixture merges into an existing fixture by case key.
+
+A run that compares some cases must not drop the others (the LAMMPS cases of
+tests/fixtures/speed_accuracy/hopper_quick_vs_paper.json stay as they were when a LIGGGHTS case is added),
+and every case keeps the command that made it.  The expected files are written out by hand here.
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from benchmarks import preset_check
+
+PROV_A = {"command": "cmd A", "generated_utc": "2026-01-01T00:00:00Z", "rule": "rule", "workflow_target": "wt A"}
+PROV_B = {"command": "cmd B", "generated_utc": "2026-02-02T00:00:00Z", "rule": "rule", "workflow_target": "wt B"}
+
+
+def _case(x: float) -> dict:
+    return {"paper": {"cpu_s": 2 * x, "q": [0.1, x]}, "quick": {"cpu_s": x, "q": [0.2, 1e-17 + x]}}
+
+
+def _dump(d: dict) -> str:
+    return json.dumps(d, indent=2, default=float) + "\n"
+
+
+OLD = {**PROV_A, "cases": {"lammps/hopper60": _case(1.0), "lammps/shaken": _case(0.3333333333333333)}}
+
+
+def test_new_case_joins_and_the_others_stay_byte_identical():
+    """Reason: adding liggghts/hopper60 keeps both LAMMPS cases and the top-level provenance exactly; the new
+    case carries its own command (the top-level one names only the LAMMPS run)."""
+    merged = preset_check.merge_fixture(OLD, {**PROV_B, "cases": {"liggghts/hopper60": _case(5.0)}})
+    assert list(merged["cases"]) == ["lammps/hopper60", "lammps/shaken", "liggghts/hopper60"]
+    assert merged["cases"]["liggghts/hopper60"] == {**PROV_B, **_case(5.0)}
+    text = _dump(merged)
+    rest = json.loads(text)
+    del rest["cases"]["liggghts/hopper60"]
+    assert _dump(rest) == _dump(OLD)  # the file less the new case is the old file, byte for byte
+    assert preset_check.provenance(rest, "lammps/shaken") == PROV_A
+    assert preset_check.provenance(json.loads(text), "liggghts/hopper60") == PROV_B
+    assert preset_check.provenance(json.loads(text), "lammps/hopper60") == PROV_A
+
+
+def test_replacing_every_top_level_case_takes_the_top_level():
+    """Reason: a rerun of all LAMMPS cases writes the top-level provenance as a fresh fixture would, and a
+    case with its own provenance (here the LIGGGHTS one) keeps it."""
+    with_lig = preset_check.merge_fixture(OLD, {**PROV_B, "cases": {"liggghts/hopper60": _case(5.0)}})
+    prov_c = {**PROV_A, "command": "cmd C", "workflow_target": "wt C"}
+    new = {**prov_c, "cases": {"lammps/hopper60": _case(7.0), "lammps/shaken": _case(8.0)}}
+    merged = preset_check.merge_fixture(with_lig, new)
+    assert {k: merged[k] for k in preset_check.PROVENANCE} == prov_c
+    assert merged["cases"]["lammps/hopper60"] == _case(7.0)  # no per-case keys: the top level is its own
+    assert merged["cases"]["liggghts/hopper60"] == {**PROV_B, **_case(5.0)}
+    assert preset_check.provenance(merged, "lammps/shaken")["command"] == "cmd C"
+    assert preset_check.provenance(merged, "liggghts/hopper60")["command"] == "cmd B"
+
+
+def test_partial_rerun_of_a_top_level_case_gets_its_own_provenance():
+    """Reason: rerunning one of two LAMMPS cases must not relabel the other with the new command."""
+    merged = preset_check.merge_fixture(OLD, {**PROV_B, "cases": {"lammps/shaken": _case(9.0)}})
+    assert {k: merged[k] for k in preset_check.PROVENANCE} == PROV_A
+    assert merged["cases"]["lammps/hopper60"] == _case(1.0)
+    assert merged["cases"]["lammps/shaken"] == {**PROV_B, **_case(9.0)}
+
+
+def test_no_old_fixture_is_the_new_one():
+    new = {**PROV_B, "cases": {"liggghts/hopper60": _case(5.0)}}
+    assert preset_check.merge_fixture(None, new) is new
+
+
+@pytest.mark.parametrize(
+    ("engines", "make"), [("lammps", True), ("liggghts", False), ("lammps,liggghts", False)], ids=str
+)
+def test_workflow_target_names_make_only_for_lammps(engines, make):
+    """Reason: `make preset-check` builds and compares LAMMPS only (Makefile); a LIGGGHTS record names the
+    snakemake commands it was built with, at the recorded --cores."""
+    a = preset_check.argparse.Namespace(
+        seed=1, workflow_cores=1, paper=preset_check.ROOT / "results", quick=preset_check.ROOT / "results" / "quick"
+    )
+    pairs = [(e, "hopper60") for e in engines.split(",")]
+    text = preset_check._workflow_target(a, pairs)
+    assert text.startswith("make preset-check") == make
+    for e in engines.split(","):
+        assert f"results/analysis/{e}/hopper60/seed1/summary.json" in text
+        assert f"results/quick/analysis/{e}/hopper60/seed1/summary.json" in text
+    assert text.count("snakemake --cores 1 ") == 2
+
+
+def test_main_merges_into_the_file_it_is_given(tmp_path, monkeypatch):
+    """Reason: the command itself (not only merge_fixture) keeps the stored cases: main() with --fixture on an
+    existing file leaves its text less the new case unchanged (comparisons and the figure stubbed)."""
+    stats = {
+        tag: {"cpu_s": cpu, "snapshots": 21, "quantities": {"A": {"n": 200}}}
+        for tag, cpu in (("paper", 700.0), ("quick", 350.0))
+    }
+    row = {"engine": "liggghts", "case": "hopper60", "cpu_s_paper": 700.0, "cpu_s_quick": 350.0}
+    row |= {"contacts_per_grain_paper": 1.0, "contacts_per_grain_quick": 1.0, "inside_band": True}
+    row |= {f"{p}_{q}": 0.01 for q in ("A", "delta", "alpha") for p in ("ks", "floor")}
+    monkeypatch.setattr(preset_check, "_compare", lambda *a, **k: (row, stats))
+    monkeypatch.setattr(
+        preset_check, "_deck_vars", lambda d, e, c, s: {"dt_frac": "0.02" if "quick" in str(d) else "0.01"}
+    )
+    monkeypatch.setattr(preset_check, "plot", lambda df, path: None)
+    fixture = tmp_path / "fixture.json"
+    fixture.write_text(_dump(OLD))
+    argv = ["--engines", "liggghts", "--cases", "hopper60", "--workflow-cores", "1"]
+    argv += ["--paper", str(tmp_path / "paper"), "--quick", str(tmp_path / "quick")]
+    argv += ["--out", str(tmp_path / "out"), "--fixture", str(fixture)]
+    assert preset_check.main(argv) == 0
+    merged = json.loads(fixture.read_text())
+    new = merged["cases"].pop("liggghts/hopper60")
+    assert _dump(merged) == _dump(OLD)
+    assert "--engines liggghts" in new["command"] and "--fixture" in new["command"]
+    assert new["paper"]["liggghts_deck_vars"] == {"dt_frac": "0.01"} and new["quick"]["cpu_s"] == 350.0
