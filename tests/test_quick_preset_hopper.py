@@ -35,6 +35,8 @@ import pytest
 from engines import marks
 from preset_support import ENGINES, deck_vars, resolved_preset, run_and_analyse, settings_mismatch, stored_case
 
+from benchmarks.preset_check import provenance
+
 ROOT = Path(__file__).resolve().parent.parent
 FIXTURE = ROOT / "tests" / "fixtures" / "speed_accuracy" / "hopper_quick_vs_paper.json"
 
@@ -60,9 +62,13 @@ def check_record(fix: dict, name: str) -> None:
     quantiles, a finite q95 and n > 100; floor = sqrt(q95_quick^2 + q95_paper^2); KS(quick, paper) <= floor
     (outside for a listed shortfall); and the quick run costs less than 1/1.5 of the paper run's CPU."""
     case = fix["cases"][name]
-    engine = name.split("/", 1)[0]
-    assert "preset_check.py" in fix["command"] and "--fixture" in fix["command"]
-    assert "preset-check" in fix["workflow_target"] and fix["rule"] and fix["generated_utc"]
+    engine, case_name = name.split("/", 1)
+    prov = provenance(fix, name)  # the case's own command etc. where a merge gave it them, else the top level
+    assert "preset_check.py" in prov["command"] and "--fixture" in prov["command"], prov
+    assert engine in prov["command"].split("--engines ", 1)[1].split()[0].split(","), prov
+    for d in ("results", "results/quick"):  # the workflow target builds this case's analyses of both presets
+        assert f"{d}/analysis/{engine}/{case_name}/seed1/summary.json" in prov["workflow_target"], prov
+    assert prov["rule"] and prov["generated_utc"]
     paper = deck_vars(case["paper"], engine)
     assert float(paper["n_particles"]) >= 5000
     assert np.isclose(float(paper["dt_frac"]), 0.01)
