@@ -45,8 +45,8 @@ FRESH_CASE = "hopper60"  # the case a fresh run re-checks (~5 min of CPU)
 CASES = sorted(json.loads(FIXTURE.read_text())["cases"])  # every checked hopper case (<engine>/<case>)
 CHECKED_KEYS = ("n_particles", "wall_length", "opening", "steps_transient", "steps_sample", "dump_every")
 SCENE_KEYS = {"shaken": ("amplitude", "period_tc")}  # further keys checked per scene
-# measured shortfalls of the quick preset (README "Speed against accuracy"): (case, quantity) pairs whose
-# stored quick run must be OUTSIDE the floor (a strict expectation, like a strict xfail); none since psi 30
+# measured shortfalls of the quick preset (README "Speed against accuracy"): (<engine>/<case>, quantity) pairs
+# whose stored quick run must be OUTSIDE the floor (a strict expectation, like a strict xfail); none since psi 30
 # samples 4e5 steps (with 2e5 it was 1.3x / 1.1x outside in P(A) / P(alpha))
 SHORTFALLS: set[tuple[str, str]] = set()
 
@@ -86,7 +86,7 @@ def check_record(fix: dict, name: str) -> None:
         assert np.isclose(d["floor"], floor, rtol=1e-9)
         inside = d["ks_to_reference"] <= d["floor"]
         assert d["inside"] == inside
-        assert inside != ((name.split("/", 1)[1], q) in SHORTFALLS), (name, q, d)
+        assert inside != ((name, q) in SHORTFALLS), (name, q, d)
 
 
 def test_every_quick_hopper_case_has_a_stored_check(fix):
