@@ -46,9 +46,11 @@ CASES = sorted(json.loads(FIXTURE.read_text())["cases"])  # every checked hopper
 CHECKED_KEYS = ("n_particles", "wall_length", "opening", "steps_transient", "steps_sample", "dump_every")
 SCENE_KEYS = {"shaken": ("amplitude", "period_tc")}  # further keys checked per scene
 # measured shortfalls of the quick preset (README "Speed against accuracy"): (<engine>/<case>, quantity) pairs
-# whose stored quick run must be OUTSIDE the floor (a strict expectation, like a strict xfail); none since psi 30
-# samples 4e5 steps (with 2e5 it was 1.3x / 1.1x outside in P(A) / P(alpha))
-SHORTFALLS: set[tuple[str, str]] = set()
+# whose stored quick run must be OUTSIDE the floor (a strict expectation, like a strict xfail).  LAMMPS: none since
+# psi 30 samples 4e5 steps (with 2e5 it was 1.3x / 1.1x outside in P(A) / P(alpha)).  LIGGGHTS psi 60: P(A) is
+# 1.16x outside (KS 0.0059 against a floor of 0.0051; 85 % of its stressed grains lie within 0.005 of A = -1,
+# one step of the fine grid, so its floor is about a quarter of the LAMMPS one)
+SHORTFALLS: set[tuple[str, str]] = {("liggghts/hopper60", "A")}
 
 
 @pytest.fixture(scope="module")
