@@ -76,20 +76,23 @@ def quick_cost_table() -> str:
     return "\n".join(lines) + "\n"
 
 
+_ENGINE_NAMES = {"lammps": "LAMMPS", "liggghts": "LIGGGHTS"}
+
+
 def quick_vs_paper_table() -> str:
     hop = json.loads((FIXTURES / "hopper_quick_vs_paper.json").read_text())
     shear = json.loads((FIXTURES / "quick_vs_reference.json").read_text())
     lines = [
-        "| case (LAMMPS) | paper CPU s | quick CPU s | KS P(A) / P(δ) / P(α) | band A / δ / α |",
+        "| case (LAMMPS unless named) | paper CPU s | quick CPU s | KS P(A) / P(δ) / P(α) | band A / δ / α |",
         "|---|---|---|---|---|",
     ]
     for name, c in hop["cases"].items():
         q = c["quick"]
         ks = " / ".join(_fmt(q["quantities"][k]["ks_to_reference"], 2) for k in ("A", "delta", "alpha"))
         band = " / ".join(_fmt(q["quantities"][k]["floor"], 2) for k in ("A", "delta", "alpha"))
-        lines.append(
-            f"| {name.split('/')[1]} | {_fmt(c['paper']['cpu_s'], 4)} | {_fmt(q['cpu_s'], 4)} | {ks} | {band} |"
-        )
+        engine, case = name.split("/")
+        label = case if engine == "lammps" else f"{case} ({_ENGINE_NAMES.get(engine, engine)})"
+        lines.append(f"| {label} | {_fmt(c['paper']['cpu_s'], 4)} | {_fmt(q['cpu_s'], 4)} | {ks} | {band} |")
     q = shear["quick"]
     ks = " / ".join(_fmt(q["quantities"][k]["ks_to_reference"], 2) for k in ("A", "delta", "alpha"))
     band = " / ".join(_fmt(q["quantities"][k]["band"], 2) for k in ("A", "delta", "alpha"))
