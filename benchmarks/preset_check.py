@@ -20,7 +20,10 @@ error naming the file; nothing is written then.
 comparison succeeded): the command that made it, and per compared ``<engine>/<case>`` for ``paper`` and
 ``quick`` the results dir, CPU seconds, snapshot count, the run's deck variables (``<engine>_deck_vars``,
 as in ``<dir>/sim/<engine>/<case>/seed<k>/meta.json``) and per quantity the quantiles at
-p = 0.05 ... 0.95, the bootstrap q95 and n; under ``quick`` also KS to the paper run, floor and inside.
+p = 0.05 ... 0.95, the bootstrap q95 and n; under ``quick`` also KS to the paper run, floor and inside; and
+per case ``analysis``, the analysis conventions both runs were analysed with (their summary.json
+``alpha_max_deg`` and ``conventions``: config.yaml's main convention when made by the workflow; the two runs
+must agree), so that a fresh run is analysed the same way.
 An existing fixture is merged by case key: the compared ``<engine>/<case>`` entries are replaced or added
 and every other case is kept as it was (byte for byte).  The fixture's top-level ``command``,
 ``generated_utc``, ``rule`` and ``workflow_target`` describe the cases that carry no such keys of their own;
@@ -84,6 +87,14 @@ def _samples(preset_dir: Path, engine: str, case: str, seed: int) -> tuple[sampl
     return samples.load_samples(adir, scene.analysis_window(deck)), summ
 
 
+ANALYSIS_KEYS = ("volume", "lever", "tensor", "sigma1", "min_contacts", "pile_phi", "sample", "above_mean_filter")
+
+
+def analysis_of(summary: dict) -> dict:
+    """The analysis conventions a run was analysed with, from its summary.json (a fixture's ``analysis``)."""
+    return {"alpha_max": summary["alpha_max_deg"], **{k: summary["conventions"][k] for k in ANALYSIS_KEYS}}
+
+
 def compare(paper: Path, quick: Path, engine: str, case: str, seed: int = 1, n_boot: int = 200) -> dict:
     """One CSV row: KS, floor, inside, medians, counts and costs of the quick run against the paper run."""
     return _compare(paper, quick, engine, case, seed, n_boot)[0]
@@ -119,6 +130,12 @@ def _compare(paper: Path, quick: Path, engine: str, case: str, seed: int = 1, n_
         tag: {"cpu_s": cost, "snapshots": len(s.snapshots), "quantities": {}}
         for tag, cost, s in (("paper", cost_p, sp), ("quick", cost_q, sq))
     }
+    stats["analysis"] = analysis_of(summ_p)
+    if analysis_of(summ_q) != stats["analysis"]:
+        raise SystemExit(
+            f"preset_check: {engine}/{case}: the paper and quick runs were analysed with different conventions "
+            f"({stats['analysis']} against {analysis_of(summ_q)}): rerun both analyses with one config.yaml"
+        )
     inside = True
     for q in QUANTITIES:
         qp, qq = sp.boot_q95(q, n_boot, seed=0), sq.boot_q95(q, n_boot, seed=1)
@@ -236,7 +253,7 @@ def _fixture(a, argv: list[str], pairs, stats: list[dict]) -> dict:
                 f"{engine}_deck_vars": _deck_vars(d, engine, case, a.seed),
                 "quantities": st[tag]["quantities"],
             }
-        cases[f"{engine}/{case}"] = entry
+        cases[f"{engine}/{case}"] = {"analysis": st["analysis"], **entry}
     return {
         "command": _command(argv),
         "generated_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),

@@ -65,9 +65,27 @@ def deck_vars(run: dict, engine: str) -> dict:
     raise KeyError(f"stored run has no deck variables for {engine}")
 
 
-def run_and_analyse(scene: str, variables: dict, tmp: Path, engine: str = "lammps") -> Path:
+def analysis_options(analysis: dict | None) -> dict:
+    """postproc Options of a stored record's ``analysis`` (benchmarks/preset_check.py: the conventions both
+    runs were analysed with); a record without one was analysed with postproc's default conventions."""
+    if not analysis:
+        return {}
+    if analysis.get("pile_phi") is not None:
+        raise ValueError("a fresh run cannot be analysed with --pile-phi here (needs the funnel geometry)")
+    keys = ("volume", "lever", "tensor", "sigma1", "min_contacts", "sample")
+    return {
+        "alpha_max": float(analysis["alpha_max"]),
+        "above_mean": bool(analysis["above_mean_filter"]),
+        **{k: analysis[k] for k in keys},
+    }
+
+
+def run_and_analyse(
+    scene: str, variables: dict, tmp: Path, engine: str = "lammps", analysis: dict | None = None
+) -> Path:
     """Run ``scene`` in ``engine`` on 1 rank with the deck variables ``variables`` and analyse its dumps with
-    postproc (2D, 10 bootstrap replicas, the workflow's layout and window); returns the analysis directory."""
+    postproc (2D, 10 bootstrap replicas, the workflow's layout and window; the conventions of ``analysis``,
+    a stored record's, see :func:`analysis_options`); returns the analysis directory."""
     from inputs.run import run_deck
     from postproc.pipeline import Options, analyse
     from postproc.scene import analysis_window  # the workflow's window (hoppers: the funnel)
@@ -89,6 +107,7 @@ def run_and_analyse(scene: str, variables: dict, tmp: Path, engine: str = "lammp
             pair_columns=deck.get("pair_columns"),
             pair_keywords=deck.get("pair_keywords"),
             y_window=analysis_window(deck),
+            **analysis_options(analysis),
         ),
     )
     return tmp / "an"

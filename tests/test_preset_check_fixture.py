@@ -95,6 +95,7 @@ def test_main_merges_into_the_file_it_is_given(tmp_path, monkeypatch):
         tag: {"cpu_s": cpu, "snapshots": 21, "quantities": {"A": {"n": 200}}}
         for tag, cpu in (("paper", 700.0), ("quick", 350.0))
     }
+    stats["analysis"] = {"tensor": "symmetric"}
     row = {"engine": "liggghts", "case": "hopper60", "cpu_s_paper": 700.0, "cpu_s_quick": 350.0}
     row |= {"contacts_per_grain_paper": 1.0, "contacts_per_grain_quick": 1.0, "inside_band": True}
     row |= {f"{p}_{q}": 0.01 for q in ("A", "delta", "alpha") for p in ("ks", "floor")}
@@ -114,3 +115,4 @@ def test_main_merges_into_the_file_it_is_given(tmp_path, monkeypatch):
     assert _dump(merged) == _dump(OLD)
     assert "--engines liggghts" in new["command"] and "--fixture" in new["command"]
     assert new["paper"]["liggghts_deck_vars"] == {"dt_frac": "0.01"} and new["quick"]["cpu_s"] == 350.0
+    assert new["analysis"] == {"tensor": "symmetric"}

@@ -1,28 +1,33 @@
 """Hold the `quick` preset's HOPPER honest against the paper-scale hopper run.
 
 tests/fixtures/speed_accuracy/hopper_quick_vs_paper.json stores, for the LAMMPS hopper30/45/60 and shaken
-cases, the paper-scale run's and the quick run's summary numbers (quantiles of P(A), P(delta), P(alpha) at
-p = 0.05 ... 0.95, their block-bootstrap q95, n, CPU seconds, deck variables) and per quantity the quick run's
-KS distance to the paper run with its two-sample floor sqrt(q95_quick^2 + q95_paper^2).  It records the
-command that made it from the workflow's own outputs (``python benchmarks/preset_check.py --paper results
---quick results/quick --cases hopper60,hopper45,hopper30,shaken --engines lammps ... --fixture ...``; its
-'workflow_target' names the make/snakemake commands that build both result dirs).  The references are the
+cases and the LIGGGHTS hopper60, the paper-scale run's and the quick run's summary numbers (quantiles of P(A),
+P(delta), P(alpha) at p = 0.05 ... 0.95, their block-bootstrap q95, n, CPU seconds, deck variables) and per
+quantity the quick run's KS distance to the paper run with its two-sample floor sqrt(q95_quick^2 + q95_paper^2).
+It records the commands that made it from the workflow's own outputs: the top-level 'command' for the LAMMPS
+cases (``python benchmarks/preset_check.py --paper results --quick results/quick --cases
+hopper60,hopper45,hopper30,shaken --engines lammps ... --fixture ...``), and ``liggghts/hopper60`` its own
+(``... --cases hopper60 --engines liggghts --workflow-cores 1 ...``, merged into the file by case key); each
+'workflow_target' names the make/snakemake commands that build both result dirs.  The references are the
 PAPER-SCALE runs (N = 5000, paper geometry, dt = 0.01 t_c, 4e5 + 4e5 steps, 21 snapshots, funnel-only
 analysis); the quick setting keeps N = 5000 and the paper's geometry, with dt = 0.02 t_c and 1.2e5 + 2e5
 steps (21 snapshots; psi 30: 1.2e5 + 4e5 steps, dump_every 20000, 21 snapshots).
 
-Measured (KS in P(A) / P(delta) / P(alpha) against the floors): psi 60 0.018 / 0.010 / 0.015 against
+Measured (KS in P(A) / P(delta) / P(alpha) against the floors), LAMMPS: psi 60 0.018 / 0.010 / 0.015 against
 0.019 / 0.016 / 0.017; psi 45 and the shaken hopper inside with margin; psi 30 0.013 / 0.005 / 0.008 against
 0.014 / 0.013 / 0.014 (with the psi 60 sample length it was 0.018 / 0.009 / 0.016, A and alpha outside), at
-1.6-2.3x less CPU.
+1.6-2.3x less CPU.  LIGGGHTS psi 60 (one rank each, --cores 1): 344 against 654 CPU s (1.9x less), 0.0059 /
+0.0054 / 0.0073 against 0.0051 / 0.018 / 0.017: P(A) 1.16x outside, a listed shortfall (85 % of its stressed
+grains lie within 0.005 of A = -1, one fine-grid step, so its floor is about a quarter of the LAMMPS one);
+its fresh quick run (the validate test below) took FRESH_WALL of wall time on the shared 2-core machine.
 
-The tests: every hopper case of config.yaml's quick preset has a stored LAMMPS check; per stored case,
-the quick preset (hopper scene + case overrides, as the workflow resolves it) is exactly the checked setting
-and that setting's record is complete, cheaper than its paper run and inside the floor for every quantity;
-and, per engine, a fresh quick run (hopper60, ~5 min of CPU in LAMMPS) reproduces the stored quick run's CDFs
-at its own quantiles within the two-sample floor, and the paper run's within the floor.  A LIGGGHTS case is
-stored by the same command with ``--engines liggghts`` (key ``liggghts/<case>``); until it is, the LIGGGHTS
-fresh run skips with the intended reason of tests/suite_policy.py.
+The tests: every hopper case of config.yaml's quick preset has a stored LAMMPS check, and every engine a stored
+hopper60; per stored case, the quick preset (hopper scene + case overrides, as the workflow resolves it) is
+exactly the checked setting and that setting's record is complete, names its engine and workflow targets,
+is cheaper than its paper run and inside the floor for every quantity except the listed SHORTFALLS (which
+must be outside); and, per engine, a fresh quick run (hopper60, 5-6 min of CPU in either engine) reproduces
+the stored quick run's CDFs at its own quantiles within the two-sample floor, and the paper run's within the
+floor (a 5-point check, weaker than the KS).
 """
 
 from __future__ import annotations
@@ -99,6 +104,13 @@ def test_every_quick_hopper_case_has_a_stored_check(fix):
     assert wanted and wanted <= set(CASES), sorted(wanted - set(CASES))
 
 
+@pytest.mark.parametrize("engine", ENGINES)
+def test_every_engine_has_a_stored_fresh_case(fix, engine):
+    """Reason: the fresh quick run of each engine is checked against a stored paper-scale reference, not
+    skipped (a fixture regenerated without the LIGGGHTS case would silently drop its check)."""
+    assert f"{engine}/{FRESH_CASE}" in CASES, CASES
+
+
 @pytest.mark.parametrize("name", CASES)
 def test_config_quick_preset_is_the_validated_one(fix, name):
     """Reason: config.yaml presets.quick (the case's scene with its overrides, and physics.dt_frac) equals the
@@ -133,8 +145,9 @@ def test_fresh_quick_run_reproduces_reference_cdfs(fix, engine, tmp_path):
 
     name = f"{engine}/{FRESH_CASE}"
     case = stored_case(FIXTURE, engine, name, lambda d: d["cases"].get(name))
-    smp = samples.load_samples(run_and_analyse("hopper", deck_vars(case["quick"], engine), tmp_path, engine))
-    # (non-rattler A, every contact's delta and alpha)
+    # analysed with the record's conventions (its 'analysis'; none: postproc's defaults)
+    an = run_and_analyse("hopper", deck_vars(case["quick"], engine), tmp_path, engine, case.get("analysis"))
+    smp = samples.load_samples(an)  # (non-rattler A, every contact's delta and alpha)
     assert len(smp.snapshots) == case["quick"]["snapshots"]
     report, bad = [], []
     for q in QUANTITIES:
