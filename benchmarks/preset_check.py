@@ -95,6 +95,17 @@ def analysis_of(summary: dict) -> dict:
     return {"alpha_max": summary["alpha_max_deg"], **{k: summary["conventions"][k] for k in ANALYSIS_KEYS}}
 
 
+def same_analysis(summary_paper: dict, summary_quick: dict, what: str) -> dict:
+    """The analysis conventions of both runs (:func:`analysis_of`); an error naming both when they differ."""
+    a, b = analysis_of(summary_paper), analysis_of(summary_quick)
+    if a != b:
+        raise SystemExit(
+            f"preset_check: {what}: the paper and quick runs were analysed with different conventions "
+            f"({a} against {b}): rerun both analyses with one config.yaml"
+        )
+    return a
+
+
 def compare(paper: Path, quick: Path, engine: str, case: str, seed: int = 1, n_boot: int = 200) -> dict:
     """One CSV row: KS, floor, inside, medians, counts and costs of the quick run against the paper run."""
     return _compare(paper, quick, engine, case, seed, n_boot)[0]
@@ -130,12 +141,7 @@ def _compare(paper: Path, quick: Path, engine: str, case: str, seed: int = 1, n_
         tag: {"cpu_s": cost, "snapshots": len(s.snapshots), "quantities": {}}
         for tag, cost, s in (("paper", cost_p, sp), ("quick", cost_q, sq))
     }
-    stats["analysis"] = analysis_of(summ_p)
-    if analysis_of(summ_q) != stats["analysis"]:
-        raise SystemExit(
-            f"preset_check: {engine}/{case}: the paper and quick runs were analysed with different conventions "
-            f"({stats['analysis']} against {analysis_of(summ_q)}): rerun both analyses with one config.yaml"
-        )
+    stats["analysis"] = same_analysis(summ_p, summ_q, f"{engine}/{case}")
     inside = True
     for q in QUANTITIES:
         qp, qq = sp.boot_q95(q, n_boot, seed=0), sq.boot_q95(q, n_boot, seed=1)

@@ -116,3 +116,50 @@ def test_main_merges_into_the_file_it_is_given(tmp_path, monkeypatch):
     assert "--engines liggghts" in new["command"] and "--fixture" in new["command"]
     assert new["paper"]["liggghts_deck_vars"] == {"dt_frac": "0.01"} and new["quick"]["cpu_s"] == 350.0
     assert new["analysis"] == {"tensor": "symmetric"}
+
+
+def _summary(**conv) -> dict:
+    base = {"volume": "disk", "lever": "overlap", "tensor": "unsymmetrised", "sigma1": "3d", "min_contacts": 1}
+    base |= {"pile_phi": None, "sample": "chains", "above_mean_filter": False, "angles": "degrees"}
+    return {"alpha_max_deg": 90.0, "conventions": {**base, **conv}}
+
+
+def test_analysis_is_recorded_and_must_agree():
+    """Reason: a record compares like with like: the conventions come from both summaries (the descriptive
+    keys such as 'angles' left out) and a quick run analysed otherwise than its paper run is refused."""
+    got = preset_check.same_analysis(_summary(), _summary(angles="radians"), "liggghts/hopper60")
+    assert got == {
+        "alpha_max": 90.0,
+        "volume": "disk",
+        "lever": "overlap",
+        "tensor": "unsymmetrised",
+        "sigma1": "3d",
+        "min_contacts": 1,
+        "pile_phi": None,
+        "sample": "chains",
+        "above_mean_filter": False,
+    }
+    with pytest.raises(SystemExit, match="liggghts/hopper60.*different conventions"):
+        preset_check.same_analysis(_summary(), _summary(tensor="symmetric"), "liggghts/hopper60")
+
+
+def test_a_record_analysis_gives_the_postproc_options():
+    """Reason: the fresh run is analysed with the stored record's conventions (names of postproc Options);
+    a record without them keeps postproc's defaults."""
+    from preset_support import analysis_options
+
+    from postproc.pipeline import Options
+
+    opts = analysis_options(preset_check.analysis_of(_summary(min_contacts=3)))
+    o = Options(**opts)
+    assert (o.tensor, o.sigma1, o.lever, o.min_contacts, o.sample, o.alpha_max) == (
+        "unsymmetrised",
+        "3d",
+        "overlap",
+        3,
+        "chains",
+        90.0,
+    )
+    assert analysis_options(None) == {}
+    with pytest.raises(ValueError, match="pile-phi"):
+        analysis_options(preset_check.analysis_of(_summary(pile_phi=0.7)))
