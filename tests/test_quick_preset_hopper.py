@@ -11,7 +11,12 @@ hopper60,hopper45,hopper30,shaken --engines lammps ... --fixture ...``), and ``l
 'workflow_target' names the make/snakemake commands that build both result dirs.  The references are the
 PAPER-SCALE runs (N = 5000, paper geometry, dt = 0.01 t_c, 4e5 + 4e5 steps, 21 snapshots, funnel-only
 analysis); the quick setting keeps N = 5000 and the paper's geometry, with dt = 0.02 t_c and 1.2e5 + 2e5
-steps (21 snapshots; psi 30: 1.2e5 + 4e5 steps, dump_every 20000, 21 snapshots).
+steps (21 snapshots; psi 30: 1.2e5 + 4e5 steps, dump_every 20000, 21 snapshots).  A case made now records
+the analysis conventions of both runs ('analysis', from their summary.json: for LIGGGHTS hopper60 the
+workflow's main convention authors_chains, unsymmetrised tensor, sigma1 from the 3x3 eigenvalues, chain
+members); the LAMMPS cases carry none: they were analysed with postproc's default conventions (symmetric
+tensor, in-plane sigma1, >= 2 loaded contacts, every stressed grain) before analysis conventions were options.
+A fresh run is analysed with its record's conventions (preset_support.analysis_options).
 
 Measured (KS in P(A) / P(delta) / P(alpha) against the floors), LAMMPS: psi 60 0.018 / 0.010 / 0.015 against
 0.019 / 0.016 / 0.017; psi 45 and the shaken hopper inside with margin; psi 30 0.013 / 0.005 / 0.008 against
@@ -19,7 +24,8 @@ Measured (KS in P(A) / P(delta) / P(alpha) against the floors), LAMMPS: psi 60 0
 1.6-2.3x less CPU.  LIGGGHTS psi 60 (one rank each, --cores 1): 344 against 654 CPU s (1.9x less), 0.0059 /
 0.0054 / 0.0073 against 0.0051 / 0.018 / 0.017: P(A) 1.16x outside, a listed shortfall (85 % of its stressed
 grains lie within 0.005 of A = -1, one fine-grid step, so its floor is about a quarter of the LAMMPS one);
-its fresh quick run (the validate test below) took FRESH_WALL of wall time on the shared 2-core machine.
+its fresh quick run (the validate test below, engine and analysis on one rank) took 643 s of wall time on the
+shared, loaded 2-core machine and reproduced the stored quick run's quantiles exactly (|F - p| < 1e-4).
 
 The tests: every hopper case of config.yaml's quick preset has a stored LAMMPS check, and every engine a stored
 hopper60; per stored case, the quick preset (hopper scene + case overrides, as the workflow resolves it) is
