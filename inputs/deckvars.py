@@ -165,3 +165,49 @@ def problem(name: str, value, variables: dict[str, DeckVariable], deck) -> str |
             f"{', unit ' + var.unit if var.unit else ''})"
         )
     return None
+
+
+#: engine commands that set up or change a simulation (echoed by both engines into log.engine);
+#: flow control, output text and substitution-only lines are not among them
+SIMULATION_COMMANDS = frozenset(
+    "atom_modify atom_style boundary change_box comm_modify communicate compute create_atoms create_box "
+    "delete_atoms dimension displace_atoms dump dump_modify fix group lattice mass neigh_modify neighbor "
+    "newton pair_coeff pair_style processors region reset_timestep run set thermo thermo_modify thermo_style "
+    "timestep uncompute undump unfix units velocity".split()
+)
+
+
+def resolved_log(text: str) -> dict:
+    """What a deck did, from an engine log (``log.engine``): ``commands``, every echoed simulation
+    command (:data:`SIMULATION_COMMANDS`) after substitution, in order, and ``variables``, the
+    last substituted definition line of each ``variable`` name.  Lines still holding ``$`` (the
+    echo before substitution) are skipped, so two decks that reach the same values by different
+    variable names resolve alike."""
+    commands, variables = [], {}
+    for raw in text.splitlines():
+        line = _uncomment(raw).strip()
+        if not line or "$" in line or _TIMING.search(line):
+            continue
+        words = line.split()
+        if words[0] == "variable" and len(words) >= 3:
+            variables[words[1]] = " ".join(words)
+        elif words[0] in SIMULATION_COMMANDS:
+            commands.append(" ".join(words))
+    return {"commands": commands, "variables": variables}
+
+
+_TIMING = re.compile(r"CPU = |seconds$")
+
+
+def _uncomment(line: str) -> str:
+    """``line`` without its ``#`` comment (a ``#`` inside single, double or triple quotes is text)."""
+    quote = None
+    for k, ch in enumerate(line):
+        if quote:
+            if ch == quote:
+                quote = None
+        elif ch in "\"'":
+            quote = ch
+        elif ch == "#":
+            return line[:k]
+    return line
