@@ -163,3 +163,19 @@ presets:
     resources:
       liggghts: {tasks: 1, runtime: 10}
       lammps: {tasks: 1, runtime: 10}
+
+# Speed against accuracy (rules/speed_accuracy.smk; keys and defaults: rules/schemas/config.schema.yaml
+# $defs/speed_accuracy).  stiffness: the stiffness lever (benchmarks/stiffness.py, rule stiffness), one run per
+# (case, engine) and k_n; the other settings follow k_n through inputs.physics.StiffnessLever (gamma_n, the
+# sampled steps and dump interval, gdot_hat, period_tc) and the decks (preparation steps, overlap guard).
+speed_accuracy:
+  stiffness:
+    preset: quick
+    reference_kn_hat: 1.0e+6
+    kn_hat: [1.0e+6, 1.0e+5, 1.0e+4]
+    runs:
+      - {case: hopper60, engine: lammps}
+      - {case: hopper60, engine: liggghts}
+      - {case: shear, engine: lammps}
+      - {case: shear, engine: liggghts}
+      - {case: shaken, engine: lammps}

@@ -52,3 +52,39 @@ rule speed_accuracy_fixture:
         args=_sa_fixture_args(),
     run:
         _sa_run([input.driver, "--levers", "quick", *params.args, "--fixture", output[0]], log[0])
+
+
+rule stiffness:
+    """The stiffness lever (config.yaml speed_accuracy.stiffness): each (case, engine) at every k_n,
+    KS of P(A), P(delta), P(alpha) to its k_n = 1e6 run at the same preset scale against the
+    two-sample floor, with CPU s, the stiffness number kappa and the overlaps (benchmarks/stiffness.py;
+    the committed copy of the table is benchmarks/results/stiffness.csv)."""
+    input:
+        driver=_sa_os.path.join(_SA_ROOT, "benchmarks", "stiffness.py"),
+        launcher=_sa_os.path.join(_SA_ROOT, "inputs", "run.py"),
+    output:
+        csv=f"{_SA_OUT}/stiffness.csv",
+        png=f"{_SA_OUT}/stiffness.png",
+    log:
+        f"{_SA_OUT}/logs/stiffness.log",
+    benchmark:
+        f"{_SA_OUT}/logs/stiffness.tsv"
+    conda:
+        "envs/pipeline.yaml"
+    threads: 1
+    params:
+        work=_sa_os.path.normpath(_sa_os.path.join(SA["work"], "..", "stiffness")),
+    run:
+        _sa_run(
+            [
+                input.driver,
+                "--simulate",
+                "--work",
+                params.work,
+                "--csv",
+                output.csv,
+                "--chart",
+                output.png,
+            ],
+            log[0],
+        )

@@ -277,9 +277,10 @@ $defs:
         maximum: 1.0e+7
       overlap_max:
         type: number
-        description: "Guard limit on the largest overlap |f_n|/k_n [d_p]; above it the run stops as unstable
-          (decks' default 0.05). The shaken walls move at up to 2 pi amplitude/period (35 sqrt(g d_p) at the
-          paper's settings), and one grain hit at speed v overlaps v sqrt(m/k_n) = 0.035 d_p."
+        description: "Guard limit on the largest overlap |f_n|/k_n at k_n = kn_ref = 1e6 [d_p]; the decks stop a run
+          above overlap_max kn_ref/k_n (inputs/common/physics.in: the limit follows the stiffness; default 0.05).
+          The shaken walls move at up to 2 pi amplitude/period (35 sqrt(g d_p) at the paper's settings), and one
+          grain hit at speed v overlaps v sqrt(m/k_n) = 0.035 d_p at k_n = 1e6."
         default: 0.1
         exclusiveMinimum: 0.0
         maximum: 0.5
@@ -653,6 +654,67 @@ $defs:
             default: 20
             minimum: 2
             maximum: 10000
+      stiffness:
+        type: object
+        description: >-
+          The stiffness lever (benchmarks/stiffness.py, rule stiffness): each (case, engine) of runs
+          at every kn_hat, made from the preset's run by inputs.physics.StiffnessLever (gamma_n ~
+          sqrt(k_n): same restitution; steps_transient, steps_sample, dump_every ~ sqrt(k_n): same
+          physical times and snapshot count; gdot_hat ~ 1/sqrt(k_n): same physical shear rate;
+          period_tc ~ sqrt(k_n): same physical shaking period; the decks scale the preparation and
+          the overlap guard, inputs/common/physics.in), compared with its run at reference_kn_hat at
+          the SAME preset scale.
+        default: {}
+        additionalProperties: false
+        properties:
+          preset:
+            type: string
+            description: "Preset whose runs are varied (a key of presets) [-]."
+            default: quick
+            pattern: "^[a-z][a-z0-9_]*$"
+          reference_kn_hat:
+            type: number
+            description: "k_n of the reference run of each (case, engine) [m g / d_p]; 1e3 <= k_n <= 1e9 (one of kn_hat)."
+            default: 1.0e+6
+            minimum: 1.0e+3
+            maximum: 1.0e+9
+          kn_hat:
+            type: array
+            description: "Stiffnesses of every (case, engine), the reference among them [m g / d_p]; each 1e3 <= k_n <= 1e9."
+            default: [1.0e+6, 1.0e+5, 1.0e+4]
+            minItems: 1
+            uniqueItems: true
+            items: {type: number, minimum: 1.0e+3, maximum: 1.0e+9}
+          n_boot:
+            type: integer
+            description: "Bootstrap replicates of every noise floor [-]; 10 <= n_boot <= 100000."
+            default: 200
+            minimum: 10
+            maximum: 100000
+          runs:
+            type: array
+            description: "The (case, engine) pairs of the lever, in the order they are run [-]."
+            default: [{case: hopper60, engine: lammps}]
+            minItems: 1
+            items:
+              type: object
+              additionalProperties: false
+              required: [case, engine]
+              properties:
+                case:
+                  type: string
+                  description: "A case of the preset's run matrix [-]."
+                  pattern: "^[a-z][a-z0-9_]*$"
+                engine:
+                  type: string
+                  description: "DEM engine [-]."
+                  enum: [liggghts, lammps]
+                kn_hat:
+                  type: array
+                  description: "Stiffnesses of this pair only (default: the section's kn_hat) [m g / d_p]."
+                  minItems: 1
+                  uniqueItems: true
+                  items: {type: number, minimum: 1.0e+3, maximum: 1.0e+9}
       fixture_reference:
         type: string
         description: "Reference of the fixture run [-]: paper (one packing at paper scale) or affordable."

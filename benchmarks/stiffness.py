@@ -1,0 +1,405 @@
+"""The stiffness lever: how soft can k_n be before the statistics of Fig. 4 move?
+
+    nice -n 10 .venv/bin/python benchmarks/stiffness.py [--only lammps:hopper60] [--simulate]
+        [--csv benchmarks/results/stiffness.csv] [--chart results/speed_accuracy/stiffness.png]
+
+The runs are config.yaml's ``speed_accuracy.stiffness`` (rules/schemas/config.schema.yaml
+``$defs/speed_accuracy``): per (case, engine) of the preset ``preset`` (default quick) one run at
+each ``kn_hat``, the others made from the preset's run by :class:`inputs.physics.StiffnessLever`
+(same restitution e, same physical times, shear rate and shaking period; the decks scale the
+preparation and the overlap guard themselves, inputs/common/physics.in).  The reference of each
+(case, engine) is its run at ``reference_kn_hat`` AT THE SAME (preset) SCALE, not the paper-scale run.
+
+Per run: CPU s of the simulation (one rank; children's rusage), the stiffness number kappa
+(shear: k_n / (P d_p), P the 2D pressure (P_xx + P_yy)/2 of stress.txt over the sampled window;
+hoppers: k_n / median |f_n|, i.e. the median contact force over k_n taken as the mean overlap / d_p),
+mean and max overlap |f_n| / k_n over the analysed contacts, and the KS distance of P(A), P(delta),
+P(alpha) to the reference against the two-sample block-bootstrap floor (postproc.samples: the same
+functions as benchmarks/preset_check.py).  Every simulation runs through inputs/run.py from a frozen
+copy of inputs/ (benchmarks/run_cache.freeze_inputs); every analysis through rules/scripts/analyse_sim.py
+with the workflow's main convention (rules/scripts/workflow_lib.analyse_options).
+
+Writes ``--csv`` (one row per case x engine x k_n, runs not yet made are left out), the JSON beside it
+(command, date, machine, rule, per-run deck variables) and the chart ``--chart`` (KS / floor against
+CPU s and against kappa; generated, not committed).  ``--simulate`` makes the missing runs of the
+selection (``--only``), one at a time; without it only what exists is read.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import shlex
+import subprocess
+import sys
+import time
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pandas as pd
+import yaml
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from run_cache import children_cpu, freeze_inputs, write_json  # noqa: E402
+
+import rules.scripts.workflow_lib as wl  # noqa: E402
+from inputs.physics import ContactPhysics, StiffnessLever  # noqa: E402
+from inputs.run import DeckError, run_deck  # noqa: E402
+from postproc import atomic, samples, scene  # noqa: E402
+from postproc.samples import QUANTITIES  # noqa: E402
+from rules.scripts.configcheck import resolve, speed_accuracy_config  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+SEED = 1
+RULE = (
+    "inside for a quantity when KS(run, reference) <= floor = sqrt(q95_run^2 + q95_ref^2), q95 = 95th percentile "
+    "of the KS of a snapshot-block bootstrap replicate to its own run ({n_boot} replicates, seeds 0 reference / 1 run); "
+    "the reference is the run of the same case and engine at reference_kn_hat at the SAME preset scale; A over "
+    "non-rattler particles, delta and alpha over the analysed contacts (postproc.samples.load_samples), main convention "
+    "{convention}"
+)
+
+
+def kn_tag(kn: float) -> str:
+    return f"kn{kn:.0e}".replace("+0", "").replace("+", "")
+
+
+def stiffness_runs(config: dict, preset: str | None = None) -> tuple[dict, dict, list[dict]]:
+    """(section, resolved preset C, runs): one run per (case, engine, kn_hat) of
+    ``speed_accuracy.stiffness``, each {engine, case, scene, kn_hat, vars} with the deck variables
+    of the preset's run made over by :class:`StiffnessLever`."""
+    section = speed_accuracy_config(config)["stiffness"]
+    C = resolve(config, preset=preset or section["preset"], inputs_dir=ROOT / "inputs")
+    runs = []
+    for entry in section["runs"]:
+        engine, case = entry["engine"], entry["case"]
+        base = wl.deck_vars(C, engine, case, SEED)
+        kn_base = float(base["kn_hat"])
+        for kn in entry.get("kn_hat") or section["kn_hat"]:
+            lever = StiffnessLever(kn_hat=float(kn), kn_base=kn_base)
+            v = lever.scene_vars(base)
+            v.update({k: lever.physics(base)[k] for k in wl.PHYSICS_DECK_KEYS})
+            runs.append(
+                {
+                    "engine": engine,
+                    "case": case,
+                    "scene": wl.scene_of(C, case),
+                    "kn_hat": float(kn),
+                    "factor": lever.factor,
+                    "vars": v,
+                }
+            )
+    return section, C, runs
+
+
+def _dirs(work: Path, run: dict) -> tuple[Path, Path]:
+    tail = Path(run["engine"]) / run["case"] / kn_tag(run["kn_hat"])
+    return work / "sim" / tail, work / "analysis" / tail
+
+
+def simulate(work: Path, run: dict, inputs_dir: Path) -> dict:
+    """One deck run (skipped when its record exists with the same variables); the record with CPU s."""
+    sim, _ = _dirs(work, run)
+    rec_f = sim.with_name(sim.name + ".record.json")
+    variables = {k: wl.format_value(x) for k, x in run["vars"].items()}
+    if rec_f.exists():
+        rec = json.loads(rec_f.read_text())
+        if rec.get("variables") == variables and (sim / "meta.json").exists():
+            return rec
+    print(f"[stiffness] simulate {run['engine']} {run['case']} k_n {run['kn_hat']:g}", flush=True)
+    c0, t0 = children_cpu(), time.time()
+    try:
+        run_deck(run["engine"], run["scene"], sim, variables, ntasks=1, quiet=True, inputs_dir=inputs_dir)
+        status, failure = "ok", None
+    except DeckError as exc:
+        status, failure = "failed", str(exc)[:600]
+    rec = {
+        "engine": run["engine"],
+        "case": run["case"],
+        "kn_hat": run["kn_hat"],
+        "status": status,
+        "failure": failure,
+        "cpu_s": children_cpu() - c0,
+        "wall_s": time.time() - t0,
+        "variables": variables,
+        "inputs": str(inputs_dir),
+    }
+    write_json(rec_f, rec)
+    print(f"[stiffness]   -> {status}, cpu {rec['cpu_s']:.1f} s" + (f": {failure}" if failure else ""), flush=True)
+    return rec
+
+
+def analyse(C: dict, work: Path, run: dict) -> Path:
+    """The main-convention analysis of one run (cached): rules/scripts/analyse_sim.py, as rule analyse."""
+    sim, adir = _dirs(work, run)
+    if (adir / "summary.json").exists() and (adir / "contacts.parquet").exists():
+        return adir
+    wc = SimpleNamespace(engine=run["engine"], case=f"{run['case']}_{kn_tag(run['kn_hat'])}", seed=SEED)
+    tmp = adir.with_name(adir.name + f".tmp-{os.getpid()}")
+    cmd = [
+        sys.executable,
+        str(ROOT / "rules" / "scripts" / "analyse_sim.py"),
+        str(sim),
+        *wl.analyse_options(C, wc),
+        "--out",
+        str(tmp),
+    ]
+    print(f"[stiffness] analyse {run['engine']} {run['case']} k_n {run['kn_hat']:g}", flush=True)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
+    subprocess.run(cmd, check=True, env=env, stdout=subprocess.DEVNULL)
+    if adir.exists():
+        import shutil
+
+        shutil.rmtree(adir)
+    os.replace(tmp, adir)
+    return adir
+
+
+def sampled_pressure(sim: Path, run: dict) -> float:
+    """Mean 2D pressure (P_xx + P_yy)/2 [m g / d_p] of a shear run's stress.txt over the sampled
+    window: LAMMPS rows after step steps_transient (kinetic part included), LIGGGHTS rows after the
+    strain of the transient (gdot steps_transient dt)."""
+    f = sim / "stress.txt"
+    arr = np.loadtxt(f, comments="#", ndmin=2)
+    v = run["vars"]
+    if run["engine"] == "lammps":  # step strain phi Pc_xx Pc_yy Pc_xy P_xx P_yy ...
+        sel = arr[arr[:, 0] > int(v["steps_transient"])]
+        return float(np.mean(0.5 * (sel[:, 6] + sel[:, 7])))
+    cp = ContactPhysics(kn_hat=v["kn_hat"], gn_hat=v["gn_hat"], mu=v["mu"], dt_frac=v["dt_frac"])
+    strain_tr = cp.shear_rate(float(v["gdot_hat"])) * int(v["steps_transient"]) * cp.dt
+    sel = arr[arr[:, 2] > strain_tr * 0.999]  # step time strain pxx pyy pxy ...
+    return float(np.mean(0.5 * (sel[:, 3] + sel[:, 4])))
+
+
+def run_facts(C: dict, work: Path, run: dict) -> dict:
+    """kappa, overlaps and the samples of one analysed run."""
+    sim, adir = _dirs(work, run)
+    meta = scene.read_run_meta(sim)
+    window = scene.analysis_window(meta.get("deck_meta") or {})
+    smp = samples.load_samples(adir, window)
+    fn = pd.read_parquet(adir / "contacts.parquet", columns=["fn"])["fn"].to_numpy()
+    overlap = np.abs(fn) / run["kn_hat"]
+    if run["scene"] == "shear":
+        pressure = sampled_pressure(sim, run)
+        kappa, kappa_from = run["kn_hat"] / pressure, "k_n / (P d_p), P = 2D pressure of the sampled window"
+    else:
+        pressure = float("nan")
+        kappa, kappa_from = 1.0 / float(np.median(overlap)), "k_n / median |f_n| (median overlap / d_p as 1/kappa)"
+    return {
+        "samples": smp,
+        "pressure": pressure,
+        "kappa": kappa,
+        "kappa_from": kappa_from,
+        "overlap_mean": float(np.mean(overlap)),
+        "overlap_median": float(np.median(overlap)),
+        "overlap_max": float(np.max(overlap)),
+        "snapshots": len(smp.snapshots),
+        "contacts": int(len(fn)),
+    }
+
+
+def build_rows(C: dict, work: Path, runs: list[dict], section: dict) -> tuple[list[dict], list[dict]]:
+    """CSV rows (and per-run JSON entries) of every run that exists, the reference of each
+    (case, engine) first."""
+    rows, entries = [], []
+    ref_kn = float(section["reference_kn_hat"])
+    n_boot = int(section["n_boot"])
+    groups: dict = {}
+    for r in runs:
+        groups.setdefault((r["case"], r["engine"]), []).append(r)
+    for (case, engine), group in groups.items():
+        ref = next((r for r in group if math.isclose(r["kn_hat"], ref_kn)), None)
+        if ref is None or not _analysed(work, ref):
+            print(f"[stiffness] {engine} {case}: no analysed reference at k_n {ref_kn:g} yet, left out", flush=True)
+            continue
+        fr = run_facts(C, work, ref)
+        q95_ref = {q: fr["samples"].boot_q95(q, n_boot, seed=0) for q in QUANTITIES}
+        for r in sorted(group, key=lambda r: -r["kn_hat"]):
+            if not _analysed(work, r):
+                continue
+            f = fr if r is ref else run_facts(C, work, r)
+            rec = json.loads(_dirs(work, r)[0].with_name(_dirs(work, r)[0].name + ".record.json").read_text())
+            row = {
+                "scene": r["case"],
+                "engine": engine,
+                "kn_hat": r["kn_hat"],
+                "reference": "yes" if r is ref else "no",
+                "cpu_s": round(rec["cpu_s"], 1),
+                "kappa": round(f["kappa"], 1),
+                "pressure": round(f["pressure"], 1) if math.isfinite(f["pressure"]) else "",
+                "overlap_mean": f"{f['overlap_mean']:.3e}",
+                "overlap_max": f"{f['overlap_max']:.3e}",
+                "snapshots": f["snapshots"],
+            }
+            inside = True
+            for q in QUANTITIES:
+                q95 = q95_ref[q] if r is ref else f["samples"].boot_q95(q, n_boot, seed=1)
+                c = samples.compare(f["samples"], fr["samples"], q, q95, q95_ref[q])
+                row[f"ks_{q}"] = round(c["ks"], 4)
+                row[f"floor_{q}"] = round(c["floor"], 4)
+                inside = inside and c["inside"]
+            row["inside"] = "yes" if inside else "no"
+            rows.append(row)
+            entries.append(
+                {
+                    "scene": r["case"],
+                    "engine": engine,
+                    "kn_hat": r["kn_hat"],
+                    "factor": r["factor"],
+                    "kappa_from": f["kappa_from"],
+                    "overlap_median": f["overlap_median"],
+                    "contacts": f["contacts"],
+                    "wall_s": rec["wall_s"],
+                    "deck_vars": rec["variables"],
+                }
+            )
+    return rows, entries
+
+
+def _analysed(work: Path, run: dict) -> bool:
+    return (_dirs(work, run)[1] / "summary.json").exists()
+
+
+def machine() -> dict:
+    model = ""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {
+        "nproc": os.cpu_count(),
+        "cpu_model": model,
+        "load_average": [round(x, 2) for x in os.getloadavg()],
+        "python": platform.python_version(),
+    }
+
+
+def plot(df: pd.DataFrame, path: Path) -> None:
+    from matplotlib.figure import Figure
+
+    from ifc.figures import save_figure
+
+    fig = Figure(figsize=(12, 4.4))
+    axes = fig.subplots(1, 2)
+    markers = {"A": "o", "delta": "s", "alpha": "^"}
+    for (case, engine), g in df.groupby(["scene", "engine"], sort=False):
+        g = g[g["reference"] == "no"]
+        if g.empty:
+            continue
+        for q in QUANTITIES:
+            ratio = g[f"ks_{q}"] / g[f"floor_{q}"]
+            for ax, x in zip(axes, (g["cpu_s"], g["kappa"])):
+                ax.plot(x, ratio, marker=markers[q], ls="-", label=f"{engine} {case} P({q})")
+    for ax, xl in zip(axes, ("CPU s of the run (one rank)", "stiffness number kappa")):
+        ax.axhline(1.0, c="k", lw=0.8, ls="--")
+        ax.set_xscale("log")
+        ax.set_xlabel(xl)
+        ax.set_ylabel("KS to the k_n = 1e6 run / two-sample floor")
+        ax.set_ylim(bottom=0)
+    axes[0].legend(fontsize=6, ncol=2)
+    fig.suptitle(
+        "stiffness lever at the quick scale (reference: k_n = 1e6 at the same scale); below 1 = inside", fontsize=9
+    )
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    save_figure(fig, path, dpi=120)
+
+
+def decks_fixture(out: Path, old_inputs: Path, argv: list[str]) -> None:
+    """Record what the decks of ``old_inputs`` (the decks before the stiffness lever) resolve to on the
+    tiny scenes of tests/test_decks_lammps.py and tests/test_decks_liggghts.py at the default k_n:
+    every simulation command and variable definition (:func:`inputs.deckvars.resolved_log`) and the
+    DECK_META facts.  The tests run the current decks on the same scenes and compare."""
+    import tempfile
+
+    from inputs.deckvars import resolved_log
+
+    sys.path.insert(0, str(ROOT / "tests"))
+    import test_decks_lammps as tl  # noqa: PLC0415
+    import test_decks_liggghts as tg  # noqa: PLC0415
+
+    scenes = {
+        "lammps": {"hopper": tl.TINY_HOPPER, "shaken": tl.TINY_SHAKEN, "shear": tl.TINY_SHEAR},
+        "liggghts": {"hopper": tg.TINY_HOPPER, "shaken": tg.TINY_SHAKEN, "shear": tg.TINY_SHEAR},
+    }
+    doc = {
+        "command": " ".join(["python benchmarks/stiffness.py", *map(shlex.quote, argv)]),
+        "generated_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "what": "the decks before the stiffness lever, tiny scenes of the deck tests at k_n = kn_ref = 1e6, one rank",
+        "runs": {},
+    }
+    with tempfile.TemporaryDirectory() as tmp:
+        for engine, by_scene in scenes.items():
+            for scene_name, variables in by_scene.items():
+                sim = Path(tmp) / f"{engine}_{scene_name}"
+                v = {k: str(x) for k, x in variables.items()}
+                meta = run_deck(engine, scene_name, sim, v, ntasks=1, quiet=True, inputs_dir=old_inputs)
+                log = resolved_log((sim / "log.engine").read_text(errors="replace"))
+                doc["runs"][f"{engine}/{scene_name}"] = {"variables_given": v, "deck_meta": meta["deck_meta"], **log}
+                print(f"[stiffness] {engine} {scene_name}: {len(log['commands'])} commands", flush=True)
+    write_json(out, doc)
+
+
+def _rel(p: Path) -> str:
+    p = Path(p).resolve()
+    return str(p.relative_to(ROOT)) if p.is_relative_to(ROOT) else str(p)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--config", type=Path, default=ROOT / "config.yaml")
+    ap.add_argument("--only", default="", help="comma-separated engine:case pairs to simulate (default: all)")
+    ap.add_argument("--simulate", action="store_true", help="make the missing runs of the selection")
+    ap.add_argument("--work", type=Path, default=ROOT / "work" / "stiffness")
+    ap.add_argument("--csv", type=Path, default=ROOT / "benchmarks" / "results" / "stiffness.csv")
+    ap.add_argument("--chart", type=Path, default=ROOT / "results" / "speed_accuracy" / "stiffness.png")
+    ap.add_argument("--decks-fixture", type=Path, default=None, help="write the old decks' resolved commands here")
+    ap.add_argument("--old-inputs", type=Path, default=None, help="inputs/ folder of the decks before the lever")
+    a = ap.parse_args(argv)
+    if a.decks_fixture:
+        decks_fixture(a.decks_fixture, a.old_inputs.resolve(), sys.argv[1:] if argv is None else list(argv))
+        return 0
+    config = yaml.safe_load(a.config.read_text())
+    section, C, runs = stiffness_runs(config)
+    only = {tuple(s.split(":", 1)) for s in a.only.split(",") if s.strip()}
+    chosen = [r for r in runs if not only or (r["engine"], r["case"]) in only]
+    if a.simulate:
+        inputs_dir = freeze_inputs(a.work)
+        for r in chosen:
+            rec = simulate(a.work, r, inputs_dir)
+            if rec["status"] == "ok":
+                analyse(C, a.work, r)
+    rows, entries = build_rows(C, a.work, runs, section)
+    if not rows:
+        print("[stiffness] nothing analysed yet", flush=True)
+        return 1
+    df = pd.DataFrame(rows)
+    a.csv.parent.mkdir(parents=True, exist_ok=True)
+    atomic.write_text(a.csv, df.to_csv(index=False))
+    argv_used = sys.argv[1:] if argv is None else list(argv)
+    doc = {
+        "command": " ".join(["nice -n 10 python benchmarks/stiffness.py", *map(shlex.quote, argv_used)]),
+        "generated_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "machine": machine(),
+        "preset": section["preset"],
+        "reference": f"k_n = {float(section['reference_kn_hat']):g} at the {section['preset']} preset's scale (NOT paper scale)",
+        "rule": RULE.format(n_boot=section["n_boot"], convention=C["analysis"]["convention"]),
+        "runs": entries,
+    }
+    write_json(a.csv.with_suffix(".json"), doc)
+    plot(df, a.chart)
+    with pd.option_context("display.width", 250, "display.max_columns", 30):
+        print(df.to_string(index=False))
+    print(f"[stiffness] wrote {_rel(a.csv)}, {_rel(a.csv.with_suffix('.json'))}, {_rel(a.chart)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
