@@ -13,7 +13,8 @@ text between the markers is replaced by the table NAME made from:
 * ``fill``: the hopper fill lever's flow state (``flow_lammps_<run>.json``, written by
   ``rules/scripts/pictures.py profile SIM --json``) and alpha50;
 * ``quick_vs_paper``: ``tests/fixtures/speed_accuracy/*.json`` (``make preset-check`` and
-  ``snakemake speed_accuracy_fixture``).
+  ``snakemake speed_accuracy_fixture``);
+* ``stiffness``: ``benchmarks/results/stiffness.csv`` and ``.json`` (``benchmarks/stiffness.py``).
 """
 
 from __future__ import annotations
@@ -124,7 +125,32 @@ def fill_table() -> str:
     return "\n".join(lines) + "\n"
 
 
+def stiffness_table() -> str:
+    """The stiffness lever (``benchmarks/results/stiffness.csv`` and ``.json``, benchmarks/stiffness.py): per scene,
+    engine and k_n the CPU s, the stiffness number, the largest overlap and the KS distances against the floors."""
+    df = pd.read_csv(ROOT / "benchmarks" / "results" / "stiffness.csv")
+    record = json.loads((ROOT / "benchmarks" / "results" / "stiffness.json").read_text())
+    m = record["machine"]
+    lines = [
+        f"Preset `{record['preset']}`, reference: {record['reference']}; {record['generated_utc'][:10]}, "
+        f"{m['nproc']} cores ({m['cpu_model']}), 1 rank per run.",
+        "",
+        "| scene | engine | k_n | CPU s | κ | max overlap [d_p] | KS P(A) / P(δ) / P(α) | floor A / δ / α | inside |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for _, r in df.iterrows():
+        ks = " / ".join(_fmt(r[f"ks_{q}"], 2) for q in ("A", "delta", "alpha"))
+        floor = " / ".join(_fmt(r[f"floor_{q}"], 2) for q in ("A", "delta", "alpha"))
+        inside = "reference" if r["reference"] == "yes" else r["inside"]
+        lines.append(
+            f"| {r['scene']} | {r['engine']} | {r['kn_hat']:.0e} | {_fmt(r['cpu_s'], 4)} | {_fmt(r['kappa'], 3)} | "
+            f"{_fmt(r['overlap_max'], 2)} | {ks} | {floor} | {inside} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
 TABLES = {
+    "stiffness": stiffness_table,
     "fidelity": fidelity_table,
     "quick_cost": quick_cost_table,
     "quick_vs_paper": quick_vs_paper_table,
