@@ -252,6 +252,7 @@ def build_rows(C: dict, work: Path, runs: list[dict], section: dict) -> tuple[li
                     "factor": r["factor"],
                     "kappa_from": f["kappa_from"],
                     "overlap_median": f["overlap_median"],
+                    "medians": {q: f["samples"].quantile(q, 0.5) for q in QUANTITIES},
                     "contacts": f["contacts"],
                     "wall_s": rec["wall_s"],
                     "deck_vars": rec["variables"],
@@ -341,7 +342,7 @@ def decks_fixture(out: Path, old_inputs: Path, argv: list[str]) -> None:
                 sim = Path(tmp) / f"{engine}_{scene_name}"
                 v = {k: str(x) for k, x in variables.items()}
                 meta = run_deck(engine, scene_name, sim, v, ntasks=1, quiet=True, inputs_dir=old_inputs)
-                log = resolved_log((sim / "log.engine").read_text(errors="replace"))
+                log = resolved_log((sim / "log.engine").read_text(errors="replace"), old_inputs)
                 doc["runs"][f"{engine}/{scene_name}"] = {"variables_given": v, "deck_meta": meta["deck_meta"], **log}
                 print(f"[stiffness] {engine} {scene_name}: {len(log['commands'])} commands", flush=True)
     write_json(out, doc)

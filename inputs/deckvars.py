@@ -177,12 +177,15 @@ SIMULATION_COMMANDS = frozenset(
 )
 
 
-def resolved_log(text: str) -> dict:
+def resolved_log(text: str, inputs_dir=None) -> dict:
     """What a deck did, from an engine log (``log.engine``): ``commands``, every echoed simulation
     command (:data:`SIMULATION_COMMANDS`) after substitution, in order, and ``variables``, the
     last substituted definition line of each ``variable`` name.  Lines still holding ``$`` (the
     echo before substitution) are skipped, so two decks that reach the same values by different
-    variable names resolve alike."""
+    variable names resolve alike.  ``inputs_dir``: the folder the decks ran from, written as
+    ``<inputs_dir>`` (runs from two copies of the decks resolve alike)."""
+    if inputs_dir is not None:
+        text = text.replace(str(Path(inputs_dir).resolve()), "<inputs_dir>")
     commands, variables = [], {}
     for raw in text.splitlines():
         line = _uncomment(raw).strip()

@@ -491,3 +491,26 @@ def test_corrupted_pair_dump_fails_the_contact_check_naming_the_pair(runs, tmp_p
     named = {f"{a}-{b}", f"{b}-{a}"}
     assert any(n in result["problem"] for n in named), result["problem"]
     assert ("not in the pair dump" if how == "missing" else "do not touch") in result["problem"]
+
+
+# ---------------------------------------------------------------- stiffness lever
+STIFFNESS_FIXTURE = ROOT / "tests" / "fixtures" / "stiffness" / "default_decks.json"
+
+
+@pytest.mark.parametrize("scene", ["hopper", "shaken", "shear"])
+def test_default_stiffness_runs_the_decks_as_before_the_lever(runs, scene):
+    """Reason: at k_n = kn_ref = 1e6 the decks that follow the stiffness (physics.in kn_steps,
+    overlap_limit) resolve to exactly the commands and variable values of the decks before the lever
+    (tests/fixtures/stiffness/default_decks.json, made by benchmarks/stiffness.py --decks-fixture from
+    those decks on these tiny scenes): the same step counts, guard limit and DECK_META facts."""
+    from inputs.deckvars import resolved_log
+
+    old = json.loads(STIFFNESS_FIXTURE.read_text())["runs"][f"lammps/{scene}"]
+    given = {"hopper": TINY_HOPPER, "shaken": TINY_SHAKEN, "shear": TINY_SHEAR}[scene]
+    assert {k: str(v) for k, v in given.items()} == old["variables_given"]
+    out, meta = runs(scene)
+    new = resolved_log((out / "log.engine").read_text(errors="replace"), ROOT / "inputs")
+    assert new["commands"] == old["commands"]
+    differ = {k: (v, new["variables"].get(k)) for k, v in old["variables"].items() if new["variables"].get(k) != v}
+    assert differ == {}
+    assert {k: meta["deck_meta"].get(k) for k in old["deck_meta"]} == old["deck_meta"]

@@ -598,3 +598,28 @@ def test_corrupted_pair_dump_fails_the_contact_check_naming_the_pair(runs, tmp_p
     result = contact_check.check_run(bad)
     assert not result["ok"]
     assert any(n in result["problem"] for n in (f"{a}-{b}", f"{b}-{a}")), result["problem"]
+
+
+# --------------------------------------------------------------------------------------------
+# stiffness lever
+# --------------------------------------------------------------------------------------------
+STIFFNESS_FIXTURE = ROOT / "tests" / "fixtures" / "stiffness" / "default_decks.json"
+
+
+@uses("liggghts")
+@pytest.mark.parametrize("scene,variables", [("hopper", TINY_HOPPER), ("shaken", TINY_SHAKEN), ("shear", TINY_SHEAR)])
+def test_default_stiffness_runs_the_decks_as_before_the_lever(runs, scene, variables):
+    """Reason: at k_n = kn_ref = 1e6 the decks that follow the stiffness (physics.in kn_steps,
+    overlap_limit) resolve to exactly the commands and variable values of the decks before the lever
+    (tests/fixtures/stiffness/default_decks.json, made by benchmarks/stiffness.py --decks-fixture from
+    those decks on these tiny scenes): the same step counts, guard limit and DECK_META facts."""
+    from inputs.deckvars import resolved_log
+
+    old = json.loads(STIFFNESS_FIXTURE.read_text())["runs"][f"liggghts/{scene}"]
+    assert {k: str(v) for k, v in variables.items()} == old["variables_given"]
+    out, meta = runs(scene, scene, variables)
+    new = resolved_log((out / "log.engine").read_text(errors="replace"), ROOT / "inputs")
+    assert new["commands"] == old["commands"]
+    differ = {k: (v, new["variables"].get(k)) for k, v in old["variables"].items() if new["variables"].get(k) != v}
+    assert differ == {}
+    assert {k: meta["deck_meta"].get(k) for k in old["deck_meta"]} == old["deck_meta"]
