@@ -142,6 +142,8 @@ def stiffness_table() -> str:
         ks = " / ".join(_fmt(r[f"ks_{q}"], 2) for q in ("A", "delta", "alpha"))
         floor = " / ".join(_fmt(r[f"floor_{q}"], 2) for q in ("A", "delta", "alpha"))
         inside = "reference" if r["reference"] == "yes" else r["inside"]
+        if r["reference"] == "yes":
+            ks = floor = "–"
         lines.append(
             f"| {r['scene']} | {r['engine']} | {r['kn_hat']:.0e} | {_fmt(r['cpu_s'], 4)} | {_fmt(r['kappa'], 3)} | "
             f"{_fmt(r['overlap_max'], 2)} | {ks} | {floor} | {inside} |"
