@@ -174,7 +174,7 @@ speed_accuracy:
     reference_kn_hat: 1.0e+6
     kn_hat: [1.0e+6, 1.0e+5, 1.0e+4]
     runs:
-      - {case: hopper60, engine: lammps}
+      - {case: hopper60, engine: lammps, kn_hat: [1.0e+6, 3.0e+5, 1.0e+5, 1.0e+4]}   # + 3e5: where the hopper leaves the floor
       - {case: hopper60, engine: liggghts}
       - {case: shear, engine: lammps}
       - {case: shear, engine: liggghts}
