@@ -234,6 +234,9 @@ def build_rows(C: dict, work: Path, runs: list[dict], section: dict) -> tuple[li
                 "overlap_mean": f"{f['overlap_mean']:.3e}",
                 "overlap_max": f"{f['overlap_max']:.3e}",
                 "snapshots": f["snapshots"],
+                "contacts_per_snapshot": round(f["contacts"] / max(f["snapshots"], 1), 1),
+                "delta50": round(f["samples"].quantile("delta", 0.5), 2),
+                "alpha50": round(f["samples"].quantile("alpha", 0.5), 2),
             }
             inside = True
             for q in QUANTITIES:
