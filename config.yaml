@@ -107,8 +107,11 @@ presets:
         shear_phi081:  {family: packing, base: shear, scene: shear, vars: {phi: 0.81}, engines: [lammps],
                         why: "a shear just below jamming (phi_J ~ 0.816 here)"}
     resources:
-      liggghts: {tasks: 2, mpi: auto, runtime: 1440, mem_mb: 2000}
-      lammps:   {tasks: 2, mpi: auto, runtime: 1440, mem_mb: 2000}
+      # one rank per simulation, `--cores` simulations side by side: on 2 cores a batch of two finished 1.8x
+      # (LAMMPS) / 3.8x (LIGGGHTS) sooner than two-rank runs in turn (benchmarks/results/schedule.json); clusters:
+      # profiles/slurm
+      liggghts: {tasks: 1, mpi: auto, runtime: 1440, mem_mb: 2000}
+      lammps:   {tasks: 1, mpi: auto, runtime: 1440, mem_mb: 2000}
 
   quick:                   # chosen by the speed-accuracy study (README "Speed against accuracy"):
     results_dir: results/quick   # every LAMMPS case checked at paper scale (tests/test_quick_preset*.py)

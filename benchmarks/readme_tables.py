@@ -14,7 +14,9 @@ text between the markers is replaced by the table NAME made from:
   ``rules/scripts/pictures.py profile SIM --json``) and alpha50;
 * ``quick_vs_paper``: ``tests/fixtures/speed_accuracy/*.json`` (``make preset-check`` and
   ``snakemake speed_accuracy_fixture``);
-* ``stiffness``: ``benchmarks/results/stiffness.csv`` and ``.json`` (``benchmarks/stiffness.py``).
+* ``stiffness``: ``benchmarks/results/stiffness.csv`` and ``.json`` (``benchmarks/stiffness.py``);
+* ``schedule``: ``benchmarks/results/schedule.json`` (``benchmarks/schedule_bench.py``): one-rank
+  simulations side by side against two-rank ones in turn.
 """
 
 from __future__ import annotations
@@ -154,12 +156,36 @@ def stiffness_table() -> str:
     return "\n".join(lines) + "\n"
 
 
+def schedule_table() -> str:
+    """Median wall and CPU seconds of a batch of two simulations under each schedule, per engine."""
+    rec = json.loads((ROOT / "benchmarks" / "results" / "schedule.json").read_text())
+    b = rec["batch"]
+    lines = [
+        f"`{rec['command']}`; {rec['date_utc'][:10]}, {rec['machine']['nproc']} cores ({rec['machine']['cpu_model']}), "
+        f"load average {rec['load_average_start'][0]:.1f} at the start. A batch: two `{b['preset']}` {b['case']} runs "
+        f"(seeds 1, 2) of {b['steps_transient']} + {b['steps_sample']} steps after the fill; medians of "
+        f"{len(next(iter(rec['engines'].values()))['runs']['side_by_side'])} batches per schedule, ABBA order.",
+        "",
+        "| engine | side by side, 1 rank each: wall s / CPU s | in turn, 2 ranks each: wall s / CPU s | wall ratio |",
+        "|---|---|---|---|",
+    ]
+    for engine, e in rec["engines"].items():
+        m = e["median"]
+        lines.append(
+            f"| {engine} | {_fmt(m['side_by_side']['wall_s'], 4)} / {_fmt(m['side_by_side']['cpu_s'], 4)} | "
+            f"{_fmt(m['serial_2rank']['wall_s'], 4)} / {_fmt(m['serial_2rank']['cpu_s'], 4)} | "
+            f"{e['serial_over_side_by_side']:.2f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
 TABLES = {
     "stiffness": stiffness_table,
     "fidelity": fidelity_table,
     "quick_cost": quick_cost_table,
     "quick_vs_paper": quick_vs_paper_table,
     "fill": fill_table,
+    "schedule": schedule_table,
 }
 
 

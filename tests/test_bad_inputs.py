@@ -1331,7 +1331,7 @@ def test_rank_count_is_the_jobs_threads_not_the_configured_tasks():
     """Reason: `snakemake --cores 1` still started 2 ranks (tasks: 2 ignored the core limit); the command
     takes the job's threads, which snakemake caps at --cores."""
     C = configcheck.resolve(CONFIG, "paper")
-    assert C["resources"]["lammps"]["tasks"] == 2
+    C["resources"]["lammps"]["tasks"] = 2  # as a cluster overlay sets it
     params = NS(
         engine="lammps",
         scene="shear",
@@ -1344,10 +1344,13 @@ def test_rank_count_is_the_jobs_threads_not_the_configured_tasks():
 
 @pytest.mark.workflow
 def test_cores_one_caps_the_simulation_threads(tmp_path):
-    """Reason: snakemake's own plan for the paper preset (tasks: 2): 2 threads with --cores 2, 1 with --cores 1."""
+    """Reason: snakemake's own plan for the paper preset with tasks: 2: 2 threads with --cores 2, 1 with --cores 1."""
+    extra = tmp_path / "ranks.yaml"
+    extra.write_text(yaml.safe_dump({"presets": {"paper": {"resources": {"lammps": {"tasks": 2}}}}}))
     target = "results/sim/lammps/hopper30/seed1"
-    rc2, out2 = snakemake(["-n", "--cores", "2", "--config", "preset=paper", "--", target], tmp_path / "wd")
-    rc1, out1 = snakemake(["-n", "--cores", "1", "--config", "preset=paper", "--", target], tmp_path / "wd")
+    overlay = ["--configfile", ROOT / "config.yaml", extra]
+    rc2, out2 = snakemake(["-n", "--cores", "2", "--config", "preset=paper", *overlay, "--", target], tmp_path / "wd")
+    rc1, out1 = snakemake(["-n", "--cores", "1", "--config", "preset=paper", *overlay, "--", target], tmp_path / "wd")
     assert rc2 == 0 and rc1 == 0, out1[-2000:] + out2[-2000:]
     assert "threads: 2" in out2 and "threads: 2" not in out1
 
