@@ -1,7 +1,8 @@
 """Does the `quick` preset stay inside the noise band of the paper-scale run, scene by scene?
 
     .venv/bin/python benchmarks/preset_check.py [--paper results] [--quick results/quick]
-        [--cases hopper60,shaken,shear] [--engines lammps] [--out results/speed_accuracy/presets]
+        [--cases hopper60,shaken,shear] [--engines lammps] [--seed 1] [--paper-seed K]
+        [--out results/speed_accuracy/presets]
 
 Reads what the workflow itself produced for the two presets (run `make reproduce PRESET=quick` and the
 paper-scale cases first, e.g. `.venv/bin/snakemake --cores 2 results/analysis/lammps/hopper60/seed1/summary.json`):
@@ -106,9 +107,11 @@ def same_analysis(summary_paper: dict, summary_quick: dict, what: str) -> dict:
     return a
 
 
-def compare(paper: Path, quick: Path, engine: str, case: str, seed: int = 1, n_boot: int = 200) -> dict:
+def compare(
+    paper: Path, quick: Path, engine: str, case: str, seed: int = 1, n_boot: int = 200, paper_seed: int | None = None
+) -> dict:
     """One CSV row: KS, floor, inside, medians, counts and costs of the quick run against the paper run."""
-    return _compare(paper, quick, engine, case, seed, n_boot)[0]
+    return _compare(paper, quick, engine, case, seed, n_boot, paper_seed)[0]
 
 
 def _deck_vars(preset_dir: Path, engine: str, case: str, seed: int) -> dict:
@@ -118,15 +121,20 @@ def _deck_vars(preset_dir: Path, engine: str, case: str, seed: int) -> dict:
     return json.loads(f.read_text())["variables"]
 
 
-def _compare(paper: Path, quick: Path, engine: str, case: str, seed: int = 1, n_boot: int = 200) -> tuple[dict, dict]:
-    """(CSV row, per-run statistics for a fixture) of one (engine, case)."""
-    sp, summ_p = _samples(paper, engine, case, seed)
+def _compare(
+    paper: Path, quick: Path, engine: str, case: str, seed: int = 1, n_boot: int = 200, paper_seed: int | None = None
+) -> tuple[dict, dict]:
+    """(CSV row, per-run statistics for a fixture) of one (engine, case); the paper run of seed ``paper_seed``
+    (default ``seed``)."""
+    pseed = seed if paper_seed is None else paper_seed
+    sp, summ_p = _samples(paper, engine, case, pseed)
     sq, summ_q = _samples(quick, engine, case, seed)
-    cost_p, cost_q = _cpu_seconds(paper, engine, case, seed), _cpu_seconds(quick, engine, case, seed)
+    cost_p, cost_q = _cpu_seconds(paper, engine, case, pseed), _cpu_seconds(quick, engine, case, seed)
     row = {
         "engine": engine,
         "case": case,
         "seed": seed,
+        "paper_seed": pseed,
         "cpu_s_paper": cost_p,
         "cpu_s_quick": cost_q,
         "cost_ratio": cost_p / cost_q if cost_q > 0 else float("nan"),
@@ -309,6 +317,13 @@ def main(argv=None) -> int:
     ap.add_argument("--cases", default="hopper60", help="comma-separated cases (config.yaml cases)")
     ap.add_argument("--engines", default="lammps", help="comma-separated engines")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument(
+        "--paper-seed",
+        type=int,
+        default=None,
+        help="seed of the paper run (default --seed): the scatter between seeds, e.g. --quick results --seed 2 "
+        "--paper-seed 1 compares two paper-scale seeds; not with --fixture",
+    )
     ap.add_argument("--n-boot", type=int, default=200)
     ap.add_argument(
         "--out",
@@ -333,7 +348,9 @@ def main(argv=None) -> int:
     pairs = [
         (e.strip(), c.strip()) for e in a.engines.split(",") for c in a.cases.split(",") if e.strip() and c.strip()
     ]
-    done = [_compare(a.paper, a.quick, e, c, a.seed, a.n_boot) for e, c in pairs]  # all inputs checked first
+    if a.fixture and a.paper_seed not in (None, a.seed):
+        ap.error("--fixture records runs of one seed: leave --paper-seed out or equal to --seed")
+    done = [_compare(a.paper, a.quick, e, c, a.seed, a.n_boot, a.paper_seed) for e, c in pairs]  # inputs checked first
     rows = [r for r, _ in done]
     fixture = None
     if a.fixture:  # every input it records is read before anything is written

@@ -163,3 +163,12 @@ def test_a_record_analysis_gives_the_postproc_options():
     assert analysis_options(None) == {}
     with pytest.raises(ValueError, match="pile-phi"):
         analysis_options(preset_check.analysis_of(_summary(pile_phi=0.7)))
+
+
+def test_paper_seed_is_refused_with_a_fixture(tmp_path, monkeypatch):
+    """Reason: a fixture records one seed's runs (deck variables, CPU seconds); a cross-seed comparison is a
+    scatter measurement and must not be stored as the preset's check."""
+    monkeypatch.setattr(preset_check, "_compare", lambda *a, **k: pytest.fail("compared before refusing"))
+    with pytest.raises(SystemExit) as exc:
+        preset_check.main(["--seed", "1", "--paper-seed", "2", "--fixture", str(tmp_path / "f.json")])
+    assert exc.value.code == 2 and not (tmp_path / "f.json").exists()

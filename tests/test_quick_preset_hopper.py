@@ -25,7 +25,9 @@ Measured (KS in P(A) / P(delta) / P(alpha) against the floors), LAMMPS: psi 60 0
 0.0054 / 0.0073 against 0.0051 / 0.018 / 0.017: P(A) 1.16x outside, a listed shortfall (85 % of its stressed
 grains lie within 0.005 of A = -1, one fine-grid step, so its floor is about a quarter of the LAMMPS one);
 its fresh quick run (the validate test below, engine and analysis on one rank) took 643 s of wall time on the
-shared, loaded 2-core machine and reproduced the stored quick run's quantiles exactly (|F - p| < 1e-4).
+shared, loaded 2-core machine and reproduced the stored quick run's quantiles exactly (|F - p| < 1e-4).  A
+second paper-scale seed (benchmarks/results/liggghts_hopper60_seed_scatter.json, preset_check --paper-seed)
+puts the quick run inside for all three (P(A) 0.0029 against 0.0052): the P(A) shortfall is against seed 1.
 
 The tests: every hopper case of config.yaml's quick preset has a stored LAMMPS check, and every engine a stored
 hopper60; per stored case, the quick preset (hopper scene + case overrides, as the workflow resolves it) is
