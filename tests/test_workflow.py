@@ -153,7 +153,7 @@ def test_deck_parameters_reach_the_launcher_as_vars():
         "--var n_particles 5000",
         "--var steps_transient 400000",
         "--var allow_large_timestep false",
-        "--np 2",
+        "--np 1",
     ):
         assert text in lammps, (text, lammps)
     for text in (
@@ -162,7 +162,7 @@ def test_deck_parameters_reach_the_launcher_as_vars():
         "--var steps_transient 400000",
         "--var allow_large_timestep false",
         "--var dt_max_frac 0.05",
-        "--np 2",
+        "--np 1",
     ):
         assert text in liggghts, (text, liggghts)
     # `mpi: auto` leaves the launcher to run.py (its engine's own; none for one rank)
