@@ -179,3 +179,4 @@ speed_accuracy:
       - {case: shear, engine: lammps}
       - {case: shear, engine: liggghts}
       - {case: shaken, engine: lammps}
+      - {case: shaken, engine: liggghts}
