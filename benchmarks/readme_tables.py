@@ -69,12 +69,20 @@ def fidelity_table() -> str:
 
 
 def quick_cost_table() -> str:
+    """Per engine: the runs of the quick study, their MPI ranks, summed CPU s and the cheapest and dearest run
+    (every run's figures: ``run.json``)."""
     record = json.loads((FIDELITY / "run.json").read_text())
-    lines = ["| engine | run | MPI ranks | engine wall s | CPU s |", "|---|---|---|---|---|"]
-    for r in record["runs"]:
+    runs = pd.DataFrame(record["runs"])
+    lines = [
+        "| engine | runs | MPI ranks | CPU s, all runs | cheapest run, CPU s | dearest run, CPU s |",
+        "|---|---|---|---|---|---|",
+    ]
+    for engine, g in runs.groupby("engine", sort=True):
+        lo, hi = g.loc[g.cpu_seconds.idxmin()], g.loc[g.cpu_seconds.idxmax()]
+        ranks = "/".join(str(r) for r in sorted(g.ranks.unique()))
         lines.append(
-            f"| {r['engine']} | {r['case']} | {r.get('ranks')} | {_fmt(r.get('engine_seconds'), 4)} | "
-            f"{_fmt(r.get('cpu_seconds'), 4)} |"
+            f"| {engine} | {len(g)} | {ranks} | {_fmt(g.cpu_seconds.sum(), 4)} | {lo.case} {_fmt(lo.cpu_seconds, 4)} "
+            f"| {hi.case} {_fmt(hi.cpu_seconds, 4)} |"
         )
     return "\n".join(lines) + "\n"
 
