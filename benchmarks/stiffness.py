@@ -42,16 +42,14 @@ from types import SimpleNamespace
 import numpy as np
 import pandas as pd
 import yaml
+from run_cache import children_cpu, freeze_inputs, write_json
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from run_cache import children_cpu, freeze_inputs, write_json  # noqa: E402
-
-import rules.scripts.workflow_lib as wl  # noqa: E402
-from inputs.physics import ContactPhysics, StiffnessLever  # noqa: E402
-from inputs.run import DeckError, run_deck  # noqa: E402
-from postproc import atomic, samples, scene  # noqa: E402
-from postproc.samples import QUANTITIES  # noqa: E402
-from rules.scripts.configcheck import resolve, speed_accuracy_config  # noqa: E402
+import rules.scripts.workflow_lib as wl
+from inputs.physics import ContactPhysics, StiffnessLever
+from inputs.run import DeckError, run_deck
+from postproc import atomic, samples, scene
+from postproc.samples import QUANTITIES
+from rules.scripts.configcheck import resolve, speed_accuracy_config
 
 ROOT = Path(__file__).resolve().parent.parent
 SEED = 1
@@ -316,41 +314,6 @@ def plot(df: pd.DataFrame, path: Path) -> None:
     save_figure(fig, path, dpi=120)
 
 
-def decks_fixture(out: Path, old_inputs: Path, argv: list[str]) -> None:
-    """Record what the decks of ``old_inputs`` (the decks before the stiffness lever) resolve to on the
-    tiny scenes of tests/test_decks_lammps.py and tests/test_decks_liggghts.py at the default k_n:
-    every simulation command and variable definition (:func:`inputs.deckvars.resolved_log`) and the
-    DECK_META facts.  The tests run the current decks on the same scenes and compare."""
-    import tempfile
-
-    from inputs.deckvars import resolved_log
-
-    sys.path.insert(0, str(ROOT / "tests"))
-    import test_decks_lammps as tl  # noqa: PLC0415
-    import test_decks_liggghts as tg  # noqa: PLC0415
-
-    scenes = {
-        "lammps": {"hopper": tl.TINY_HOPPER, "shaken": tl.TINY_SHAKEN, "shear": tl.TINY_SHEAR},
-        "liggghts": {"hopper": tg.TINY_HOPPER, "shaken": tg.TINY_SHAKEN, "shear": tg.TINY_SHEAR},
-    }
-    doc = {
-        "command": " ".join(["python benchmarks/stiffness.py", *map(shlex.quote, argv)]),
-        "generated_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-        "what": "the decks before the stiffness lever, tiny scenes of the deck tests at k_n = kn_ref = 1e6, one rank",
-        "runs": {},
-    }
-    with tempfile.TemporaryDirectory() as tmp:
-        for engine, by_scene in scenes.items():
-            for scene_name, variables in by_scene.items():
-                sim = Path(tmp) / f"{engine}_{scene_name}"
-                v = {k: str(x) for k, x in variables.items()}
-                meta = run_deck(engine, scene_name, sim, v, ntasks=1, quiet=True, inputs_dir=old_inputs)
-                log = resolved_log((sim / "log.engine").read_text(errors="replace"), old_inputs)
-                doc["runs"][f"{engine}/{scene_name}"] = {"variables_given": v, "deck_meta": meta["deck_meta"], **log}
-                print(f"[stiffness] {engine} {scene_name}: {len(log['commands'])} commands", flush=True)
-    write_json(out, doc)
-
-
 def _rel(p: Path) -> str:
     p = Path(p).resolve()
     return str(p.relative_to(ROOT)) if p.is_relative_to(ROOT) else str(p)
@@ -364,12 +327,7 @@ def main(argv=None) -> int:
     ap.add_argument("--work", type=Path, default=ROOT / "work" / "stiffness")
     ap.add_argument("--csv", type=Path, default=ROOT / "benchmarks" / "results" / "stiffness.csv")
     ap.add_argument("--chart", type=Path, default=ROOT / "results" / "speed_accuracy" / "stiffness.png")
-    ap.add_argument("--decks-fixture", type=Path, default=None, help="write the old decks' resolved commands here")
-    ap.add_argument("--old-inputs", type=Path, default=None, help="inputs/ folder of the decks before the lever")
     a = ap.parse_args(argv)
-    if a.decks_fixture:
-        decks_fixture(a.decks_fixture, a.old_inputs.resolve(), sys.argv[1:] if argv is None else list(argv))
-        return 0
     config = yaml.safe_load(a.config.read_text())
     section, C, runs = stiffness_runs(config)
     only = {tuple(s.split(":", 1)) for s in a.only.split(",") if s.strip()}

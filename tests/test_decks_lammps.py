@@ -501,7 +501,7 @@ STIFFNESS_FIXTURE = ROOT / "tests" / "fixtures" / "stiffness" / "default_decks.j
 def test_default_stiffness_runs_the_decks_as_before_the_lever(runs, scene):
     """Reason: at k_n = kn_ref = 1e6 the decks that follow the stiffness (physics.in kn_steps,
     overlap_limit) resolve to exactly the commands and variable values of the decks before the lever
-    (tests/fixtures/stiffness/default_decks.json, made by benchmarks/stiffness.py --decks-fixture from
+    (tests/fixtures/stiffness/default_decks.json, made by tests/deck_reference.py from
     those decks on these tiny scenes): the same step counts, guard limit and DECK_META facts."""
     from inputs.deckvars import resolved_log
 
