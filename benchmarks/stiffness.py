@@ -286,28 +286,37 @@ def machine() -> dict:
 
 
 def plot(df: pd.DataFrame, path: Path) -> None:
+    """KS / floor of each quantity against CPU s and against kappa: one colour per (scene, engine),
+    one marker per quantity; below 1 = inside the floor."""
     from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+    from matplotlib.ticker import NullFormatter
 
     from ifc.figures import save_figure
 
-    fig = Figure(figsize=(12, 4.4))
+    fig = Figure(figsize=(12, 4.6))
     axes = fig.subplots(1, 2)
     markers = {"A": "o", "delta": "s", "alpha": "^"}
-    for (case, engine), g in df.groupby(["scene", "engine"], sort=False):
-        g = g[g["reference"] == "no"]
+    handles = []
+    for k, ((case, engine), g) in enumerate(df.groupby(["scene", "engine"], sort=False)):
+        g = g[g["reference"] == "no"].sort_values("kn_hat")
         if g.empty:
             continue
+        colour = f"C{k % 10}"
+        handles.append(Line2D([], [], color=colour, label=f"{engine} {case}"))
         for q in QUANTITIES:
             ratio = g[f"ks_{q}"] / g[f"floor_{q}"]
             for ax, x in zip(axes, (g["cpu_s"], g["kappa"])):
-                ax.plot(x, ratio, marker=markers[q], ls="-", label=f"{engine} {case} P({q})")
+                ax.plot(x, ratio, marker=markers[q], color=colour, ls="-", lw=1, alpha=0.85)
+    handles += [Line2D([], [], color="k", ls="none", marker=m, label=f"P({q})") for q, m in markers.items()]
     for ax, xl in zip(axes, ("CPU s of the run (one rank)", "stiffness number kappa")):
         ax.axhline(1.0, c="k", lw=0.8, ls="--")
         ax.set_xscale("log")
+        ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel(xl)
         ax.set_ylabel("KS to the k_n = 1e6 run / two-sample floor")
         ax.set_ylim(bottom=0)
-    axes[0].legend(fontsize=6, ncol=2)
+    axes[1].legend(handles=handles, fontsize=7, ncol=2)
     fig.suptitle(
         "stiffness lever at the quick scale (reference: k_n = 1e6 at the same scale); below 1 = inside", fontsize=9
     )
