@@ -41,6 +41,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from machine import cpu_model
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -123,19 +125,12 @@ def callgrind_instructions(tree: Path, step: float, env: dict, work: Path) -> in
 
 
 def machine_facts() -> dict:
-    cpu_model = ""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu_model = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
+    model = cpu_model()
     import numpy  # noqa: PLC0415
 
     return {
         "nproc": os.cpu_count(),
-        "cpu_model": cpu_model,
+        "cpu_model": model,
         "python": platform.python_version(),
         "numpy": numpy.__version__,
         "platform": platform.platform(),

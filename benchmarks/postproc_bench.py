@@ -58,6 +58,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from machine import cpu_model
 
 from postproc import readers
 from postproc.chains import find_chains, qualifying_contacts
@@ -307,14 +308,7 @@ def _side_by_side(med: dict, n_pairs: int, n_atoms: int, repeats: int, what: str
 
 def machine_facts() -> dict:
     """CPUs, CPU model, niceness, load average and library versions of the machine running this."""
-    model = None
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                model = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
+    model = cpu_model()
     import pyarrow
     import scipy
 

@@ -34,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 import yaml
+from machine import cpu_model
 
 from rules.scripts import workflow_lib as wl
 from rules.scripts.configcheck import resolve
@@ -75,11 +76,7 @@ def run_batch(commands: list[list[str]], together: bool, log: Path) -> dict:
 
 
 def machine() -> dict:
-    model = next(
-        (ln.split(":", 1)[1].strip() for ln in Path("/proc/cpuinfo").read_text().splitlines() if "model name" in ln),
-        platform.processor(),
-    )
-    return {"nproc": os.cpu_count(), "cpu_model": model, "python": platform.python_version()}
+    return {"nproc": os.cpu_count(), "cpu_model": cpu_model(), "python": platform.python_version()}
 
 
 def main(argv=None) -> int:

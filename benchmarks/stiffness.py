@@ -42,6 +42,7 @@ from types import SimpleNamespace
 import numpy as np
 import pandas as pd
 import yaml
+from machine import cpu_model
 from run_cache import children_cpu, freeze_inputs, write_json
 
 import rules.scripts.workflow_lib as wl
@@ -267,14 +268,7 @@ def _analysed(work: Path, run: dict) -> bool:
 
 
 def machine() -> dict:
-    model = ""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                model = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
+    model = cpu_model()
     return {
         "nproc": os.cpu_count(),
         "cpu_model": model,
