@@ -176,7 +176,7 @@ speed_accuracy:
     runs:
       - {case: hopper60, engine: lammps, kn_hat: [1.0e+6, 3.0e+5, 1.0e+5, 1.0e+4]}   # + 3e5: where the hopper leaves the floor
       - {case: hopper60, engine: liggghts}
-      - {case: shear, engine: lammps}
+      - {case: shear, engine: lammps, kn_hat: [1.0e+6, 3.0e+5, 1.0e+5, 1.0e+4]}
       - {case: shear, engine: liggghts}
       - {case: shaken, engine: lammps}
       - {case: shaken, engine: liggghts}

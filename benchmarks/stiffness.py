@@ -125,6 +125,7 @@ def simulate(work: Path, run: dict, inputs_dir: Path) -> dict:
         "failure": failure,
         "cpu_s": children_cpu() - c0,
         "wall_s": time.time() - t0,
+        "load_average_after": [round(x, 2) for x in os.getloadavg()],
         "variables": variables,
         "inputs": str(inputs_dir),
     }
@@ -258,6 +259,7 @@ def build_rows(C: dict, work: Path, runs: list[dict], section: dict) -> tuple[li
                     "medians": {q: f["samples"].quantile(q, 0.5) for q in QUANTITIES},
                     "contacts": f["contacts"],
                     "wall_s": rec["wall_s"],
+                    "load_average_after": rec.get("load_average_after"),
                     "deck_vars": rec["variables"],
                 }
             )
@@ -399,8 +401,17 @@ def main(argv=None) -> int:
     argv_used = sys.argv[1:] if argv is None else list(argv)
     doc = {
         "command": " ".join(["nice -n 10 python benchmarks/stiffness.py", *map(shlex.quote, argv_used)]),
+        "reproduce": (
+            "nice -n 10 python benchmarks/stiffness.py --simulate: every run of config.yaml speed_accuracy.stiffness, "
+            "one at a time on one rank (or --only ENGINE:CASE scene by scene, as measured here); the table is rebuilt "
+            "from every cached run under --work at each invocation, 'command' is the last one"
+        ),
         "generated_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "machine": machine(),
+        "machine_note": (
+            "load_average is the machine's when this file was written; CPU s are the run's own (children's rusage), "
+            "measured while the 2 cores were shared with other work (load averages 2.3-6 during the runs here)"
+        ),
         "preset": section["preset"],
         "reference": f"k_n = {float(section['reference_kn_hat']):g} at the {section['preset']} preset's scale (NOT paper scale)",
         "rule": RULE.format(n_boot=section["n_boot"], convention=C["analysis"]["convention"]),
