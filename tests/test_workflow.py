@@ -378,6 +378,7 @@ def test_tiny_end_to_end_produces_every_figure_and_the_report(tiny_run):
     assert not list(res.rglob("*.tmp")) and not list(res.rglob(".scratch")), "scratch files left behind"
 
 
+@pytest.mark.engine  # the tiny preset's simulations (snakemake starts both engines)
 def test_snakemake_report_html_holds_every_figure(tiny_run):
     """Reason: `snakemake --report` (make report) on the finished tiny run writes one self-contained HTML file
     that embeds every registered figure: Figs. 2-4 and each run's scene and hopper profile."""
