@@ -65,14 +65,16 @@ lint: $(VENV)/.installed
 	$(VENV)/bin/snakefmt --check Snakefile rules
 	$(VENV)/bin/snakemake --lint --config preset=tiny
 
-# Lint, then the unit, exact and tiny-engine tests (pytest markers `validate` and `slurm` left out).
+# Lint, then the unit, exact and tiny-engine tests (pytest markers `validate` and `slurm` left out), on
+# $(CORES) pytest-xdist workers, each test file whole on one worker (its module fixtures run once).
 test: setup test-deps lint
-	$(PY) -m pytest -q -ra -m "not validate and not slurm" tests
+	$(PY) -m pytest -q -ra -n $(CORES) --dist loadfile -m "not validate and not slurm" tests
 
 # The long checks: the fresh quick-preset reproductions held against stored paper-scale numbers (marker
 # `validate`) and the tiny workflow through a one-node SLURM cluster on loopback (marker `slurm`).
+# One simulation per test and one rank each: $(CORES) tests side by side (--dist load: test by test).
 validate: setup test-deps
-	$(PY) -m pytest -q -ra -m "validate or slurm" tests
+	$(PY) -m pytest -q -ra -n $(CORES) --dist load -m "validate or slurm" tests
 
 # Is `quick` inside the noise band of the paper-scale run?  Builds (if needed) the paper-scale and
 # quick analyses of CHECK_CASES with LAMMPS, then compares them: results/speed_accuracy/presets.{csv,png}.
