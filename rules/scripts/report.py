@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from postproc import cdfs, stats
+from postproc import cdfs, stats, steady
 
 
 # ---------------------------------------------------------------- formatting
@@ -194,6 +194,48 @@ def scene_pictures(results: Path, rel) -> list[str]:
     return lines
 
 
+def steady_rows(results: Path, main) -> list[list[str]]:
+    """One row per run: how its transient ended (the deck's steady-state test, inputs/common/steady.in) and
+    where the same test first passes over the whole run (postproc.steady.series_onset)."""
+    rows = []
+    for engine, case, seed, _ in main:
+        sim = results / "sim" / engine / case / f"seed{seed}"
+        try:
+            rec = steady.series_onset(sim)
+        except (OSError, ValueError, KeyError) as exc:
+            rows.append([case, engine, seed, "—", "—", f"not read: {exc}", "—"])
+            continue
+        if rec is None:
+            rows.append([case, engine, seed, "—", "—", "no deck record (fixed transient)", "—"])
+            continue
+        deck = rec["deck"]
+        ended = f"{'level' if int(deck['reached']) else 'cap'} at {int(deck['transient_steps'])}"
+        onset = rec["onset_step"]
+        level = "never" if onset is None else str(onset - rec["start_step"])
+        rows.append(
+            [case, engine, seed, str(rec["block_steps"]), ended, level, f"{100 * rec['sample_before_onset']:.0f} %"]
+        )
+    return rows
+
+
+def steady_section(results: Path, main) -> list[str]:
+    return [
+        "## Steady state",
+        "",
+        "Each transient runs in blocks and ends when every watched quantity (hoppers: grains in the funnel and "
+        "discharged per block; shear: 2D pressure and contact number) changes by less than its tolerance across "
+        "the last four blocks (least-squares drift), or at the cap `steps_transient` (inputs/common/steady.in). "
+        "The same test over the whole run says when the run became level, and how much of the sample lies "
+        "before that. Steps count from the transient's start.",
+        "",
+        md_table(
+            ["case", "engine", "seed", "block steps", "transient ended", "level after", "sample before level"],
+            steady_rows(results, main),
+        ),
+        "",
+    ]
+
+
 def build_report(
     results: Path,
     out: Path,
@@ -321,6 +363,7 @@ def build_report(
         md_table(["case", "engine", "seed", "MPI ranks", "engine seconds", "snapshots", "contacts"], rrows),
         "",
     ]
+    L += steady_section(results, main)
     text = "\n".join(L) + "\n"
     tmp = out.with_name(out.name + ".tmp")
     tmp.write_text(text)
