@@ -16,7 +16,11 @@ text between the markers is replaced by the table NAME made from:
   ``snakemake speed_accuracy_fixture``);
 * ``stiffness``: ``benchmarks/results/stiffness.csv`` and ``.json`` (``benchmarks/stiffness.py``);
 * ``schedule``: ``benchmarks/results/schedule.json`` (``benchmarks/schedule_bench.py``): one-rank
-  simulations side by side against two-rank ones in turn.
+  simulations side by side against two-rank ones in turn;
+* ``steady``: ``benchmarks/results/steady_onsets.json`` (``benchmarks/steady_onsets.py``): when each run
+  became level by the decks' steady-state test (in inputs/README.md).
+
+The generated blocks live in README.md and inputs/README.md (:data:`DOCS`).
 """
 
 from __future__ import annotations
@@ -32,6 +36,7 @@ import pandas as pd
 
 ROOT = Path(__file__).resolve().parent.parent
 README = ROOT / "README.md"
+DOCS = (README, ROOT / "inputs" / "README.md")  # the files with generated blocks
 FIDELITY = ROOT / "benchmarks" / "results" / "fidelity_quick"
 FIXTURES = ROOT / "tests" / "fixtures" / "speed_accuracy"
 _BLOCK = re.compile(r"(<!-- generated:(\w+) -->\n)(.*?)(<!-- /generated:\2 -->)", re.DOTALL)
@@ -187,7 +192,28 @@ def schedule_table() -> str:
     return "\n".join(lines) + "\n"
 
 
+def steady_table() -> str:
+    """Per run: block length, the transient it ran, when the steady-state test first passes over the whole run
+    (steps from the transient's start) and the share of the sample before that."""
+    rec = json.loads((ROOT / "benchmarks" / "results" / "steady_onsets.json").read_text())
+    lines = [
+        f"`python benchmarks/steady_onsets.py RUN_DIR...`; {rec['date']}, {rec['machine']}; test: {rec['test']}; "
+        "parameters: " + ", ".join(sorted({r["parameters_from"] for r in rec["runs"]})) + ".",
+        "",
+        "| run | block steps | transient steps | level after (steps) | sample before level |",
+        "|---|---|---|---|---|",
+    ]
+    for r in rec["runs"]:
+        on = r["onset_after_start_steps"]
+        lines.append(
+            f"| {r['label']} | {r['block_steps']} | {r['transient_steps']} | {'never' if on is None else on} | "
+            f"{100 * r['sample_before_onset']:.0f} % |"
+        )
+    return "\n".join(lines) + "\n"
+
+
 TABLES = {
+    "steady": steady_table,
     "stiffness": stiffness_table,
     "fidelity": fidelity_table,
     "quick_cost": quick_cost_table,
@@ -209,19 +235,25 @@ def render(text: str) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--check", action="store_true", help="only check that README.md is up to date")
+    ap.add_argument("--check", action="store_true", help="only check that the generated blocks are up to date")
     args = ap.parse_args(argv)
-    text = README.read_text()
-    new = render(text)
-    if args.check:
-        if new != text:
-            print(
-                "readme_tables: README.md is not up to date with the result files; run benchmarks/readme_tables.py",
-                file=sys.stderr,
-            )
-            return 1
-        return 0
-    README.write_text(new)
+    stale = []
+    for doc in DOCS:
+        text = doc.read_text()
+        new = render(text)
+        if new == text:
+            continue
+        if args.check:
+            stale.append(doc.relative_to(ROOT))
+        else:
+            doc.write_text(new)
+    if stale:
+        print(
+            f"readme_tables: {', '.join(map(str, stale))} not up to date with the result files; "
+            "run benchmarks/readme_tables.py",
+            file=sys.stderr,
+        )
+        return 1
     return 0
 
 

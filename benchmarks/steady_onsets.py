@@ -84,8 +84,6 @@ def run_record(sim: Path) -> dict:
         rec = steady.onset(cols, kind, start, block, tol, sample_start)
         source = "steady.in defaults (fixed-transient run)"
     dt_ = float((meta.get("deck_meta") or {}).get("dt", "nan"))
-    rec.pop("values", None)
-    rec.pop("drift", None)
     return {
         "run": str(sim),
         "engine": meta["engine"],
