@@ -52,7 +52,11 @@ def window_drift(values: np.ndarray) -> np.ndarray:
     if len(y) >= WINDOW:
         w = np.lib.stride_tricks.sliding_window_view(y, WINDOW)
         drift = 3.0 * (w @ np.array([-3.0, -1.0, 1.0, 3.0])) / 10.0
-        out[WINDOW - 1 :] = np.abs(drift) / np.abs(w.mean(axis=1))
+        mean = np.abs(w.mean(axis=1))
+        # a window without drift is level whatever its mean (a hopper that discharges nothing: 0 / 0 -> 0),
+        # as the decks' |drift| / (|mean| + 1e-300)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out[WINDOW - 1 :] = np.where(drift == 0.0, 0.0, np.abs(drift) / mean)
     return out
 
 
@@ -177,6 +181,9 @@ def series_onset(sim_dir: Path) -> dict | None:
         return None
     kind = "hopper" if list(deck["quantities"]) == list(QUANTITIES["hopper"]) else "shear"
     cols = read_series(sim_dir / SERIES[kind][0], kind)
-    end = int(deck["step"])
-    rec = onset(cols, kind, end - int(deck["transient_steps"]), int(deck["block_steps"]), deck["tolerances"], end)
+    end = int(deck["step"])  # where the transient ended; the sample starts there or at the next snapshot step
+    sample_start = int(deck.get("sample_start", end))
+    rec = onset(
+        cols, kind, end - int(deck["transient_steps"]), int(deck["block_steps"]), deck["tolerances"], sample_start
+    )
     return {**rec, "deck": deck}

@@ -22,6 +22,13 @@ def test_drift_ignores_noise_without_trend():
     assert steady.window_drift([5.0, 7.0, 7.0, 5.0])[3] == 0.0
 
 
+def test_a_window_without_change_is_level_even_at_zero():
+    """Reason: a hopper that discharges nothing has discharge 0 in every block: no drift, so level (the decks
+    divide by |mean| + 1e-300: 0 / 1e-300 = 0); a nonzero drift over a zero mean is not."""
+    assert steady.window_drift([0.0, 0.0, 0.0, 0.0])[3] == 0.0
+    assert steady.window_drift([-1.0, 0.0, 0.0, 1.0])[3] == np.inf
+
+
 def test_level_needs_every_quantity_and_a_full_window():
     """Reason: fill ramps 0..40 then stays at 40: the window ending at block 6 is (30, 40, 40, 40), drift
     3(-90 - 40 + 40 + 120)/10 = 9 over a mean 37.5 = 0.24 > 0.1; the one ending at block 7 is flat.  A second

@@ -328,3 +328,21 @@ def test_deck_meta_steady_state_is_json_in_meta_json(runs):
         st = json.loads((out / "meta.json").read_text())["deck_meta"]["steady_state"]
         assert st["test"] == "four-block drift"
         assert st["quantities"] == (names or ["pressure", "contacts"])
+
+
+@pytest.mark.parametrize("name", ["PASSING", "NEVER", "SHEAR_BLOCKS"])
+def test_postproc_steady_finds_the_decks_verdict(runs, name):
+    """Reason: postproc.steady (the report's "Steady state" table) applies the test again to the series files
+    over the whole run; where the deck's test passed, the first level window it finds ends at the deck's step,
+    and where the deck never found one within the transient, neither does it before the transient's end."""
+    from postproc import steady
+
+    scene = "shear" if name.startswith("SHEAR") else "hopper"
+    out, meta = runs(scene, **globals()[name])
+    deck = meta["deck_meta"]["steady_state"]
+    rec = steady.series_onset(out)
+    assert rec["block_steps"] == deck["block_steps"] and rec["start_step"] == deck["step"] - deck["transient_steps"]
+    if deck["reached"]:
+        assert rec["onset_step"] == deck["step"]
+    else:
+        assert rec["onset_step"] is None or rec["onset_step"] > deck["step"]
