@@ -54,8 +54,8 @@ TINY_SHEAR = {
 HOPPER_S0 = 4000  # the transient starts after the fill: steps_fill at kn_ref
 SHEAR_S0 = 20000 + 1000 + 1  # compression + relaxation + the one step that zeroes the walls' spin
 
-# (a) 0.05/dt = 2236.6 -> 2237 -> 3 rows of 1000 = 3000 steps per block; cap 60000 steps.  Four blocks
-# from the end of the fill: the funnel count and the discharge are level long before the cap
+# (a) 0.05/dt = 2236.6 -> 2237 -> 3 rows of 1000 = 3000 steps per block; cap 60000 steps.  The first four
+# blocks are level: no grain has left the funnel yet (fill 300, discharge 0 in each: 0 <= tol x 0)
 EARLY_HOPPER = dict(
     TINY_HOPPER,
     series_every=1000,
