@@ -179,14 +179,14 @@ def test_hopper_stops_when_level_and_samples_from_the_next_dump_step(runs):
     out, meta, st = runs("early_hopper", "hopper", EARLY_HOPPER)
     cap_end = HOPPER_S0 + EARLY_HOPPER["steps_transient"]
     assert meta["deck_meta"]["shm_t0_step"] == HOPPER_S0
-    assert st["test"] == "four-block drift" and st["reached"] == 1
+    assert st["test"] == "four-block drift" and st["check"] == 1 and st["reached"] == 1
     assert st["block_steps"] == 3000 and st["cap_steps"] == 60000
     assert st["quantities"] == ["fill", "discharge"] and st["tolerances"] == [0.01, 0.05]
     assert 4 <= st["blocks"] and st["step"] == HOPPER_S0 + 3000 * st["blocks"] < cap_end
     assert st["transient_steps"] == st["step"] - HOPPER_S0
     # the end rounded up to the next multiple of dump_every, by more transient steps
     end = -(-st["step"] // 5000) * 5000
-    assert st["end_step"] == end and st["rounded_steps"] == end - st["step"] > 0
+    assert st["sample_start"] == end and st["rounding_steps"] == end - st["step"] > 0
     assert meta["deck_meta"]["dump_first_step"] == end
     for kind in ("atoms", "pairs", "walls"):
         assert snapshot_steps(out, kind) == [end, end + 5000, end + 10000]  # steps_sample/dump_every + 1
@@ -203,7 +203,7 @@ def test_shear_stops_when_level_and_z_counts_the_dumped_contacts(runs):
     assert st["reached"] == 1 and st["block_steps"] == 2000
     assert st["quantities"] == ["pressure", "contacts"] and st["tolerances"] == [0.3, 0.05]
     assert 4 <= st["blocks"] and st["step"] == SHEAR_S0 + 2000 * st["blocks"] < cap_end
-    assert st["end_step"] == st["step"] and st["rounded_steps"] == 0  # dump_every 1
+    assert st["sample_start"] == st["step"] and st["rounding_steps"] == 0  # dump_every 1
     assert snapshot_steps(out) == [st["step"] + k for k in range(3)]
     # Z of the last block end against the pairs dumped at that step: Z = 2 N_c / N
     z_rows = np.loadtxt(out / "contacts.txt", comments="#", ndmin=2)
@@ -249,8 +249,8 @@ def test_shear_block_values_drifts_and_levels_rederived(runs):
 def test_steady_check_0_runs_exactly_steps_transient(runs):
     out, meta, st = runs("off_hopper", "hopper", OFF_HOPPER)
     end = HOPPER_S0 + 60000
-    assert st["test"] == "none" and st["reached"] == 0 and st["blocks"] == 0
-    assert st["step"] == st["end_step"] == end and st["transient_steps"] == 60000
+    assert st["test"] == "four-block drift" and st["check"] == 0 and st["reached"] == 0 and st["blocks"] == 0
+    assert st["step"] == st["sample_start"] == end and st["transient_steps"] == 60000
     assert meta["deck_meta"]["dump_first_step"] == end
     assert snapshot_steps(out) == [end, end + 1000, end + 2000]
     assert steady_rows(out).size == 0
@@ -287,10 +287,10 @@ def test_a_test_that_does_not_pass_leaves_every_output_as_steady_check_0(runs):
 def test_a_cap_shorter_than_four_blocks_ends_at_the_cap(runs, scene, variables, s0, block_steps):
     out, meta, st = runs(f"tiny_{scene}", scene, variables)
     end = s0 + variables["steps_transient"]
-    assert st["test"] == "four-block drift" and st["reached"] == 0 and st["blocks"] == 0
+    assert st["check"] == 1 and st["reached"] == 0 and st["blocks"] == 0
     assert st["block_steps"] == block_steps
-    assert st["step"] == st["end_step"] == end and st["transient_steps"] == variables["steps_transient"]
-    assert st["drift"] == [-1, -1] and st["rounded_steps"] == 0
+    assert st["step"] == st["sample_start"] == end and st["transient_steps"] == variables["steps_transient"]
+    assert st["drift"] == [-1, -1] and st["rounding_steps"] == 0
     assert meta["deck_meta"]["dump_first_step"] == -(-end // 1000) * 1000
     assert steady_rows(out).size == 0
     assert "test not run" in (out / "steady.txt").read_text()
