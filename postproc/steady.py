@@ -117,7 +117,10 @@ def shear_blocks(step, pressure, contacts, start: int, block_steps: int) -> dict
 def read_series(path: Path, kind: str) -> dict[str, np.ndarray]:
     """The columns of a deck's series file by name (its last ``# step ...`` comment line names them);
     ValueError naming the file when a column is missing."""
-    path = Path(path)
+    return _columns(Path(path), SERIES[kind][1])
+
+
+def _columns(path: Path, options: Mapping[str, tuple[str, ...]]) -> dict[str, np.ndarray]:
     names = None
     for line in path.read_text().splitlines():
         if line.startswith("#") and line[1:].split()[:1] == ["step"]:
@@ -126,13 +129,31 @@ def read_series(path: Path, kind: str) -> dict[str, np.ndarray]:
         raise ValueError(f"{path}: no '# step ...' header line naming the columns")
     data = np.loadtxt(path, comments="#", ndmin=2)
     out = {}
-    for key, options in SERIES[kind][1].items():
-        col = next((names.index(o) for o in options if o in names), None)
+    for key, names_of in options.items():
+        col = next((names.index(o) for o in names_of if o in names), None)
         if col is None:
-            raise ValueError(f"{path}: no column {' or '.join(options)} in the header {names}")
+            raise ValueError(f"{path}: no column {' or '.join(names_of)} in the header {names}")
         out[key] = data[:, col]
     _, first = np.unique(out["step"], return_index=True)  # a row repeated at a run boundary counts once
     return {k: v[np.sort(first)] for k, v in out.items()}
+
+
+def _shear_series(sim_dir: Path) -> dict[str, np.ndarray]:
+    """stress.txt's pressure columns with the contact number: stress.txt's own Z column (LAMMPS), or else
+    contacts.txt (``# step Z``: LIGGGHTS, written at the stress.txt rows of the test's blocks only), joined on
+    the step."""
+    path = Path(sim_dir) / "stress.txt"
+    try:
+        return read_series(path, "shear")
+    except ValueError:
+        if not (Path(sim_dir) / "contacts.txt").exists():
+            raise
+    options = dict(SERIES["shear"][1])
+    options.pop("contacts")
+    cols = _columns(path, options)
+    z = _columns(Path(sim_dir) / "contacts.txt", {"step": ("step",), "contacts": ("Z",)})
+    _, i, j = np.intersect1d(cols["step"], z["step"], return_indices=True)
+    return {**{k: v[i] for k, v in cols.items()}, "contacts": z["contacts"][j]}
 
 
 def onset(
@@ -180,7 +201,7 @@ def series_onset(sim_dir: Path) -> dict | None:
     if not isinstance(deck, dict):
         return None
     kind = "hopper" if list(deck["quantities"]) == list(QUANTITIES["hopper"]) else "shear"
-    cols = read_series(sim_dir / SERIES[kind][0], kind)
+    cols = _shear_series(sim_dir) if kind == "shear" else read_series(sim_dir / SERIES[kind][0], kind)
     end = int(deck["step"])  # where the transient ended; the sample starts there or at the next snapshot step
     sample_start = int(deck.get("sample_start", end))
     rec = onset(

@@ -295,3 +295,26 @@ def test_a_cap_shorter_than_four_blocks_ends_at_the_cap(runs, scene, variables, 
     assert steady_rows(out).size == 0
     assert "test not run" in (out / "steady.txt").read_text()
     assert isinstance(st, dict)  # the DECK_META line is JSON (inputs/run.py keeps it as text otherwise)
+
+
+@pytest.mark.parametrize(
+    "name, scene, variables",
+    [
+        ("early_hopper", "hopper", EARLY_HOPPER),
+        ("nopass_hopper", "hopper", NOPASS_HOPPER),
+        ("early_shear", "shear", EARLY_SHEAR),
+    ],
+)
+def test_postproc_steady_finds_the_decks_verdict(runs, name, scene, variables):
+    """Reason: postproc.steady (the report's "Steady state" table) applies the test again to discharge.txt, or
+    to stress.txt with contacts.txt; where the deck's test passed, the first level window it finds ends at the
+    deck's step, and where the deck found none within the transient, neither does it before the transient's end."""
+    from postproc import steady
+
+    out, _, deck = runs(name, scene, variables)
+    rec = steady.series_onset(out)
+    assert rec["block_steps"] == deck["block_steps"] and rec["start_step"] == deck["step"] - deck["transient_steps"]
+    if deck["reached"]:
+        assert rec["onset_step"] == deck["step"]
+    else:
+        assert rec["onset_step"] is None or rec["onset_step"] > deck["step"]
