@@ -245,6 +245,27 @@ def test_schema_timestep_bounds_are_the_physics_in_limits():
         assert declared["dt_max_frac"].path.endswith("common/physics.in"), declared["dt_max_frac"]
 
 
+def test_schema_steady_state_defaults_are_the_steady_in_ones():
+    """The schema's defaults of the steady-state test restate inputs/common/steady.in (the decks' one
+    definition; both engines include it): every steady_* key of each scene, its value and its declaring file."""
+    from inputs.physics import index_defaults
+
+    steady_in = index_defaults(str(ROOT / "inputs" / "common" / "steady.in"))
+    schema = configcheck.load_schema()
+    seen = set()
+    for scene in ("hopper", "shaken", "shear"):
+        for key, node in schema["$defs"][scene]["properties"].items():
+            if not key.startswith("steady_"):
+                continue
+            node = {**configcheck._deref(node, schema), **{k: v for k, v in node.items() if k != "$ref"}}
+            assert node["default"] == steady_in[key], (scene, key, node["default"], steady_in[key])
+            seen.add(key)
+            for engine in ("lammps", "liggghts"):
+                declared = workflow_lib.deck_declarations(ROOT / "inputs" / engine / f"in.{scene}", ROOT / "inputs")
+                assert declared[key].path.endswith("common/steady.in"), (engine, scene, declared[key])
+    assert seen == set(steady_in), set(steady_in) ^ seen
+
+
 def test_speed_accuracy_section_has_schema_defaults_and_named_errors():
     """The top-level speed_accuracy section is filled from the schema's $defs/speed_accuracy (the one
     set of defaults of rule speed_accuracy and of benchmarks/speed_accuracy.py) and a bad value is

@@ -241,6 +241,34 @@ $defs:
     default: 20000
     minimum: 1
     maximum: 100000000
+  steady_check:
+    type: integer
+    description: "1: end the transient at the first block where the steady-state test passes, capped at steps_transient; 0: always run steps_transient [-] (default and test: inputs/common/steady.in)."
+    default: 1
+    enum: [0, 1]
+  steady_block_time:
+    type: number
+    description: "Hopper: block length of the steady-state test [sqrt(d_p/g)]; 0 < t <= 1e4 (default: inputs/common/steady.in)."
+    default: 1.0
+    exclusiveMinimum: 0.0
+    maximum: 10000.0
+  steady_periods:
+    type: integer
+    description: "Shaken hopper: block length of the steady-state test in shaking periods [-]; 1 <= n <= 1000 (default: inputs/common/steady.in)."
+    default: 1
+    minimum: 1
+    maximum: 1000
+  steady_block_strain:
+    type: number
+    description: "Shear: block length of the steady-state test [strain]; 0 < strain <= 10 (default: inputs/common/steady.in)."
+    default: 0.02
+    exclusiveMinimum: 0.0
+    maximum: 10.0
+  steady_tol:
+    type: number
+    description: "Steady-state test: largest |drift| / mean of a watched quantity across the last four blocks [-]; 0 < tol <= 10 (defaults: inputs/common/steady.in)."
+    exclusiveMinimum: 0.0
+    maximum: 10.0
   hopper:
     type: object
     description: "Periodic gravity-driven hopper (paper Fig. 4(a)[i])."
@@ -253,6 +281,10 @@ $defs:
       steps_transient: {$ref: "#/$defs/steps_transient"}
       steps_sample: {$ref: "#/$defs/steps_sample"}
       dump_every: {$ref: "#/$defs/dump_every"}
+      steady_block_time: {$ref: "#/$defs/steady_block_time"}
+      steady_check: {$ref: "#/$defs/steady_check"}
+      steady_tol_fill: {$ref: "#/$defs/steady_tol", default: 0.01}
+      steady_tol_discharge: {$ref: "#/$defs/steady_tol", default: 0.05}
       engine_vars: {$ref: "#/$defs/engine_vars"}
   shaken:
     type: object
@@ -287,6 +319,10 @@ $defs:
       steps_transient: {$ref: "#/$defs/steps_transient"}
       steps_sample: {$ref: "#/$defs/steps_sample"}
       dump_every: {$ref: "#/$defs/dump_every"}
+      steady_periods: {$ref: "#/$defs/steady_periods"}
+      steady_check: {$ref: "#/$defs/steady_check"}
+      steady_tol_fill: {$ref: "#/$defs/steady_tol", default: 0.01}
+      steady_tol_discharge: {$ref: "#/$defs/steady_tol", default: 0.05}
       engine_vars: {$ref: "#/$defs/engine_vars"}
   shear:
     type: object
@@ -323,6 +359,10 @@ $defs:
       steps_transient: {$ref: "#/$defs/steps_transient", default: 2000000}
       steps_sample: {$ref: "#/$defs/steps_sample", default: 2000000}
       dump_every: {$ref: "#/$defs/dump_every", default: 100000}
+      steady_check: {$ref: "#/$defs/steady_check"}
+      steady_block_strain: {$ref: "#/$defs/steady_block_strain"}
+      steady_tol_pressure: {$ref: "#/$defs/steady_tol", default: 0.2}
+      steady_tol_contacts: {$ref: "#/$defs/steady_tol", default: 0.02}
       engine_vars: {$ref: "#/$defs/engine_vars"}
   engine_vars:
     type: object
