@@ -394,6 +394,16 @@ def test_tiny_end_to_end_produces_every_figure_and_the_report(tiny_run):
     for engine in ENGINES:
         for case in CASES:
             assert re.search(rf"^\| {case} \| {engine} \|", report, re.MULTILINE), (case, engine)
+    # the tiny transients are shorter than four blocks of the steady-state test: each ends at its cap, the
+    # config's steps_transient
+    tiny = configcheck.resolve(yaml.safe_load((ROOT / "config.yaml").read_text()), "tiny")
+    steady_part = report.split("## Steady state", 1)[1]
+    for engine in ENGINES:
+        for case in CASES:
+            c = tiny["cases"][case]
+            cap = (c.get("vars") or {}).get("steps_transient", tiny["scenes"][c["scene"]]["steps_transient"])
+            row = rf"^\| {case} \| {engine} \| 1 \| \d+ \| cap at {cap} \| (never|\d+) \| \d+ % \|$"
+            assert re.search(row, steady_part, re.MULTILINE), (case, engine, cap)
     table = pd.read_csv(res / "compare" / "table.csv")
     assert len(table) == len(CASES) * len(ENGINES)
     assert not list(res.rglob("*.tmp")) and not list(res.rglob(".scratch")), "scratch files left behind"
