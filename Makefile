@@ -65,10 +65,11 @@ lint: $(VENV)/.installed
 	$(VENV)/bin/snakefmt --check Snakefile rules
 	$(VENV)/bin/snakemake --lint --config preset=tiny
 
-# Lint, then the unit, exact and tiny-engine tests (pytest markers `validate` and `slurm` left out), on
-# $(CORES) pytest-xdist workers, each test file whole on one worker (its module fixtures run once).
+# Lint, then the unit, exact and tiny-engine tests (pytest markers `validate` and `slurm` left out).  One
+# process: the tiny workflow test, most of the time, runs its own jobs on both cores (with two pytest-xdist
+# workers the suite took 732 s against 300-460 s, the workflow test 585 s against 277 s).
 test: setup test-deps lint
-	$(PY) -m pytest -q -ra -n $(CORES) --dist loadfile -m "not validate and not slurm" tests
+	$(PY) -m pytest -q -ra -m "not validate and not slurm" tests
 
 # The long checks: the fresh quick-preset reproductions held against stored paper-scale numbers (marker
 # `validate`) and the tiny workflow through a one-node SLURM cluster on loopback (marker `slurm`).
