@@ -73,9 +73,10 @@ test: setup test-deps lint
 
 # The long checks: the fresh quick-preset reproductions held against stored paper-scale numbers (marker
 # `validate`) and the tiny workflow through a one-node SLURM cluster on loopback (marker `slurm`).
-# One simulation per test and one rank each: $(CORES) tests side by side (--dist load: test by test).
+# One simulation per test and one rank each: $(CORES) tests side by side, in the two xdist groups the tests
+# name (the shear and the cluster test, ~950 s; the two hoppers, ~1050 s, in a clean CI run).
 validate: setup test-deps
-	$(PY) -m pytest -q -ra -n $(CORES) --dist load -m "validate or slurm" tests
+	$(PY) -m pytest -q -ra -n $(CORES) --dist loadgroup -m "validate or slurm" tests
 
 # Is `quick` inside the noise band of the paper-scale run?  Builds (if needed) the paper-scale and
 # quick analyses of CHECK_CASES with LAMMPS, then compares them: results/speed_accuracy/presets.{csv,png}.

@@ -129,6 +129,7 @@ def test_config_quick_preset_is_the_validated_one(engine):
 
 
 @pytest.mark.validate
+@pytest.mark.xdist_group("shear_and_cluster")  # make validate: ~800 s shear + ~150 s cluster on one worker
 @pytest.mark.parametrize("engine", [pytest.param(e, marks=marks(e)) for e in ENGINES])
 def test_fresh_quick_run_reproduces_reference_cdfs(engine, tmp_path):
     """Reason: the validated quick setting run now (shear, one rank) has ECDFs at the reference's stored

@@ -144,6 +144,7 @@ def test_config_quick_preset_is_the_validated_one(fix, name):
 
 
 @pytest.mark.validate
+@pytest.mark.xdist_group("hoppers")  # make validate: the two ~400-650 s hoppers on the other worker
 @pytest.mark.parametrize("engine", [pytest.param(e, marks=marks(e)) for e in ENGINES])
 def test_fresh_quick_run_reproduces_reference_cdfs(fix, engine, tmp_path):
     """Reason: the validated quick setting of hopper60 run now has ECDFs (the samples preset_check compares:

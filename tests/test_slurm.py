@@ -24,7 +24,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "profiles" / "slurm"))
 import loopback  # noqa: E402
 
-pytestmark = [pytest.mark.slurm, pytest.mark.engine]  # the SLURM jobs run both engines
+# the SLURM jobs run both engines; make validate runs this on the shear's worker, beside the hoppers' one
+pytestmark = [pytest.mark.slurm, pytest.mark.engine, pytest.mark.xdist_group("shear_and_cluster")]
 # the plugin polls with squeue (no accounting here) after 2 s instead of its 40 s default
 LOOPBACK_FLAGS = ["--slurm-status-command", "squeue", "--slurm-init-seconds-before-status-checks", "2"]
 # the shipped overlay: MPI launchers that work inside the plugin's job steps, 2 ranks per simulation
