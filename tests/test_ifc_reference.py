@@ -60,6 +60,18 @@ def test_command_outputs_equal_reference(tmp_path, name, step, sampling):
     assert (out / "fig2.png").stat().st_size > 0 and (out / "fig3.png").stat().st_size > 0
 
 
+@pytest.mark.parametrize("name, step, sampling", [("step5_centred", 5, "centred"), ("step2_nodes", 2, "nodes")])
+def test_run_model_equals_reference(name, step, sampling):
+    """The same reference, in-process: run_model's tidy table (written by tidy_csv) and its summary, without the
+    timings (every key of the summary and of each set is in the reference; the timings are present)."""
+    res = run_model(float(step), sampling)
+    ref = FIXTURES / name
+    assert tidy_csv(res.columns) == gzip.decompress((ref / "distributions.csv.gz").read_bytes()).decode()
+    got = json.loads(json.dumps(res.summary))
+    assert _without_seconds(got) == _without_seconds(json.loads((ref / "summary.json").read_text()))
+    assert all("seconds" in got[k] for k in ("none", "angles", "forces", "both")) and "seconds" in got
+
+
 def test_csv_writer_equals_pandas():
     res = run_model(5.0, "nodes")
     assert tidy_csv(res.columns) == res.table.to_csv(index=False)
