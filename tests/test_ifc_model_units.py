@@ -275,6 +275,15 @@ def test_run_model_of_an_empty_set():
 
 
 # ------------------------------------------------------------------ uniform-beta baseline ----
+def test_uniform_beta_baseline_default_is_exact_on_degree_edges():
+    """Default n = 3600 cell-centred beta values: 20 per degree on each side of 0, so 40 a of them have |beta| <= a
+    for an integer a, and P(alpha <= a) = (40 a / 3600)^2 = (a / 90)^2 exactly."""
+    b = model.uniform_beta_baseline()
+    a = b[b.quantity == "alpha"]
+    assert a.shape[0] == 90
+    np.testing.assert_allclose(a.cdf, (a.bin_hi / 90.0) ** 2, rtol=0, atol=1e-12)
+
+
 def test_uniform_beta_baseline_layout():
     """90 delta rows then 90 alpha rows (1 deg bins), 18 + 18 with 5 deg bins, constraint 'uniform_beta';
     alpha's CDF is (alpha / 90)^2 exactly on 5 deg edges (beta on a 0.25 deg grid, n = 720)."""
