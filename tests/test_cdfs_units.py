@@ -161,6 +161,40 @@ def test_load_ifc_refuses_a_table_without_its_columns(tmp_path):
         cdfs.load_ifc(str(p))
 
 
+def test_load_ifc_names_the_first_malformed_line(tmp_path):
+    """Reason: file line = data row + 2 (line 1 is the header): a non-numeric pdf in data row 2 (line 4) and a
+    missing cdf in data row 5 (line 7) name line 4, the first one."""
+    t = _ifc_table().astype({"pdf": object, "cdf": object})
+    t.iloc[2, t.columns.get_loc("pdf")] = "abc"
+    t.iloc[5, t.columns.get_loc("cdf")] = None
+    p = tmp_path / "trunc.csv"
+    t.to_csv(p, index=False)
+    with pytest.raises(ValueError) as e:
+        cdfs.load_ifc(str(p))
+    assert str(e.value) == (
+        f"{p}, line 4: IFC table row with a missing or non-numeric bin_lo/bin_hi/pdf/cdf (truncated or malformed file)"
+    )
+
+
+def test_load_ifc_without_a_table_calls_ifc_distributions(monkeypatch):
+    """Reason: with no CSV the table is ifc.distributions(**kwargs), the package's entry point, and its errors
+    name that source."""
+    import ifc
+
+    seen = []
+    table = pd.concat([_ifc_table()] + [_ifc_table().assign(quantity=q) for q in ("A", "delta")])
+
+    def fake(**kw):
+        seen.append(kw)
+        return table
+
+    monkeypatch.setattr(ifc, "distributions", fake)
+    assert cdfs.load_ifc(None, step=15.0) is table and seen == [{"step": 15.0}]
+    monkeypatch.setattr(ifc, "distributions", lambda **kw: table.drop(columns=["pdf"]))
+    with pytest.raises(ValueError, match=r"^ifc\.distributions\(\): IFC table lacks columns \['pdf'\]$"):
+        cdfs.load_ifc(None)
+
+
 def test_load_ifc_without_a_table_runs_the_model():
     """Reason: with no CSV the IFC package's distributions() (here on a coarse 15-deg grid) gives the table:
     every column, the four quantities, and each 'both' CDF ending at 1."""

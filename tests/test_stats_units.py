@@ -31,6 +31,22 @@ def test_block_weights_are_multinomial_resamples_of_whole_blocks():
         stats.block_weights(3, 0)
 
 
+def test_bootstrap_ks_by_hand():
+    """Reason: blocks (2, 0) and (0, 2), pooled ECDF (0.5, 1).  A replicate draws k ~ Bin(2, 1/2) copies of the
+    first block: k = 1 gives the pooled ECDF (distance 0), k = 0 or 2 the ECDF (0, 1) or (1, 1) (distance 0.5),
+    each half of the time.  So the 95th percentile of the distance is 0.5 and the 25th is 0; identical blocks
+    give 0; one block gives NaN; the seed defaults to 0 (5 unequal blocks: the value depends on the seed)."""
+    b = np.array([[2.0, 0.0], [0.0, 2.0]])
+    assert stats.bootstrap_ks(b, 2000) == 0.5
+    assert stats.bootstrap_ks(b.tolist(), 2000, seed=5, level=0.25) == 0.0
+    assert stats.bootstrap_ks([[1, 2, 3], [2, 4, 6]], 300) == 0.0
+    assert math.isnan(stats.bootstrap_ks([[1.0, 2.0]], 100))
+    r = np.random.default_rng(1).integers(0, 20, (5, 8))
+    f0 = stats.bootstrap_ks(r, 200)
+    assert f0 == stats.bootstrap_ks(r, 200, seed=0) != stats.bootstrap_ks(r, 200, seed=1)
+    assert 0 < stats.bootstrap_ks(r, 200, level=0.5) < f0 < 1
+
+
 def test_interval_is_the_central_percentile_interval():
     """Reason: values 0..100: the 95 % interval is [2.5, 97.5], the 90 % one [5, 95]; NaNs are ignored; no
     finite value gives [None, None]."""
