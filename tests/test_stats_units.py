@@ -37,7 +37,7 @@ def test_bootstrap_ks_by_hand():
     each half of the time.  So the 95th percentile of the distance is 0.5 and the 25th is 0; identical blocks
     give 0; one block gives NaN; the seed defaults to 0 (5 unequal blocks: the value depends on the seed)."""
     b = np.array([[2.0, 0.0], [0.0, 2.0]])
-    assert stats.bootstrap_ks(b, 2000) == 0.5
+    assert stats.bootstrap_ks(b, 2000) == 0.5 == stats.bootstrap_ks(b, 2000, level=0.995)
     assert stats.bootstrap_ks(b.tolist(), 2000, seed=5, level=0.25) == 0.0
     assert stats.bootstrap_ks([[1, 2, 3], [2, 4, 6]], 300) == 0.0
     assert math.isnan(stats.bootstrap_ks([[1.0, 2.0]], 100))

@@ -76,6 +76,7 @@ def test_principal_symmetric_2d_by_hand(path, names):
         np.testing.assert_allclose(pr.A, (s1 - s2) / (s1 + s2), atol=1e-15)
     assert list(pr.near_isotropic) == [n == "T4" or n == "Z" for n in names]
     assert st.principal_symmetric(sig).near_isotropic is None
+    assert list(st.principal_symmetric(np.array([T2]), isotropic_tol=0.7).near_isotropic) == [True]
     shift = pr.axis_shift
     assert np.isnan(shift[[n == "Z" for n in names]]).all()
 
@@ -111,6 +112,11 @@ def test_principal_symmetric_3d_by_hand(names):
         assert (ip.sigma1[k], d3.sigma1[k]) == pytest.approx(want, abs=1e-14)
     assert ip.A is None and not ip.complex_pair.any()
     np.testing.assert_array_equal(st.principal(sig, "symmetric", "in-plane").sigma1, ip.sigma1)
+    # the symmetric part of an unsymmetric tensor: [[T5, 0], [0, -0.5]] has the in-plane sigma1 of T1
+    assert st.principal(np.array([_block(T5, -0.5)])).sigma1[0] == pytest.approx(-2 + R2, abs=1e-14)
+    # diag(-3, -1, +1): in-plane sigma1 is -1 (the +1 eigenvector is z), '3d' +1
+    d = np.array([np.diag([-3.0, -1.0, 1.0])])
+    assert st.principal(d).sigma1[0] == -1.0 and st.principal(d, sigma1="3d").sigma1[0] == 1.0
 
 
 def test_antisymmetric_ratio_by_hand():
@@ -136,6 +142,10 @@ U = {  # unsymmetrised 2D: (sigma1, sigma2, minor axis) by hand
     "iso": ([[-2.0, 0.0], [0.0, -2.0]], -2.0, -2.0, (0.0, 1.0)),
     "tilted": ([[-3.0, 2.0], [0.5, -1.0]], -2 + R2, -2 - R2, None),  # h^2 + bc = 1 + 1 = 2
     "down": ([[-3.0, -2.0], [-0.5, -1.0]], -2 + R2, -2 - R2, None),  # eigenvector with y < 0 before the flip
+    "neg_b": ([[-2.0, -1.0], [0.0, -1.0]], -1.0, -2.0, (-1.0, 0.0)),  # v = (b, 0) = (-1, 0) already at 180 deg
+    "pos": ([[-4.0, 10.0], [-0.1, 0.0]], -2 + math.sqrt(3), -2 - math.sqrt(3), None),  # h^2 + bc = 3, v in x, y > 0
+    "null_minor": ([[0.0, 0.0], [0.0, 1.0]], 1.0, 0.0, (-1.0, 0.0)),  # sigma2 = 0: no compressive minor
+    "tension": ([[0.5, 0.0], [0.0, 1.0]], 1.0, 0.5, (-1.0, 0.0)),
 }
 
 
@@ -161,6 +171,8 @@ def test_principal_unsymmetrised_2d_by_hand(path):
     np.testing.assert_array_equal(pr.zero, [False] * (len(names) - 1) + [True])
     assert pr.near_isotropic[names.index("iso")] and pr.near_isotropic[names.index("double")]
     assert not pr.near_isotropic[names.index("upper")]
+    # |(-1) - (-4)| = 3 <= 0.7 (1 + 4): near-isotropic at tolerance 0.7, not at the default 0.01
+    assert list(st.principal_unsymmetrised_2d(np.array([T2]), isotropic_tol=0.7).near_isotropic) == [True]
     assert st.principal_unsymmetrised_2d(sig).A is None
     # the dispatcher, 2D: '3d' takes sigma1 = max(in-plane sigma1, 0)
     d3 = st.principal(sig, "unsymmetrised", "3d", isotropic_tol=0.01)
@@ -204,6 +216,9 @@ def test_principal_unsymmetrised_3d_by_hand():
     assert ip.sigma1[2] == pytest.approx(-2.0) and ip.sigma2[2] == pytest.approx(-6.0)
     np.testing.assert_allclose(np.abs(ip.minor_axis[0]), [1.0, 0.0, 0.0], atol=1e-15)
     assert list(ip.complex_pair) == [False, True, False]
+    # 'real' is judged against each tensor's own scale: b stays complex next to a tensor 1e10 larger
+    assert list(st.principal(np.array([b, 1e10 * a]), "unsymmetrised").complex_pair) == [True, False]
+    assert st.principal_general(sig).sigma1.dtype == np.float64
     assert ip.sigma2[1] == pytest.approx(-1.0) and np.isnan(ip.sigma1[1]) and d3.sigma1[1] == pytest.approx(-1.0)
     assert ip.A[0] == pytest.approx((-1 + 3) / (-1 - 3)) and d3.A[0] == pytest.approx(-1.0)
     assert list(ip.near_isotropic) == [False, True, False]  # b: largest = smallest real eigenvalue, -1
@@ -263,5 +278,7 @@ def test_axis_shift_by_hand():
     axis = st.principal_symmetric(sig).minor_axis
     np.testing.assert_array_equal(st.axis_shift_from_symmetrising(sig, axis), s)
     three = np.array([_block(T5, -0.5), _block(T1, -0.5)])
+    # a 3D minor axis along z (diag(-1, -2, -5)): the shift is 0, not the in-plane block's
+    assert st.axis_shift_from_symmetrising(np.array([np.diag([-1.0, -2.0, -5.0])]))[0] == 0.0
     s3 = st.axis_shift_from_symmetrising(three)
     np.testing.assert_allclose(s3, [1 - 1 / math.sqrt(4 - 2 * R2), 0.0], atol=1e-15)
