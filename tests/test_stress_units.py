@@ -117,6 +117,10 @@ def test_principal_symmetric_3d_by_hand(names):
     # diag(-3, -1, +1): in-plane sigma1 is -1 (the +1 eigenvector is z), '3d' +1
     d = np.array([np.diag([-3.0, -1.0, 1.0])])
     assert st.principal(d).sigma1[0] == -1.0 and st.principal(d, sigma1="3d").sigma1[0] == 1.0
+    # diag(-3, -1, -1 + 1e-6): the z eigenvalue is 1e-6 away, far beyond 1e-9 of this tensor's scale, so
+    # sigma1 stays the in-plane -1, also next to a tensor 1e4 larger (the tolerance is per tensor)
+    near = np.array([np.diag([-3.0, -1.0, -1.0 + 1e-6]), 1e4 * np.diag([-3.0, -1.0, 0.0])])
+    assert st.principal(near).sigma1[0] == -1.0
 
 
 def test_antisymmetric_ratio_by_hand():
@@ -126,12 +130,15 @@ def test_antisymmetric_ratio_by_hand():
     r = st.antisymmetric_ratio(two)
     np.testing.assert_allclose(r[[0, 1, 2, 4]], [1 / math.sqrt(3), 1 / math.sqrt(3), 0.0, math.sqrt(0.5)], atol=1e-15)
     assert np.isnan(r[3])
-    three = np.zeros((4, 3, 3))
+    three = np.zeros((5, 3, 3))
     three[0] = [[1, 2, 0], [0, 1, 0], [0, 0, 1]]
     three[1] = 0.01 * three[0]
     three[2] = np.diag([1.0, 2.0, 3.0])
+    three[4] = [[1, 0, 2], [0, 1, 0], [0, 0, 1]]  # the antisymmetric part in xz: sqrt 2 over sqrt 7 too
     r3 = st.antisymmetric_ratio(three)
-    np.testing.assert_allclose(r3[:3], [math.sqrt(2 / 7), math.sqrt(2 / 7), 0.0], atol=1e-15)
+    np.testing.assert_allclose(
+        r3[[0, 1, 2, 4]], [math.sqrt(2 / 7), math.sqrt(2 / 7), 0.0, math.sqrt(2 / 7)], atol=1e-15
+    )
     assert np.isnan(r3[3])
 
 
