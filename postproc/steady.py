@@ -138,6 +138,13 @@ def _columns(path: Path, options: Mapping[str, tuple[str, ...]]) -> dict[str, np
     return {k: v[np.sort(first)] for k, v in out.items()}
 
 
+def _has_contact_series(sim_dir: Path) -> bool:
+    if (Path(sim_dir) / "contacts.txt").exists():
+        return True
+    header = [ln for ln in (Path(sim_dir) / "stress.txt").read_text().splitlines() if ln[1:].split()[:1] == ["step"]]
+    return bool(header) and any(z in header[-1].split() for z in SERIES["shear"][1]["contacts"])
+
+
 def _shear_series(sim_dir: Path) -> dict[str, np.ndarray]:
     """stress.txt's pressure columns with the contact number: stress.txt's own Z column (LAMMPS), or else
     contacts.txt (``# step Z``: LIGGGHTS, written at the stress.txt rows of the test's blocks only), joined on
@@ -201,8 +208,21 @@ def series_onset(sim_dir: Path) -> dict | None:
     if not isinstance(deck, dict):
         return None
     kind = "hopper" if list(deck["quantities"]) == list(QUANTITIES["hopper"]) else "shear"
-    cols = _shear_series(sim_dir) if kind == "shear" else read_series(sim_dir / SERIES[kind][0], kind)
     end = int(deck["step"])  # where the transient ended; the sample starts there or at the next snapshot step
+    if kind == "shear" and not _has_contact_series(sim_dir):
+        # LIGGGHTS writes Z (contacts.txt) only while its test runs: a run whose cap came before four blocks
+        # has no contact-number series, so the test cannot be applied again
+        return {
+            "kind": kind,
+            "deck": deck,
+            "start_step": end - int(deck["transient_steps"]),
+            "block_steps": int(deck["block_steps"]),
+            "onset_step": None,
+            "sample_start_step": int(deck.get("sample_start", end)),
+            "sample_before_onset": None,
+            "missing": "no contact-number series (stress.txt has no Z column and there is no contacts.txt)",
+        }
+    cols = _shear_series(sim_dir) if kind == "shear" else read_series(sim_dir / SERIES[kind][0], kind)
     sample_start = int(deck.get("sample_start", end))
     rec = onset(
         cols, kind, end - int(deck["transient_steps"]), int(deck["block_steps"]), deck["tolerances"], sample_start

@@ -133,3 +133,21 @@ def test_discharge_counts_from_zero_before_the_first_row():
     the count is defined as 0 at the transient's start, so block 0 (10, 30] discharged 4 - 0 = 4."""
     b = steady.hopper_blocks(np.array([20, 30, 40, 50]), np.array([1, 4, 6, 9]), np.ones(4), start=10, block_steps=20)
     assert b["discharge"].tolist() == [4.0, 5.0]
+
+
+def test_a_shear_without_contact_numbers_says_so(tmp_path):
+    """Reason: the LIGGGHTS shear writes Z (contacts.txt) only while its test runs; with no Z column in
+    stress.txt and no contacts.txt the test cannot be applied again, and the record says why, not 'never'."""
+    (tmp_path / "stress.txt").write_text("# step time strain pxx pyy pxy\n100 0 0 1 1 0\n200 0 0 1 1 0\n")
+    deck = {
+        "reached": 0,
+        "step": 200,
+        "transient_steps": 200,
+        "block_steps": 1000,
+        "quantities": ["pressure", "contacts"],
+    }
+    (tmp_path / "meta.json").write_text(
+        json.dumps({"deck_meta": {"steady_state": {**deck, "tolerances": [0.2, 0.02]}}})
+    )
+    rec = steady.series_onset(tmp_path)
+    assert rec["onset_step"] is None and rec["sample_before_onset"] is None and "contact-number" in rec["missing"]

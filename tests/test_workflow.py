@@ -402,7 +402,13 @@ def test_tiny_end_to_end_produces_every_figure_and_the_report(tiny_run):
         for case in CASES:
             c = tiny["cases"][case]
             cap = (c.get("vars") or {}).get("steps_transient", tiny["scenes"][c["scene"]]["steps_transient"])
-            row = rf"^\| {case} \| {engine} \| 1 \| \d+ \| cap at {cap} \| (never|\d+) \| \d+ % \|$"
+            # (the LIGGGHTS shear writes its contact number only while the test runs: none here)
+            level = (
+                r"no contact-number series .*\| — "
+                if (engine, c["scene"]) == ("liggghts", "shear")
+                else r"never \| 100 % "
+            )
+            row = rf"^\| {case} \| {engine} \| 1 \| \d+ \| cap at {cap} \| {level}\|$"
             assert re.search(row, steady_part, re.MULTILINE), (case, engine, cap)
     table = pd.read_csv(res / "compare" / "table.csv")
     assert len(table) == len(CASES) * len(ENGINES)

@@ -210,6 +210,9 @@ def steady_rows(results: Path, main) -> list[list[str]]:
             continue
         deck = rec["deck"]
         ended = f"{'level' if int(deck['reached']) else 'cap'} at {int(deck['transient_steps'])}"
+        if rec.get("missing"):
+            rows.append([case, engine, seed, str(rec["block_steps"]), ended, rec["missing"], "—"])
+            continue
         onset = rec["onset_step"]
         level = "never" if onset is None else str(onset - rec["start_step"])
         rows.append(
