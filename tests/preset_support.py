@@ -28,6 +28,26 @@ def resolved_preset(name: str) -> dict:
     return resolve(cfg)
 
 
+def tiny_scene(scene: str, engine: str) -> dict:
+    """The deck variables config.yaml's ``tiny`` preset writes for ``scene`` (its own keys, not the schema's
+    defaults) with ``engine``'s engine_vars: what the tiny workflow passes to that deck."""
+    import yaml
+
+    cfg = yaml.safe_load((ROOT / "config.yaml").read_text())
+    own = dict(cfg["presets"]["tiny"]["scenes"][scene])
+    return {**{k: v for k, v in own.items() if k != "engine_vars"}, **(own.get("engine_vars") or {}).get(engine, {})}
+
+
+def tiny_scenes(engine: str) -> tuple[dict, dict]:
+    """(hopper, shear) deck variables of the tiny preset for ``engine`` (:func:`tiny_scene`), after checking the
+    values the steady-state tests' hand-worked steps assume (transients 4000 and 2000 steps, shear compression
+    20000 and relaxation 1000 steps)."""
+    hopper, shear = tiny_scene("hopper", engine), tiny_scene("shear", engine)
+    got = (hopper["steps_transient"], shear["steps_transient"], shear["steps_compress"], shear["steps_relax"])
+    assert got == (4000, 2000, 20000, 1000), f"config.yaml's tiny preset changed: {got}; redo the hand-worked steps"
+    return hopper, shear
+
+
 def settings_mismatch(got: dict, validated: dict) -> dict:
     """{key: (config, validated)} for every config key of ``got`` whose value differs (rtol 1e-9) from
     the validated run's deck variables (config keys are the decks' variable names)."""

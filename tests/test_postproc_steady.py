@@ -93,6 +93,11 @@ def test_read_series_names_a_missing_column(tmp_path):
         steady.read_series(f, "shear")
 
 
+def _deck(**fields):
+    """A deck's steady_state record of a transient that ran to its cap without passing."""
+    return {"reached": 0, **fields}
+
+
 def _sim(tmp_path, n_in, deck):
     step = np.arange(0, 10 * len(n_in), 10)
     count = np.cumsum(np.full(len(n_in), 5))
@@ -109,14 +114,9 @@ def test_series_onset_inside_the_sample(tmp_path):
     up to step 220.  The deck stopped at its cap, step 100: the sample runs 100 -> 230, and 60 of its 130 steps
     lie before the onset."""
     n_in = [min(10 * k, 80) + 820 * (k >= 9) for k in range(24)]  # 0,10,..,80 then 900
-    deck = {
-        "reached": 0,
-        "step": 100,
-        "transient_steps": 100,
-        "block_steps": 20,
-        "quantities": ["fill", "discharge"],
-        "tolerances": [0.01, 0.05],
-    }
+    deck = _deck(
+        step=100, transient_steps=100, block_steps=20, quantities=["fill", "discharge"], tolerances=[0.01, 0.05]
+    )
     rec = steady.series_onset(_sim(tmp_path, n_in, deck))
     assert rec["kind"] == "hopper" and rec["start_step"] == 0 and rec["blocks"] == 11
     assert rec["onset_step"] == 160
@@ -139,15 +139,9 @@ def test_a_shear_without_contact_numbers_says_so(tmp_path):
     """Reason: the LIGGGHTS shear writes Z (contacts.txt) only while its test runs; with no Z column in
     stress.txt and no contacts.txt the test cannot be applied again, and the record says why, not 'never'."""
     (tmp_path / "stress.txt").write_text("# step time strain pxx pyy pxy\n100 0 0 1 1 0\n200 0 0 1 1 0\n")
-    deck = {
-        "reached": 0,
-        "step": 200,
-        "transient_steps": 200,
-        "block_steps": 1000,
-        "quantities": ["pressure", "contacts"],
-    }
-    (tmp_path / "meta.json").write_text(
-        json.dumps({"deck_meta": {"steady_state": {**deck, "tolerances": [0.2, 0.02]}}})
+    deck = _deck(
+        step=200, transient_steps=200, block_steps=1000, quantities=["pressure", "contacts"], tolerances=[0.2, 0.02]
     )
+    (tmp_path / "meta.json").write_text(json.dumps({"deck_meta": {"steady_state": deck}}))
     rec = steady.series_onset(tmp_path)
     assert rec["onset_step"] is None and rec["sample_before_onset"] is None and "contact-number" in rec["missing"]

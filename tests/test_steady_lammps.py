@@ -19,6 +19,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 from engines import marks
+from preset_support import tiny_scenes
+from steady_support import check_postproc_finds_the_decks_verdict
 
 from inputs.run import run_deck
 
@@ -31,25 +33,8 @@ RHO = 6.0 / math.pi
 SERIES_EVERY = 1000
 
 # config.yaml's tiny preset scenes (the LAMMPS preparation counts of its engine_vars)
-TINY_HOPPER = {
-    "n_particles": 300,
-    "wall_length": 30.0,
-    "opening": 10.0,
-    "steps_transient": 4000,
-    "steps_sample": 2000,
-    "dump_every": 1000,
-    "steps_grow": 8000,
-    "steps_settle": 4000,
-}
-TINY_SHEAR = {
-    "n_particles": 300,
-    "gdot_hat": 8.23e-4,
-    "steps_compress": 20000,
-    "steps_relax": 1000,
-    "steps_transient": 2000,
-    "steps_sample": 2000,
-    "dump_every": 1000,
-}
+TINY_HOPPER, TINY_SHEAR = tiny_scenes("lammps")
+assert TINY_HOPPER["steps_grow"] == 8000  # the hand-worked steps below assume it
 # hopper blocks of 0.05 sqrt(d_p/g): round(0.05 / (0.01 t_c)) = 2237 steps, rounded up to 3000 (3 rows)
 SHORT_BLOCKS = dict(TINY_HOPPER, steady_block_time=0.05, steps_transient=40000)
 # ... passed at the fourth block with a fill tolerance of 2 % (the funnel count falls by ~1 % per block)
@@ -335,14 +320,6 @@ def test_postproc_steady_finds_the_decks_verdict(runs, name):
     """Reason: postproc.steady (the report's "Steady state" table) applies the test again to the series files
     over the whole run; where the deck's test passed, the first level window it finds ends at the deck's step,
     and where the deck never found one within the transient, neither does it before the transient's end."""
-    from postproc import steady
-
     scene = "shear" if name.startswith("SHEAR") else "hopper"
     out, meta = runs(scene, **globals()[name])
-    deck = meta["deck_meta"]["steady_state"]
-    rec = steady.series_onset(out)
-    assert rec["block_steps"] == deck["block_steps"] and rec["start_step"] == deck["step"] - deck["transient_steps"]
-    if deck["reached"]:
-        assert rec["onset_step"] == deck["step"]
-    else:
-        assert rec["onset_step"] is None or rec["onset_step"] > deck["step"]
+    check_postproc_finds_the_decks_verdict(out, meta["deck_meta"]["steady_state"])

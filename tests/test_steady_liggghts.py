@@ -23,6 +23,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 from engines import marks
+from preset_support import tiny_scenes
+from steady_support import check_postproc_finds_the_decks_verdict
 
 from inputs.run import run_deck
 
@@ -32,25 +34,9 @@ TC = math.pi / math.sqrt(2.0e6 - 317.0**2 / 4.0)
 DT = 0.01 * TC
 
 # config.yaml, presets.tiny.scenes (psi 60, the deck's default)
-TINY_HOPPER = {
-    "n_particles": 300,
-    "wall_length": 30.0,
-    "opening": 10.0,
-    "steps_transient": 4000,
-    "steps_sample": 2000,
-    "dump_every": 1000,
-    "steps_fill": 4000,
-}
+TINY_HOPPER, TINY_SHEAR = tiny_scenes("liggghts")
 TINY_SHAKEN = dict(TINY_HOPPER, amplitude=2.0)
-TINY_SHEAR = {
-    "n_particles": 300,
-    "gdot_hat": 8.23e-4,
-    "steps_compress": 20000,
-    "steps_relax": 1000,
-    "steps_transient": 2000,
-    "steps_sample": 2000,
-    "dump_every": 1000,
-}
+assert TINY_HOPPER["steps_fill"] == 4000  # the hand-worked steps below assume it
 HOPPER_S0 = 4000  # the transient starts after the fill: steps_fill at kn_ref
 SHEAR_S0 = 20000 + 1000 + 1  # compression + relaxation + the one step that zeroes the walls' spin
 
@@ -309,12 +295,5 @@ def test_postproc_steady_finds_the_decks_verdict(runs, name, scene, variables):
     """Reason: postproc.steady (the report's "Steady state" table) applies the test again to discharge.txt, or
     to stress.txt with contacts.txt; where the deck's test passed, the first level window it finds ends at the
     deck's step, and where the deck found none within the transient, neither does it before the transient's end."""
-    from postproc import steady
-
     out, _, deck = runs(name, scene, variables)
-    rec = steady.series_onset(out)
-    assert rec["block_steps"] == deck["block_steps"] and rec["start_step"] == deck["step"] - deck["transient_steps"]
-    if deck["reached"]:
-        assert rec["onset_step"] == deck["step"]
-    else:
-        assert rec["onset_step"] is None or rec["onset_step"] > deck["step"]
+    check_postproc_finds_the_decks_verdict(out, deck)

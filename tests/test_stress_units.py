@@ -39,11 +39,16 @@ def path(request, monkeypatch):
     return request.param
 
 
+def _check_zero(pr, k):
+    """A zero tensor: both stresses 0, flagged zero, no minor axis, NaN axis and asymmetry."""
+    assert pr.sigma1[k] == 0.0 and pr.sigma2[k] == 0.0 and pr.zero[k] and not pr.has_minor[k]
+    assert np.isnan(pr.minor_axis[k]).all() and np.isnan(pr.asym[k])
+
+
 def _check_2d(names, pr):
     for k, name in enumerate(names):
         if name == "Z":
-            assert pr.sigma1[k] == 0.0 and pr.sigma2[k] == 0.0 and pr.zero[k] and not pr.has_minor[k]
-            assert np.isnan(pr.minor_axis[k]).all() and np.isnan(pr.asym[k])
+            _check_zero(pr, k)
             continue
         s1, s2, ax, asym = S12[name]
         assert pr.sigma1[k] == pytest.approx(s1, abs=1e-14) and pr.sigma2[k] == pytest.approx(s2, abs=1e-14)
@@ -95,8 +100,7 @@ def test_principal_symmetric_3d_by_hand(names):
     pr = st.principal_symmetric(sig)
     for k, n in enumerate(names):
         if n == "Z":
-            assert pr.sigma1[k] == 0.0 and pr.sigma2[k] == 0.0 and pr.zero[k] and not pr.has_minor[k]
-            assert np.isnan(pr.minor_axis[k]).all() and np.isnan(pr.asym[k])
+            _check_zero(pr, k)
             continue
         s1, s2, _, _ = S12[n]
         assert pr.sigma1[k] == pytest.approx(max(s1, -0.5), abs=1e-14)
