@@ -67,14 +67,15 @@ lint: $(VENV)/.installed
 
 # Lint, then the unit, exact and tiny-engine tests (pytest markers `validate` and `slurm` left out).  One
 # process: the tiny workflow test, most of the time, runs its own jobs on both cores (with two pytest-xdist
-# workers the suite took 732 s against 300-460 s, the workflow test 585 s against 277 s).
+# workers, at load average ~4, the suite took 732 s against 300-460 s, the workflow test 585 s against 277 s).
 test: setup test-deps lint
 	$(PY) -m pytest -q -ra -m "not validate and not slurm" tests
 
 # The long checks: the fresh quick-preset reproductions held against stored paper-scale numbers (marker
 # `validate`) and the tiny workflow through a one-node SLURM cluster on loopback (marker `slurm`).
 # One simulation per test and one rank each: $(CORES) tests side by side, in the two xdist groups the tests
-# name (the shear and the cluster test, ~950 s; the two hoppers, ~1050 s, in a clean CI run).
+# name (the shear and the cluster test, the two hoppers: ~800 + 150 s and ~400 + 650 s, each test's time in
+# a clean serial CI run).
 validate: setup test-deps
 	$(PY) -m pytest -q -ra -n $(CORES) --dist loadgroup -m "validate or slurm" tests
 

@@ -32,6 +32,13 @@ except ImportError:  # run as a script from benchmarks/
 STEADY_IN = Path(__file__).resolve().parent.parent / "inputs" / "common" / "steady.in"
 
 
+def portable(path) -> str:
+    """A run folder as its path within a results folder (``results/.../seed1``), not this machine's."""
+    parts = Path(path).parts
+    last = max((i for i, part in enumerate(parts) if part == "results"), default=None)
+    return str(Path(*parts[last:])) if last is not None else Path(path).name
+
+
 def _rows_every(step: np.ndarray) -> int:
     return int(np.median(np.diff(step)))
 
@@ -85,7 +92,7 @@ def run_record(sim: Path) -> dict:
         source = "steady.in defaults (fixed-transient run)"
     dt_ = float((meta.get("deck_meta") or {}).get("dt", "nan"))
     return {
-        "run": str(sim),
+        "run": portable(sim),
         "engine": meta["engine"],
         "scene": meta["scene"],
         "parameters_from": source,
@@ -102,7 +109,7 @@ def main(argv=None) -> int:
     ap.add_argument("--label", action="append", default=[], help="LABEL=RUN_DIR: the name a run gets in the file")
     ap.add_argument("--out", type=Path, required=True)
     args = ap.parse_args(argv)
-    labels = dict(s.split("=", 1)[::-1] for s in args.label)
+    labels = {portable(run): label for label, run in (s.split("=", 1) for s in args.label)}
     rows = []
     for sim in args.runs:
         try:
@@ -110,15 +117,20 @@ def main(argv=None) -> int:
         except (OSError, ValueError, KeyError) as exc:
             print(f"steady_onsets.py: {sim}: {exc}", file=sys.stderr)
             return 1
-        r["label"] = labels.get(str(sim), f"{r['engine']}/{sim.parent.name}")
+        r["label"] = labels.get(portable(sim), f"{r['engine']}/{sim.parent.name}")
         rows.append(r)
         on = r["onset_after_start_steps"]
         print(
             f"{r['label']:34s} block {r['block_steps']:>7d}  transient {r['transient_steps']:>8d}  "
             f"level after {'never' if on is None else on:>8}  sample before onset {r['sample_before_onset']:.2f}"
         )
+    words = [
+        "=".join((w.split("=", 1)[0], portable(w.split("=", 1)[1]))) if "=" in w else portable(w) if "/" in w else w
+        for w in (sys.argv[1:] if argv is None else argv)
+    ]
     out = {
-        "command": "python benchmarks/steady_onsets.py " + " ".join(sys.argv[1:] if argv is None else argv),
+        "command": "python benchmarks/steady_onsets.py " + " ".join(words),
+        "paths": "run folders from their results/ component on (the paper-scale runs: a paper preset's results/)",
         "date": dt.date.today().isoformat(),
         "machine": cpu_model(),
         "test": "four-block drift, inputs/common/steady.in",

@@ -120,7 +120,9 @@ def read_series(path: Path, kind: str) -> dict[str, np.ndarray]:
     return _columns(Path(path), SERIES[kind][1])
 
 
-def _columns(path: Path, options: Mapping[str, tuple[str, ...]]) -> dict[str, np.ndarray]:
+def _columns(path: Path, options: Mapping[str, tuple[str, ...]], optional=()) -> dict[str, np.ndarray]:
+    """The columns ``options`` names (key -> accepted header names) of a series file; a key in ``optional`` is
+    left out when the header lacks it, any other raises ValueError naming the file."""
     names = None
     for line in path.read_text().splitlines():
         if line.startswith("#") and line[1:].split()[:1] == ["step"]:
@@ -131,6 +133,8 @@ def _columns(path: Path, options: Mapping[str, tuple[str, ...]]) -> dict[str, np
     out = {}
     for key, names_of in options.items():
         col = next((names.index(o) for o in names_of if o in names), None)
+        if col is None and key in optional:
+            continue
         if col is None:
             raise ValueError(f"{path}: no column {' or '.join(names_of)} in the header {names}")
         out[key] = data[:, col]
@@ -138,26 +142,15 @@ def _columns(path: Path, options: Mapping[str, tuple[str, ...]]) -> dict[str, np
     return {k: v[np.sort(first)] for k, v in out.items()}
 
 
-def _has_contact_series(sim_dir: Path) -> bool:
-    if (Path(sim_dir) / "contacts.txt").exists():
-        return True
-    header = [ln for ln in (Path(sim_dir) / "stress.txt").read_text().splitlines() if ln[1:].split()[:1] == ["step"]]
-    return bool(header) and any(z in header[-1].split() for z in SERIES["shear"][1]["contacts"])
-
-
-def _shear_series(sim_dir: Path) -> dict[str, np.ndarray]:
+def _shear_series(sim_dir: Path) -> dict[str, np.ndarray] | None:
     """stress.txt's pressure columns with the contact number: stress.txt's own Z column (LAMMPS), or else
     contacts.txt (``# step Z``: LIGGGHTS, written at the stress.txt rows of the test's blocks only), joined on
-    the step."""
-    path = Path(sim_dir) / "stress.txt"
-    try:
-        return read_series(path, "shear")
-    except ValueError:
-        if not (Path(sim_dir) / "contacts.txt").exists():
-            raise
-    options = dict(SERIES["shear"][1])
-    options.pop("contacts")
-    cols = _columns(path, options)
+    the step; None when the run has neither (a LIGGGHTS shear whose test did not run)."""
+    cols = _columns(Path(sim_dir) / "stress.txt", SERIES["shear"][1], optional=("contacts",))
+    if "contacts" in cols:
+        return cols
+    if not (Path(sim_dir) / "contacts.txt").exists():
+        return None
     z = _columns(Path(sim_dir) / "contacts.txt", {"step": ("step",), "contacts": ("Z",)})
     _, i, j = np.intersect1d(cols["step"], z["step"], return_indices=True)
     return {**{k: v[i] for k, v in cols.items()}, "contacts": z["contacts"][j]}
@@ -209,7 +202,8 @@ def series_onset(sim_dir: Path) -> dict | None:
         return None
     kind = "hopper" if list(deck["quantities"]) == list(QUANTITIES["hopper"]) else "shear"
     end = int(deck["step"])  # where the transient ended; the sample starts there or at the next snapshot step
-    if kind == "shear" and not _has_contact_series(sim_dir):
+    cols = _shear_series(sim_dir) if kind == "shear" else read_series(sim_dir / SERIES[kind][0], kind)
+    if cols is None:
         # LIGGGHTS writes Z (contacts.txt) only while its test runs: a run whose cap came before four blocks
         # has no contact-number series, so the test cannot be applied again
         return {
@@ -222,7 +216,6 @@ def series_onset(sim_dir: Path) -> dict | None:
             "sample_before_onset": None,
             "missing": "no contact-number series (stress.txt has no Z column and there is no contacts.txt)",
         }
-    cols = _shear_series(sim_dir) if kind == "shear" else read_series(sim_dir / SERIES[kind][0], kind)
     sample_start = int(deck.get("sample_start", end))
     rec = onset(
         cols, kind, end - int(deck["transient_steps"]), int(deck["block_steps"]), deck["tolerances"], sample_start
