@@ -1,0 +1,319 @@
+"""postproc.pipeline piece by piece, in-process, against hand-worked expectations: the JSON encoder of
+summary.json, the parquet schemas, the sample of a snapshot result, the documented summary.json keys
+(postproc/README.md, "summary.json and the other outputs") and the stage timings.
+
+Named inputs (each a one-line reason):
+* ``CHAIN``: 7 equal disks on a line pushed apart by F = 10 (cases.straight_chain): the two end disks have
+  one loaded contact each (rattlers at --min-contacts 2), the 5 inner ones form one chain of 5 members;
+  6 contacts, of which the 4 between two inner disks are in the alpha/delta sample; beta counts every
+  contact side on an inner disk: 4 x 2 + 2 end contacts x 1 = 10 per snapshot.
+* a fake clock that advances by one tick per call: every stage of a snapshot (parse, compute, write) spans
+  exactly one tick, so N snapshots give N ticks per stage.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import types
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent / "fixtures" / "postproc"))
+import cases  # noqa: E402
+
+from postproc import chains, pipeline  # noqa: E402
+from postproc.pipeline import Options, analyse  # noqa: E402
+
+
+def _chain_run(tmp_path, snapshots=2, **opt):
+    p, a = cases.write_case(tmp_path / "chain", *cases.straight_chain(), snapshots=snapshots)
+    return analyse([p], [a], tmp_path / "out", Options(layout="liggghts", n_boot=5, **opt)), (p, a)
+
+
+# ---------------------------------------------------------------- summary.json encoding ----
+def test_json_default_turns_numpy_scalars_and_arrays_into_json_values():
+    """Reason: summary.json is JSON: numpy integers become ints, finite floats floats, non-finite
+    floats null (JSON has no NaN), arrays lists; anything else is refused naming its type."""
+    v = pipeline._json_default(np.int64(7))
+    assert v == 7 and type(v) is int
+    v = pipeline._json_default(np.float32(2.5))
+    assert v == 2.5 and type(v) is float
+    assert pipeline._json_default(np.float64("nan")) is None
+    assert pipeline._json_default(np.float64("inf")) is None
+    assert pipeline._json_default(np.array([1, 2, 3])) == [1, 2, 3]
+    with pytest.raises(TypeError, match="complex"):
+        pipeline._json_default(1j)
+    # np.float64 is a Python float (json writes NaN itself); float32 goes through the encoder
+    assert json.dumps({"a": np.int32(3), "b": np.float32("nan")}, default=pipeline._json_default) == (
+        '{"a": 3, "b": null}'
+    )
+
+
+# ------------------------------------------------------------------------ parquet schema ----
+def test_schema_is_non_nullable_with_pandas_metadata_and_no_index():
+    """Reason: the tables store undefined values as NaN, never nulls, so every field is non-nullable; the
+    pandas metadata (what Table.from_pandas attaches) names the columns and no index column."""
+    sch = pipeline._schema({"snapshot": np.int64, "fn": np.float64, "n": np.int32, "in_chain": bool})
+    assert sch.names == ["snapshot", "fn", "n", "in_chain"]
+    assert sch.types == [pa.int64(), pa.float64(), pa.int32(), pa.bool_()]
+    assert [f.nullable for f in sch] == [False] * 4
+    meta = json.loads(sch.metadata[b"pandas"])
+    assert meta["index_columns"] == []
+    assert [c["name"] for c in meta["columns"]] == ["snapshot", "fn", "n", "in_chain"]
+    assert [c["numpy_type"] for c in meta["columns"]] == ["int64", "float64", "int32", "bool"]
+
+
+def test_particle_and_contact_schemas_follow_the_documented_columns():
+    """Reason: README's particles.parquet / contacts.parquet columns, ids and snapshot int64, counts int32,
+    flags bool, the rest float64, none nullable."""
+    assert pipeline.PARTICLE_SCHEMA.names == pipeline.PARTICLE_COLUMNS
+    assert pipeline.CONTACT_SCHEMA.names == pipeline.CONTACT_COLUMNS
+    ptypes = dict(zip(pipeline.PARTICLE_SCHEMA.names, pipeline.PARTICLE_SCHEMA.types))
+    assert ptypes["id"] == pa.int64() and ptypes["n_contacts"] == pa.int32() and ptypes["rattler"] == pa.bool_()
+    assert ptypes["sigma1"] == pa.float64() and ptypes["chain_id"] == pa.int64()
+    assert not any(f.nullable for f in pipeline.PARTICLE_SCHEMA)
+    assert not any(f.nullable for f in pipeline.CONTACT_SCHEMA)
+
+
+# ----------------------------------------------------------------- snapshot result sample ----
+def _result(samples):
+    none = np.zeros(0)
+    ch = chains.Chains(np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, bool))
+    return pipeline.SnapshotResult({"id": none}, {"i": none}, samples, 0, 0, ch, none, none)
+
+
+def test_sample_applies_each_parts_mask_and_absolute_value():
+    """Reason: a part (values, mask, take_abs) contributes values[mask] (all values when mask is None),
+    made absolute when take_abs; the parts are concatenated in order."""
+    r = _result(
+        {
+            "A": [(np.array([-1.0, 2.0]), None, False)],
+            "delta": [(np.array([1.0, 2.0, 3.0]), np.array([False, True, True]), False)],
+            "alpha": [(np.array([-4.0, 5.0]), np.array([True, False]), False)],
+            "beta": [
+                (np.array([-10.0, 20.0, -30.0]), np.array([True, False, True]), True),
+                (np.array([-5.0, 6.0]), None, True),
+            ],
+        }
+    )
+    np.testing.assert_array_equal(r.A, [-1.0, 2.0])
+    np.testing.assert_array_equal(r.delta, [2.0, 3.0])
+    np.testing.assert_array_equal(r.alpha, [-4.0])
+    np.testing.assert_array_equal(r.beta, [10.0, 30.0, 5.0, 6.0])
+
+
+# ------------------------------------------------------------------ summary.json keys ----
+# the keys postproc/README.md documents ("summary.json and the other outputs"), written out here
+TOP_KEYS = {
+    "case",
+    "layout",
+    "dim",
+    "alpha_max_deg",
+    "conventions",
+    "counts",
+    "chain_length_distribution",
+    "asymmetry",
+    "quantities",
+    "forces",
+    "ifc",
+    "per_snapshot",
+    "seconds",
+    "cpu_seconds",
+}
+CONVENTION_KEYS = {
+    "volume",
+    "lever",
+    "tensor",
+    "sigma1",
+    "min_contacts",
+    "pile_phi",
+    "sample",
+    "principal",
+    "angles",
+    "stress_sign",
+    "above_mean_filter",
+    "y_window",
+}
+COUNT_KEYS = {
+    "snapshots",
+    "contacts",
+    "contacts_with_angles",
+    "particles",
+    "rattlers",
+    "chains",
+    "chain_members",
+    "near_isotropic",
+    "complex_pairs",
+    "particles_outside_window",
+    "contacts_outside_window",
+    "fraction_in_chains",
+    "fraction_near_isotropic",
+    "fraction_complex_pairs",
+    "isotropic_tol",
+}
+ASYMMETRY_KEYS = {
+    "antisym_ratio_median",
+    "antisym_ratio_p90",
+    "antisym_ratio_max",
+    "minor_axis_shift_from_symmetrising_median",
+    "minor_axis_shift_from_symmetrising_max",
+    "note",
+}
+FORCE_KEYS = {
+    "n_loaded_contacts",
+    "fn_median",
+    "fn_median_ci95",
+    "sliding_fraction",
+    "sliding_fraction_ci95",
+    "sliding_ratio",
+    "mu",
+    "note",
+}
+QUANTITY_KEYS = {"n", "ks_ifc_both", "ks_uniform_beta"}
+A_KEYS = {
+    "A50",
+    "P_A_below_m1.01",
+    "P_A_below_m1.01_ci95",
+    "jump_at_m1",
+    "jump_at_m1_ci95",
+    "P_A_below_m3",
+    "P_A_below_m3_ci95",
+}
+ALPHA_KEYS = {
+    "alpha50_deg",
+    "alpha50_ci95_deg",
+    "alpha_peak_deg",
+    "alpha_peak_ci95_deg",
+    "alpha_peak_bin_deg",
+    "atan_mu_deg",
+    "mu",
+    "by_fewest_contacts",
+}
+DELTA_KEYS = {"delta50_deg", "delta50_ci95_deg"}
+PER_SNAPSHOT_KEYS = {"snapshot", "pairs_file", "atoms_file", "contacts", "particles", "rattlers", "chains"}
+STAGES = {"parse", "compute", "write", "total"}
+
+
+def test_summary_has_the_documented_keys_and_the_chains_counts(tmp_path):
+    """Reason: summary.json is read by compare, the fidelity study and other tools by these names (README);
+    the counts of CHAIN are known by hand (module docstring), twice for two snapshots."""
+    s, (p, a) = _chain_run(tmp_path)
+    assert json.loads((tmp_path / "out" / "summary.json").read_text()) == json.loads(json.dumps(s))
+    assert set(s) == TOP_KEYS
+    assert (s["case"], s["layout"], s["dim"], s["alpha_max_deg"]) == ("case", "liggghts", 2, 90.0)
+    assert set(s["conventions"]) == CONVENTION_KEYS
+    c = s["conventions"]
+    assert (c["volume"], c["lever"], c["tensor"], c["sigma1"], c["sample"]) == (
+        "disk",
+        "auto",
+        "symmetric",
+        "in-plane",
+        "stressed",
+    )
+    assert (c["min_contacts"], c["pile_phi"], c["above_mean_filter"], c["y_window"]) == (2, None, False, None)
+    assert c["angles"] == "degrees" and c["stress_sign"] == "tension positive"
+    assert "symmetric part" in c["principal"]
+    assert set(s["counts"]) == COUNT_KEYS
+    n = s["counts"]
+    assert (n["snapshots"], n["contacts"], n["particles"], n["rattlers"]) == (2, 12, 14, 4)
+    assert (n["chains"], n["chain_members"], n["contacts_with_angles"]) == (2, 10, 8)
+    assert (n["near_isotropic"], n["complex_pairs"]) == (0, 0)
+    assert (n["particles_outside_window"], n["contacts_outside_window"]) == (0, 0)
+    assert n["fraction_in_chains"] == pytest.approx(10 / 14)
+    assert n["fraction_near_isotropic"] == 0.0 and n["fraction_complex_pairs"] == 0.0
+    assert n["isotropic_tol"] == pipeline.stress.ISOTROPIC_TOL
+    assert s["chain_length_distribution"] == {"5": 2}
+    assert set(s["asymmetry"]) == ASYMMETRY_KEYS
+    assert set(s["forces"]) == FORCE_KEYS
+    assert s["forces"]["sliding_ratio"] == 0.99 and s["forces"]["mu"] == 0.5
+    assert s["forces"]["n_loaded_contacts"] == 8 and s["forces"]["fn_median"] == pytest.approx(10.0, rel=0.012)
+    assert s["forces"]["sliding_fraction"] == 0.0
+    q = s["quantities"]
+    assert set(q) == {"A", "delta", "alpha", "beta"}
+    assert set(q["A"]) == QUANTITY_KEYS | A_KEYS
+    assert set(q["delta"]) == QUANTITY_KEYS | DELTA_KEYS
+    assert set(q["alpha"]) == QUANTITY_KEYS | ALPHA_KEYS
+    assert set(q["beta"]) == QUANTITY_KEYS
+    assert (q["A"]["n"], q["delta"]["n"], q["alpha"]["n"], q["beta"]["n"]) == (10, 8, 8, 20)
+    assert set(q["alpha"]["by_fewest_contacts"]) == {"1", "2+", "3+"}
+    for b in q["alpha"]["by_fewest_contacts"].values():
+        assert set(b) == {"n", "alpha50_deg", "alpha_peak_deg"}
+    assert q["alpha"]["by_fewest_contacts"]["2+"]["n"] == 8 and q["alpha"]["by_fewest_contacts"]["1"]["n"] == 0
+    assert q["alpha"]["by_fewest_contacts"]["1"]["alpha50_deg"] is None
+    assert q["alpha"]["by_fewest_contacts"]["2+"]["alpha50_deg"] == pytest.approx(0.0, abs=0.05)
+    assert q["alpha"]["by_fewest_contacts"]["2+"]["alpha_peak_deg"] == 0.5
+    assert s["ifc"].startswith("IFC curves unavailable")
+    assert [set(r) for r in s["per_snapshot"]] == [PER_SNAPSHOT_KEYS | {"chain_members"}] * 2
+    assert [(r["snapshot"], r["contacts"], r["particles"], r["rattlers"]) for r in s["per_snapshot"]] == [
+        (0, 6, 7, 2),
+        (1, 6, 7, 2),
+    ]
+    assert [(r["chains"], r["chain_members"]) for r in s["per_snapshot"]] == [(1, 5), (1, 5)]
+    assert [(r["pairs_file"], r["atoms_file"]) for r in s["per_snapshot"]] == [(p, a), (p, a)]
+    assert set(s["seconds"]) == STAGES and set(s["cpu_seconds"]) == STAGES
+
+
+class _Clock:
+    """A clock that advances by one tick per call, from ``start``."""
+
+    def __init__(self, start):
+        self.t = start - 1
+
+    def __call__(self):
+        self.t += 1
+        return float(self.t)
+
+
+def test_stage_seconds_add_up_per_snapshot(tmp_path, monkeypatch):
+    """Reason: with a clock of one tick per call each stage of each snapshot spans one tick, so 3 snapshots
+    give 3 ticks per stage, wall and CPU alike; the total spans the whole run, more than the three stages
+    (the start, and the end of the snapshot loop): 3 x 4 + 2 ticks."""
+    monkeypatch.setattr(pipeline, "time", types.SimpleNamespace(perf_counter=_Clock(100), process_time=_Clock(1000)))
+    s, _ = _chain_run(tmp_path, snapshots=3)
+    for key in ("seconds", "cpu_seconds"):
+        assert s[key] == {"parse": 3.0, "compute": 3.0, "write": 3.0, "total": 14.0}
+
+
+def test_a_statistics_of_no_grains_are_null_under_the_documented_keys():
+    """Reason: with no grains nothing was measured: each of README's three A fractions is null and its
+    interval [null, null], under the same keys as a measured sample."""
+    out = pipeline._a_statistics(pipeline.cdfs.PooledCDF("A"), 5, 0)
+    assert out == {
+        "P_A_below_m1.01": None,
+        "P_A_below_m1.01_ci95": [None, None],
+        "jump_at_m1": None,
+        "jump_at_m1_ci95": [None, None],
+        "P_A_below_m3": None,
+        "P_A_below_m3_ci95": [None, None],
+    }
+
+
+def test_nan_to_none_maps_only_non_finite_floats():
+    """Reason: JSON has no NaN or infinity: a non-finite float becomes null; finite numbers, None and
+    other values pass unchanged."""
+    assert pipeline._nan_to_none(float("nan")) is None
+    assert pipeline._nan_to_none(float("inf")) is None
+    assert pipeline._nan_to_none(-float("inf")) is None
+    assert pipeline._nan_to_none(np.float64("nan")) is None
+    assert pipeline._nan_to_none(None) is None
+    assert pipeline._nan_to_none(1.5) == 1.5
+    assert pipeline._nan_to_none(0.0) == 0.0
+    assert pipeline._nan_to_none(3) == 3
+    assert pipeline._nan_to_none("x") == "x"
+
+
+def test_a_statistics_intervals_are_reproducible_from_the_seed():
+    """Reason: the block bootstrap is seeded (--seed): the same seed gives the same intervals, another
+    seed other ones (10 blocks of distinct tensile fractions k/10, 200 replicates: the percentiles
+    interpolate between distinct replicate fractions)."""
+    pc = pipeline.cdfs.PooledCDF("A")
+    for k in range(10):
+        pc.add(np.r_[np.full(k, -2.0), np.full(10 - k, 0.5)])
+    a, b, c = (pipeline._a_statistics(pc, 200, s) for s in (7, 7, 8))
+    assert a["P_A_below_m1.01"] == pytest.approx(0.45)
+    assert a == b
+    assert a["P_A_below_m1.01_ci95"] != c["P_A_below_m1.01_ci95"]
