@@ -317,3 +317,111 @@ def test_a_statistics_intervals_are_reproducible_from_the_seed():
     assert a["P_A_below_m1.01"] == pytest.approx(0.45)
     assert a == b
     assert a["P_A_below_m1.01_ci95"] != c["P_A_below_m1.01_ci95"]
+
+
+# -------------------------------------------------------------------- option checks ----
+FUNNEL = pipeline.scene.Funnel(outlet_y=0.0, psi_deg=60.0, opening=4.0, wall_top_y=50.0)
+REFUSED = [
+    ({"layout": "gromacs"}, "unknown layout 'gromacs'; choose one of ('liggghts', 'lammps', 'fcf')"),
+    ({"dim": 1}, "--dim must be 2 or 3, got 1"),
+    ({"dim": 4}, "--dim must be 2 or 3, got 4"),
+    ({"mu": -0.1}, "--mu must be a finite friction coefficient >= 0, got -0.1"),
+    ({"mu": float("inf")}, "--mu must be a finite friction coefficient >= 0, got inf"),
+    ({"mu": "0.5"}, "--mu must be a finite friction coefficient >= 0, got '0.5'"),
+    ({"tensor": "sym"}, "--tensor must be one of symmetric, unsymmetrised, got 'sym'"),
+    ({"sigma1": "2d"}, "--sigma1 must be one of in-plane, 3d, got '2d'"),
+    ({"min_contacts": 0}, "--min-contacts must be an integer in [1, 12], got 0"),
+    ({"min_contacts": 13}, "--min-contacts must be an integer in [1, 12], got 13"),
+    ({"min_contacts": True}, "--min-contacts must be an integer in [1, 12], got True"),
+    ({"min_contacts": 2.0}, "--min-contacts must be an integer in [1, 12], got 2.0"),
+    ({"sample": "all"}, "--sample must be one of stressed, chains, got 'all'"),
+    ({"pile_phi": 0.0, "funnel": FUNNEL}, "--pile-phi must be an area fraction in (0, 1), got 0.0"),
+    ({"pile_phi": 1.0, "funnel": FUNNEL}, "--pile-phi must be an area fraction in (0, 1), got 1.0"),
+    ({"pile_phi": "0.5", "funnel": FUNNEL}, "--pile-phi must be an area fraction in (0, 1), got '0.5'"),
+    ({"pile_phi": 0.5}, "--pile-phi needs the funnel geometry (--funnel OUTLET_Y PSI OPENING WALL_TOP_Y)"),
+    ({"isotropic_tol": 1.0}, "--isotropic-tol must be in [0, 1), got 1.0"),
+    ({"isotropic_tol": -0.01}, "--isotropic-tol must be in [0, 1), got -0.01"),
+    ({"isotropic_tol": "0.1"}, "--isotropic-tol must be in [0, 1), got 0.1"),
+    ({"alpha_max": 0.0}, "--alpha-max must be in (0, 180] degrees, got 0.0"),
+    ({"alpha_max": 180.5}, "--alpha-max must be in (0, 180] degrees, got 180.5"),
+    ({"alpha_max": "90"}, "--alpha-max must be in (0, 180] degrees, got 90"),
+    ({"y_window": (2.0, 1.0)}, "--y-window needs two finite numbers LO < HI, got (2.0, 1.0)"),
+    ({"y_window": (1.0, 1.0)}, "--y-window needs two finite numbers LO < HI, got (1.0, 1.0)"),
+    ({"y_window": (float("nan"), 1.0)}, "--y-window needs two finite numbers LO < HI, got (nan, 1.0)"),
+    ({"y_window": (0.0, float("inf"))}, "--y-window needs two finite numbers LO < HI, got (0.0, inf)"),
+    ({"n_boot": 0}, "--n-boot must be an integer in [1, 1000000] (bootstrap replicas), got 0"),
+    ({"n_boot": 1_000_001}, "--n-boot must be an integer in [1, 1000000] (bootstrap replicas), got 1000001"),
+    ({"n_boot": True}, "--n-boot must be an integer in [1, 1000000] (bootstrap replicas), got True"),
+    ({"n_boot": 5.0}, "--n-boot must be an integer in [1, 1000000] (bootstrap replicas), got 5.0"),
+    ({"history_size": -1}, "--history-size must be an integer in [0, 64], got -1"),
+    ({"history_size": 65}, "--history-size must be an integer in [0, 64], got 65"),
+    ({"history_size": True}, "--history-size must be an integer in [0, 64], got True"),
+    ({"history_size": 3.0}, "--history-size must be an integer in [0, 64], got 3.0"),
+    ({"seed": -1}, "--seed must be an integer >= 0, got -1"),
+    ({"seed": True}, "--seed must be an integer >= 0, got True"),
+    ({"seed": 1.5}, "--seed must be an integer >= 0, got 1.5"),
+    ({"parquet_compression": "gzip"}, "--parquet-compression must be none, lz4, snappy or zstd, got 'gzip'"),
+]
+
+
+@pytest.mark.parametrize("opt,message", REFUSED)
+def test_options_out_of_range_are_refused_naming_the_option_its_range_and_the_value(opt, message):
+    """Reason: a bad option stops the run before any work with a message that names the option, what it
+    accepts and what was given (the whole message, as the user reads it)."""
+    with pytest.raises(ValueError) as e:
+        Options(**opt).resolved()
+    assert str(e.value) == message
+
+
+ACCEPTED = [
+    {"mu": 0.0},
+    {"mu": 1},
+    {"min_contacts": 1},
+    {"min_contacts": 12},
+    {"pile_phi": 0.01, "funnel": FUNNEL},
+    {"pile_phi": 0.99, "funnel": FUNNEL},
+    {"isotropic_tol": 0.0},
+    {"isotropic_tol": 0.99},
+    {"alpha_max": 180.0},
+    {"alpha_max": 0.01},
+    {"alpha_max": 45},
+    {"n_boot": 1},
+    {"n_boot": 1_000_000},
+    {"history_size": 0},
+    {"history_size": 64},
+    {"seed": 0},
+    {"dim": 3},
+    {"parquet_compression": "none"},
+    {"parquet_compression": "lz4"},
+    {"parquet_compression": "snappy"},
+    {"parquet_compression": "zstd"},
+    {"sample": "chains"},
+    {"tensor": "unsymmetrised", "sigma1": "3d"},
+]
+
+
+@pytest.mark.parametrize("opt", ACCEPTED)
+def test_options_at_the_ends_of_their_ranges_are_accepted(opt):
+    """Reason: the ranges are closed where the messages say so ([1, 12], [0, 64], (0, 180], [0, 1), ...):
+    each end value (and each named choice) passes unchanged."""
+    o = Options(**opt).resolved()
+    for k, v in opt.items():
+        assert getattr(o, k) == v
+
+
+def test_resolved_fills_the_auto_conventions_and_leaves_the_options_unchanged():
+    """Reason: 'auto' means sphere volumes in 3D (or fcf) and disks in 2D; fcf means dim 3, the
+    unsymmetrised tensor and the 3D sigma1 rule; a given convention is kept; the caller's Options stay
+    as given (resolved works on a copy); the y window becomes two floats."""
+    given = Options(layout="lammps", dim=3)
+    o = given.resolved()
+    assert (o.volume, o.tensor, o.sigma1, o.dim) == ("sphere", "symmetric", "in-plane", 3)
+    assert (given.volume, given.tensor, given.sigma1) == ("auto", "auto", "auto")
+    o = Options(layout="liggghts").resolved()
+    assert (o.volume, o.tensor, o.sigma1, o.dim) == ("disk", "symmetric", "in-plane", 2)
+    o = Options(layout="fcf", dim=2).resolved()
+    assert (o.volume, o.tensor, o.sigma1, o.dim) == ("sphere", "unsymmetrised", "3d", 3)
+    o = Options(layout="fcf", volume="disk", tensor="symmetric", sigma1="in-plane").resolved()
+    assert (o.volume, o.tensor, o.sigma1) == ("disk", "symmetric", "in-plane")
+    o = Options(y_window=("1", 2)).resolved()
+    assert o.y_window == (1.0, 2.0) and all(type(v) is float for v in o.y_window)
