@@ -425,3 +425,123 @@ def test_resolved_fills_the_auto_conventions_and_leaves_the_options_unchanged():
     assert (o.volume, o.tensor, o.sigma1) == ("disk", "symmetric", "in-plane")
     o = Options(y_window=("1", 2)).resolved()
     assert o.y_window == (1.0, 2.0) and all(type(v) is float for v in o.y_window)
+
+
+# ------------------------------------------------------------------------- the driver ----
+def test_no_parquet_publishes_only_the_table_and_the_summary(tmp_path):
+    """Reason: --no-parquet writes cdfs.csv and summary.json only, and the scratch folder the outputs
+    were built in is gone afterwards (the output folder's parent holds the output folder alone)."""
+    _chain_run(tmp_path, write_parquet=False)
+    assert sorted(e.name for e in (tmp_path / "out").iterdir()) == ["cdfs.csv", "summary.json"]
+    assert sorted(e.name for e in tmp_path.iterdir()) == ["chain", "out"]
+
+
+def test_outputs_hold_every_snapshots_rows(tmp_path):
+    """Reason: two snapshots of CHAIN: 14 particle rows and 12 contact rows, tagged with their timestep
+    (0 and 1); the ids are the dump's 1..7."""
+    import pandas as pd
+
+    _chain_run(tmp_path)
+    part = pd.read_parquet(tmp_path / "out" / "particles.parquet")
+    con = pd.read_parquet(tmp_path / "out" / "contacts.parquet")
+    assert list(part.columns) == pipeline.PARTICLE_COLUMNS and list(con.columns) == pipeline.CONTACT_COLUMNS
+    assert list(part.snapshot) == [0] * 7 + [1] * 7 and list(part.id) == list(range(1, 8)) * 2
+    assert list(con.snapshot) == [0] * 6 + [1] * 6
+    assert list(con.i) == [1, 2, 3, 4, 5, 6] * 2 and list(con.j) == [2, 3, 4, 5, 6, 7] * 2
+    assert list(part.rattler) == [True, False, False, False, False, False, True] * 2
+    assert list(part.chain_id >= 0) == [False, True, True, True, True, True, False] * 2
+
+
+def test_cdf_table_has_the_case_and_the_uniform_beta_baselines(tmp_path):
+    """Reason: cdfs.csv tabulates every 10th fine edge (0.5 deg for the angles) of the four quantities of
+    the case, plus the uniform-beta baselines P(delta) = delta/90, P(alpha) = (alpha/90)^2,
+    P(|beta|) = |beta|/90 (README), with lo = hi = cdf."""
+    import pandas as pd
+
+    _chain_run(tmp_path, case="chainA")
+    tab = pd.read_csv(tmp_path / "out" / "cdfs.csv")
+    assert list(tab.columns) == ["case", "quantity", "x", "cdf", "lo", "hi"]
+    assert sorted(set(tab.loc[tab.case == "chainA", "quantity"])) == ["A", "alpha", "beta", "delta"]
+    base = tab[tab.case == "uniform_beta"]
+    assert sorted(set(base.quantity)) == ["alpha", "beta", "delta"]
+    x = np.arange(181) * 0.5
+    for q, f in (("delta", x / 90), ("alpha", (x / 90) ** 2), ("beta", x / 90)):
+        b = base[base.quantity == q]
+        np.testing.assert_allclose(b.x, x, atol=1e-9)
+        np.testing.assert_allclose(b.cdf, f, atol=1e-12)
+        np.testing.assert_array_equal(b.lo, b.cdf)
+        np.testing.assert_array_equal(b.hi, b.cdf)
+    alpha = tab[(tab.case == "chainA") & (tab.quantity == "alpha")]
+    np.testing.assert_allclose(alpha.x, x, atol=1e-9)
+    assert (alpha.cdf == 1.0).all()  # every alpha is 0 deg: P(alpha <= 0) = 1
+
+
+def _one_snapshot(tmp_path, name, snapshots=1, **kw):
+    return cases.write_case(tmp_path / name, *cases.straight_chain(), snapshots=snapshots, **kw)
+
+
+def test_pair_and_particle_files_of_different_lengths_are_refused(tmp_path):
+    """Reason: each pair snapshot needs its particle snapshot: a pair file with two snapshots beside a
+    particle file with one (and the reverse) stops, naming which side has no match."""
+    p2, a2 = _one_snapshot(tmp_path, "two", snapshots=2)
+    p1, a1 = _one_snapshot(tmp_path, "one")
+    with pytest.raises(pipeline.DumpFormatError) as e:
+        analyse([p2], [a1], tmp_path / "o", Options(layout="liggghts", n_boot=5))
+    assert str(e.value).startswith(p2) and str(e.value).endswith(
+        ": no matching particle snapshot (the pair and particle files hold different numbers of snapshots)"
+    )
+    with pytest.raises(pipeline.DumpFormatError) as e:
+        analyse([p1], [a2], tmp_path / "o", Options(layout="liggghts", n_boot=5))
+    assert str(e.value).startswith(a2) and str(e.value).endswith(
+        ": no matching pair snapshot (the pair and particle files hold different numbers of snapshots)"
+    )
+    assert not (tmp_path / "o").exists()
+
+
+def test_no_dumps_are_refused(tmp_path):
+    """Reason: no dumps give nothing to analyse: the run stops (an empty file is refused by the reader)
+    and publishes nothing."""
+    with pytest.raises(pipeline.DumpFormatError) as e:
+        analyse([], [], tmp_path / "o", Options(layout="lammps", n_boot=5))
+    assert str(e.value) == "?: no snapshots found"
+    assert not (tmp_path / "o").exists() and list(tmp_path.iterdir()) == []
+
+
+def test_missing_input_file_is_refused_naming_it(tmp_path):
+    """Reason: a missing dump is named before any work."""
+    p, a = _one_snapshot(tmp_path, "c")
+    with pytest.raises(FileNotFoundError) as e:
+        analyse([p], [a + ".gone"], tmp_path / "o", Options(layout="liggghts", n_boot=5))
+    assert str(e.value) == f"{a}.gone: no such file"
+
+
+def test_unreadable_input_file_is_refused_naming_it(tmp_path, monkeypatch):
+    """Reason: a dump this process may not read is named before any work (the permission is asked with
+    os.access R_OK, faked here: the tests may run as root, who reads everything)."""
+    p, a = _one_snapshot(tmp_path, "c")
+    real = pipeline.os.access
+    monkeypatch.setattr(pipeline.os, "access", lambda f, mode: False if str(f) == a else real(f, mode))
+    with pytest.raises(ValueError) as e:
+        analyse([p], [a], tmp_path / "o", Options(layout="liggghts", n_boot=5))
+    assert str(e.value) == f"{a}: cannot read the file (permission denied)"
+
+
+@pytest.mark.parametrize(
+    "meta,mu",
+    [({"mu": 0.3}, 0.3), ({"variables": {"mu": "0.4"}}, 0.4), ({"mu": 0.2, "variables": {"mu": 0.9}}, 0.2)],
+)
+def test_friction_of_the_run_comes_from_its_meta(tmp_path, meta, mu):
+    """Reason: the run's meta.json mu (or its deck variable mu) wins over --mu; atan(mu) is the alpha
+    peak the paper compares with."""
+    p, a = _one_snapshot(tmp_path, "c", meta=meta)
+    s = analyse([p], [a], tmp_path / "o", Options(layout="liggghts", mu=0.7, n_boot=5))
+    assert s["forces"]["mu"] == mu and s["quantities"]["alpha"]["mu"] == mu
+    assert s["quantities"]["alpha"]["atan_mu_deg"] == pytest.approx(np.degrees(np.arctan(mu)))
+
+
+def test_friction_in_meta_that_is_not_a_number_is_refused_naming_the_file(tmp_path):
+    """Reason: a meta.json mu that is not a number is named with its file before any work."""
+    p, a = _one_snapshot(tmp_path, "c", meta={"mu": "rough"})
+    with pytest.raises(pipeline.DumpFormatError) as e:
+        analyse([p], [a], tmp_path / "o", Options(layout="liggghts", n_boot=5))
+    assert str(e.value) == f"{tmp_path / 'c' / 'meta.json'}: mu = 'rough' is not a number"
