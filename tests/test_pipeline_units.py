@@ -545,3 +545,109 @@ def test_friction_in_meta_that_is_not_a_number_is_refused_naming_the_file(tmp_pa
     with pytest.raises(pipeline.DumpFormatError) as e:
         analyse([p], [a], tmp_path / "o", Options(layout="liggghts", n_boot=5))
     assert str(e.value) == f"{tmp_path / 'c' / 'meta.json'}: mu = 'rough' is not a number"
+
+
+# ------------------------------------------------------------------------ --out checks ----
+def test_out_that_is_a_file_is_refused(tmp_path):
+    """Reason: the outputs replace a folder; a file of that name is named and left alone."""
+    out = tmp_path / "o"
+    out.write_text("keep")
+    with pytest.raises(ValueError) as e:
+        pipeline.check_out_dir(out)
+    assert str(e.value) == f"--out {out}: exists and is not a folder"
+
+
+def test_out_holding_folders_is_refused_naming_the_first_three(tmp_path):
+    """Reason: publishing replaces the whole folder, so one holding other folders is refused, naming the
+    first three in sorted order; files, symlinks to folders and scratch folders do not count."""
+    out = tmp_path / "o"
+    for name in ("d", "b", "c", "a"):
+        (out / name).mkdir(parents=True)
+    (out / "x.txt").write_text("")
+    (out / "zlink").symlink_to(tmp_path)
+    (out / ".o.tmp-12345").mkdir()
+    with pytest.raises(ValueError) as e:
+        pipeline.check_out_dir(out)
+    assert str(e.value) == (
+        f"--out {out}: holds the folder(s) a, b, c; give the analysis a folder of its own "
+        f"(its outputs are published by replacing the folder as a whole)"
+    )
+    for name in ("a", "b", "c", "d"):
+        (out / name).rmdir()
+    pipeline.check_out_dir(out)  # a file, a symlink and a scratch folder only
+
+
+def test_out_below_a_file_or_an_unwritable_folder_is_refused_naming_that_place(tmp_path, monkeypatch):
+    """Reason: the outputs are built beside --out, so the nearest existing ancestor must be a writable
+    folder: below a file it is that file; an unwritable one (os.access faked: the tests may run as root)
+    is named too; a writable one passes however deep the missing folders go."""
+    f = tmp_path / "f"
+    f.write_text("")
+    with pytest.raises(ValueError) as e:
+        pipeline.check_out_dir(f / "o")
+    assert str(e.value) == f"--out {f / 'o'}: cannot write into {f} (permission denied or not a folder)"
+    pipeline.check_out_dir(tmp_path / "x" / "y" / "o")
+    asked = []
+
+    def access(p, mode):
+        asked.append((Path(p), mode))
+        return False
+
+    monkeypatch.setattr(pipeline.os, "access", access)
+    with pytest.raises(ValueError) as e:
+        pipeline.check_out_dir(tmp_path / "x" / "y" / "o")
+    assert str(e.value) == (
+        f"--out {tmp_path / 'x' / 'y' / 'o'}: cannot write into {tmp_path} (permission denied or not a folder)"
+    )
+    assert asked == [(tmp_path, pipeline.os.W_OK | pipeline.os.X_OK)]
+
+
+# ---------------------------------------------------------------------------- IFC curves ----
+def _tot():
+    keys = ("snapshots", "contacts", "contacts_with_angles", "particles", "rattlers", "chains", "chain_members")
+    keys += ("near_isotropic", "complex_pairs", "particles_outside_window", "contacts_outside_window")
+    return dict.fromkeys(keys, 0)
+
+
+def _summary(opts, ifc):
+    pooled = {q: pipeline.cdfs.PooledCDF(q) for q in pipeline.cdfs.QUANTITIES}
+    return pipeline._summarise(pooled, _tot(), [], [], [], [], opts.resolved(), {}, ifc=ifc)
+
+
+def test_ifc_curves_come_from_the_table_the_model_or_a_note_saying_why_not(monkeypatch):
+    """Reason: --ifc CSV loads that table; --ifc-model runs the model (load_ifc(None)); a model that cannot
+    be imported, or neither option, leaves a note saying why the KS distances to IFC are absent."""
+    calls = []
+
+    def load(path):
+        calls.append(path)
+        return f"table of {path}"
+
+    monkeypatch.setattr(pipeline.cdfs, "load_ifc", load)
+    assert pipeline._ifc_curves(Options(ifc_csv="t.csv")) == ("table of t.csv", None)
+    assert pipeline._ifc_curves(Options(use_ifc_model=True)) == ("table of None", None)
+    assert calls == ["t.csv", None]
+    assert pipeline._ifc_curves(Options()) == (
+        None,
+        "IFC curves unavailable (give --ifc CSV, or --ifc-model to run the ifc package)",
+    )
+    assert calls == ["t.csv", None]
+
+    def broken(path):
+        raise ImportError("No module named 'ifc'")
+
+    monkeypatch.setattr(pipeline.cdfs, "load_ifc", broken)
+    assert pipeline._ifc_curves(Options(use_ifc_model=True)) == (None, "IFC curves unavailable: No module named 'ifc'")
+
+
+def test_summary_names_where_the_ifc_curves_came_from(monkeypatch):
+    """Reason: summary.json 'ifc' gives the source of the curves or why they are absent (README); a model
+    that returned no table says so; without curves every KS distance to IFC is null."""
+    s = _summary(Options(), None)
+    assert s["ifc"] == "IFC curves unavailable (give --ifc CSV, or --ifc-model to run the ifc package)"
+    assert all(q["ks_ifc_both"] is None for q in s["quantities"].values())
+    assert _summary(Options(use_ifc_model=True), (None, None))["ifc"] == (
+        "IFC curves unavailable (the model returned no table)"
+    )
+    monkeypatch.setattr(pipeline.cdfs, "load_ifc", lambda path: None)
+    assert _summary(Options(use_ifc_model=True), None)["ifc"] == "IFC curves unavailable (the model returned no table)"
