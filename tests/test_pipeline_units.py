@@ -651,3 +651,26 @@ def test_summary_names_where_the_ifc_curves_came_from(monkeypatch):
     )
     monkeypatch.setattr(pipeline.cdfs, "load_ifc", lambda path: None)
     assert _summary(Options(use_ifc_model=True), None)["ifc"] == "IFC curves unavailable (the model returned no table)"
+
+
+def test_summary_keeps_the_ifc_curves_it_is_given():
+    """Reason: analyse loads the IFC curves once, before any work, and hands them to the summary, which
+    reports their note as given instead of loading them again."""
+    assert _summary(Options(), (None, "curves from elsewhere"))["ifc"] == "curves from elsewhere"
+
+
+def test_a_statistics_intervals_resample_each_fraction():
+    """Reason: block k of 10 holds k grains at A = -4, 2 at A = -1 and 10 - k at A = 0.5: the jump at -1 is
+    2/12 in every block, so its bootstrap interval has zero width at 1/6, while P(A <= -3) and
+    P(A <= -1.01), both k/12, vary between the blocks: their intervals have width and hold the pooled
+    45/120 = 0.375."""
+    pc = pipeline.cdfs.PooledCDF("A")
+    for k in range(10):
+        pc.add(np.r_[np.full(k, -4.0), -1.0, -1.0, np.full(10 - k, 0.5)])
+    a = pipeline._a_statistics(pc, 200, 3)
+    assert a["jump_at_m1"] == pytest.approx(1 / 6)
+    assert a["jump_at_m1_ci95"] == pytest.approx([1 / 6, 1 / 6])
+    for key in ("P_A_below_m3", "P_A_below_m1.01"):
+        lo, hi = a[key + "_ci95"]
+        assert a[key] == pytest.approx(0.375)
+        assert lo < 0.375 < hi and 0.0 <= lo and hi <= 0.75
