@@ -674,3 +674,67 @@ def test_a_statistics_intervals_resample_each_fraction():
         lo, hi = a[key + "_ci95"]
         assert a[key] == pytest.approx(0.375)
         assert lo < 0.375 < hi and 0.0 <= lo and hi <= 0.75
+
+
+# ------------------------------------------------------------------- summary figures ----
+def test_summary_counts_fractions_chain_lengths_and_asymmetry_from_hand_totals():
+    """Reason: the fractions are over all particles (in chains) and over the stressed ones, particles less
+    rattlers (near-isotropic, complex pairs), each denominator at least 1; chain lengths [3, 5, 3] and [4]
+    are counted by length; the asymmetry ratios [0.1, 0.3] + [0.2, 0.5, 0.4] have median 0.3, 90th
+    percentile 0.4 + 0.6 x 0.1 = 0.46 (linear between the 4th and 5th of 5) and maximum 0.5; the axis
+    shifts [0.01, 0.03] + [0.02] median 0.02 and maximum 0.03."""
+    pooled = {q: pipeline.cdfs.PooledCDF(q) for q in pipeline.cdfs.QUANTITIES}
+    tot = _tot() | {"particles": 10, "rattlers": 2, "near_isotropic": 2, "complex_pairs": 1, "chain_members": 5}
+    sizes = [np.array([3, 5, 3]), np.array([4])]
+    asym = [np.array([0.1, 0.3]), np.array([0.2, 0.5, 0.4])]
+    shift = [np.array([0.01, 0.03]), np.array([0.02])]
+    o = Options(isotropic_tol=0.02).resolved()
+    s = pipeline._summarise(pooled, tot, sizes, asym, shift, [], o, {}, ifc=(None, "none"))
+    n = s["counts"]
+    assert n["fraction_in_chains"] == 0.5
+    assert n["fraction_near_isotropic"] == 0.25 and n["fraction_complex_pairs"] == 0.125
+    assert n["isotropic_tol"] == 0.02 and n["particles"] == 10 and n["chain_members"] == 5
+    assert s["chain_length_distribution"] == {"3": 2, "4": 1, "5": 1}
+    a = s["asymmetry"]
+    assert a["antisym_ratio_median"] == pytest.approx(0.3)
+    assert a["antisym_ratio_p90"] == pytest.approx(0.46)
+    assert a["antisym_ratio_max"] == pytest.approx(0.5)
+    assert a["minor_axis_shift_from_symmetrising_median"] == pytest.approx(0.02)
+    assert a["minor_axis_shift_from_symmetrising_max"] == pytest.approx(0.03)
+    assert "1-|cos|" in a["note"]
+
+
+def test_summary_fractions_of_a_single_stressed_particle_and_of_none():
+    """Reason: 4 particles of which 3 rattlers leave one stressed particle: 1 near-isotropic of 1 is 1.0
+    (the denominator floor 1 does not halve it); with no particles at all every fraction is 0, never a
+    division by zero, and the asymmetry figures are null."""
+    pooled = {q: pipeline.cdfs.PooledCDF(q) for q in pipeline.cdfs.QUANTITIES}
+    tot = _tot() | {"particles": 4, "rattlers": 3, "near_isotropic": 1, "complex_pairs": 1}
+    s = pipeline._summarise(pooled, tot, [], [], [], [], Options().resolved(), {}, ifc=(None, "none"))
+    assert s["counts"]["fraction_near_isotropic"] == 1.0 and s["counts"]["fraction_complex_pairs"] == 1.0
+    tot = _tot() | {"particles": 1, "chain_members": 1}
+    s = pipeline._summarise(pooled, tot, [], [], [], [], Options().resolved(), {}, ifc=(None, "none"))
+    assert s["counts"]["fraction_in_chains"] == 1.0
+    s = pipeline._summarise(pooled, _tot(), [], [], [], [], Options().resolved(), {}, ifc=(None, "none"))
+    assert (s["counts"]["fraction_in_chains"], s["counts"]["fraction_near_isotropic"]) == (0.0, 0.0)
+    assert s["counts"]["fraction_complex_pairs"] == 0.0 and s["chain_length_distribution"] == {}
+    assert all(v is None for k, v in s["asymmetry"].items() if k != "note")
+    assert s["forces"]["n_loaded_contacts"] == 0 and s["forces"]["fn_median"] is None
+    assert s["forces"]["fn_median_ci95"] == [None, None] and s["forces"]["sliding_fraction"] is None
+
+
+def test_summary_conventions_of_the_unsymmetrised_tensor_and_a_window():
+    """Reason: the conventions block repeats the options as resolved: the unsymmetrised tensor's principal
+    axes are its general eigen-solution (minor = most negative real eigenvalue), the window a [lo, hi]
+    list, the dense-pile fraction and the sample as given."""
+    o = Options(tensor="unsymmetrised", y_window=(1, 5), sample="chains", lever="split", min_contacts=3)
+    c = _summary(o, (None, "none"))["conventions"]
+    assert c["principal"] == (
+        "general eigen-solution of the unsymmetrised tensor, minor = most negative real eigenvalue"
+    )
+    assert c["y_window"] == [1.0, 5.0] and c["sample"] == "chains" and c["lever"] == "split"
+    assert c["min_contacts"] == 3 and c["tensor"] == "unsymmetrised"
+    o = Options(pile_phi=0.6, funnel=FUNNEL, above_mean=True, volume="sphere")
+    c = _summary(o, (None, "none"))["conventions"]
+    assert c["pile_phi"] == 0.6 and c["above_mean_filter"] is True and c["volume"] == "sphere"
+    assert c["principal"] == "eigen-solution of the symmetric part"
