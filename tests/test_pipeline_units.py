@@ -738,3 +738,19 @@ def test_summary_conventions_of_the_unsymmetrised_tensor_and_a_window():
     c = _summary(o, (None, "none"))["conventions"]
     assert c["pile_phi"] == 0.6 and c["above_mean_filter"] is True and c["volume"] == "sphere"
     assert c["principal"] == "eigen-solution of the symmetric part"
+
+
+def test_window_counts_add_up_over_the_snapshots(tmp_path):
+    """Reason: CHAIN stood upright (disk k at y = 0.999 k): the window 1.5 <= y <= 10 holds disks 2..6, so per
+    snapshot 2 particles and 2 contacts (0-1, 1-2) lie outside; two snapshots give 4 and 4, and the tables
+    keep 5 particle rows and 4 contact rows per snapshot."""
+    import pandas as pd
+
+    p, a = cases.write_case(tmp_path / "up", *cases.straight_chain(angle_deg=90.0), snapshots=2)
+    s = analyse([p], [a], tmp_path / "out", Options(layout="liggghts", n_boot=5, y_window=(1.5, 10.0)))
+    n = s["counts"]
+    assert (n["particles_outside_window"], n["contacts_outside_window"]) == (4, 4)
+    assert (n["particles"], n["contacts"]) == (10, 8)
+    assert s["conventions"]["y_window"] == [1.5, 10.0]
+    part = pd.read_parquet(tmp_path / "out" / "particles.parquet")
+    assert list(part.id) == [3, 4, 5, 6, 7] * 2
