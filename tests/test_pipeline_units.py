@@ -754,3 +754,22 @@ def test_window_counts_add_up_over_the_snapshots(tmp_path):
     assert s["conventions"]["y_window"] == [1.5, 10.0]
     part = pd.read_parquet(tmp_path / "out" / "particles.parquet")
     assert list(part.id) == [3, 4, 5, 6, 7] * 2
+
+
+@pytest.mark.parametrize("compression,codec", [("zstd", "ZSTD"), ("lz4", "LZ4"), ("none", "UNCOMPRESSED")])
+def test_parquet_writer_uses_the_codec_no_dictionary_and_snapshot_statistics(tmp_path, compression, codec):
+    """Reason: --parquet-compression names the codec of every column chunk; no column is dictionary-encoded
+    (plain pages only); min/max statistics are kept for the snapshot column alone (row-group pruning)."""
+    import pyarrow.parquet as pq
+
+    sch = pipeline._schema({"snapshot": np.int64, "fn": np.float64})
+    t = pa.Table.from_arrays([pa.array([5, 5, 7]), pa.array([1.0, 1.0, 3.0])], schema=sch)
+    w = pipeline.parquet_writer(tmp_path / "t.parquet", sch, compression)
+    w.write_table(t)
+    w.close()
+    rg = pq.ParquetFile(tmp_path / "t.parquet").metadata.row_group(0)
+    snap, fn = rg.column(0), rg.column(1)
+    assert (snap.compression, fn.compression) == (codec, codec)
+    assert not any("DICTIONARY" in e for e in snap.encodings + fn.encodings)
+    assert snap.is_stats_set and (snap.statistics.min, snap.statistics.max) == (5, 7)
+    assert not fn.is_stats_set
