@@ -773,3 +773,58 @@ def test_parquet_writer_uses_the_codec_no_dictionary_and_snapshot_statistics(tmp
     assert not any("DICTIONARY" in e for e in snap.encodings + fn.encodings)
     assert snap.is_stats_set and (snap.statistics.min, snap.statistics.max) == (5, 7)
     assert not fn.is_stats_set
+
+
+def test_to_table_gives_each_column_its_schema_type():
+    """Reason: the tables take their types from the schema, not from the arrays: integer values of a float
+    column are stored as float64, in the schema's column order."""
+    sch = pipeline._schema({"snapshot": np.int64, "fn": np.float64})
+    t = pipeline._to_table({"fn": [1, 2], "snapshot": np.array([3, 3], np.int64)}, sch)
+    assert t.schema == sch and t.column_names == ["snapshot", "fn"]
+    assert t.column("fn").to_pylist() == [1.0, 2.0] and t.column("fn").type == pa.float64()
+
+
+# ------------------------------------------------------------------- contact checks ----
+def _snap(rows=3, first_line=10):
+    box = pipeline.geometry.Box(np.array([0.0, 0.0, -0.5]), np.array([10.0, 10.0, 0.5]))
+    return pipeline.Snapshot("p.dump", 0, 100, box, ["id_i"], np.zeros((rows, 1)), first_line)
+
+
+def test_repeated_contact_is_refused_naming_both_rows():
+    """Reason: a contact listed twice (here 3-5 at row 0 and as 5-3 at row 2, lines 10 and 12) would count
+    its force twice: the second row is named with the line of the first."""
+    ii, jj = np.array([2, 0, 4]), np.array([4, 1, 2])
+    ids = np.array([1, 2, 3, 4, 5])
+    with pytest.raises(pipeline.DumpFormatError) as e:
+        pipeline._check_unique_pairs(_snap(), ii, jj, ids[ii], ids[jj], 5)
+    msg = str(e.value)
+    assert msg.startswith(_snap().where(2)) and "line 12" in msg
+    assert msg.endswith(": contact 5-3 appears again (first at line 10); each contact is one row per snapshot")
+    pipeline._check_unique_pairs(_snap(), np.array([0, 1]), np.array([1, 2]), ids[:2], ids[1:3], 5)
+    pipeline._check_unique_pairs(_snap(1), np.array([0]), np.array([1]), ids[:1], ids[1:2], 5)
+
+
+def test_unique_pairs_are_told_apart_by_both_indices():
+    """Reason: contacts 0-3 and 1-2 (of 4 particles) are different pairs; a key that mixed up the two
+    indices (min * n + max must not collide) would refuse them.  Contacts 0-1 and 1-0 are one pair."""
+    ids = np.array([1, 2, 3, 4])
+    pipeline._check_unique_pairs(_snap(2), np.array([0, 1]), np.array([3, 2]), ids[[0, 1]], ids[[3, 2]], 4)
+    pipeline._check_unique_pairs(_snap(2), np.array([0, 2]), np.array([2, 1]), ids[[0, 2]], ids[[2, 1]], 4)
+    with pytest.raises(pipeline.DumpFormatError, match="contact 2-1 appears again"):
+        pipeline._check_unique_pairs(_snap(2), np.array([0, 1]), np.array([1, 0]), ids[[0, 1]], ids[[1, 0]], 4)
+
+
+def test_contact_reach_allows_one_percent_and_names_the_distance():
+    """Reason: centres at most (R_i + R_j)(1 + 1 %) apart touch (dump rounding); 1.0101 apart for radii
+    0.5 + 0.5 is past it: the message gives both figures and the tolerance."""
+    radius = np.array([0.5, 0.5, 0.5])
+    ii, jj = np.array([0, 1]), np.array([1, 2])
+    ids = np.array([7, 8, 9])
+    pipeline._check_reach(_snap(2), np.array([1.0, 1.0099]), radius, ii, jj, ids[ii], ids[jj])
+    pipeline._check_reach(_snap(2), np.array([1.01, 0.2]), radius, ii, jj, ids[ii], ids[jj])
+    with pytest.raises(pipeline.DumpFormatError) as e:
+        pipeline._check_reach(_snap(2), np.array([1.0, 1.0101]), radius, ii, jj, ids[ii], ids[jj])
+    assert str(e.value) == (
+        f"{_snap().where(1)}: contact 8-9 joins centres 1.0101 apart, more than R_i + R_j = 1 (+1%): "
+        "the grains do not touch (wrong branch vector, box or particle file)"
+    )
