@@ -828,3 +828,110 @@ def test_contact_reach_allows_one_percent_and_names_the_distance():
         f"{_snap().where(1)}: contact 8-9 joins centres 1.0101 apart, more than R_i + R_j = 1 (+1%): "
         "the grains do not touch (wrong branch vector, box or particle file)"
     )
+
+
+# ------------------------------------------------------------------------- particles ----
+BOX10 = pipeline.geometry.Box(np.array([0.0, 0.0, -0.5]), np.array([10.0, 10.0, 0.5]))
+
+
+def _atoms_snap(columns, rows, order="F"):
+    data = np.array(rows, dtype=float, order=order).reshape(len(rows), len(columns))
+    return pipeline.Snapshot("a.dump", 0, 100, BOX10, list(columns), data, 10)
+
+
+def test_particle_positions_from_plain_unwrapped_or_scaled_columns():
+    """Reason: x y z are taken as they are, xu yu zu too (unwrapped), xs ys zs scaled by the box
+    (lo + s L: 0.25 of [0, 10] is 2.5, 0.5 of [-0.5, 0.5] is 0); a 2D dump without z has z = 0; a
+    diameter column gives half of it as the radius."""
+    a = pipeline.atoms_from_snapshot(_atoms_snap(["id", "x", "y", "z", "radius"], [[1, 1, 2, 0.1, 0.5]]))
+    np.testing.assert_array_equal(a.pos, [[1.0, 2.0, 0.1]])
+    a = pipeline.atoms_from_snapshot(_atoms_snap(["id", "radius", "xu", "yu", "zu"], [[1, 0.5, 11, -2, 0.3]]))
+    np.testing.assert_array_equal(a.pos, [[11.0, -2.0, 0.3]])
+    a = pipeline.atoms_from_snapshot(_atoms_snap(["id", "xs", "ys", "zs", "radius"], [[1, 0.25, 0.75, 0.5, 0.5]]))
+    np.testing.assert_allclose(a.pos, [[2.5, 7.5, 0.0]])
+    a = pipeline.atoms_from_snapshot(_atoms_snap(["id", "x", "y", "diameter"], [[4, 1, 2, 0.8], [6, 3, 4, 1.2]]))
+    np.testing.assert_array_equal(a.pos, [[1.0, 2.0, 0.0], [3.0, 4.0, 0.0]])
+    np.testing.assert_array_equal(a.radius, [0.4, 0.6])
+    np.testing.assert_array_equal(a.ids, [4, 6])
+    assert a.ids.dtype == np.int64 and not a.pos.flags.writeable
+
+
+def test_particle_positions_are_a_view_of_adjacent_columns_else_a_copy():
+    """Reason: x y z adjacent in a column-major float64 block are taken uncopied (a view of the parser's
+    block); in another order or a row-major block they are copied into a column-major array; the values
+    are the same either way."""
+    s = _atoms_snap(["id", "x", "y", "z", "radius"], [[1, 1, 2, 3, 0.5], [2, 4, 5, 6, 0.5]])
+    a = pipeline.atoms_from_snapshot(s)
+    assert np.shares_memory(a.pos, s.data)
+    expected = [[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]
+    np.testing.assert_array_equal(a.pos, expected)
+    for s in (
+        _atoms_snap(["id", "x", "y", "z", "radius"], [[1, 1, 2, 3, 0.5], [2, 4, 5, 6, 0.5]], order="C"),
+        _atoms_snap(["id", "radius", "x", "z", "y"], [[1, 0.5, 1, 3, 2], [2, 0.5, 4, 6, 5]]),
+    ):
+        a = pipeline.atoms_from_snapshot(s)
+        assert not np.shares_memory(a.pos, s.data) and a.pos.flags.f_contiguous
+        np.testing.assert_array_equal(a.pos, expected)
+
+
+@pytest.mark.parametrize(
+    "columns,rows,message",
+    [
+        (["x", "y", "radius"], [[1, 2, 0.5]], "a.dump, snapshot 0 (timestep 100): particle dump has no 'id' column"),
+        (["id", "y", "radius"], [[1, 2, 0.5]], "a.dump, snapshot 0 (timestep 100): particle dump has no 'x' column"),
+        (["id", "x", "radius"], [[1, 2, 0.5]], "a.dump, snapshot 0 (timestep 100): particle dump has no 'y' column"),
+        (["id", "x", "y"], [[1, 2, 3]], "a.dump, snapshot 0 (timestep 100): particle dump has no 'radius' column"),
+        (
+            ["id", "x", "y", "radius"],
+            [[1, 0, 0, 0.5], [2.5, 1, 0, 0.5]],
+            "a.dump, snapshot 0 (timestep 100), line 11: non-integer particle id 2.5",
+        ),
+        (
+            ["id", "x", "y", "radius"],
+            [[1, 0, 0, 0.5], [2, 1, 0, 0.0]],
+            "a.dump, snapshot 0 (timestep 100), line 11: particle id 2 has radius 0.0",
+        ),
+        (
+            ["id", "x", "y", "radius"],
+            [[1, 0, 0, float("nan")]],
+            "a.dump, snapshot 0 (timestep 100), line 10: particle id 1 has radius nan",
+        ),
+        (
+            ["id", "x", "y", "radius"],
+            [[7, 0, 0, 0.5], [3, 1, 0, 0.5], [7, 2, 0, 0.5]],
+            "a.dump, snapshot 0 (timestep 100), line 12: duplicate particle id 7",
+        ),
+    ],
+)
+def test_bad_particle_dumps_are_refused_naming_the_file_snapshot_line_and_value(columns, rows, message):
+    """Reason: each fault of a particle dump is named with its file, snapshot and (for a row) its line
+    (first_line 10 is row 0), and the offending column or value."""
+    with pytest.raises(pipeline.DumpFormatError) as e:
+        pipeline.atoms_from_snapshot(_atoms_snap(columns, rows))
+    assert str(e.value) == message
+
+
+def test_particle_dump_whose_rows_do_not_match_its_header_is_refused():
+    """Reason: a column block wider than the header's names cannot be read by name."""
+    s = pipeline.Snapshot("a.dump", 0, 100, BOX10, ["id", "x", "y"], np.zeros((2, 4)), 10)
+    with pytest.raises(pipeline.DumpFormatError) as e:
+        pipeline.atoms_from_snapshot(s)
+    assert str(e.value) == "a.dump, snapshot 0 (timestep 100): 4 columns but header names 3"
+
+
+@pytest.mark.parametrize(
+    "ids,dense",
+    [([5, 3, 9], True), ([1, 1020], True), ([1, 1021], False), ([-1, 4, 2], False), ([10**9, 5, 7], False)],
+)
+def test_particle_lookup_finds_each_id_and_marks_the_absent(ids, dense):
+    """Reason: index_of maps ids to rows and every absent id (negative, too large, between) to -1, on the
+    table lookup used for dense ids (max <= 10 n + 1000: 1020 for 2 particles) and on the sorted search
+    used otherwise."""
+    rows = [[i, k, 0, 0.5] for k, i in enumerate(ids)]
+    a = pipeline.atoms_from_snapshot(_atoms_snap(["id", "x", "y", "radius"], rows))
+    assert (a._lookup is not None, a._order is not None) == (dense, not dense)
+    query = list(reversed(ids)) + [0, 4 if 4 not in ids else 6, 2000, -5, 10**10]
+    expected = list(reversed(range(len(ids)))) + [-1] * 5
+    np.testing.assert_array_equal(a.index_of(np.array(query)), expected)
+    np.testing.assert_array_equal(a.index_of(np.array(list(reversed(ids)))), list(reversed(range(len(ids)))))
+    assert len(a.index_of(np.zeros(0, np.int64))) == 0
