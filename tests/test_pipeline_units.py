@@ -239,6 +239,9 @@ def test_summary_has_the_documented_keys_and_the_chains_counts(tmp_path):
     assert set(q["alpha"]) == QUANTITY_KEYS | ALPHA_KEYS
     assert set(q["beta"]) == QUANTITY_KEYS
     assert (q["A"]["n"], q["delta"]["n"], q["alpha"]["n"], q["beta"]["n"]) == (10, 8, 8, 20)
+    # every angle is 0: sup |1 - F(0)| = 1 against each uniform-beta baseline; A has none (null)
+    assert q["A"]["ks_uniform_beta"] is None
+    assert (q["delta"]["ks_uniform_beta"], q["alpha"]["ks_uniform_beta"], q["beta"]["ks_uniform_beta"]) == (1, 1, 1)
     assert set(q["alpha"]["by_fewest_contacts"]) == {"1", "2+", "3+"}
     for b in q["alpha"]["by_fewest_contacts"].values():
         assert set(b) == {"n", "alpha50_deg", "alpha_peak_deg"}
