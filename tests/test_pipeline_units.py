@@ -938,3 +938,168 @@ def test_particle_lookup_finds_each_id_and_marks_the_absent(ids, dense):
     np.testing.assert_array_equal(a.index_of(np.array(query)), expected)
     np.testing.assert_array_equal(a.index_of(np.array(list(reversed(ids)))), list(reversed(range(len(ids)))))
     assert len(a.index_of(np.zeros(0, np.int64))) == 0
+
+
+# -------------------------------------------------------------------------- contacts ----
+# two disks, ids 1 and 2, radii 0.6 and 0.4, centres 0.9 apart along x (overlap 0.1); particle 3 far away
+TWO = [[1, 1.0, 1.0, 0.6], [2, 1.9, 1.0, 0.4], [3, 8.0, 8.0, 0.5]]
+
+
+def _contacts(columns, rows, lever="auto", layout="liggghts", atoms=TWO, dim=2):
+    at = pipeline.atoms_from_snapshot(_atoms_snap(["id", "x", "y", "radius"], atoms))
+    snap = pipeline.Snapshot(
+        "p.dump", 0, 100, BOX10, list(columns), np.array(rows, float).reshape(-1, len(columns)), 10
+    )
+    opts = Options(layout=layout, lever=lever, dim=dim).resolved()
+    return pipeline.contacts_from_snapshot(snap, at, opts, list(columns)), at
+
+
+def test_contact_levers_of_each_convention_by_hand():
+    """Reason: for the two disks (R 0.6 and 0.4, 0.9 apart, n = +x): 'radius' levers R_i n = 0.6 and
+    -R_j n = -0.4; 'split' divides the branch by the radii: 0.6/1.0 x 0.9 = 0.54 and -0.36; 'overlap'
+    moves the contact to the middle of the overlap 0.1: 0.6 - 0.05 = 0.55 and -(0.4 - 0.05) = -0.35;
+    'contact' takes the dumped point (1.5, 1.2): (0.5, 0.2) from i and (-0.4, 0.2) from j."""
+    cols = ["id_i", "id_j", "fx", "fy", "fz", "cpx", "cpy", "cpz"]
+    row = [1, 2, -3.0, 0.5, 0.2, 1.5, 1.2, 0.0]
+    expected = {
+        "radius": ([0.6, 0, 0], [-0.4, 0, 0]),
+        "split": ([0.54, 0, 0], [-0.36, 0, 0]),
+        "overlap": ([0.55, 0, 0], [-0.35, 0, 0]),
+        "contact": ([0.5, 0.2, 0], [-0.4, 0.2, 0]),
+    }
+    for lever, (li, lj) in expected.items():
+        con, _ = _contacts(cols, [row], lever=lever)
+        got_i, got_j = con.levers()
+        np.testing.assert_allclose(got_i, [li], atol=1e-12, err_msg=lever)
+        np.testing.assert_allclose(got_j, [lj], atol=1e-12, err_msg=lever)
+        np.testing.assert_allclose(con.branch, [[0.9, 0, 0]], atol=1e-12)
+        np.testing.assert_allclose(con.normal, [[1.0, 0, 0]], atol=1e-12)
+        np.testing.assert_allclose(con.force, [[-3.0, 0.5, 0.0]])  # 2D: no z force
+        assert (con.i.tolist(), con.j.tolist()) == ([0], [1])
+    con, _ = _contacts(cols, [row])  # auto with a contact point: the dumped point
+    np.testing.assert_allclose(con.levers()[0], [[0.5, 0.2, 0]], atol=1e-12)
+    con, _ = _contacts(cols[:5], [row[:5]])  # auto without one: R n
+    assert con.lever_i is None and con.lever_radius is not None
+    np.testing.assert_allclose(con.levers()[1], [[-0.4, 0, 0]], atol=1e-12)
+
+
+def test_overlap_lever_takes_the_dumped_overlap_when_there_is_one():
+    """Reason: a dumped 'delta' column (0.3 here) is the overlap the lever uses: 0.6 - 0.15 = 0.45 and
+    -(0.4 - 0.15) = -0.25, whatever the centre distance says."""
+    con, _ = _contacts(["id_i", "id_j", "fx", "fy", "fz", "delta"], [[1, 2, -3.0, 0, 0, 0.3]], lever="overlap")
+    np.testing.assert_allclose(con.levers()[0], [[0.45, 0, 0]], atol=1e-12)
+    np.testing.assert_allclose(con.levers()[1], [[-0.25, 0, 0]], atol=1e-12)
+
+
+def test_contact_forces_from_total_or_normal_plus_tangential_columns():
+    """Reason: the force on i is (fx, fy, fz) when dumped, else f_n + f_t (f_n alone without f_t); LAMMPS'
+    (dx, dy, dz) = x_i - x_j gives the branch x_j - x_i; 3D keeps the z parts."""
+    cols = ["id_i", "id_j", "fnx", "fny", "fnz", "ftx", "fty", "ftz"]
+    con, _ = _contacts(cols, [[1, 2, -3.0, 0, 0.1, 0, 0.5, 0.2]], dim=3)
+    np.testing.assert_allclose(con.force, [[-3.0, 0.5, 0.3]])
+    con, _ = _contacts(cols[:5], [[1, 2, -3.0, 0.2, 0.1]], dim=3)
+    np.testing.assert_allclose(con.force, [[-3.0, 0.2, 0.1]])
+    con, _ = _contacts(cols[:5], [[1, 2, -3.0, 0.2, 0.1]])
+    np.testing.assert_allclose(con.force, [[-3.0, 0.2, 0.0]])
+    lmp = ["id_i", "id_j", "dx", "dy", "dz", "fnx", "fny", "fnz", "ftx", "fty", "ftz"]
+    con, _ = _contacts(lmp, [[1, 2, -0.9, 0, 0.05, -3.0, 0, 0, 0, 0.5, 0]], layout="lammps", lever="radius")
+    np.testing.assert_allclose(con.branch, [[0.9, 0, 0]], atol=1e-12)  # 2D: no z part
+    np.testing.assert_allclose(con.force, [[-3.0, 0.5, 0.0]])
+
+
+def test_contact_branch_from_dumped_positions():
+    """Reason: with the pair file's own positions (LIGGGHTS 'pos') the branch is x_j - x_i of those
+    (here 0.8 along y), not of the particle file."""
+    cols = ["xi", "yi", "zi", "xj", "yj", "zj", "id_i", "id_j", "fx", "fy", "fz"]
+    con, _ = _contacts(cols, [[1.0, 1.0, 0, 1.0, 1.8, 0, 1, 2, 0, -3.0, 0]], lever="radius")
+    np.testing.assert_allclose(con.branch, [[0, 0.8, 0]], atol=1e-12)
+    np.testing.assert_allclose(con.normal, [[0, 1.0, 0]], atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "columns,row,message",
+    [
+        (
+            ["id_i", "fx", "fy", "fz"],
+            [1, 0, 0, 0],
+            "p.dump, snapshot 0 (timestep 100): pair layout has no 'id_j' column (LIGGGHTS needs the 'id' keyword)",
+        ),
+        (
+            ["id_j", "fx", "fy", "fz"],
+            [1, 0, 0, 0],
+            "p.dump, snapshot 0 (timestep 100): pair layout has no 'id_i' column (LIGGGHTS needs the 'id' keyword)",
+        ),
+        (
+            ["id_i", "id_j", "fx", "fy", "fz"],
+            [1.5, 2, 0, 0, 0],
+            "p.dump, snapshot 0 (timestep 100), line 10: non-integer particle id 1.5 in column id_i",
+        ),
+        (
+            ["id_i", "id_j", "fx", "fy", "fz"],
+            [1, 2.25, 0, 0, 0],
+            "p.dump, snapshot 0 (timestep 100), line 10: non-integer particle id 2.25 in column id_j",
+        ),
+        (
+            ["id_i", "id_j", "fx", "fy", "fz"],
+            [9, 2, 0, 0, 0],
+            "p.dump, snapshot 0 (timestep 100), line 10: particle id 9 is missing from the particle file "
+            "a.dump, snapshot 0 (timestep 100)",
+        ),
+        (
+            ["id_i", "id_j", "fx", "fy", "fz"],
+            [1, 9, 0, 0, 0],
+            "p.dump, snapshot 0 (timestep 100), line 10: particle id 9 is missing from the particle file "
+            "a.dump, snapshot 0 (timestep 100)",
+        ),
+        (
+            ["id_i", "id_j", "fx", "fy", "fz"],
+            [2, 2, 0, 0, 0],
+            "p.dump, snapshot 0 (timestep 100), line 10: contact of particle 2 with itself",
+        ),
+        (
+            ["id_i", "id_j", "delta"],
+            [1, 2, 0.1],
+            "p.dump, snapshot 0 (timestep 100): pair layout carries no force columns",
+        ),
+        (
+            ["id_i", "id_j", "fx", "fy", "fz"],
+            [1, 3, 0, 0, 0],
+            "p.dump, snapshot 0 (timestep 100), line 10: contact 1-3 joins centres 4.24264 apart, more than "
+            "R_i + R_j = 1.1 (+1%): the grains do not touch (wrong branch vector, box or particle file)",
+        ),
+    ],
+)
+def test_bad_pair_dumps_are_refused_naming_the_file_line_and_value(columns, row, message):
+    """Reason: each fault of a pair row is named with its file, snapshot and line, and the offending
+    column, id or distance (centres of 1 and 3 are (7, 7) apart, their minimum image in the periodic
+    10 x 10 box (-3, -3): sqrt(18) = 4.24264)."""
+    with pytest.raises(pipeline.DumpFormatError) as e:
+        _contacts(columns, [row])
+    assert str(e.value) == message
+
+
+def test_contact_lever_without_contact_points_and_unknown_levers_are_refused():
+    """Reason: --lever contact needs the dumped contact point; a lever name outside the conventions is
+    refused naming it."""
+    with pytest.raises(pipeline.DumpFormatError) as e:
+        _contacts(["id_i", "id_j", "fx", "fy", "fz"], [[1, 2, -3.0, 0, 0]], lever="contact")
+    assert str(e.value) == "p.dump, snapshot 0 (timestep 100): --lever contact needs the contactPoint keyword"
+    with pytest.raises(ValueError) as e:
+        _contacts(["id_i", "id_j", "fx", "fy", "fz"], [[1, 2, -3.0, 0, 0]], lever="middle")
+    assert str(e.value) == "unknown lever convention 'middle'"
+
+
+def test_pair_columns_outside_the_declared_layout_are_refused():
+    """Reason: a pair dump whose columns are not those of the declared layout is read wrongly column by
+    column: it is refused, naming both lists."""
+    at = pipeline.atoms_from_snapshot(_atoms_snap(["id", "x", "y", "radius"], TWO))
+    snap = pipeline.Snapshot("p.dump", 0, 100, BOX10, ["id_i", "id_j", "fx"], np.zeros((1, 3)), 10)
+    with pytest.raises(pipeline.DumpFormatError) as e:
+        pipeline.contacts_from_snapshot(snap, at, Options(layout="lammps").resolved(), ["id_i", "id_j", "fy"])
+    assert str(e.value) == (
+        "p.dump, snapshot 0 (timestep 100): pair dump columns ['id_i', 'id_j', 'fx'] do not follow the "
+        "declared layout (lammps): ['id_i', 'id_j', 'fy']"
+    )
+    snap = pipeline.Snapshot("p.dump", 0, 100, BOX10, ["id_i", "id_j"], np.zeros((1, 3)), 10)
+    with pytest.raises(pipeline.DumpFormatError, match="do not follow the declared layout"):
+        pipeline.contacts_from_snapshot(snap, at, Options(layout="lammps").resolved(), ["id_i", "id_j"])
