@@ -1103,3 +1103,44 @@ def test_pair_columns_outside_the_declared_layout_are_refused():
     snap = pipeline.Snapshot("p.dump", 0, 100, BOX10, ["id_i", "id_j"], np.zeros((1, 3)), 10)
     with pytest.raises(pipeline.DumpFormatError, match="do not follow the declared layout"):
         pipeline.contacts_from_snapshot(snap, at, Options(layout="lammps").resolved(), ["id_i", "id_j"])
+
+
+def _blocks(quantity, values):
+    pc = pipeline.cdfs.PooledCDF(quantity)
+    for v in values:
+        pc.add(np.full(5, float(v)))
+    return pc
+
+
+def test_summary_intervals_resample_the_blocks_from_the_seed():
+    """Reason: block k of 10 holds 5 angles at 10 + 4k deg (5 forces at 10^(k/10)): the block medians and
+    peaks differ, so each bootstrap interval (alpha50, alpha peak, delta50, fn median) has width, holds
+    the pooled figure (the peak of the tied pooled bins is the first, 9.5) and lies within the block
+    extremes (the bins 9..47 deg, forces 1..10^0.9); the same seed gives
+    the same intervals, another seed other ones."""
+    angles = 10 + 4 * np.arange(10)
+
+    def run(seed):
+        pooled = {q: _blocks(q, angles) for q in ("delta", "alpha", "beta")}
+        pooled["A"] = _blocks("A", np.linspace(-2, 1, 10))
+        fn = _blocks("log10_fn", np.arange(10) / 10)
+        o = Options(n_boot=200, seed=seed).resolved()
+        return pipeline._summarise(pooled, _tot(), [], [], [], [], o, {}, fn, None, None, ifc=(None, "none"))
+
+    a, b, c = run(4), run(4), run(5)
+    assert a == b
+    qa, qc = a["quantities"], c["quantities"]
+    for q, key, lo_ok, hi_ok in (
+        ("alpha", "alpha50", 10, 46),
+        ("alpha", "alpha_peak", 9, 47),
+        ("delta", "delta50", 10, 46),
+    ):
+        lo, hi = qa[q][key + "_ci95_deg"]
+        mid = qa[q][key + "_deg"]
+        assert lo_ok <= lo <= mid <= hi <= hi_ok and lo < hi, (q, key, lo, mid, hi)
+        if key != "alpha_peak":  # bin centres: two seeds may well pick the same two
+            assert qc[q][key + "_ci95_deg"] != [lo, hi]
+    lo, hi = a["forces"]["fn_median_ci95"]
+    assert 1.0 <= lo < a["forces"]["fn_median"] < hi <= 10**0.9
+    assert c["forces"]["fn_median_ci95"] != [lo, hi]
+    assert a["forces"]["n_loaded_contacts"] == 50
