@@ -1144,3 +1144,25 @@ def test_summary_intervals_resample_the_blocks_from_the_seed():
     assert 1.0 <= lo < a["forces"]["fn_median"] < hi <= 10**0.9
     assert c["forces"]["fn_median_ci95"] != [lo, hi]
     assert a["forces"]["n_loaded_contacts"] == 50
+
+
+def test_dense_pile_lowers_the_window_to_the_pile_surface(tmp_path):
+    """Reason: a straight funnel (psi 90, opening 10) in a box 8 wide: funnel width min(10, 8) = 8, bins of
+    5 d_p (area 40).  40 grains (R 0.5, area pi/4 each) below y = 5 fill 31.4 / 40 = 0.785 >= 0.7, the 16
+    above 0.314: the pile ends at y = 5, so the 40 below count and the 16 above (with their one contact)
+    lie outside; with the window 1 <= y the 8 grains of the lowest row leave too.  (Measured over the
+    box's height, 100, the width would be 10 and the lowest bin 0.628: no pile at all.)"""
+    box = pipeline.geometry.Box(np.array([-4.0, -20.0, -0.5]), np.array([4.0, 80.0, 0.5]))
+    xs = np.arange(8) - 3.5
+    rows = [(x, y) for y in (0.5, 1.5, 2.5, 3.5, 4.5, 5.5, 6.5) for x in xs]
+    pos = np.array([[x, y, 0.0] for x, y in rows])
+    pair = [[40, 41]]  # (-3.5, 5.5) - (-2.5, 5.5), touching
+    p, a = cases.write_case(tmp_path / "pile", pos, 0.5, pair, [[-1.0, 0, 0]], box=box)
+    funnel = pipeline.scene.Funnel(outlet_y=0.0, psi_deg=90.0, opening=10.0, wall_top_y=100.0)
+    s = analyse([p], [a], tmp_path / "o", Options(layout="liggghts", n_boot=5, pile_phi=0.7, funnel=funnel))
+    n = s["counts"]
+    assert (n["particles"], n["particles_outside_window"], n["rattlers"]) == (40, 16, 40)
+    assert (n["contacts"], n["contacts_outside_window"]) == (0, 1)
+    o = Options(layout="liggghts", n_boot=5, pile_phi=0.7, funnel=funnel, y_window=(1.0, 100.0))
+    n = analyse([p], [a], tmp_path / "o2", o)["counts"]
+    assert (n["particles"], n["particles_outside_window"]) == (32, 24)
