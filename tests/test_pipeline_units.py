@@ -1166,3 +1166,27 @@ def test_dense_pile_lowers_the_window_to_the_pile_surface(tmp_path):
     o = Options(layout="liggghts", n_boot=5, pile_phi=0.7, funnel=funnel, y_window=(1.0, 100.0))
     n = analyse([p], [a], tmp_path / "o2", o)["counts"]
     assert (n["particles"], n["particles_outside_window"]) == (32, 24)
+
+
+FCF_COLUMNS = ["xi", "yi", "zi", "xj", "yj", "zj", "id_i", "id_j", "periodic", "fx", "fy", "fz", "delta"]
+
+
+def test_fcf_branch_keeps_the_tools_one_axis_periodic_fix_up():
+    """Reason: --layout fcf reproduces the Force Chain Finder: a pair farther apart than R_i + R_j is moved
+    by one box length (10) along its axis of largest separation only.  Across the x edge, 0.3 and 9.5 give
+    the branch -0.8 along x and overlap levers (R - delta/2) n = 0.4 along -x and +x; across a corner,
+    (0.3, 0.3) and (9.8, 9.7) are moved along x only: branch (-0.5, 9.4), while the touching check takes
+    the minimum image (-0.5, -0.6), |.| = 0.78 < 1.01, and passes."""
+    atoms = [[1, 0.3, 1.0, 0.5], [2, 9.5, 1.0, 0.5]]
+    row = [0.3, 1.0, 0, 9.5, 1.0, 0, 1, 2, 1, -2.0, 0, 0, 0.2]
+    con, _ = _contacts(FCF_COLUMNS, [row], layout="fcf", atoms=atoms)
+    np.testing.assert_allclose(con.branch, [[-0.8, 0, 0]], atol=1e-12)
+    np.testing.assert_allclose(con.levers()[0], [[-0.4, 0, 0]], atol=1e-12)
+    np.testing.assert_allclose(con.levers()[1], [[0.4, 0, 0]], atol=1e-12)
+    atoms = [[1, 0.3, 0.3, 0.5], [2, 9.8, 9.7, 0.5]]
+    row = [0.3, 0.3, 0, 9.8, 9.7, 0, 1, 2, 1, -2.0, 0, 0, 0.2]
+    con, _ = _contacts(FCF_COLUMNS, [row], layout="fcf", atoms=atoms)
+    np.testing.assert_allclose(con.branch, [[-0.5, 9.4, 0]], atol=1e-12)
+    row = [0.3, 0.3, 0, 9.3, 9.2, 0, 1, 2, 1, -2.0, 0, 0, 0.2]  # minimum image (-1, -1.1): apart
+    with pytest.raises(pipeline.DumpFormatError, match="contact 1-2 joins centres 1.48661 apart"):
+        _contacts(FCF_COLUMNS, [row], layout="fcf", atoms=[[1, 0.3, 0.3, 0.5], [2, 9.3, 9.2, 0.5]])
