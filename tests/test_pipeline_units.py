@@ -1190,3 +1190,25 @@ def test_fcf_branch_keeps_the_tools_one_axis_periodic_fix_up():
     row = [0.3, 0.3, 0, 9.3, 9.2, 0, 1, 2, 1, -2.0, 0, 0, 0.2]  # minimum image (-1, -1.1): apart
     with pytest.raises(pipeline.DumpFormatError, match="contact 1-2 joins centres 1.48661 apart"):
         _contacts(FCF_COLUMNS, [row], layout="fcf", atoms=[[1, 0.3, 0.3, 0.5], [2, 9.3, 9.2, 0.5]])
+
+
+def test_fcf_dumps_ignore_the_declared_counts_and_the_timesteps(tmp_path):
+    """Reason: the Force Chain Finder's convention: a block runs to the next ITEM: TIMESTEP whatever its
+    NUMBER OF ENTRIES/ATOMS says, and the pair and particle snapshots are paired in order, not by
+    timestep; both dumps here declare 5 rows for 2 and 1 and carry timesteps 7 and 9.  The same files
+    read as LAMMPS stop at the counts."""
+    from postproc.dumpwrite import ATOM_COLUMNS, atoms_array, format_snapshot
+
+    box = pipeline.geometry.Box(np.array([0.0, 0.0, 0.0]), np.array([10.0, 10.0, 10.0]))
+    pos = np.array([[1.0, 1.0, 1.0], [1.9, 1.0, 1.0]])
+    atoms = format_snapshot(9, box, ATOM_COLUMNS, atoms_array([1, 2], pos, [0.5, 0.5]))
+    row = np.r_[pos[0], pos[1], 1, 2, 0, -3.0, 0, 0, 0.1][None, :]
+    pairs = format_snapshot(7, box, FCF_COLUMNS, row, kind="entries")
+    (tmp_path / "atoms.dump").write_text(atoms.replace("ATOMS\n2\n", "ATOMS\n5\n"))
+    (tmp_path / "pairs.dump").write_text(pairs.replace("ENTRIES\n1\n", "ENTRIES\n5\n"))
+    p, a = [str(tmp_path / "pairs.dump")], [str(tmp_path / "atoms.dump")]
+    s = analyse(p, a, tmp_path / "o", Options(layout="fcf", n_boot=5))
+    assert (s["counts"]["snapshots"], s["counts"]["contacts"], s["counts"]["particles"]) == (1, 1, 2)
+    assert s["dim"] == 3 and s["per_snapshot"][0]["snapshot"] == 7
+    with pytest.raises(pipeline.DumpFormatError, match="header declares 5 rows"):
+        analyse(p, a, tmp_path / "o2", Options(layout="lammps", pair_columns=FCF_COLUMNS, n_boot=5))
