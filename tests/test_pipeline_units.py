@@ -1212,3 +1212,27 @@ def test_fcf_dumps_ignore_the_declared_counts_and_the_timesteps(tmp_path):
     assert s["dim"] == 3 and s["per_snapshot"][0]["snapshot"] == 7
     with pytest.raises(pipeline.DumpFormatError, match="header declares 5 rows"):
         analyse(p, a, tmp_path / "o2", Options(layout="lammps", pair_columns=FCF_COLUMNS, n_boot=5))
+
+
+def test_pair_file_positions_are_not_the_branch_outside_fcf(tmp_path):
+    """Reason: outside --layout fcf the branch vectors come from the particle file (its positions have the
+    full precision; the pair file's are not read).  Three disks along x pushed apart by 10: a pair file
+    whose own positions lie along y instead must still give f_n = 10 on both contacts (along y it would
+    be 0)."""
+    from postproc.dumpwrite import ATOM_COLUMNS, atoms_array, format_snapshot
+    from postproc.readers import liggghts_pair_columns
+
+    kw = ["pos", "id", "force", "delta"]
+    pos = np.array([[0.0, 0.0, 0.0], [0.999, 0.0, 0.0], [1.998, 0.0, 0.0]])
+    turned = pos[:, [1, 0, 2]]
+    rows = [np.r_[turned[i], turned[i + 1], i + 1, i + 2, 0, -10.0, 0, 0, 0.001] for i in (0, 1)]  # periodic 0
+    box = pipeline.geometry.Box(np.array([-50.0, -50.0, -0.5]), np.array([50.0, 50.0, 0.5]))
+    (tmp_path / "atoms.dump").write_text(format_snapshot(0, box, ATOM_COLUMNS, atoms_array([1, 2, 3], pos, [0.5] * 3)))
+    pairs = format_snapshot(0, box, liggghts_pair_columns(kw), np.array(rows), kind="entries")
+    (tmp_path / "pairs.dump").write_text(pairs)
+    (tmp_path / "meta.json").write_text(json.dumps({"pair_keywords": kw, "dimension": 2}))
+    analyse([str(tmp_path / "pairs.dump")], [str(tmp_path / "atoms.dump")], tmp_path / "o", Options(n_boot=5))
+    import pandas as pd
+
+    con = pd.read_parquet(tmp_path / "o" / "contacts.parquet")
+    np.testing.assert_allclose(con.fn, [10.0, 10.0])
