@@ -1236,3 +1236,35 @@ def test_pair_file_positions_are_not_the_branch_outside_fcf(tmp_path):
 
     con = pd.read_parquet(tmp_path / "o" / "contacts.parquet")
     np.testing.assert_allclose(con.fn, [10.0, 10.0])
+
+
+def _edit_first_row(path, column, value):
+    """Replace field ``column`` of the first data row of a one-snapshot dump."""
+    lines = Path(path).read_text().splitlines()
+    k = next(n for n, line in enumerate(lines) if line.startswith("ITEM: ATOMS") or line.startswith("ITEM: ENTRIES"))
+    fields = lines[k + 1].split()
+    fields[column] = value
+    lines[k + 1] = " ".join(fields)
+    Path(path).write_text("\n".join(lines) + "\n")
+
+
+def test_columns_the_analysis_does_not_use_are_not_read(tmp_path):
+    """Reason: only the columns the analysis uses are parsed (ATOM_USED, PAIR_USED): text in the particle
+    file's 'type' column, NaN in its 'vx' and text in the pair file's 'periodic' flag pass unread, and the
+    result is CHAIN's."""
+    p, a = cases.write_case(tmp_path / "c", *cases.straight_chain())
+    _edit_first_row(a, 1, "grain")  # type
+    _edit_first_row(a, 8, "nan")  # vx
+    _edit_first_row(p, 8, "yes")  # periodic (pos 6, id_i, id_j, periodic)
+    s = analyse([p], [a], tmp_path / "o", Options(layout="liggghts", n_boot=5))
+    assert (s["counts"]["particles"], s["counts"]["contacts"], s["counts"]["chain_members"]) == (7, 6, 5)
+
+
+def test_particle_file_whose_count_disagrees_with_its_rows_is_refused(tmp_path):
+    """Reason: outside fcf the NUMBER OF ATOMS is the truncation check of the particle file too: 7 rows
+    declared as 8 stop the run naming the particle file."""
+    p, a = cases.write_case(tmp_path / "c", *cases.straight_chain())
+    Path(a).write_text(Path(a).read_text().replace("ITEM: NUMBER OF ATOMS\n7\n", "ITEM: NUMBER OF ATOMS\n8\n"))
+    with pytest.raises(pipeline.DumpFormatError) as e:
+        analyse([p], [a], tmp_path / "o", Options(layout="liggghts", n_boot=5))
+    assert str(e.value).startswith(a) and "header declares 8 rows" in str(e.value)
