@@ -1268,3 +1268,70 @@ def test_particle_file_whose_count_disagrees_with_its_rows_is_refused(tmp_path):
     with pytest.raises(pipeline.DumpFormatError) as e:
         analyse([p], [a], tmp_path / "o", Options(layout="liggghts", n_boot=5))
     assert str(e.value).startswith(a) and "header declares 8 rows" in str(e.value)
+
+
+def _spinning_grain():
+    """A grain at the origin pushed by four neighbours at +-x, +-y with normal part 2 and tangential part 1,
+    all turning it the same way: sigma ~ [[-2, -1], [1, -2]], eigenvalues -2 +- i (a complex pair), its
+    symmetric part -2 I (isotropic).  The neighbours have one contact each (rattlers)."""
+    normals = np.array([[1, 0], [-1, 0], [0, 1], [0, -1]], float)
+    tangents = np.c_[-normals[:, 1], normals[:, 0]]
+    pos = np.vstack([[0, 0], 0.999 * normals])
+    force = np.c_[-2.0 * normals + tangents, np.zeros(4)]
+    return pos, 0.5, np.c_[np.zeros(4, int), np.arange(1, 5)], force
+
+
+@pytest.mark.parametrize("tensor,complex_pairs,near_isotropic", [("unsymmetrised", 2, 0), ("symmetric", 0, 2)])
+def test_complex_and_isotropic_counts_add_up_over_the_snapshots(tmp_path, tensor, complex_pairs, near_isotropic):
+    """Reason: the spinning grain is one complex pair per snapshot under the unsymmetrised tensor and one
+    near-isotropic grain under the symmetric one: two snapshots give 2, of 10 particles less 8 rattlers,
+    a fraction of 1."""
+    p, a = cases.write_case(tmp_path / "c", *_spinning_grain(), snapshots=2)
+    s = analyse([p], [a], tmp_path / "o", Options(layout="liggghts", tensor=tensor, n_boot=5))
+    n = s["counts"]
+    assert (n["particles"], n["rattlers"]) == (10, 8)
+    assert (n["complex_pairs"], n["near_isotropic"]) == (complex_pairs, near_isotropic)
+    assert (n["fraction_complex_pairs"], n["fraction_near_isotropic"]) == (complex_pairs / 2, near_isotropic / 2)
+
+
+def test_analysis_publishes_into_new_folders_and_clears_stale_scratch(tmp_path):
+    """Reason: --out may lie below folders that do not exist yet; a scratch folder left by a dead process
+    for this output (.o.tmp-<pid>) is removed, one of another output is not, and one of this process's
+    own pid is replaced; none is left afterwards; the parquet codec is the one asked for."""
+    import pyarrow.parquet as pq
+
+    p, a = _one_snapshot(tmp_path, "c")
+    out = tmp_path / "x" / "y" / "o"
+    out.parent.mkdir(parents=True)
+    dead = 2**22 + 12345  # above the kernel's pid range: no such process
+    (out.parent / f".o.tmp-{dead}").mkdir()
+    (out.parent / f".other.tmp-{dead}").mkdir()
+    mine = out.parent / f".o.tmp-{pipeline.os.getpid()}"
+    mine.mkdir()
+    (mine / "leftover").write_text("")
+    analyse([p], [a], out, Options(layout="liggghts", n_boot=5, parquet_compression="zstd"))
+    assert sorted(e.name for e in out.parent.iterdir()) == [f".other.tmp-{dead}", "o"]
+    assert sorted(e.name for e in out.iterdir()) == [
+        "cdfs.csv",
+        "contacts.parquet",
+        "particles.parquet",
+        "summary.json",
+    ]
+    assert pq.ParquetFile(out / "particles.parquet").metadata.row_group(0).column(0).compression == "ZSTD"
+    assert pq.ParquetFile(out / "contacts.parquet").metadata.row_group(0).column(0).compression == "ZSTD"
+    out2 = tmp_path / "new" / "deeper" / "o"
+    analyse([p], [a], out2, Options(layout="liggghts", n_boot=5))
+    assert (out2 / "summary.json").is_file()
+
+
+def test_a_bad_later_snapshot_leaves_no_outputs_and_no_scratch(tmp_path):
+    """Reason: the outputs are published only when every snapshot was analysed: a second snapshot naming a
+    particle that is not there stops the run, and neither the output folder nor its scratch folder is
+    left (the parquet writers opened for the first snapshot are closed)."""
+    p, a = _one_snapshot(tmp_path, "c", snapshots=2)
+    text = Path(p).read_text()
+    head, sep, second = text.partition("ITEM: TIMESTEP\n1\n")
+    Path(p).write_text(head + sep + second.replace(" 1 2 0 ", " 1 99 0 ", 1))
+    with pytest.raises(pipeline.DumpFormatError, match="particle id 99 is missing"):
+        analyse([p], [a], tmp_path / "o", Options(layout="liggghts", n_boot=5))
+    assert sorted(e.name for e in tmp_path.iterdir()) == ["c"]
