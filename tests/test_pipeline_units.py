@@ -1335,3 +1335,40 @@ def test_a_bad_later_snapshot_leaves_no_outputs_and_no_scratch(tmp_path):
     with pytest.raises(pipeline.DumpFormatError, match="particle id 99 is missing"):
         analyse([p], [a], tmp_path / "o", Options(layout="liggghts", n_boot=5))
     assert sorted(e.name for e in tmp_path.iterdir()) == ["c"]
+
+
+def test_layout_from_meta_fills_only_what_the_options_leave_open(tmp_path):
+    """Reason: meta.json next to the first pair file gives the pair keywords / columns when the options
+    name none (a given list wins), and the run's mu; the caller's Options are not changed; without pair
+    files, or with empty lists, nothing is filled."""
+    (tmp_path / "meta.json").write_text(
+        json.dumps({"pair_keywords": ["id", "force"], "pair_columns": ["id_i", "id_j"], "variables": {"mu": 0.25}})
+    )
+    pairs = [str(tmp_path / "pairs.dump")]
+    given = Options(mu=0.9)
+    o = pipeline._layout_from_meta(pairs, given)
+    assert (o.pair_keywords, o.pair_columns, o.mu) == (["id", "force"], ["id_i", "id_j"], 0.25)
+    assert (given.pair_keywords, given.pair_columns, given.mu) == (None, None, 0.9)
+    o = pipeline._layout_from_meta(pairs, Options(pair_keywords=["pos"], pair_columns=["dx"]))
+    assert (o.pair_keywords, o.pair_columns) == (["pos"], ["dx"])
+    assert pipeline._layout_from_meta([], given) == given
+    (tmp_path / "meta.json").write_text(json.dumps({"pair_keywords": [], "pair_columns": [], "variables": None}))
+    o = pipeline._layout_from_meta(pairs, given)
+    assert (o.pair_keywords, o.pair_columns, o.mu) == (None, None, 0.9)
+
+
+def test_contacts_need_levers_or_radii_and_get_their_unit_normal():
+    """Reason: the branch (3, 4, 0) has the unit normal (0.6, 0.8, 0) when none is given; a contact set needs
+    both lever arrays or the radii that form R n levers, else it is refused."""
+    i, j, f = np.array([0]), np.array([1]), np.zeros((1, 3))
+    b = np.array([[3.0, 4.0, 0.0]])
+    con = pipeline.Contacts(i, j, f, b, b / 2, -b / 2)
+    np.testing.assert_allclose(con.normal, [[0.6, 0.8, 0.0]])
+    assert con.levers()[0] is con.lever_i
+    con = pipeline.Contacts(i, j, f, b, None, None, lever_radius=np.array([1.0, 2.0]))
+    np.testing.assert_allclose(con.levers()[0], [[0.6, 0.8, 0.0]])
+    np.testing.assert_allclose(con.levers()[1], [[-1.2, -1.6, 0.0]])
+    for li, lj in ((None, None), (b, None), (None, b)):
+        with pytest.raises(ValueError) as e:
+            pipeline.Contacts(i, j, f, b, li, lj)
+        assert str(e.value) == "Contacts: lever arms or lever_radius must be given"
