@@ -1372,3 +1372,17 @@ def test_contacts_need_levers_or_radii_and_get_their_unit_normal():
         with pytest.raises(ValueError) as e:
             pipeline.Contacts(i, j, f, b, li, lj)
         assert str(e.value) == "Contacts: lever arms or lever_radius must be given"
+
+
+@pytest.mark.parametrize("dim,ft", [(3, np.hypot(0.5, 0.3)), (2, 0.5)])
+def test_normal_and_tangential_force_of_each_contact(tmp_path, dim, ft):
+    """Reason: CHAIN with the force on i (-10, 0.5, 0.3) on every contact (n = +x): f_n = -f.n = 10 and
+    f_t = |f - (f.n) n| = |(0, 0.5, 0.3)| = 0.583 in 3D; in 2D the z part is dropped: 0.5."""
+    pos, R, pairs, _ = cases.straight_chain()
+    p, a = cases.write_case(tmp_path / "c", pos, R, pairs, np.tile([-10.0, 0.5, 0.3], (6, 1)))
+    analyse([p], [a], tmp_path / "o", Options(layout="liggghts", dim=dim, n_boot=5))
+    import pandas as pd
+
+    con = pd.read_parquet(tmp_path / "o" / "contacts.parquet")
+    np.testing.assert_allclose(con.fn, 10.0, rtol=1e-9)
+    np.testing.assert_allclose(con.ft, ft, rtol=1e-9)
