@@ -1386,3 +1386,14 @@ def test_normal_and_tangential_force_of_each_contact(tmp_path, dim, ft):
     con = pd.read_parquet(tmp_path / "o" / "contacts.parquet")
     np.testing.assert_allclose(con.fn, 10.0, rtol=1e-9)
     np.testing.assert_allclose(con.ft, ft, rtol=1e-9)
+
+
+def test_window_edges_belong_to_the_window(tmp_path):
+    """Reason: the window is closed, lo <= y <= hi: CHAIN upright with the window from disk 1 (y = 0.999) to
+    disk 4 (y = 3.996) keeps disks 1..4 (ids 2..5) and the 3 contacts between them."""
+    import pandas as pd
+
+    p, a = cases.write_case(tmp_path / "up", *cases.straight_chain(angle_deg=90.0))
+    s = analyse([p], [a], tmp_path / "out", Options(layout="liggghts", n_boot=5, y_window=(0.999, 3.996)))
+    assert (s["counts"]["particles"], s["counts"]["contacts"]) == (4, 3)
+    assert list(pd.read_parquet(tmp_path / "out" / "particles.parquet").id) == [2, 3, 4, 5]
