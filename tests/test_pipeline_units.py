@@ -1397,3 +1397,23 @@ def test_window_edges_belong_to_the_window(tmp_path):
     s = analyse([p], [a], tmp_path / "out", Options(layout="liggghts", n_boot=5, y_window=(0.999, 3.996)))
     assert (s["counts"]["particles"], s["counts"]["contacts"]) == (4, 3)
     assert list(pd.read_parquet(tmp_path / "out" / "particles.parquet").id) == [2, 3, 4, 5]
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_angles_of_a_contact_need_the_axes_of_its_particles(tmp_path, dim):
+    """Reason: the end disks of CHAIN are rattlers (one contact): they carry no principal axes for the
+    statistics, so the end contacts (rows 0 and 5) have no delta or alpha, and no beta on the rattler's
+    side (i of row 0, j of row 5), while the inner side keeps its beta (0 deg: the axis lies along the
+    chain); every inner contact has all four angles."""
+    import pandas as pd
+
+    p, a = cases.write_case(tmp_path / "c", *cases.straight_chain())
+    analyse([p], [a], tmp_path / "o", Options(layout="liggghts", dim=dim, n_boot=5))
+    con = pd.read_parquet(tmp_path / "o" / "contacts.parquet")
+    end = np.array([True, False, False, False, False, True])
+    for col in ("delta", "alpha"):
+        np.testing.assert_array_equal(con[col].isna().to_numpy(), end, err_msg=col)
+    np.testing.assert_array_equal(con.beta_i.isna().to_numpy(), [True] + [False] * 5)
+    np.testing.assert_array_equal(con.beta_j.isna().to_numpy(), [False] * 5 + [True])
+    np.testing.assert_allclose(con.beta_i[1:], 0.0, atol=1e-6)
+    np.testing.assert_allclose(con.alpha[~end], 0.0, atol=1e-6)
