@@ -249,7 +249,23 @@ def test_summary_has_the_documented_keys_and_the_chains_counts(tmp_path):
     assert q["alpha"]["by_fewest_contacts"]["1"]["alpha50_deg"] is None
     assert q["alpha"]["by_fewest_contacts"]["2+"]["alpha50_deg"] == pytest.approx(0.0, abs=0.05)
     assert q["alpha"]["by_fewest_contacts"]["2+"]["alpha_peak_deg"] == 0.5
-    assert s["ifc"].startswith("IFC curves unavailable")
+    assert q["alpha"]["by_fewest_contacts"]["1"]["alpha_peak_deg"] is None
+    assert q["alpha"]["alpha_peak_bin_deg"] == 1.0 and q["alpha"]["alpha_peak_deg"] == 0.5
+    assert q["delta"]["delta50_deg"] == pytest.approx(0.0, abs=0.05)
+    # sigma1 = 0 > sigma2 on every chain disk: A = (0 - s2) / (0 + s2) = -1, all in the jump at -1
+    assert q["A"]["A50"] == pytest.approx(-1.0, abs=0.01)
+    assert (q["A"]["jump_at_m1"], q["A"]["P_A_below_m1.01"], q["A"]["P_A_below_m3"]) == (1.0, 0.0, 0.0)
+    assert s["forces"]["sliding_fraction_ci95"] == [0.0, 0.0]
+    assert s["forces"]["fn_median_ci95"] == pytest.approx([10.0, 10.0], rel=0.012)
+    assert s["forces"]["note"] == (
+        "contacts of the delta/alpha sample with f_n > 0; f_n in the dump's force unit; "
+        "sliding: |f_t| >= sliding_ratio mu f_n"
+    )
+    assert s["asymmetry"]["note"] == (
+        "shift = 1-|cos| between minor axes of the unsymmetrised tensor "
+        "(general eigen-solution) and of its symmetric part"
+    )
+    assert s["ifc"] == "IFC curves unavailable (give --ifc CSV, or --ifc-model to run the ifc package)"
     assert [set(r) for r in s["per_snapshot"]] == [PER_SNAPSHOT_KEYS | {"chain_members"}] * 2
     assert [(r["snapshot"], r["contacts"], r["particles"], r["rattlers"]) for r in s["per_snapshot"]] == [
         (0, 6, 7, 2),
@@ -654,6 +670,14 @@ def test_summary_names_where_the_ifc_curves_came_from(monkeypatch):
     )
     monkeypatch.setattr(pipeline.cdfs, "load_ifc", lambda path: None)
     assert _summary(Options(use_ifc_model=True), None)["ifc"] == "IFC curves unavailable (the model returned no table)"
+    import pandas as pd
+
+    table = pd.DataFrame(
+        [("both", q, 0.0, 90.0, 1 / 90, 1.0) for q in ("delta", "alpha", "beta")],
+        columns=["constraint", "quantity", "bin_lo", "bin_hi", "pdf", "cdf"],
+    )
+    assert _summary(Options(use_ifc_model=True), (table, None))["ifc"] == "from ifc.distributions()"
+    assert _summary(Options(ifc_csv="t.csv"), (table, None))["ifc"] == "from t.csv"
 
 
 def test_summary_keeps_the_ifc_curves_it_is_given():
