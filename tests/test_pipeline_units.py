@@ -1441,3 +1441,21 @@ def test_angles_of_a_contact_need_the_axes_of_its_particles(tmp_path, dim):
     np.testing.assert_array_equal(con.beta_j.isna().to_numpy(), [False] * 5 + [True])
     np.testing.assert_allclose(con.beta_i[1:], 0.0, atol=1e-6)
     np.testing.assert_allclose(con.alpha[~end], 0.0, atol=1e-6)
+
+
+def test_chains_are_numbered_by_their_smallest_particle_id(tmp_path):
+    """Reason: chain ids follow the smallest particle id of each chain, not the row order: two chains of 5
+    disks, the first rows with ids 101..105, the later rows with ids 1..5; the inner disks 2..4 form
+    chain 0 and 102..104 chain 1."""
+    import pandas as pd
+
+    pos, R, pairs, f = cases.straight_chain(5)
+    pos2 = np.vstack([pos, pos + [0.0, 10.0, 0.0]])
+    pairs2 = np.vstack([pairs, pairs + 5])
+    ids = np.r_[np.arange(101, 106), np.arange(1, 6)]
+    p, a = cases.write_case(tmp_path / "c", pos2, R, pairs2, np.vstack([f, f]), ids=ids)
+    analyse([p], [a], tmp_path / "o", Options(layout="liggghts", n_boot=5))
+    part = pd.read_parquet(tmp_path / "o" / "particles.parquet").set_index("id")
+    assert part.loc[[2, 3, 4], "chain_id"].tolist() == [0, 0, 0]
+    assert part.loc[[102, 103, 104], "chain_id"].tolist() == [1, 1, 1]
+    assert part.loc[[1, 5, 101, 105], "chain_id"].tolist() == [-1] * 4
