@@ -469,6 +469,20 @@ def test_outputs_hold_every_snapshots_rows(tmp_path):
     assert list(con.i) == [1, 2, 3, 4, 5, 6] * 2 and list(con.j) == [2, 3, 4, 5, 6, 7] * 2
     assert list(part.rattler) == [True, False, False, False, False, False, True] * 2
     assert list(part.chain_id >= 0) == [False, True, True, True, True, True, False] * 2
+    np.testing.assert_allclose(part.x, np.tile(0.999 * np.arange(7), 2), atol=1e-9)  # disk k at x = 0.999 k
+    assert (part.y == 0).all() and (part.z == 0).all() and (part.radius == 0.5).all()
+    assert list(part.n_contacts) == [1, 2, 2, 2, 2, 2, 1] * 2
+    # inner disks: sigma2 = -2 F / (pi R) = -40/pi, end disks half of it; sigma1 = 0; minor axis along the chain
+    s2 = np.tile(-40 / np.pi * np.array([0.5, 1, 1, 1, 1, 1, 0.5]), 2)
+    np.testing.assert_allclose(part.sigma2, s2, rtol=1e-12)
+    np.testing.assert_allclose(part.minor_stress, s2, rtol=1e-12)
+    np.testing.assert_allclose(part.sigma1, 0.0, atol=1e-9)
+    np.testing.assert_allclose(part.A, -1.0, atol=1e-9)
+    np.testing.assert_allclose(np.abs(part.minor_x), 1.0, atol=1e-9)
+    np.testing.assert_allclose(part[["minor_y", "minor_z"]], 0.0, atol=1e-9)
+    np.testing.assert_allclose(part.asym, 0.0, atol=1e-12)
+    assert not part.near_isotropic.any()
+    assert list(con.in_chain) == [False, True, True, True, True, False] * 2
 
 
 def test_cdf_table_has_the_case_and_the_uniform_beta_baselines(tmp_path):
