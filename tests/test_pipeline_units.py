@@ -1473,3 +1473,26 @@ def test_chains_are_numbered_by_their_smallest_particle_id(tmp_path):
     assert part.loc[[2, 3, 4], "chain_id"].tolist() == [0, 0, 0]
     assert part.loc[[102, 103, 104], "chain_id"].tolist() == [1, 1, 1]
     assert part.loc[[1, 5, 101, 105], "chain_id"].tolist() == [-1] * 4
+
+
+def test_contact_point_levers_drop_z_in_2d_and_keep_it_in_3d():
+    """Reason: a contact point dumped at z = 0.3 gives levers (0.5, 0.2, 0.3) and (-0.4, 0.2, 0.3) in 3D;
+    in 2D the z parts are dropped."""
+    cols = ["id_i", "id_j", "fx", "fy", "fz", "cpx", "cpy", "cpz"]
+    row = [1, 2, -3.0, 0.5, 0.0, 1.5, 1.2, 0.3]
+    con, _ = _contacts(cols, [row], lever="contact", dim=3)
+    np.testing.assert_allclose(np.vstack(con.levers()), [[0.5, 0.2, 0.3], [-0.4, 0.2, 0.3]], atol=1e-12)
+    con, _ = _contacts(cols, [row], lever="contact", dim=2)
+    np.testing.assert_allclose(np.vstack(con.levers()), [[0.5, 0.2, 0.0], [-0.4, 0.2, 0.0]], atol=1e-12)
+
+
+def test_branch_takes_the_pair_snapshots_own_box():
+    """Reason: the minimum image uses the pair snapshot's box: 0.3 and 9.5 are 0.8 apart across the x edge
+    of its 10-wide periodic box, though 9.2 apart in the particle snapshot's 100-wide one."""
+    wide = pipeline.geometry.Box(np.array([0.0, 0.0, -0.5]), np.array([100.0, 100.0, 0.5]))
+    rows = np.array([[1, 0.3, 1.0, 0.5], [2, 9.5, 1.0, 0.5]], float, order="F")
+    at = pipeline.atoms_from_snapshot(pipeline.Snapshot("a.dump", 0, 100, wide, ["id", "x", "y", "radius"], rows, 10))
+    cols = ["id_i", "id_j", "fx", "fy", "fz"]
+    snap = pipeline.Snapshot("p.dump", 0, 100, BOX10, cols, np.array([[1, 2, 3.0, 0, 0]]), 10)
+    con = pipeline.contacts_from_snapshot(snap, at, Options(layout="liggghts").resolved(), cols)
+    np.testing.assert_allclose(con.branch, [[-0.8, 0, 0]], atol=1e-12)
