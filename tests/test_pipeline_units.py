@@ -1496,3 +1496,47 @@ def test_branch_takes_the_pair_snapshots_own_box():
     snap = pipeline.Snapshot("p.dump", 0, 100, BOX10, cols, np.array([[1, 2, 3.0, 0, 0]]), 10)
     con = pipeline.contacts_from_snapshot(snap, at, Options(layout="liggghts").resolved(), cols)
     np.testing.assert_allclose(con.branch, [[-0.8, 0, 0]], atol=1e-12)
+
+
+def _fcf_chain(tmp_path, n=5):
+    """CHAIN of n spheres (R 0.5, 0.999 apart along x) as Force Chain Finder dumps."""
+    from postproc.dumpwrite import ATOM_COLUMNS, atoms_array, format_snapshot
+
+    box = pipeline.geometry.Box(np.array([-50.0, -50.0, -50.0]), np.array([50.0, 50.0, 50.0]))
+    pos, R, pairs, f = cases.straight_chain(n)
+    rows = np.array([np.r_[pos[i], pos[j], i + 1, j + 1, 0, f[k], 0.001] for k, (i, j) in enumerate(pairs)])
+    (tmp_path / "pairs.dump").write_text(format_snapshot(0, box, FCF_COLUMNS, rows, kind="entries"))
+    ids = np.arange(1, n + 1)
+    (tmp_path / "atoms.dump").write_text(format_snapshot(0, box, ATOM_COLUMNS, atoms_array(ids, pos, [R] * n)))
+    return [str(tmp_path / "pairs.dump")], [str(tmp_path / "atoms.dump")]
+
+
+def test_fcf_statistics_leave_out_the_rattlers_sides(tmp_path):
+    """Reason: under --layout fcf every particle with a compressive minor stress has axes (the tool's
+    rule), the end spheres of a 5-sphere chain too, but the statistics count only the 3 non-rattlers:
+    A over 3 particles, beta over the 4 contacts' sides on them (2 + 2 + 2 = 6), delta and alpha over
+    the 2 contacts between two of them."""
+    p, a = _fcf_chain(tmp_path)
+    s = analyse(p, a, tmp_path / "o", Options(layout="fcf", n_boot=5))
+    q = s["quantities"]
+    assert (q["A"]["n"], q["beta"]["n"], q["delta"]["n"], q["alpha"]["n"]) == (3, 6, 2, 2)
+    assert (s["counts"]["rattlers"], s["counts"]["particles"]) == (2, 5)
+
+
+def test_particle_table_columns_of_an_inclined_chain(tmp_path):
+    """Reason: CHAIN at 30 deg: disk k at (0.999 k cos 30, 0.999 k sin 30, 0), its minor axis along
+    (cos 30, sin 30, 0) up to sign; each column holds its own component."""
+    import pandas as pd
+
+    p, a = cases.write_case(tmp_path / "c", *cases.straight_chain(angle_deg=30.0))
+    analyse([p], [a], tmp_path / "o", Options(layout="liggghts", n_boot=5))
+    part = pd.read_parquet(tmp_path / "o" / "particles.parquet")
+    k = 0.999 * np.arange(7)
+    c, s = np.cos(np.radians(30)), np.sin(np.radians(30))
+    np.testing.assert_allclose(part.x, k * c, atol=1e-8)
+    np.testing.assert_allclose(part.y, k * s, atol=1e-8)
+    np.testing.assert_allclose(part.z, 0.0, atol=1e-12)
+    sign = np.sign(part.minor_x)
+    np.testing.assert_allclose(sign * part.minor_x, c, atol=1e-9)
+    np.testing.assert_allclose(sign * part.minor_y, s, atol=1e-9)
+    np.testing.assert_allclose(part.minor_z, 0.0, atol=1e-12)
