@@ -795,6 +795,11 @@ def test_window_counts_add_up_over_the_snapshots(tmp_path):
     assert s["conventions"]["y_window"] == [1.5, 10.0]
     part = pd.read_parquet(tmp_path / "out" / "particles.parquet")
     assert list(part.id) == [3, 4, 5, 6, 7] * 2
+    # statistics: stressed disks inside (2..5, disk 6 is an end), contacts between two of them (2-3, 3-4,
+    # 4-5), beta sides on them (3 x 2 + the 5 side of 5-6): per snapshot 4, 3, 7
+    q = s["quantities"]
+    assert (q["A"]["n"], q["delta"]["n"], q["alpha"]["n"], q["beta"]["n"]) == (8, 6, 6, 14)
+    assert s["counts"]["rattlers"] == 2
 
 
 @pytest.mark.parametrize("compression,codec", [("zstd", "ZSTD"), ("lz4", "LZ4"), ("none", "UNCOMPRESSED")])
@@ -1540,3 +1545,22 @@ def test_particle_table_columns_of_an_inclined_chain(tmp_path):
     np.testing.assert_allclose(sign * part.minor_x, c, atol=1e-9)
     np.testing.assert_allclose(sign * part.minor_y, s, atol=1e-9)
     np.testing.assert_allclose(part.minor_z, 0.0, atol=1e-12)
+
+
+def test_axis_shift_from_symmetrising_is_the_same_under_either_tensor(tmp_path):
+    """Reason: the shift 1 - |cos| between the minor axes of the unsymmetrised tensor and of its symmetric
+    part is one number per stressed particle, whichever tensor the analysis reports; CHAIN in 3D with a
+    tangential part on every force (1 in 10 inside, 3 in 10 on the end contacts) has a non-zero shift,
+    largest on a rattler end disk, which is not a stressed particle: median and maximum agree."""
+    pos, R, pairs, _ = cases.straight_chain()
+    f = np.tile([-10.0, 1.0, 0.0], (6, 1))
+    f[[0, 5], 1] = 3.0
+    p, a = cases.write_case(tmp_path / "c", pos, R, pairs, f)
+    out = {}
+    for tensor in ("symmetric", "unsymmetrised"):
+        s = analyse([p], [a], tmp_path / tensor, Options(layout="liggghts", dim=3, tensor=tensor, n_boot=5))
+        out[tensor] = s["asymmetry"]
+    key = "minor_axis_shift_from_symmetrising_"
+    assert out["symmetric"][key + "max"] > 1e-4
+    for stat in ("median", "max"):
+        assert out["symmetric"][key + stat] == pytest.approx(out["unsymmetrised"][key + stat], rel=1e-9)
