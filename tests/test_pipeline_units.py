@@ -1564,3 +1564,42 @@ def test_axis_shift_from_symmetrising_is_the_same_under_either_tensor(tmp_path):
     assert out["symmetric"][key + "max"] > 1e-4
     for stat in ("median", "max"):
         assert out["symmetric"][key + stat] == pytest.approx(out["unsymmetrised"][key + stat], rel=1e-9)
+
+
+def test_axis_shift_counts_only_the_windows_stressed_particles(tmp_path):
+    """Reason: as above, CHAIN upright (disk k at y = 0.999 k) with tangential parts 1 in 10 (3 in 10 on the
+    end contacts): the window -1 <= y <= 2.5 holds disks 0..2, of which 1 and 2 are stressed; the shifts
+    are theirs under either tensor (disk 0, a rattler with the largest shift, is left out of both)."""
+    pos, R, pairs, _ = cases.straight_chain(angle_deg=90.0)
+    f = np.tile([1.0, -10.0, 0.0], (6, 1))
+    f[[0, 5], 0] = 3.0
+    p, a = cases.write_case(tmp_path / "c", pos, R, pairs, f)
+    out = {}
+    for tensor in ("symmetric", "unsymmetrised"):
+        o = Options(layout="liggghts", dim=3, tensor=tensor, n_boot=5, y_window=(-1.0, 2.5))
+        out[tensor] = analyse([p], [a], tmp_path / tensor, o)["asymmetry"]
+    key = "minor_axis_shift_from_symmetrising_"
+    assert out["symmetric"][key + "max"] > 1e-4
+    for stat in ("median", "max"):
+        assert out["symmetric"][key + stat] == pytest.approx(out["unsymmetrised"][key + stat], rel=1e-9)
+
+
+def test_fcf_axis_shift_includes_every_particle_with_a_minor_axis(tmp_path):
+    """Reason: under --layout fcf (the tool's rule) the shift is taken over every particle with a
+    compressive minor stress, the rattler end spheres too: with tangential parts 3 in 10 on the end
+    contacts and 1 in 10 inside, its maximum is an end sphere's, larger than the largest over the stressed
+    spheres of the same chain analysed as LIGGGHTS (there the ratio is at most (3 + 1)/20 = 0.2)."""
+    from postproc.dumpwrite import ATOM_COLUMNS, atoms_array, format_snapshot
+
+    box = pipeline.geometry.Box(np.array([-50.0, -50.0, -50.0]), np.array([50.0, 50.0, 50.0]))
+    pos, R, pairs, _ = cases.straight_chain(5)
+    f = np.tile([-10.0, 1.0, 0.0], (4, 1))
+    f[[0, 3], 1] = 3.0
+    rows = np.array([np.r_[pos[i], pos[j], i + 1, j + 1, 0, f[k], 0.001] for k, (i, j) in enumerate(pairs)])
+    (tmp_path / "pairs.dump").write_text(format_snapshot(0, box, FCF_COLUMNS, rows, kind="entries"))
+    (tmp_path / "atoms.dump").write_text(format_snapshot(0, box, ATOM_COLUMNS, atoms_array(range(1, 6), pos, [R] * 5)))
+    fcf = analyse([str(tmp_path / "pairs.dump")], [str(tmp_path / "atoms.dump")], tmp_path / "o", Options(layout="fcf"))
+    p, a = cases.write_case(tmp_path / "lig", pos, R, pairs, f)
+    lig = analyse([p], [a], tmp_path / "o2", Options(layout="liggghts", dim=3, tensor="unsymmetrised", n_boot=5))
+    key = "minor_axis_shift_from_symmetrising_max"
+    assert fcf["asymmetry"][key] > 1.5 * lig["asymmetry"][key] > 0
