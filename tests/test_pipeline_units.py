@@ -1603,3 +1603,15 @@ def test_fcf_axis_shift_includes_every_particle_with_a_minor_axis(tmp_path):
     lig = analyse([p], [a], tmp_path / "o2", Options(layout="liggghts", dim=3, tensor="unsymmetrised", n_boot=5))
     key = "minor_axis_shift_from_symmetrising_max"
     assert fcf["asymmetry"][key] > 1.5 * lig["asymmetry"][key] > 0
+
+
+@pytest.mark.parametrize("window,inside", [((-5.0, 5.0), 1), ((0.5, 5.0), 0)])
+def test_complex_and_isotropic_counts_keep_to_the_window(tmp_path, window, inside):
+    """Reason: the spinning grain (at y = 0) is counted as a complex pair (unsymmetrised) or near-isotropic
+    (symmetric) only when the window holds it: -5 <= y <= 5 does, 0.5 <= y <= 5 does not (its neighbour
+    at y = 0.999 is inside but a rattler)."""
+    p, a = cases.write_case(tmp_path / "c", *_spinning_grain())
+    for tensor, key in (("unsymmetrised", "complex_pairs"), ("symmetric", "near_isotropic")):
+        o = Options(layout="liggghts", tensor=tensor, n_boot=5, y_window=window)
+        n = analyse([p], [a], tmp_path / tensor, o)["counts"]
+        assert n[key] == inside and n["rattlers"] == (4 if inside else 1)
