@@ -1615,3 +1615,24 @@ def test_complex_and_isotropic_counts_keep_to_the_window(tmp_path, window, insid
         o = Options(layout="liggghts", tensor=tensor, n_boot=5, y_window=window)
         n = analyse([p], [a], tmp_path / tensor, o)["counts"]
         assert n[key] == inside and n["rattlers"] == (4 if inside else 1)
+
+
+def test_cdf_bands_are_reproducible_from_the_seed(tmp_path):
+    """Reason: the bands of cdfs.csv resample whole snapshots with the --seed'ed bootstrap: four snapshots
+    of three-neighbour clusters (cases.ifc_cluster) of different shapes give the centre grain different
+    contact angles beta, so the band has width; the same seed writes the same table, another seed another
+    band."""
+    import pandas as pd
+
+    d = tmp_path / "c"
+    for k, (t2, t3) in enumerate(((100.0, 230.0), (135.0, 250.0), (170.0, 300.0), (110.0, 200.0))):
+        pos, R, pairs, f, _ = cases.ifc_cluster(t2, t3)
+        p, a = cases.write_case(d, pos, R, pairs, f, timestep=k, append=k > 0)
+    tabs = []
+    for name, seed in (("a", 3), ("b", 3), ("c", 4)):
+        analyse([p], [a], tmp_path / name, Options(layout="liggghts", n_boot=50, seed=seed, write_parquet=False))
+        tabs.append(pd.read_csv(tmp_path / name / "cdfs.csv"))
+    pd.testing.assert_frame_equal(tabs[0], tabs[1])
+    beta = [t[(t.case != "uniform_beta") & (t.quantity == "beta")] for t in tabs]
+    assert (beta[0].hi - beta[0].lo).max() > 0.2
+    assert not np.array_equal(beta[0][["lo", "hi"]].to_numpy(), beta[2][["lo", "hi"]].to_numpy())
