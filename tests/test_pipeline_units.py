@@ -1564,6 +1564,14 @@ def test_axis_shift_from_symmetrising_is_the_same_under_either_tensor(tmp_path):
     assert out["symmetric"][key + "max"] > 1e-4
     for stat in ("median", "max"):
         assert out["symmetric"][key + stat] == pytest.approx(out["unsymmetrised"][key + stat], rel=1e-9)
+    # |sigma - sigma^T| / (2 |sigma|) (Frobenius) of the stressed disks: sigma ~ (-20, 0; 4, 0) on disks 1 and 5
+    # (forces 3 and 1 in 10), (-20, 0; 2, 0) on disks 2..4; the end disks' (-10, 0; 3, 0) do not count
+    inner, outer = np.sqrt(8) / (2 * np.sqrt(404)), np.sqrt(32) / (2 * np.sqrt(416))
+    for tensor in ("symmetric", "unsymmetrised"):
+        r = out[tensor]
+        assert r["antisym_ratio_median"] == pytest.approx(inner, rel=1e-9)
+        assert r["antisym_ratio_p90"] == pytest.approx(outer, rel=1e-9)
+        assert r["antisym_ratio_max"] == pytest.approx(outer, rel=1e-9)
 
 
 def test_axis_shift_counts_only_the_windows_stressed_particles(tmp_path):
