@@ -1644,3 +1644,75 @@ def test_cdf_bands_are_reproducible_from_the_seed(tmp_path):
     beta = [t[(t.case != "uniform_beta") & (t.quantity == "beta")] for t in tabs]
     assert (beta[0].hi - beta[0].lo).max() > 0.2
     assert not np.array_equal(beta[0][["lo", "hi"]].to_numpy(), beta[2][["lo", "hi"]].to_numpy())
+
+
+def test_sliding_counts_a_contact_exactly_at_the_cap(tmp_path):
+    """Reason: a contact slides when |f_t| >= 0.99 mu f_n, the cap itself included: with mu 0.5 and f_n 10
+    the cap is 4.95; CHAIN's four sample contacts (1-2 .. 4-5) carry f_t = 4.95, 4.94, 4.95, 4.95: 3 of 4
+    slide."""
+    pos, R, pairs, _ = cases.straight_chain()
+    f = np.tile([-10.0, 4.95, 0.0], (6, 1))
+    f[2, 1] = 4.94
+    p, a = cases.write_case(tmp_path / "c", pos, R, pairs, f)
+    s = analyse([p], [a], tmp_path / "o", Options(layout="liggghts", mu=0.5, n_boot=5))
+    assert s["forces"]["n_loaded_contacts"] == 4
+    assert s["forces"]["sliding_fraction"] == 0.75
+
+
+def test_loaded_contacts_are_those_with_a_compressive_normal_force(tmp_path):
+    """Reason: the force statistics take the sample contacts with f_n > 0: of CHAIN's four (1-2 .. 4-5),
+    2-3 pushes with f_n = 10, 1-2 with 0.5, 3-4 carries only a tangential force (f_n = 0) and 4-5
+    f_n = 10: three are loaded."""
+    pos, R, pairs, _ = cases.straight_chain()
+    f = np.tile([-10.0, 0.0, 0.0], (6, 1))
+    f[1] = [-0.5, 0.0, 0.0]
+    f[3] = [0.0, 2.0, 0.0]
+    p, a = cases.write_case(tmp_path / "c", pos, R, pairs, f)
+    s = analyse([p], [a], tmp_path / "o", Options(layout="liggghts", n_boot=5))
+    assert s["quantities"]["alpha"]["n"] == 4
+    assert s["forces"]["n_loaded_contacts"] == 3
+
+
+@pytest.mark.parametrize("reverse", [False, True])
+def test_beta_sample_holds_the_absolute_angles_on_either_side(tmp_path, reverse):
+    """Reason: P(|beta|): the centre grain of a three-neighbour cluster (100, 230 deg) is the only stressed
+    one; its three beta values (contact normal against its minor axis, computed here with numpy's
+    eigen-solution of sigma ~ sum F n n) enter as |beta| whether the grain is the i or the j of its
+    contacts: cdfs.csv's beta row is the ECDF of those three magnitudes."""
+    import pandas as pd
+
+    pos, R, pairs, f, (f2, f3) = cases.ifc_cluster(100.0, 230.0)
+    if reverse:
+        pairs, f = pairs[:, ::-1], -f
+    p, a = cases.write_case(tmp_path / "c", pos, R, pairs, f)
+    analyse([p], [a], tmp_path / "o", Options(layout="liggghts", n_boot=5))
+    th = np.radians([0.0, 100.0, 230.0])
+    n = np.c_[np.cos(th), np.sin(th)]
+    w, v = np.linalg.eigh(-np.einsum("k,ki,kj->ij", np.array([1.0, f2, f3]), n, n))
+    axis = v[:, 0]  # most negative eigenvalue: the minor (most compressive) axis
+    beta = np.degrees(np.arccos(np.clip(np.abs(n @ axis), 0, 1)))  # |angle| folded into [0, 90]
+    tab = pd.read_csv(tmp_path / "o" / "cdfs.csv")
+    row = tab[(tab.case != "uniform_beta") & (tab.quantity == "beta")]
+    x = row.x.to_numpy()
+    away = np.abs(x[:, None] - beta[None, :]).min(axis=1) > 1e-6  # off the ties (beta = 0 and 50 here)
+    expected = (beta[None, :] <= x[:, None]).mean(axis=1)
+    np.testing.assert_allclose(row.cdf.to_numpy()[away], expected[away], atol=1e-12)
+    assert row.cdf.iloc[0] == 0.0 and away.sum() >= 170
+
+
+@pytest.mark.parametrize("sample,n_a,n_delta,n_beta", [("chains", 5, 4, 8), ("stressed", 7, 5, 14)])
+def test_chain_sample_keeps_the_chain_members_and_their_contacts(tmp_path, sample, n_a, n_delta, n_beta):
+    """Reason: CHAIN (5 members) beside a 4-disk chain whose two inner disks are stressed but only a pair
+    (no chain: chains have >= 3 members).  --sample chains: A over the 5 members, delta over the 4
+    contacts between them, beta over their 8 sides; --sample stressed adds the pair: A over 7, delta over
+    5 (the pair's contact), beta over 10 + 2 + 1 + 1 = 14 (the pair's contact and one side of each of its
+    end contacts)."""
+    pos, R, pairs, f = cases.straight_chain(7)
+    pos4, _, pairs4, f4 = cases.straight_chain(4)
+    p, a = cases.write_case(
+        tmp_path / "c", np.vstack([pos, pos4 + [0.0, 10.0, 0.0]]), R, np.vstack([pairs, pairs4 + 7]), np.vstack([f, f4])
+    )
+    s = analyse([p], [a], tmp_path / "o", Options(layout="liggghts", sample=sample, n_boot=5))
+    q = s["quantities"]
+    assert (q["A"]["n"], q["delta"]["n"], q["alpha"]["n"], q["beta"]["n"]) == (n_a, n_delta, n_delta, n_beta)
+    assert (s["counts"]["chains"], s["counts"]["chain_members"]) == (1, 5)
