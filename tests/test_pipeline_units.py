@@ -1716,3 +1716,18 @@ def test_chain_sample_keeps_the_chain_members_and_their_contacts(tmp_path, sampl
     q = s["quantities"]
     assert (q["A"]["n"], q["delta"]["n"], q["alpha"]["n"], q["beta"]["n"]) == (n_a, n_delta, n_delta, n_beta)
     assert (s["counts"]["chains"], s["counts"]["chain_members"]) == (1, 5)
+
+
+def test_alpha_split_counts_a_contact_between_two_three_contact_grains_as_3_plus(tmp_path):
+    """Reason: grains A (0, 0) and B (0.999, 0) touch each other and one neighbour above and one below
+    each: 3 loaded contacts apiece, so their contact (the only one between two stressed grains) has
+    fewest = 3 and belongs to '2+' and to '3+', not to '1'."""
+    d = 0.999
+    pos = np.array([[0, 0, 0], [d, 0, 0], [0, d, 0], [0, -d, 0], [d, d, 0], [d, -d, 0]], float)
+    pairs = np.array([[0, 1], [0, 2], [0, 3], [1, 4], [1, 5]])
+    u = pos[pairs[:, 1]] - pos[pairs[:, 0]]
+    f = -10.0 * u / np.linalg.norm(u, axis=1)[:, None]
+    p, a = cases.write_case(tmp_path / "c", pos, 0.5, pairs, f)
+    s = analyse([p], [a], tmp_path / "o", Options(layout="liggghts", n_boot=5))
+    split = s["quantities"]["alpha"]["by_fewest_contacts"]
+    assert (split["1"]["n"], split["2+"]["n"], split["3+"]["n"]) == (0, 1, 1)
