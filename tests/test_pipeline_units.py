@@ -837,15 +837,15 @@ def _snap(rows=3, first_line=10):
 
 
 def test_repeated_contact_is_refused_naming_both_rows():
-    """Reason: a contact listed twice (here 3-5 at row 0 and as 5-3 at row 2, lines 10 and 12) would count
+    """Reason: a contact listed twice (here 3-5 at row 1 and as 5-3 at row 2, lines 11 and 12) would count
     its force twice: the second row is named with the line of the first."""
-    ii, jj = np.array([2, 0, 4]), np.array([4, 1, 2])
+    ii, jj = np.array([0, 2, 4]), np.array([1, 4, 2])
     ids = np.array([1, 2, 3, 4, 5])
     with pytest.raises(pipeline.DumpFormatError) as e:
         pipeline._check_unique_pairs(_snap(), ii, jj, ids[ii], ids[jj], 5)
     msg = str(e.value)
     assert msg.startswith(_snap().where(2)) and "line 12" in msg
-    assert msg.endswith(": contact 5-3 appears again (first at line 10); each contact is one row per snapshot")
+    assert msg.endswith(": contact 5-3 appears again (first at line 11); each contact is one row per snapshot")
     pipeline._check_unique_pairs(_snap(), np.array([0, 1]), np.array([1, 2]), ids[:2], ids[1:3], 5)
     pipeline._check_unique_pairs(_snap(1), np.array([0]), np.array([1]), ids[:1], ids[1:2], 5)
 
@@ -981,6 +981,7 @@ def test_particle_lookup_finds_each_id_and_marks_the_absent(ids, dense):
     np.testing.assert_array_equal(a.index_of(np.array(query)), expected)
     np.testing.assert_array_equal(a.index_of(np.array(list(reversed(ids)))), list(reversed(range(len(ids)))))
     assert len(a.index_of(np.zeros(0, np.int64))) == 0
+    np.testing.assert_array_equal(a.index_of([float(ids[0])]), [0])  # ids given as whole floats
 
 
 # -------------------------------------------------------------------------- contacts ----
@@ -1671,6 +1672,7 @@ def test_loaded_contacts_are_those_with_a_compressive_normal_force(tmp_path):
     s = analyse([p], [a], tmp_path / "o", Options(layout="liggghts", n_boot=5))
     assert s["quantities"]["alpha"]["n"] == 4
     assert s["forces"]["n_loaded_contacts"] == 3
+    assert s["forces"]["sliding_fraction"] == 0.0  # 3-4 (|f_t| 2 >= 0.99 mu 0) is not a loaded contact
 
 
 @pytest.mark.parametrize("reverse", [False, True])
