@@ -971,13 +971,13 @@ def test_particle_dump_whose_rows_do_not_match_its_header_is_refused():
 )
 def test_particle_lookup_finds_each_id_and_marks_the_absent(ids, dense):
     """Reason: index_of maps ids to rows and every absent id (negative, too large, between) to -1, on the
-    table lookup used for dense ids (max <= 10 n + 1000: 1020 for 2 particles) and on the sorted search
-    used otherwise."""
+    table lookup used for dense ids (max <= 10 n + 1000: 1020 for 2 particles; the table's length max + 1 is the
+    first id past it) and on the sorted search used otherwise."""
     rows = [[i, k, 0, 0.5] for k, i in enumerate(ids)]
     a = pipeline.atoms_from_snapshot(_atoms_snap(["id", "x", "y", "radius"], rows))
     assert (a._lookup is not None, a._order is not None) == (dense, not dense)
-    query = list(reversed(ids)) + [0, 4 if 4 not in ids else 6, 2000, -5, 10**10]
-    expected = list(reversed(range(len(ids)))) + [-1] * 5
+    query = list(reversed(ids)) + [0, 4 if 4 not in ids else 6, 2000, -5, 10**10, max(ids) + 1]
+    expected = list(reversed(range(len(ids)))) + [-1] * 6
     np.testing.assert_array_equal(a.index_of(np.array(query)), expected)
     np.testing.assert_array_equal(a.index_of(np.array(list(reversed(ids)))), list(reversed(range(len(ids)))))
     assert len(a.index_of(np.zeros(0, np.int64))) == 0
