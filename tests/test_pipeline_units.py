@@ -967,7 +967,14 @@ def test_particle_dump_whose_rows_do_not_match_its_header_is_refused():
 
 @pytest.mark.parametrize(
     "ids,dense",
-    [([5, 3, 9], True), ([1, 1020], True), ([1, 1021], False), ([-1, 4, 2], False), ([10**9, 5, 7], False)],
+    [
+        ([5, 3, 9], True),
+        ([0, 3, 5], True),
+        ([1, 1020], True),
+        ([1, 1021], False),
+        ([-1, 4, 2], False),
+        ([10**9, 5, 7], False),
+    ],
 )
 def test_particle_lookup_finds_each_id_and_marks_the_absent(ids, dense):
     """Reason: index_of maps ids to rows and every absent id (negative, too large, between) to -1, on the
@@ -976,8 +983,9 @@ def test_particle_lookup_finds_each_id_and_marks_the_absent(ids, dense):
     rows = [[i, k, 0, 0.5] for k, i in enumerate(ids)]
     a = pipeline.atoms_from_snapshot(_atoms_snap(["id", "x", "y", "radius"], rows))
     assert (a._lookup is not None, a._order is not None) == (dense, not dense)
-    query = list(reversed(ids)) + [0, 4 if 4 not in ids else 6, 2000, -5, 10**10, max(ids) + 1]
-    expected = list(reversed(range(len(ids)))) + [-1] * 6
+    absent = [x for x in (0, 4, 6, 2000, -5, 10**10, max(ids) + 1) if x not in ids]
+    query = list(reversed(ids)) + absent
+    expected = list(reversed(range(len(ids)))) + [-1] * len(absent)
     np.testing.assert_array_equal(a.index_of(np.array(query)), expected)
     np.testing.assert_array_equal(a.index_of(np.array(list(reversed(ids)))), list(reversed(range(len(ids)))))
     assert len(a.index_of(np.zeros(0, np.int64))) == 0
