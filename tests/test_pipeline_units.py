@@ -906,11 +906,14 @@ def test_particle_positions_are_a_view_of_adjacent_columns_else_a_copy():
     """Reason: x y z adjacent in a column-major float64 block are taken uncopied (a view of the parser's
     block); in another order or a row-major block they are copied into a column-major array; the values
     are the same either way."""
-    s = _atoms_snap(["id", "x", "y", "z", "radius"], [[1, 1, 2, 3, 0.5], [2, 4, 5, 6, 0.5]])
-    a = pipeline.atoms_from_snapshot(s)
-    assert np.shares_memory(a.pos, s.data)
     expected = [[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]
-    np.testing.assert_array_equal(a.pos, expected)
+    for s in (
+        _atoms_snap(["id", "x", "y", "z", "radius"], [[1, 1, 2, 3, 0.5], [2, 4, 5, 6, 0.5]]),
+        _atoms_snap(["x", "y", "z", "id", "radius"], [[1, 2, 3, 1, 0.5], [4, 5, 6, 2, 0.5]]),  # x first
+    ):
+        a = pipeline.atoms_from_snapshot(s)
+        assert np.shares_memory(a.pos, s.data)
+        np.testing.assert_array_equal(a.pos, expected)
     for s in (
         _atoms_snap(["id", "x", "y", "z", "radius"], [[1, 1, 2, 3, 0.5], [2, 4, 5, 6, 0.5]], order="C"),
         _atoms_snap(["id", "radius", "x", "z", "y"], [[1, 0.5, 1, 3, 2], [2, 0.5, 4, 6, 5]]),
