@@ -1744,3 +1744,37 @@ def test_alpha_split_counts_a_contact_between_two_three_contact_grains_as_3_plus
     s = analyse([p], [a], tmp_path / "o", Options(layout="liggghts", n_boot=5))
     split = s["quantities"]["alpha"]["by_fewest_contacts"]
     assert (split["1"]["n"], split["2+"]["n"], split["3+"]["n"]) == (0, 1, 1)
+
+
+def test_sliding_interval_is_resampled_from_the_seed():
+    """Reason: per-snapshot sliding counts 0..9 of 10 loaded contacts: the pooled fraction is 45/100 and its
+    block-bootstrap interval varies with --seed: the same seed gives the same interval, seeds 0 and 4
+    different ones."""
+    pooled = {q: pipeline.cdfs.PooledCDF(q) for q in pipeline.cdfs.QUANTITIES}
+    sliding = (list(range(10)), [10] * 10)
+
+    def run(seed):
+        o = Options(n_boot=200, seed=seed).resolved()
+        return pipeline._summarise(pooled, _tot(), [], [], [], [], o, {}, None, sliding, None, ifc=(None, "none"))
+
+    a, b, c = run(4), run(4), run(0)
+    assert a["forces"]["sliding_fraction"] == 0.45
+    lo, hi = a["forces"]["sliding_fraction_ci95"]
+    assert 0.0 <= lo < 0.45 < hi <= 0.9
+    assert b["forces"]["sliding_fraction_ci95"] == [lo, hi]
+    assert c["forces"]["sliding_fraction_ci95"] != [lo, hi]
+
+
+def test_force_median_interval_is_null_when_no_replicate_has_a_loaded_contact():
+    """Reason: two snapshots, one with loaded contacts and one without: a bootstrap replicate that draws the
+    empty snapshot twice has no median, and with one such replicate (n_boot 1, a seed that draws it) the
+    interval is [null, null] while the pooled median is that of the first snapshot (10^0.5)."""
+    seed = next(s for s in range(200) if pipeline.stats.block_weights(2, 1, s)[0, 0] == 0)
+    fn = pipeline.cdfs.PooledCDF("log10_fn")
+    fn.add(np.full(4, 0.5))
+    fn.add(np.zeros(0))
+    pooled = {q: pipeline.cdfs.PooledCDF(q) for q in pipeline.cdfs.QUANTITIES}
+    o = Options(n_boot=1, seed=seed).resolved()
+    s = pipeline._summarise(pooled, _tot(), [], [], [], [], o, {}, fn, None, None, ifc=(None, "none"))
+    assert s["forces"]["fn_median"] == pytest.approx(10**0.5, rel=0.012)
+    assert s["forces"]["fn_median_ci95"] == [None, None]
