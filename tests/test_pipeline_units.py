@@ -1778,3 +1778,42 @@ def test_force_median_interval_is_null_when_no_replicate_has_a_loaded_contact():
     s = pipeline._summarise(pooled, _tot(), [], [], [], [], o, {}, fn, None, None, ifc=(None, "none"))
     assert s["forces"]["fn_median"] == pytest.approx(10**0.5, rel=0.012)
     assert s["forces"]["fn_median_ci95"] == [None, None]
+
+
+def _write_pairs(tmp_path, columns, rows, meta):
+    """CHAIN's particle file with a pair file of the given columns and rows, and meta.json."""
+    from postproc.dumpwrite import ATOM_COLUMNS, atoms_array, format_snapshot
+
+    pos, R, _, _ = cases.straight_chain()
+    box = pipeline.geometry.Box(np.array([-50.0, -50.0, -0.5]), np.array([50.0, 50.0, 0.5]))
+    (tmp_path / "atoms.dump").write_text(format_snapshot(0, box, ATOM_COLUMNS, atoms_array(range(1, 8), pos, [R] * 7)))
+    (tmp_path / "pairs.dump").write_text(format_snapshot(0, box, columns, np.array(rows, float), kind="entries"))
+    (tmp_path / "meta.json").write_text(json.dumps(meta))
+    return [str(tmp_path / "pairs.dump")], [str(tmp_path / "atoms.dump")]
+
+
+def test_lammps_pair_columns_in_the_order_meta_declares(tmp_path):
+    """Reason: a LAMMPS pair dump is read by the column order of its meta.json (here forces before the
+    separation): CHAIN's contacts then carry f_n = 10 each."""
+    import pandas as pd
+
+    cols = ["id_i", "id_j", "fnx", "fny", "fnz", "ftx", "fty", "ftz", "dx", "dy", "dz"]
+    rows = [[k, k + 1, -10.0, 0, 0, 0, 0, 0, -0.999, 0, 0] for k in range(1, 7)]
+    p, a = _write_pairs(tmp_path, cols, rows, {"pair_columns": cols, "dimension": 2})
+    s = analyse(p, a, tmp_path / "o", Options(layout="lammps", n_boot=5))
+    assert s["counts"]["contacts"] == 6
+    np.testing.assert_allclose(pd.read_parquet(tmp_path / "o" / "contacts.parquet").fn, 10.0)
+
+
+def test_liggghts_history_columns_follow_the_history_size(tmp_path):
+    """Reason: LIGGGHTS' 'history' keyword dumps --history-size values per contact: with 2 the pair rows
+    hold id_i id_j periodic fx fy fz hist0 hist1 (8 columns) and are read as CHAIN's contacts."""
+    import pandas as pd
+
+    kw = ["id", "force", "history"]
+    cols = ["id_i", "id_j", "periodic", "fx", "fy", "fz", "hist0", "hist1"]
+    rows = [[k, k + 1, 0, -10.0, 0, 0, 0.1, 0.2] for k in range(1, 7)]
+    p, a = _write_pairs(tmp_path, cols, rows, {"pair_keywords": kw, "dimension": 2})
+    s = analyse(p, a, tmp_path / "o", Options(layout="liggghts", history_size=2, n_boot=5))
+    assert s["counts"]["contacts"] == 6
+    np.testing.assert_allclose(pd.read_parquet(tmp_path / "o" / "contacts.parquet").fn, 10.0)
