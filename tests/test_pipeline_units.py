@@ -202,7 +202,9 @@ def test_summary_has_the_documented_keys_and_the_chains_counts(tmp_path):
     """Reason: summary.json is read by compare, the fidelity study and other tools by these names (README);
     the counts of CHAIN are known by hand (module docstring), twice for two snapshots."""
     s, (p, a) = _chain_run(tmp_path)
-    assert json.loads((tmp_path / "out" / "summary.json").read_text()) == json.loads(json.dumps(s))
+    text = (tmp_path / "out" / "summary.json").read_text()
+    assert json.loads(text) == json.loads(json.dumps(s))
+    assert text.splitlines()[1] == '  "case": "case",'  # indented by two spaces, one key a line
     assert set(s) == TOP_KEYS
     assert (s["case"], s["layout"], s["dim"], s["alpha_max_deg"]) == ("case", "liggghts", 2, 90.0)
     assert set(s["conventions"]) == CONVENTION_KEYS
