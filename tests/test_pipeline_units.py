@@ -1819,3 +1819,19 @@ def test_liggghts_history_columns_follow_the_history_size(tmp_path):
     s = analyse(p, a, tmp_path / "o", Options(layout="liggghts", history_size=2, n_boot=5))
     assert s["counts"]["contacts"] == 6
     np.testing.assert_allclose(pd.read_parquet(tmp_path / "o" / "contacts.parquet").fn, 10.0)
+
+
+def test_repeated_contact_in_a_pair_snapshot_is_refused_naming_its_rows():
+    """Reason: through contacts_from_snapshot, 1-2 at line 10 and 2-1 at line 11 are one contact twice."""
+    with pytest.raises(pipeline.DumpFormatError) as e:
+        _contacts(["id_i", "id_j", "fx", "fy", "fz"], [[1, 2, -3.0, 0, 0], [2, 1, 3.0, 0, 0]])
+    assert str(e.value) == (
+        "p.dump, snapshot 0 (timestep 100), line 11: contact 2-1 appears again (first at line 10); "
+        "each contact is one row per snapshot"
+    )
+
+
+def test_pair_layout_without_z_columns_has_no_z_force():
+    """Reason: a 2D pair layout may leave out the z columns (fz): the z parts are 0."""
+    con, _ = _contacts(["id_i", "id_j", "fx", "fy"], [[1, 2, -3.0, 0.5]], dim=3)
+    np.testing.assert_allclose(con.force, [[-3.0, 0.5, 0.0]])
