@@ -1835,3 +1835,30 @@ def test_pair_layout_without_z_columns_has_no_z_force():
     """Reason: a 2D pair layout may leave out the z columns (fz): the z parts are 0."""
     con, _ = _contacts(["id_i", "id_j", "fx", "fy"], [[1, 2, -3.0, 0.5]], dim=3)
     np.testing.assert_allclose(con.force, [[-3.0, 0.5, 0.0]])
+
+
+def test_lammps_branch_is_the_dumped_separation(tmp_path):
+    """Reason: LAMMPS dumps the separation (dx, dy, dz) = x_i - x_j, which gives the branch even where the
+    particle file says otherwise: particle positions stacked along y, separations and forces along x:
+    f_n = 10 on every contact (along y it would be 0)."""
+    import pandas as pd
+
+    from postproc.dumpwrite import ATOM_COLUMNS, atoms_array, format_snapshot
+
+    cols = ["id_i", "id_j", "dx", "dy", "dz", "fnx", "fny", "fnz", "ftx", "fty", "ftz"]
+    rows = [[k, k + 1, -0.999, 0, 0, -10.0, 0, 0, 0, 0, 0] for k in range(1, 7)]
+    p, a = _write_pairs(tmp_path, cols, rows, {"pair_columns": cols, "dimension": 2})
+    pos = cases.straight_chain(angle_deg=90.0)[0]
+    box = pipeline.geometry.Box(np.array([-50.0, -50.0, -0.5]), np.array([50.0, 50.0, 0.5]))
+    Path(a[0]).write_text(format_snapshot(0, box, ATOM_COLUMNS, atoms_array(range(1, 8), pos, [0.5] * 7)))
+    analyse(p, a, tmp_path / "o", Options(layout="lammps", n_boot=5))
+    np.testing.assert_allclose(pd.read_parquet(tmp_path / "o" / "contacts.parquet").fn, 10.0)
+
+
+def test_branch_from_particle_positions_without_the_compiled_loop(monkeypatch):
+    """Reason: without the compiled kernels the branch x_j - x_i is formed in numpy from the particle
+    file: 0.9 along x for the two disks, as with the kernels."""
+    monkeypatch.setattr(pipeline.kernels, "available", lambda: False)
+    con, _ = _contacts(["id_i", "id_j", "fx", "fy", "fz"], [[1, 2, -3.0, 0, 0]], lever="split")
+    np.testing.assert_allclose(con.branch, [[0.9, 0, 0]], atol=1e-12)
+    np.testing.assert_allclose(con.levers()[0], [[0.54, 0, 0]], atol=1e-12)
