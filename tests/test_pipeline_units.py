@@ -1862,3 +1862,18 @@ def test_branch_from_particle_positions_without_the_compiled_loop(monkeypatch):
     con, _ = _contacts(["id_i", "id_j", "fx", "fy", "fz"], [[1, 2, -3.0, 0, 0]], lever="split")
     np.testing.assert_allclose(con.branch, [[0.9, 0, 0]], atol=1e-12)
     np.testing.assert_allclose(con.levers()[0], [[0.54, 0, 0]], atol=1e-12)
+
+
+def test_lammps_separation_keeps_its_z_part_in_3d():
+    """Reason: in 3D the dumped (dx, dy, dz) = (-0.9, 0, 0.05) gives the branch (0.9, 0, -0.05)."""
+    lmp = ["id_i", "id_j", "dx", "dy", "dz", "fnx", "fny", "fnz", "ftx", "fty", "ftz"]
+    con, _ = _contacts(lmp, [[1, 2, -0.9, 0, 0.05, -3.0, 0, 0, 0, 0, 0]], layout="lammps", lever="radius", dim=3)
+    np.testing.assert_allclose(con.branch, [[0.9, 0, -0.05]], atol=1e-12)
+
+
+def test_coincident_centres_are_refused_naming_the_line():
+    """Reason: two particles at one place have no contact normal: the pair row is named by its line."""
+    atoms = [[1, 1.0, 1.0, 0.5], [2, 1.0, 1.0, 0.5]]
+    with pytest.raises(pipeline.DumpFormatError) as e:
+        _contacts(["id_i", "id_j", "fx", "fy", "fz"], [[1, 2, -3.0, 0, 0]], atoms=atoms)
+    assert str(e.value) == "p.dump, snapshot 0 (timestep 100), line 10: coincident centres for contact 1-2"
