@@ -1877,3 +1877,17 @@ def test_coincident_centres_are_refused_naming_the_line():
     with pytest.raises(pipeline.DumpFormatError) as e:
         _contacts(["id_i", "id_j", "fx", "fy", "fz"], [[1, 2, -3.0, 0, 0]], atoms=atoms)
     assert str(e.value) == "p.dump, snapshot 0 (timestep 100), line 10: coincident centres for contact 1-2"
+
+
+def test_fcf_touching_check_takes_the_z_separation():
+    """Reason: under fcf the touching check uses the full 3D minimum image: spheres 2 apart along z
+    (R 0.5 each) do not touch and are refused, though the tool's fix-up moves one of them."""
+    atoms = [[1, 1.0, 1.0, 0.5], [2, 1.0, 1.0, 0.5]]
+    at = pipeline.atoms_from_snapshot(_atoms_snap(["id", "x", "y", "radius"], atoms))
+    at.pos.flags.writeable = True
+    at.pos[1, 2] = 2.0
+    row = np.array([[1.0, 1.0, 0.0, 1.0, 1.0, 2.0, 1, 2, 0, -2.0, 0, 0, 0.0]])
+    box = pipeline.geometry.Box(np.array([0.0, 0.0, -5.0]), np.array([10.0, 10.0, 5.0]))
+    snap = pipeline.Snapshot("p.dump", 0, 100, box, FCF_COLUMNS, row, 10)
+    with pytest.raises(pipeline.DumpFormatError, match="contact 1-2 joins centres 2 apart"):
+        pipeline.contacts_from_snapshot(snap, at, Options(layout="fcf").resolved(), FCF_COLUMNS)
