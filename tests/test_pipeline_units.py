@@ -994,6 +994,7 @@ def test_particle_lookup_finds_each_id_and_marks_the_absent(ids, dense):
     np.testing.assert_array_equal(a.index_of(np.array(query)), expected)
     np.testing.assert_array_equal(a.index_of(np.array(list(reversed(ids)))), list(reversed(range(len(ids)))))
     assert len(a.index_of(np.zeros(0, np.int64))) == 0
+    np.testing.assert_array_equal(a.index_of(np.array([max(ids) + 1])), [-1])  # the table lookup's own path
     np.testing.assert_array_equal(a.index_of([float(ids[0])]), [0])  # ids given as whole floats
 
 
