@@ -1860,7 +1860,8 @@ def test_branch_from_particle_positions_without_the_compiled_loop(monkeypatch):
     """Reason: without the compiled kernels the branch x_j - x_i is formed in numpy from the particle
     file: 0.9 along x for the two disks, as with the kernels."""
     monkeypatch.setattr(pipeline.kernels, "available", lambda: False)
-    con, _ = _contacts(["id_i", "id_j", "fx", "fy", "fz"], [[1, 2, -3.0, 0, 0]], lever="split")
+    atoms = [[1, 1.0, 3.0, 0.6], [2, 1.9, 3.0, 0.4]]  # rows (x, y) unlike each other
+    con, _ = _contacts(["id_i", "id_j", "fx", "fy", "fz"], [[1, 2, -3.0, 0, 0]], lever="split", atoms=atoms)
     np.testing.assert_allclose(con.branch, [[0.9, 0, 0]], atol=1e-12)
     np.testing.assert_allclose(con.levers()[0], [[0.54, 0, 0]], atol=1e-12)
 
