@@ -648,3 +648,102 @@ def test_routing_pyarrow(tmp_path, monkeypatch):
     spy = Spy(monkeypatch)
     _check_three(list(readers.iter_snapshots(q)), q)
     assert spy.calls["_parse_fast_pyarrow"] == 3 and spy.calls["_parse_block"] == 3
+
+
+# ----------------------------------------------------------------------------- the fast paths, called directly
+class Mapped:
+    """A file of ``prefix + block`` memory-mapped as the readers map a dump (mmap and pyarrow's map)."""
+
+    def __init__(self, tmp_path, block: bytes, prefix: bytes = b"HEADER\n"):
+        self.path = tmp_path / "block.bin"
+        self.path.write_bytes(prefix + block)
+        self.pos, self.end = len(prefix), len(prefix) + len(block)
+
+    def __enter__(self):
+        import mmap
+
+        import pyarrow as pa
+
+        self.fh = open(self.path, "rb")
+        self.mm = mmap.mmap(self.fh.fileno(), 0, access=mmap.ACCESS_READ)
+        self.amap = pa.memory_map(str(self.path))
+        return self
+
+    def __exit__(self, *exc):
+        self.amap.close()
+        self.mm.close()
+        self.fh.close()
+
+
+@pytest.mark.parametrize(
+    "block,keep,rows,newlines",
+    [
+        (b"1 2 3\n4 5 6\n", [0, 1, 2], [[1, 2, 3], [4, 5, 6]], 2),
+        (b"1 2 3\n4 5 6", [0, 2], [[1, 3], [4, 6]], 1),  # no final newline
+        (b"1 2 3 \n4 5 6 \n\n  \n", [1, 2], [[2, 3], [5, 6]], 4),  # trailing blanks, blank lines after
+        (b"7 8 9\n", [2], [[9]], 1),
+    ],
+)
+def test_fast_paths_directly(tmp_path, block, keep, rows, newlines):
+    """Reason: each fast path returns the kept columns (column-major), the row count and the newlines of the
+    block (rows - 1 + those after the last row), which place the next snapshot's line numbers."""
+    with Mapped(tmp_path, block) as m:
+        data, n_rows, n_nl = readers._parse_fast_pyarrow(m.mm, m.amap, m.pos, m.end, 3, keep)
+        assert data.tolist() == rows and n_rows == len(rows) and n_nl == newlines
+        assert data.flags.f_contiguous and data.dtype == np.float64
+        data, n_rows, n_nl = readers._parse_fast_compiled(m.mm, m.pos, m.end, 3, keep)
+        assert data.tolist() == rows and n_rows == len(rows) and n_nl == newlines and data.flags.f_contiguous
+        data, stop = readers._parse_counted(m.mm, m.pos, 3, keep, len(rows))
+        assert data.tolist() == rows and data.flags.f_contiguous
+        assert stop == m.end  # the rows reach the end of the file: the whole rest is consumed
+
+
+@pytest.mark.parametrize(
+    "block",
+    [
+        b"",
+        b"\n\n  \n",
+        b"1 2 3\n4 5\n",
+        b"1 2 3\n4 5 6 7\n",
+        b"1 2 x\n",
+        b"1 nan 3\n",
+        b"1 inf 3\n",
+        b"1 2 3\n\n4 5 6\n",
+    ],
+)
+def test_fast_paths_refuse_what_is_not_plainly_well_formed(tmp_path, block):
+    """Reason: no block, blank lines only, a short or long row, a non-number, a NaN or infinity, a blank line
+    inside: the fast paths answer None (the checking path then names the line)."""
+    with Mapped(tmp_path, block) as m:
+        assert readers._parse_fast_pyarrow(m.mm, m.amap, m.pos, m.end, 3, [0, 1, 2]) is None
+        assert readers._parse_fast_compiled(m.mm, m.pos, m.end, 3, [0, 1, 2]) is None
+        if block.strip():
+            assert readers._parse_counted(m.mm, m.pos, 3, [0, 1, 2], block.strip().count(b"\n") + 1) is None
+
+
+@pytest.mark.parametrize(
+    "after,stop",
+    [(b"", 8), (b"\n\nITEM: TIMESTEP\n5\n", 8), (b"ITEM: TIMESTEP\n", 8), (b" \t\r\nITEM: TIMESTEP", 8)],
+)
+def test_counted_rows_end_at_blanks_then_next_snapshot(tmp_path, after, stop):
+    """Reason: the counted compiled parse reads exactly the declared rows and returns the offset past the
+    last row's newline (here 7 + 8), provided only blanks follow up to ITEM: TIMESTEP at a line start."""
+    with Mapped(tmp_path, b"1 2\n3 4\n" + after) as m:
+        data, got = readers._parse_counted(m.mm, m.pos, 2, [0, 1], 2)
+        assert data.tolist() == [[1, 2], [3, 4]] and got == m.pos + stop
+        assert readers._parse_counted(m.mm, m.pos, 2, [1], 1) is None  # a data row follows the first
+    for after in (b"  ITEM: TIMESTEP\n", b"5 6\n", b"\nITEM: TIMESTE", b"\nITEM: ATOMS\n"):
+        with Mapped(tmp_path, b"1 2\n3 4\n" + after) as m:
+            assert readers._parse_counted(m.mm, m.pos, 2, [0, 1], 2) is None, after
+
+
+def test_pyarrow_block_of_several_chunks(tmp_path):
+    """Reason: pyarrow splits a block of more than 4 MiB (block_size 1 << 22) into chunks; they must land
+    one after the other (450000 rows 'i i.5 2i', about 10 MB, three chunks)."""
+    n = 450_000
+    block = "".join(f"{i} {i}.5 {2 * i}\n" for i in range(n)).encode()
+    with Mapped(tmp_path, block) as m:
+        data, n_rows, n_nl = readers._parse_fast_pyarrow(m.mm, m.amap, m.pos, m.end, 3, [0, 2])
+    i = np.arange(n, dtype=float)
+    assert n_rows == n and n_nl == n
+    assert np.array_equal(data[:, 0], i) and np.array_equal(data[:, 1], 2 * i)
