@@ -644,6 +644,11 @@ def test_routing_pyarrow(tmp_path, monkeypatch):
             "_parse_fast_pyarrow": 3,
             "_parse_block": 0,
         }
+    for eol in (" \n", " \r\n", "\r\n"):  # a trailing blank on every row (the engines write one), CRLF
+        q = write(tmp_path, three(between="\n", eol=eol), f"eol{len(eol)}.dump")
+        spy = Spy(monkeypatch)
+        _check_three(list(readers.iter_snapshots(q)), q, first_lines=(10, 22, 35))
+        assert spy.calls["_parse_fast_pyarrow"] == 3 and spy.calls["_parse_block"] == 0, eol
     q = write(tmp_path, three(rows=[[r.replace(" ", "\t") for r in s] for s in ROWS]), "tabs.dump")
     spy = Spy(monkeypatch)
     _check_three(list(readers.iter_snapshots(q)), q)
