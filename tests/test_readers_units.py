@@ -600,6 +600,7 @@ def test_blank_line_inside_a_block_is_named(tmp_path, parser):
     rows = [ROWS[0], [ROWS[1][0], "", ROWS[1][1]], ROWS[2]]
     p = write(tmp_path, three(rows=rows, counts=[2, 3, 1]))
     assert err(p) == f"{p}, snapshot 1 (timestep 100), line 22: expected 3 columns, found 0"
+    assert err(p, trust_count=False) == f"{p}, snapshot 1 (timestep 100), line 22: expected 3 columns, found 0"
 
 
 # ----------------------------------------------------------------------------- routing
@@ -752,3 +753,11 @@ def test_pyarrow_block_of_several_chunks(tmp_path):
     i = np.arange(n, dtype=float)
     assert n_rows == n and n_nl == n
     assert np.array_equal(data[:, 0], i) and np.array_equal(data[:, 1], 2 * i)
+
+
+def test_last_snapshot_cut_short_within_the_size_bound(tmp_path, parser):
+    """Reason: a last snapshot declaring 3 rows of which the file holds 2 long ones passes the size bound
+    ((2 x 27 + 1) // 6 = 9 rows) but must still be refused as truncated, not read with a row of garbage."""
+    rows = ["1.000000 2.000000 3.000000", "4.000000 5.000000 6.000000"]
+    p = write(tmp_path, header(0, 1) + "1 2 3\n" + header(1, 3) + "".join(r + "\n" for r in rows))
+    assert err(p) == f"{p}, snapshot 1 (timestep 1), line 22: truncated snapshot: header declares 3 rows, found 2"
