@@ -761,3 +761,79 @@ def test_last_snapshot_cut_short_within_the_size_bound(tmp_path, parser):
     rows = ["1.000000 2.000000 3.000000", "4.000000 5.000000 6.000000"]
     p = write(tmp_path, header(0, 1) + "1 2 3\n" + header(1, 3) + "".join(r + "\n" for r in rows))
     assert err(p) == f"{p}, snapshot 1 (timestep 1), line 22: truncated snapshot: header declares 3 rows, found 2"
+
+
+# ----------------------------------------------------------------------------- the checking path, called directly
+class ReadCsvSpy:
+    """Record the separator and kept columns of every pandas.read_csv call of the checking path."""
+
+    def __init__(self, monkeypatch):
+        self.calls = []
+        real = readers.pd.read_csv
+
+        def wrapped(*a, **k):
+            self.calls.append((k.get("sep"), None if k.get("usecols") is None else list(k["usecols"])))
+            return real(*a, **k)
+
+        monkeypatch.setattr(readers.pd, "read_csv", wrapped)
+
+
+@pytest.mark.parametrize(
+    "block,k_end,n_lines,n_spaces,keep,rows,seps",
+    [
+        # single-space rows (the last one's trailing blank lies beyond k_end): one pandas pass, kept columns only
+        (b"1 2 3 \n4 5 6 \n7 8 9 \n", 19, 3, 8, [0, 2], [[1, 3], [4, 6], [7, 9]], [(" ", [0, 2])]),
+        (b"1 2 3\n4 5 6\n\n", 11, 2, 4, [0, 1, 2], [[1, 2, 3], [4, 5, 6]], [(" ", [0, 1, 2])]),
+        (b"1 2 3 \n4 5 6\n", 12, 2, 5, [1, 2], [[2, 3], [5, 6]], [(" ", [1, 2])]),  # only the first row trailing
+        (b"7 8 9", 5, 1, 2, [2], [[9]], [(" ", [2])]),
+        # a tab or a double blank: straight to the whitespace pass (all columns, then the kept ones)
+        (b"1\t2 3\n4 5 6\n", 11, 2, 3, [0, 2], [[1, 3], [4, 6]], [(r"\s+", None)]),
+        (b"1 2 3\n4  5 6\n", 12, 2, 5, [1], [[2], [5]], [(r"\s+", None)]),
+        # the single-space count matches but a field is empty (a tab-free double blank and a short row)
+        (b"1  3\n4 5 6\n", 10, 2, 4, [0, 1, 2], None, [(" ", [0, 1, 2]), (r"\s+", None)]),
+    ],
+)
+def test_checking_path_passes(monkeypatch, block, k_end, n_lines, n_spaces, keep, rows, seps):
+    """Reason: the checking path reads single-space blocks in one pandas pass converting only the kept columns
+    (n_spaces = rows x (ncol - 1), + rows - 1 with a trailing blank), anything else by the whitespace pass;
+    a block neither pass reads is refused naming its line."""
+    assert block[:k_end].count(b" ") == n_spaces and not block[:k_end].endswith((b" ", b"\n"))
+    spy = ReadCsvSpy(monkeypatch)
+    if rows is None:
+        with pytest.raises(DumpFormatError) as ei:
+            readers._parse_block(block, k_end, n_lines, n_spaces, 3, keep, "f.dump", 1, 5, 10)
+        assert str(ei.value) == "f.dump, snapshot 1 (timestep 5), line 10: expected 3 columns, found 2"
+    else:
+        data = readers._parse_block(block, k_end, n_lines, n_spaces, 3, keep, "f.dump", 1, 5, 10)
+        assert data.dtype == np.float64 and data.tolist() == rows
+    assert spy.calls == seps
+
+
+def test_checking_path_empty_and_unexplained_blocks():
+    """Reason: no rows give an empty (0, k) block; a block both passes refuse while no line is to blame (here a
+    row count that does not match the block) is refused without a line number."""
+    e = readers._parse_block(b"", 0, 0, 0, 3, [0, 2], "f.dump", 1, 5, 10)
+    assert e.shape == (0, 2)
+    with pytest.raises(DumpFormatError) as ei:
+        readers._parse_block(b"1 2 3\n4 5 6\n", 11, 3, 4, 3, [0, 1, 2], "f.dump", 1, 5, 10)
+    assert str(ei.value) == "f.dump, snapshot 1 (timestep 5): unparseable block"
+
+
+def test_scan_bad_line():
+    """Reason: the line-by-line scan names the first bad row (0-based) and why, decoding bytes leniently."""
+    assert readers._scan_bad_line(b"1 2 3\n4 5\n", 3) == (1, "expected 3 columns, found 2")
+    assert readers._scan_bad_line(b"1 2 3\n\n", 3) == (1, "expected 3 columns, found 0")
+    assert readers._scan_bad_line(b"1 \xff 3", 3) == (0, "non-numeric value '\ufffd'")
+    assert readers._scan_bad_line(b"1 2 3\n4 -inf 6", 3) == (1, "non-finite value '-inf'")
+    assert readers._scan_bad_line(b"1 2 3\n4 5 6", 3) == (-1, "unparseable block")
+
+
+def test_pyarrow_single_row_with_trailing_blank_before_another_snapshot(tmp_path, monkeypatch):
+    """Reason: the field count comes from the block's own first row (here one row with a trailing blank,
+    followed by a snapshot whose rows have none), so pyarrow reads both blocks itself."""
+    monkeypatch.setattr(readers, "_COMPILED", None)
+    p = write(tmp_path, header(0, 1) + "1 2 3 \n" + header(1, 2) + "4 5 6\n7 8 9")
+    spy = Spy(monkeypatch)
+    s = list(readers.iter_snapshots(p))
+    assert [x.data.tolist() for x in s] == [[[1, 2, 3]], [[4, 5, 6], [7, 8, 9]]]
+    assert spy.calls["_parse_fast_pyarrow"] == 2 and spy.calls["_parse_block"] == 0
