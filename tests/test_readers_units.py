@@ -837,3 +837,31 @@ def test_pyarrow_single_row_with_trailing_blank_before_another_snapshot(tmp_path
     s = list(readers.iter_snapshots(p))
     assert [x.data.tolist() for x in s] == [[[1, 2, 3]], [[4, 5, 6], [7, 8, 9]]]
     assert spy.calls["_parse_fast_pyarrow"] == 2 and spy.calls["_parse_block"] == 0
+
+
+def test_tilted_box_line_reads_three_numbers(tmp_path, parser):
+    """Reason: a triclinic BOX BOUNDS line holds lo hi tilt; a fourth token is not read."""
+    text = header(0, 1, box=("0 10 1 junk", "0 10 0 nan", "0 1 0"), flags="xy xz yz pp pp pp") + "1 2 3\n"
+    (s,) = readers.iter_snapshots(write(tmp_path, text))
+    assert s.box.lo.tolist() == [0, 0, 0] and s.box.hi.tolist() == [9, 10, 1] and s.box.xy == 1
+
+
+def test_bad_token_ending_a_block_is_named(tmp_path, parser):
+    """Reason: a non-number as the very last field of a block (here '1X', line 33) is refused with its line,
+    whether the count is trusted or not."""
+    rows = [ROWS[0], ROWS[1], ["6 9.75 1X"]]
+    p = write(tmp_path, three(rows=rows))
+    want = f"{p}, snapshot 2 (timestep 200), line 33: non-numeric value '1X'"
+    assert err(p) == want and err(p, trust_count=False) == want
+
+
+def test_checking_path_reads_single_space_blocks_in_one_pass(tmp_path, monkeypatch):
+    """Reason: a block pyarrow refuses (every row but the last with a trailing blank) that is single-space
+    separated goes through one pandas pass converting the kept columns (3 rows x 2 separators + 2 trailing
+    blanks = 8 blanks)."""
+    monkeypatch.setattr(readers, "_COMPILED", None)
+    p = write(tmp_path, header(0, 3) + "1 2 3 \n4 5 6 \n7 8 9")
+    spy = ReadCsvSpy(monkeypatch)
+    (s,) = readers.iter_snapshots(p, use=["x"])
+    assert s.columns == ["x", "y"] and s.data.tolist() == [[2, 3], [5, 6], [8, 9]]
+    assert spy.calls == [(" ", [1, 2])]
