@@ -832,7 +832,7 @@ def test_pyarrow_single_row_with_trailing_blank_before_another_snapshot(tmp_path
     """Reason: the field count comes from the block's own first row (here one row with a trailing blank,
     followed by a snapshot whose rows have none), so pyarrow reads both blocks itself."""
     monkeypatch.setattr(readers, "_COMPILED", None)
-    p = write(tmp_path, header(0, 1) + "1 2 3 \n" + header(1, 2) + "4 5 6\n7 8 9")
+    p = write(tmp_path, header(0, 1) + "1 2 3 \n" + header(1, 2) + "4 5 6\n7 8 9\n")
     spy = Spy(monkeypatch)
     s = list(readers.iter_snapshots(p))
     assert [x.data.tolist() for x in s] == [[[1, 2, 3]], [[4, 5, 6], [7, 8, 9]]]
