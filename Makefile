@@ -44,9 +44,15 @@ setup: system-deps $(VENV)/.installed postproc/_fastparse.so postproc/_kernels.s
 # The whole paper: IFC Figs. 2-3, every simulation and analysis, Fig. 4, results/report.md
 # (PRESET=quick -> results/quick/report.md, PRESET=tiny -> results/tiny/report.md).  A killed run
 # resumes with the same command (after `$(VENV)/bin/snakemake --unlock` if it was SIGKILLed).
+# Each invocation appends a start line and, when snakemake returns, an end line to
+# <results_dir>/reproduce_segments.tsv; benchmarks/reproduce_record.py turns them into the run's record.
 reproduce: setup
 	$(PY) -m rules.scripts.configcheck --preset $(PRESET)
-	$(VENV)/bin/snakemake --cores $(CORES) --config preset=$(PRESET) --rerun-incomplete --keep-going
+	@seg="$$($(PY) -m rules.scripts.configcheck --preset $(PRESET) --results-dir)/reproduce_segments.tsv"; \
+	  mkdir -p "$$(dirname "$$seg")"; \
+	  printf 'start\t%s\t%s\n' "$$(date -u +%FT%TZ)" "$(CORES)" >> "$$seg"; \
+	  $(VENV)/bin/snakemake --cores $(CORES) --config preset=$(PRESET) --rerun-incomplete --keep-going; rc=$$?; \
+	  printf 'end\t%s\t%s\t%s\n' "$$(date -u +%FT%TZ)" "$(CORES)" "$$rc" >> "$$seg"; exit $$rc
 	$(MAKE) --no-print-directory report PRESET=$(PRESET)
 	@echo "reproduce: done -> $$($(PY) -m rules.scripts.configcheck --preset $(PRESET) --results-dir)/report.md"
 
