@@ -17,6 +17,8 @@ text between the markers is replaced by the table NAME made from:
 * ``stiffness``: ``benchmarks/results/stiffness.csv`` and ``.json`` (``benchmarks/stiffness.py``);
 * ``schedule``: ``benchmarks/results/schedule.json`` (``benchmarks/schedule_bench.py``): one-rank
   simulations side by side against two-rank ones in turn;
+* ``reproduce``: ``benchmarks/results/reproduce_paper.json`` (``benchmarks/reproduce_record.py``): the paper
+  preset's end-to-end run, segment by segment, and the simulations it has finished;
 * ``steady``: ``benchmarks/results/steady_onsets.json`` (``benchmarks/steady_onsets.py``): when each run
   became level by the decks' steady-state test (in inputs/README.md).
 
@@ -212,7 +214,38 @@ def steady_table() -> str:
     return "\n".join(lines) + "\n"
 
 
+def reproduce_table() -> str:
+    """The paper preset's end-to-end run so far (``benchmarks/results/reproduce_paper.json``,
+    benchmarks/reproduce_record.py): its segments, and every simulation finished with its CPU seconds."""
+    rec = json.loads((ROOT / "benchmarks" / "results" / "reproduce_paper.json").read_text())
+    segs = rec["segments"]
+    lines = [
+        f"`{rec['run_command']}`, recorded by `{rec['command']}`; {rec['generated_utc'][:10]}, "
+        f"{rec['machine']['cpus']} cores ({rec['machine']['cpu_model']}). "
+        f"{rec['simulations_finished']} of {rec['simulations_total']} simulations finished, "
+        f"{_fmt(rec['cpu_s_finished_simulations'], 5)} CPU s; report {'written' if rec['report_written'] else 'not yet written'}; "
+        f"{len(segs)} segment(s), {_fmt(rec['wall_s_total'], 5)} s wall"
+        + (" (a lower bound: a segment was interrupted)" if any(g["wall_is_lower_bound"] for g in segs) else "")
+        + ".",
+        "",
+        "| segment start (UTC) | cores | wall s | exit status of snakemake |",
+        "|---|---|---|---|",
+    ]
+    for g in segs:
+        ex = "no end line (running, or killed)" if g["interrupted"] else str(g["exit"])
+        lines.append(f"| {g['start_utc']} | {g['cores']} | {_fmt(g['wall_s'], 5)} | {ex} |")
+    lines += ["", "| simulation | kind | CPU s | wall s |", "|---|---|---|---|"]
+    for r in rec["simulations"]:
+        if r["finished"]:
+            lines.append(
+                f"| {r['engine']} {r['case']} seed {r['seed']} | {r['kind']} | {_fmt(r['cpu_s'], 5)} | "
+                f"{_fmt(r['wall_s'], 5)} |"
+            )
+    return "\n".join(lines) + "\n"
+
+
 TABLES = {
+    "reproduce": reproduce_table,
     "steady": steady_table,
     "stiffness": stiffness_table,
     "fidelity": fidelity_table,
