@@ -335,12 +335,14 @@ def test_large_timestep_needs_the_explicit_override():
         assert "--var allow_large_timestep true" in cmd and "--var dt_max_frac 0.64" in cmd, cmd
 
 
-# ------------------------------------------------------------------ the real tiny run (~2 min)
+# ------------------------------------------------------------------ the real tiny run
 @pytest.fixture(scope="module")
 def tiny_run():
     workdir = Path(tempfile.mkdtemp(prefix="test_workflow_tiny-"))
     t0 = time.time()
-    rc, out = snakemake(["--cores", "2", "--config", "preset=tiny"], workdir, timeout=600)
+    # a hang guard, not a speed check: the run takes 5-10 min on 2 cores, and more than 600 s when another
+    # job shares the cores
+    rc, out = snakemake(["--cores", "2", "--config", "preset=tiny"], workdir, timeout=1800)
     seconds = time.time() - t0
     (workdir / "snakemake.out").write_text(out)
     print(f"tiny workflow: rc {rc} in {seconds:.1f} s ({workdir})")
