@@ -35,17 +35,6 @@ from rules.scripts import configcheck, workflow_lib  # noqa: E402
 SEGMENTS_NAME = "reproduce_segments.tsv"
 
 
-def read_benchmark(path: Path) -> dict | None:
-    """{'wall_s', 'cpu_s'} of one snakemake benchmark TSV (header + one row), None if it has no row."""
-    lines = path.read_text().splitlines()
-    if len(lines) < 2:
-        return None
-    head, vals = lines[0].split("\t"), lines[1].split("\t")
-    row = dict(zip(head, vals))
-    cpu = row.get("cpu_time")
-    return {"wall_s": float(row["s"]), "cpu_s": float(cpu) if cpu not in (None, "", "NA") else None}
-
-
 def parse_time(text: str) -> dt.datetime:
     """A UTC time written by `date -u +%FT%TZ`."""
     return dt.datetime.strptime(text.strip(), "%Y-%m-%dT%H:%M:%SZ").replace(tzinfo=dt.UTC)
@@ -117,7 +106,7 @@ def record(preset: str, config_paths: list[Path], results: Path | None = None) -
         for engine, case, seed in matrix:
             bench = bench_dir / "simulate" / engine / case / f"seed{seed}.tsv"
             finished = (results / "sim" / engine / case / f"seed{seed}" / "meta.json").exists() and bench.exists()
-            cost = read_benchmark(bench) if finished else None
+            cost = workflow_lib.read_benchmark(bench) if finished else None
             sims.append(
                 {
                     "engine": engine,
@@ -132,7 +121,7 @@ def record(preset: str, config_paths: list[Path], results: Path | None = None) -
 
     per_rule: dict[str, dict] = defaultdict(lambda: {"jobs": 0, "cpu_s": 0.0, "wall_s": 0.0})
     for path in benchmarks:
-        cost = read_benchmark(path)
+        cost = workflow_lib.read_benchmark(path)
         if cost is None:
             continue
         rule = path.relative_to(bench_dir).parts[0].removesuffix(".tsv")

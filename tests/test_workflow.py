@@ -340,8 +340,8 @@ def test_large_timestep_needs_the_explicit_override():
 def tiny_run():
     workdir = Path(tempfile.mkdtemp(prefix="test_workflow_tiny-"))
     t0 = time.time()
-    # a hang guard, not a speed check: the run takes 5-10 min on 2 cores, and more than 600 s when another
-    # job shares the cores
+    # a hang guard, not a speed check: the run took 295 s on 2 otherwise idle cores, and more than 600 s with
+    # a paper-scale simulation on one of them
     rc, out = snakemake(["--cores", "2", "--config", "preset=tiny"], workdir, timeout=1800)
     seconds = time.time() - t0
     (workdir / "snakemake.out").write_text(out)

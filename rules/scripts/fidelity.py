@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 
 from postproc import fidelity
+from rules.scripts.workflow_lib import read_benchmark
 
 _ANALYSIS = re.compile(r"/fidelity/analysis/([^/]+)/([^/]+)/([^/]+)/seed(\d+)/summary\.json$")
 _SIM = re.compile(r"/sim/([^/]+)/([^/]+)/seed(\d+)/?$")
@@ -67,12 +68,8 @@ def run_costs(sims: dict, results: Path) -> list[dict]:
     for (engine, case, seed), sim in sorted(sims.items()):
         meta = json.loads((sim / "meta.json").read_text()) if (sim / "meta.json").exists() else {}
         bench = results / "benchmarks" / "simulate" / engine / case / f"seed{seed}.tsv"
-        cpu = None
-        if bench.exists():
-            lines = bench.read_text().splitlines()
-            if len(lines) > 1:
-                head, vals = lines[0].split("\t"), lines[1].split("\t")
-                cpu = float(vals[head.index("cpu_time")]) if "cpu_time" in head else None
+        cost = read_benchmark(bench) if bench.exists() else None
+        cpu = cost["cpu_s"] if cost else None
         rows.append(
             {
                 "engine": engine,

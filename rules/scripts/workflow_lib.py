@@ -178,6 +178,17 @@ def launcher(C, engine):
     return C["resources"][engine]["mpi"]
 
 
+def read_benchmark(path):
+    """{'wall_s', 'cpu_s'} of one snakemake ``benchmark:`` file (a header and one row; ``cpu_time`` is
+    user + system seconds of the job's processes, None when absent), None if the file has no row."""
+    lines = Path(path).read_text().splitlines()
+    if len(lines) < 2:
+        return None
+    row = dict(zip(lines[0].split("\t"), lines[1].split("\t")))
+    cpu = row.get("cpu_time")
+    return {"wall_s": float(row["s"]), "cpu_s": float(cpu) if cpu not in (None, "", "NA") else None}
+
+
 def runs(C):
     """(engine, case, seed) of the whole run matrix."""
     return [(e, c, s) for c in C["cases"] for e in case_engines(C, c) for s in C["seeds"]]
