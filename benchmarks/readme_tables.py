@@ -91,6 +91,15 @@ def quick_cost_table() -> str:
             f"| {engine} | {len(g)} | {ranks} | {_fmt(g.cpu_seconds.sum(), 4)} | {lo.case} {_fmt(lo.cpu_seconds, 4)} "
             f"| {hi.case} {_fmt(hi.cpu_seconds, 4)} |"
         )
+    cpus = record["machine"]["cpus"]
+    main_cases = runs[~runs.case.isin(record["levers"])]
+    lines.append("")
+    lines.append(
+        f"The simulations alone need at least CPU s / {cpus} of wall time on this {cpus}-core machine: the "
+        f"{len(main_cases)} main-case runs {_fmt(main_cases.cpu_seconds.sum(), 4)} CPU s, "
+        f"≥ {main_cases.cpu_seconds.sum() / cpus / 60:.0f} min; all {len(runs)} runs with the levers "
+        f"{_fmt(runs.cpu_seconds.sum(), 4)} CPU s, ≥ {runs.cpu_seconds.sum() / cpus / 60:.0f} min."
+    )
     return "\n".join(lines) + "\n"
 
 

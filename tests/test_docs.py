@@ -49,3 +49,27 @@ def test_no_diary_in_tracked_text(path):
     text = path.read_text(errors="replace")
     hits = [(n + 1, line.strip()) for n, line in enumerate(text.splitlines()) for p in HISTORY if p.search(line)]
     assert not hits, f"{path.relative_to(ROOT)}: {hits[:5]}"
+
+
+def test_quick_cost_line_sums_the_main_cases_and_all_runs(tmp_path, monkeypatch):
+    """Reason: the README's lower bound on the quick preset's wall time is CPU s / cores; by hand, main cases
+    100 + 140 = 240 CPU s -> 2 min on 2 cores, with the 120 CPU s lever 360 CPU s -> 3 min."""
+    import json
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import readme_tables
+
+    record = {
+        "machine": {"cpus": 2},
+        "levers": {"hopper60_mu02": {}},
+        "runs": [
+            {"engine": "lammps", "case": "hopper60", "ranks": 1, "cpu_seconds": 100.0},
+            {"engine": "lammps", "case": "hopper60_mu02", "ranks": 1, "cpu_seconds": 120.0},
+            {"engine": "liggghts", "case": "shear", "ranks": 1, "cpu_seconds": 140.0},
+        ],
+    }
+    (tmp_path / "run.json").write_text(json.dumps(record))
+    monkeypatch.setattr(readme_tables, "FIDELITY", tmp_path)
+    text = readme_tables.quick_cost_table()
+    assert "| lammps | 2 | 1 | 220 | hopper60 100 | hopper60_mu02 120 |" in text
+    assert "the 2 main-case runs 240 CPU s, ≥ 2 min; all 3 runs with the levers 360 CPU s, ≥ 3 min." in text
