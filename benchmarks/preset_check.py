@@ -1,7 +1,7 @@
 """Does the `quick` preset stay inside the noise band of the paper-scale run, scene by scene?
 
     .venv/bin/python benchmarks/preset_check.py [--paper results] [--quick results/quick]
-        [--cases hopper60,shaken,shear] [--engines lammps] [--seed 1] [--paper-seed K]
+        [--cases hopper60,shaken,shear] [--engines lammps] [--seed 1] [--paper-seed K] [--scatter-seed K]
         [--out results/speed_accuracy/presets]
 
 Reads what the workflow itself produced for the two presets (run `make reproduce PRESET=quick` and the
@@ -25,6 +25,11 @@ p = 0.05 ... 0.95, the bootstrap q95 and n; under ``quick`` also KS to the paper
 per case ``analysis``, the analysis conventions both runs were analysed with (their summary.json
 ``alpha_max_deg`` and ``conventions``: config.yaml's main convention when made by the workflow; the two runs
 must agree), so that a fresh run is analysed the same way.
+``--scatter-seed K`` reads the paper preset's run of seed K as well: per quantity the seed scatter
+KS(paper seed K, paper run) (the run-to-run spread that one run's bootstrap misses), the band
+max(floor, seed scatter) and whether KS(quick, paper) <= band (CSV ``seed_scatter_<q>``, ``band_<q>``,
+``inside_seed_band``; fixture ``quick.quantities.<q>.{seed_scatter, band, inside_band}`` and the seed K run's
+results dir, CPU seconds, snapshots and deck variables under ``scatter``).
 An existing fixture is merged by case key: the compared ``<engine>/<case>`` entries are replaced or added
 and every other case is kept as it was (byte for byte).  The fixture's top-level ``command``,
 ``generated_utc``, ``rule`` and ``workflow_target`` describe the cases that carry no such keys of their own;
@@ -108,10 +113,18 @@ def same_analysis(summary_paper: dict, summary_quick: dict, what: str) -> dict:
 
 
 def compare(
-    paper: Path, quick: Path, engine: str, case: str, seed: int = 1, n_boot: int = 200, paper_seed: int | None = None
+    paper: Path,
+    quick: Path,
+    engine: str,
+    case: str,
+    seed: int = 1,
+    n_boot: int = 200,
+    paper_seed: int | None = None,
+    scatter_seed: int | None = None,
 ) -> dict:
-    """One CSV row: KS, floor, inside, medians, counts and costs of the quick run against the paper run."""
-    return _compare(paper, quick, engine, case, seed, n_boot, paper_seed)[0]
+    """One CSV row: KS, floor, inside, medians, counts and costs of the quick run against the paper run (and,
+    with ``scatter_seed``, the seed scatter and band)."""
+    return _compare(paper, quick, engine, case, seed, n_boot, paper_seed, scatter_seed)[0]
 
 
 def _deck_vars(preset_dir: Path, engine: str, case: str, seed: int) -> dict:
@@ -122,13 +135,32 @@ def _deck_vars(preset_dir: Path, engine: str, case: str, seed: int) -> dict:
 
 
 def _compare(
-    paper: Path, quick: Path, engine: str, case: str, seed: int = 1, n_boot: int = 200, paper_seed: int | None = None
+    paper: Path,
+    quick: Path,
+    engine: str,
+    case: str,
+    seed: int = 1,
+    n_boot: int = 200,
+    paper_seed: int | None = None,
+    scatter_seed: int | None = None,
 ) -> tuple[dict, dict]:
     """(CSV row, per-run statistics for a fixture) of one (engine, case); the paper run of seed ``paper_seed``
-    (default ``seed``)."""
+    (default ``seed``).  With ``scatter_seed`` K, the paper run of seed K gives the seed scatter
+    KS(paper seed K, paper run) of each quantity and the band max(floor, seed scatter)."""
     pseed = seed if paper_seed is None else paper_seed
     sp, summ_p = _samples(paper, engine, case, pseed)
     sq, summ_q = _samples(quick, engine, case, seed)
+    scatter = None
+    if scatter_seed is not None:
+        if scatter_seed == pseed:
+            raise SystemExit(f"preset_check: --scatter-seed {scatter_seed} is the paper run's own seed")
+        ss, summ_s = _samples(paper, engine, case, scatter_seed)
+        same_analysis(summ_p, summ_s, f"{engine}/{case} paper seeds {pseed} and {scatter_seed}")
+        scatter = {
+            "seed": scatter_seed,
+            "cpu_s": _cpu_seconds(paper, engine, case, scatter_seed),
+            "snapshots": len(ss.snapshots),
+        }
     cost_p, cost_q = _cpu_seconds(paper, engine, case, pseed), _cpu_seconds(quick, engine, case, seed)
     row = {
         "engine": engine,
@@ -174,7 +206,17 @@ def _compare(
                 "quantiles": {f"{p:g}": s.quantile(q, p) for p in FIXTURE_P},
             }
         stats["quick"]["quantities"][q].update({"ks_to_reference": k, "floor": floor, "inside": c["inside"]})
+        if scatter is not None:
+            spread = samples.ks(ss, sp, q)
+            band = max(floor, spread)
+            row.update({f"seed_scatter_{q}": spread, f"band_{q}": band, f"inside_seed_band_{q}": bool(k <= band)})
+            stats["quick"]["quantities"][q].update(
+                {"seed_scatter": spread, "band": band, "inside_band": bool(k <= band)}
+            )
     row["inside_band"] = bool(inside)
+    if scatter is not None:
+        row["inside_seed_band"] = all(row[f"inside_seed_band_{q}"] for q in QUANTITIES)
+        stats["scatter"] = scatter
     return row, stats
 
 
@@ -206,9 +248,11 @@ def _workflow_target(a, pairs) -> str:
     """The commands that build both result dirs (for LAMMPS alone: Makefile `preset-check`)."""
     cases = sorted({c for _, c in pairs})
     engines = sorted({e for e, _ in pairs})
+    scatter_seed = getattr(a, "scatter_seed", None)
+    seeds = {"paper": [a.seed] + ([scatter_seed] if scatter_seed is not None else []), "quick": [a.seed]}
     snake = "; ".join(
         f".venv/bin/snakemake --cores {a.workflow_cores} --config preset={preset} --rerun-incomplete "
-        + " ".join(f"{d}/analysis/{e}/{c}/seed{a.seed}/summary.json" for e in engines for c in cases)
+        + " ".join(f"{d}/analysis/{e}/{c}/seed{k}/summary.json" for k in seeds[preset] for e in engines for c in cases)
         for preset, d in (("paper", "results"), ("quick", "results/quick"))
     )
     if engines == ["lammps"]:
@@ -267,6 +311,18 @@ def _fixture(a, argv: list[str], pairs, stats: list[dict]) -> dict:
                 f"{engine}_deck_vars": _deck_vars(d, engine, case, a.seed),
                 "quantities": st[tag]["quantities"],
             }
+        if "scatter" in st:  # the second paper-scale seed behind each quantity's seed_scatter
+            sc = st["scatter"]
+            if not math.isfinite(sc["cpu_s"]):
+                raise SystemExit(
+                    f"preset_check: no CPU time for paper seed {sc['seed']} {engine}/{case}: "
+                    f"{a.paper}/benchmarks/simulate/{engine}/{case}/seed{sc['seed']}.tsv is missing"
+                )
+            entry["scatter"] = {
+                "results_dir": _rel(a.paper),
+                **sc,
+                f"{engine}_deck_vars": _deck_vars(a.paper, engine, case, sc["seed"]),
+            }
         cases[f"{engine}/{case}"] = {"analysis": st["analysis"], **entry}
     return {
         "command": _command(argv),
@@ -324,6 +380,13 @@ def main(argv=None) -> int:
         help="seed of the paper run (default --seed): the scatter between seeds, e.g. --quick results --seed 2 "
         "--paper-seed 1 compares two paper-scale seeds; not with --fixture",
     )
+    ap.add_argument(
+        "--scatter-seed",
+        type=int,
+        default=None,
+        help="a second paper-scale seed: the seed scatter KS(paper seed K, paper run) per quantity and the band "
+        "max(floor, seed scatter), recorded in the CSV and, under 'quick' and 'scatter', in a --fixture",
+    )
     ap.add_argument("--n-boot", type=int, default=200)
     ap.add_argument(
         "--out",
@@ -350,7 +413,11 @@ def main(argv=None) -> int:
     ]
     if a.fixture and a.paper_seed not in (None, a.seed):
         ap.error("--fixture records runs of one seed: leave --paper-seed out or equal to --seed")
-    done = [_compare(a.paper, a.quick, e, c, a.seed, a.n_boot, a.paper_seed) for e, c in pairs]  # inputs checked first
+    if a.scatter_seed is not None and a.scatter_seed == (a.seed if a.paper_seed is None else a.paper_seed):
+        ap.error(f"--scatter-seed {a.scatter_seed} is the paper run's own seed: give another paper-scale seed")
+    done = [
+        _compare(a.paper, a.quick, e, c, a.seed, a.n_boot, a.paper_seed, a.scatter_seed) for e, c in pairs
+    ]  # inputs checked first
     rows = [r for r, _ in done]
     fixture = None
     if a.fixture:  # every input it records is read before anything is written
@@ -363,6 +430,7 @@ def main(argv=None) -> int:
         ["engine", "case", "cpu_s_paper", "cpu_s_quick", "contacts_per_grain_paper", "contacts_per_grain_quick"]
         + [f"{p}_{q}" for q in QUANTITIES for p in ("ks", "floor")]
         + ["inside_band"]
+        + ([f"seed_scatter_{q}" for q in QUANTITIES] + ["inside_seed_band"] if a.scatter_seed is not None else [])
     )
     with pd.option_context("display.width", 220, "display.max_columns", 30, "display.precision", 3):
         print(df[cols].to_string(index=False))

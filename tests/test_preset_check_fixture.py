@@ -121,7 +121,8 @@ def test_main_merges_into_the_file_it_is_given(tmp_path, monkeypatch):
 def _summary(**conv) -> dict:
     base = {"volume": "disk", "lever": "overlap", "tensor": "unsymmetrised", "sigma1": "3d", "min_contacts": 1}
     base |= {"pile_phi": None, "sample": "chains", "above_mean_filter": False, "angles": "degrees"}
-    return {"alpha_max_deg": 90.0, "conventions": {**base, **conv}}
+    counts = {"particles": 100, "contacts": 50, "rattlers": 10}
+    return {"alpha_max_deg": 90.0, "conventions": {**base, **conv}, "counts": counts}
 
 
 def test_analysis_is_recorded_and_must_agree():
@@ -172,3 +173,62 @@ def test_paper_seed_is_refused_with_a_fixture(tmp_path, monkeypatch):
     with pytest.raises(SystemExit) as exc:
         preset_check.main(["--seed", "1", "--paper-seed", "2", "--fixture", str(tmp_path / "f.json")])
     assert exc.value.code == 2 and not (tmp_path / "f.json").exists()
+
+
+def _one_bin_run(share_high: float, n_snap: int = 4, per_snap: int = 400):
+    """A run whose snapshots are all alike: per quantity a fraction ``share_high`` of the values in a high fine
+    bin and the rest in a low one, so its bootstrap floor is 0 and KS between two such runs is the difference of
+    their shares (the ECDF steps once at each bin)."""
+    import numpy as np
+
+    from postproc import cdfs
+    from postproc.samples import Samples
+
+    counts = {}
+    for q, edges in cdfs.FINE_EDGES.items():
+        row = np.zeros(len(edges) + 1)
+        row[len(edges) // 4] = per_snap * (1 - share_high)
+        row[3 * len(edges) // 4] = per_snap * share_high
+        counts[q] = np.tile(row, (n_snap, 1))
+    return Samples(np.arange(n_snap) * 1000, counts)
+
+
+def test_scatter_seed_gives_the_band_of_two_paper_seeds(tmp_path, monkeypatch):
+    """Reason: with --scatter-seed the band is max(floor, KS(paper seed 2, paper seed 1)), worked by hand: the
+    paper seed 1 has no value high, seed 2 half of them and the quick run a quarter, every run with identical
+    snapshots (floors 0); so KS(quick, paper) = 0.25 is outside the floor 0 and inside the band 0.5, and the
+    fixture names seed 2's run."""
+    runs = {("paper", 1): _one_bin_run(0.0), ("paper", 2): _one_bin_run(0.5), ("quick", 1): _one_bin_run(0.25)}
+    monkeypatch.setattr(preset_check, "_samples", lambda d, e, c, s: (runs[(d.name, s)], _summary()))
+    monkeypatch.setattr(preset_check, "_cpu_seconds", lambda d, e, c, s: {"paper": 900.0 + s, "quick": 300.0}[d.name])
+    monkeypatch.setattr(preset_check, "_deck_vars", lambda d, e, c, s: {"seed": str(s), "where": d.name})
+    monkeypatch.setattr(preset_check, "plot", lambda df, path: None)
+    fixture = tmp_path / "f.json"
+    argv = ["--engines", "liggghts", "--cases", "shear", "--scatter-seed", "2", "--n-boot", "20"]
+    argv += ["--paper", str(tmp_path / "paper"), "--quick", str(tmp_path / "quick")]
+    argv += ["--out", str(tmp_path / "out"), "--fixture", str(fixture)]
+    assert preset_check.main(argv) == 0
+    written = json.loads(fixture.read_text())
+    case = written["cases"]["liggghts/shear"]
+    for q in ("A", "delta", "alpha"):
+        d = case["quick"]["quantities"][q]
+        assert d["ks_to_reference"] == pytest.approx(0.25) and d["floor"] == pytest.approx(0.0)
+        assert d["seed_scatter"] == pytest.approx(0.5) and d["band"] == pytest.approx(0.5)
+        assert (d["inside"], d["inside_band"]) == (False, True)
+    assert case["scatter"]["seed"] == 2 and case["scatter"]["cpu_s"] == 902.0 and case["scatter"]["snapshots"] == 4
+    assert case["scatter"]["liggghts_deck_vars"] == {"seed": "2", "where": "paper"}
+    target = preset_check.provenance(written, "liggghts/shear")["workflow_target"]
+    assert "results/analysis/liggghts/shear/seed2/summary.json" in target
+    assert "results/quick/analysis/liggghts/shear/seed2" not in target  # the quick run is seed 1 only
+    import pandas as pd
+
+    row = pd.read_csv(tmp_path / "out.csv").iloc[0]
+    assert row["band_A"] == pytest.approx(0.5) and not row["inside_band"] and row["inside_seed_band"]
+
+
+def test_scatter_seed_equal_to_the_paper_seed_is_refused(monkeypatch):
+    """Reason: the scatter of a run against itself is 0 and would shrink the band to the floor unnoticed."""
+    monkeypatch.setattr(preset_check, "_compare", lambda *a, **k: pytest.fail("compared before refusing"))
+    with pytest.raises(SystemExit) as exc:
+        preset_check.main(["--seed", "1", "--scatter-seed", "1"])
+    assert exc.value.code == 2
