@@ -323,7 +323,8 @@ def _fixture(a, argv: list[str], pairs, stats: list[dict]) -> dict:
                 **sc,
                 f"{engine}_deck_vars": _deck_vars(a.paper, engine, case, sc["seed"]),
             }
-        cases[f"{engine}/{case}"] = {"analysis": st["analysis"], **entry}
+        label = {"label": f"{engine} {case}, {a.label}"} if a.label else {}
+        cases[f"{engine}/{case}"] = {**label, "analysis": st["analysis"], **entry}
     return {
         "command": _command(argv),
         "generated_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
@@ -386,6 +387,12 @@ def main(argv=None) -> int:
         default=None,
         help="a second paper-scale seed: the seed scatter KS(paper seed K, paper run) per quantity and the band "
         "max(floor, seed scatter), recorded in the CSV and, under 'quick' and 'scatter', in a --fixture",
+    )
+    ap.add_argument(
+        "--label",
+        default=None,
+        help="with --fixture: what the quick runs change, stored per case as '<engine> <case>, LABEL' "
+        "(e.g. a lever's setting)",
     )
     ap.add_argument("--n-boot", type=int, default=200)
     ap.add_argument(

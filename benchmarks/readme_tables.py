@@ -10,6 +10,9 @@ text between the markers is replaced by the table NAME made from:
 * ``fidelity``: ``benchmarks/results/fidelity_quick/statements.csv`` and ``run.json`` (a copy of
   ``results/quick/fidelity/`` from ``snakemake --cores 2 fidelity --config preset=quick``);
 * ``quick_cost``: the cost of every run of that study (``run.json``);
+* ``main_convention``: ``benchmarks/results/quick_vs_paper_main.json`` and ``quick_levers_main.json``
+  (``benchmarks/preset_check.py --fixture`` on the workflow's quick and paper runs): every case of both engines
+  under the main analysis convention, and the levers tried on the cases outside;
 * ``fill``: the hopper fill lever's flow state (``flow_lammps_<run>.json``, written by
   ``rules/scripts/pictures.py profile SIM --json``) and alpha50;
 * ``quick_vs_paper``: ``tests/fixtures/speed_accuracy/*.json`` (``make preset-check`` and
@@ -106,25 +109,71 @@ def quick_cost_table() -> str:
 _ENGINE_NAMES = {"lammps": "LAMMPS", "liggghts": "LIGGGHTS"}
 
 
+def _quick_row(label: str, paper_cpu, quick: dict, band_key: str) -> str:
+    """One row of the quick-against-paper table: costs, KS of P(A) / P(delta) / P(alpha) and the band
+    (``band_key``: 'floor' where a case has one paper-scale seed, 'band' = max(floor, seed scatter))."""
+    qs = ("A", "delta", "alpha")
+    ks = " / ".join(_fmt(quick["quantities"][k]["ks_to_reference"], 2) for k in qs)
+    band = " / ".join(_fmt(quick["quantities"][k][band_key], 2) for k in qs)
+    return f"| {label} | {_fmt(paper_cpu, 4)} | {_fmt(quick['cpu_s'], 4)} | {ks} | {band} |"
+
+
+def _case_label(name: str) -> str:
+    engine, case = name.split("/")
+    return case if engine == "lammps" else f"{case} ({_ENGINE_NAMES.get(engine, engine)})"
+
+
 def quick_vs_paper_table() -> str:
+    """The stored quick-preset checks: the hoppers (one paper seed: the floor), the LAMMPS shear
+    (speed_accuracy's record) and the LIGGGHTS shear (preset_check --scatter-seed: the band)."""
     hop = json.loads((FIXTURES / "hopper_quick_vs_paper.json").read_text())
     shear = json.loads((FIXTURES / "quick_vs_reference.json").read_text())
+    lig_shear = json.loads((FIXTURES / "shear_quick_vs_paper.json").read_text())
     lines = [
         "| case (LAMMPS unless named) | paper CPU s | quick CPU s | KS P(A) / P(δ) / P(α) | band A / δ / α |",
         "|---|---|---|---|---|",
     ]
-    for name, c in hop["cases"].items():
-        q = c["quick"]
-        ks = " / ".join(_fmt(q["quantities"][k]["ks_to_reference"], 2) for k in ("A", "delta", "alpha"))
-        band = " / ".join(_fmt(q["quantities"][k]["floor"], 2) for k in ("A", "delta", "alpha"))
-        engine, case = name.split("/")
-        label = case if engine == "lammps" else f"{case} ({_ENGINE_NAMES.get(engine, engine)})"
-        lines.append(f"| {label} | {_fmt(c['paper']['cpu_s'], 4)} | {_fmt(q['cpu_s'], 4)} | {ks} | {band} |")
-    q = shear["quick"]
-    ks = " / ".join(_fmt(q["quantities"][k]["ks_to_reference"], 2) for k in ("A", "delta", "alpha"))
-    band = " / ".join(_fmt(q["quantities"][k]["band"], 2) for k in ("A", "delta", "alpha"))
-    ref = shear["reference"]
-    lines.append(f"| shear | {_fmt(ref.get('cpu_s'), 4)} | {_fmt(q['cpu_s'], 4)} | {ks} | {band} |")
+    lines += [_quick_row(_case_label(n), c["paper"]["cpu_s"], c["quick"], "floor") for n, c in hop["cases"].items()]
+    lines.append(_quick_row("shear", shear["reference"].get("cpu_s"), shear["quick"], "band"))
+    lines += [
+        _quick_row(_case_label(n), c["paper"]["cpu_s"], c["quick"], "band") for n, c in lig_shear["cases"].items()
+    ]
+    return "\n".join(lines) + "\n"
+
+
+MAIN_CHECK = ROOT / "benchmarks" / "results" / "quick_vs_paper_main.json"
+MAIN_LEVERS = ROOT / "benchmarks" / "results" / "quick_levers_main.json"
+
+
+def _outside(quick: dict, band_key: str) -> str:
+    """The quantities whose KS exceeds the band, with KS / band (e.g. 'α 2.83×'); 'none' when all are inside."""
+    names = {"A": "A", "delta": "δ", "alpha": "α"}
+    out = []
+    for q, name in names.items():
+        d = quick["quantities"][q]
+        band = d.get(band_key, d["floor"])
+        if d["ks_to_reference"] > band:
+            out.append(f"{name} {d['ks_to_reference'] / band:.2f}×")
+    return ", ".join(out) or "none"
+
+
+def main_convention_table() -> str:
+    """Every case of both engines under the workflow's main analysis convention: the workflow's quick runs
+    against its paper-scale runs (``quick_vs_paper_main.json``, benchmarks/preset_check.py), then the levers
+    tried on the cases outside (``quick_levers_main.json``); the band is max(floor, seed scatter) where a
+    second paper-scale seed was run, else the floor."""
+    lines = [
+        "| case | paper CPU s | quick CPU s | KS P(A) / P(δ) / P(α) | band A / δ / α | outside (KS / band) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for path in (MAIN_CHECK, MAIN_LEVERS):
+        record = json.loads(path.read_text())
+        for name, c in record["cases"].items():
+            q = c["quick"]
+            key = "band" if "scatter" in c else "floor"
+            label = c.get("label", name.replace("/", " "))
+            row = _quick_row(label, c["paper"]["cpu_s"], q, key)
+            lines.append(f"{row} {_outside(q, key)} |")
     return "\n".join(lines) + "\n"
 
 
@@ -260,6 +309,7 @@ TABLES = {
     "fidelity": fidelity_table,
     "quick_cost": quick_cost_table,
     "quick_vs_paper": quick_vs_paper_table,
+    "main_convention": main_convention_table,
     "fill": fill_table,
     "schedule": schedule_table,
 }

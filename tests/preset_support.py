@@ -1,6 +1,6 @@
 """Shared by the quick-preset tests (tests/test_quick_preset*.py): the workflow's own resolution of a
 preset, the comparison of its deck settings with a validated run, the stored reference of an engine
-(or the intended skip when it is not stored yet), and a fresh run of either engine analysed the way the
+(a failure when it is missing), and a fresh run of either engine analysed the way the
 workflow does."""
 
 from __future__ import annotations
@@ -55,23 +55,13 @@ def settings_mismatch(got: dict, validated: dict) -> dict:
     return {k: (got[k], want[k]) for k in got if not np.isclose(got[k], want[k], rtol=1e-9)}
 
 
-def missing_reference(what: str, fixture: Path) -> str:
-    """The (intended, tests/suite_policy.py) skip reason of an engine without a stored reference."""
-    return (
-        f"no stored LIGGGHTS paper-scale reference for {what} in {fixture.name} "
-        f"(the LIGGGHTS reference runs are not yet made)"
-    )
-
-
 def stored_case(fixture: Path, engine: str, what: str, pick) -> dict:
-    """``pick(fixture JSON)`` for ``engine``, or an intended skip when that engine's reference is not
-    stored (a LAMMPS reference must be there: its absence fails)."""
+    """``pick(fixture JSON)`` for ``engine``; a failure naming the fixture when that engine's reference is not
+    stored (every engine's references are stored: a fixture that lost one must not pass)."""
     data = json.loads(fixture.read_text()) if fixture.is_file() else None
     entry = pick(data) if data is not None else None
     if entry is None:
-        if engine == "lammps":
-            pytest.fail(f"{fixture}: the LAMMPS reference for {what} is missing")
-        pytest.skip(missing_reference(what, fixture))
+        pytest.fail(f"{fixture}: the {engine} paper-scale reference for {what} is missing")
     return entry
 
 

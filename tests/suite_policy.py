@@ -26,9 +26,6 @@ INTENDED_SKIPS: dict[str, str] = {
     "parametrised by parser like its neighbours but runs once, under the 'c' parameter",
     r"tests the compiled parser itself; runs once": "tests/test_postproc_readers.py: a check of the compiled parser alone, run under the 'c' "
     "parameter only",
-    r"no stored LIGGGHTS paper-scale reference for \S+ in \S+ \(the LIGGGHTS reference runs are not "
-    r"yet made\)": "tests/test_quick_preset*.py: the fresh-preset statistics checks are parametrised by engine; "
-    "a LIGGGHTS case runs once its paper-scale reference is stored in the fixture",
 }
 
 ENGINE_EXECUTABLES = {"lmp", "liggghts"}

@@ -18,14 +18,20 @@ seed scatter.  Measured: the quick setting (N = 5000, paper rate, dt = 0.02 t_c,
 and P(alpha).  (With the former rest start: 818 CPU s, KS 0.014 / 0.012 / 0.012 against floors 0.036 / 0.019 /
 0.027, seed scatter 0.006 / 0.008 / 0.008.)
 
+LIGGGHTS: tests/fixtures/speed_accuracy/shear_quick_vs_paper.json (``liggghts/shear``) records the workflow's own
+runs, made by ``python benchmarks/preset_check.py --paper results --quick results/quick --cases shear --engines
+liggghts --scatter-seed 2 --workflow-cores 1 --fixture ...``: the paper preset's shear (seed 1; seed 2 gives the
+seed scatter) against the quick preset's, whose transient the deck's steady-state test ends.  Both are analysed
+with the workflow's main convention (authors_chains, the record's 'analysis'), A and angles over the grains
+inside the rough walls.  Its numbers are in README "Speed against accuracy" (the generated table).
+
 The tests, per engine: config.yaml's quick preset (shear scene) is exactly the checked setting, and that
 setting's stored record is complete (monotone quantiles, finite floors, band = max(floor, seed scatter)) and
-inside the band for every quantity at less than 1/1.5 of the reference's CPU; and a fresh quick run (shear,
-one rank; LAMMPS: 802 s in a clean-clone CI run) reproduces the stored quick run's CDFs at the reference's
-quantiles within the bootstrap floor, and the reference's within the band.  LAMMPS's record is
-quick_vs_reference.json; a LIGGGHTS one, made by the same command with the LIGGGHTS reference, goes to
-quick_vs_reference_liggghts.json, and until it exists the LIGGGHTS cases skip with the intended reason
-of tests/suite_policy.py.
+inside the band for every quantity (outside for a listed SHORTFALL) at less than 1/1.5 of the reference's CPU;
+and a fresh quick run (shear, one rank; LAMMPS: 802 s in a clean-clone CI run; LIGGGHTS: 766 s on the loaded
+machine, its quantiles those of the stored run to 1e-5) analysed with the record's conventions reproduces the
+stored quick run's CDFs at its quantiles within the two-sample floor, and the reference's within the band
+(a listed shortfall excepted).  A missing record fails.
 """
 
 from __future__ import annotations
@@ -37,14 +43,20 @@ import pytest
 from engines import marks
 from preset_support import ENGINES, deck_vars, resolved_preset, run_and_analyse, settings_mismatch, stored_case
 
+from benchmarks.preset_check import provenance
+
 ROOT = Path(__file__).resolve().parent.parent
 FIXTURES = {
     "lammps": ROOT / "tests" / "fixtures" / "speed_accuracy" / "quick_vs_reference.json",
-    "liggghts": ROOT / "tests" / "fixtures" / "speed_accuracy" / "quick_vs_reference_liggghts.json",
+    "liggghts": ROOT / "tests" / "fixtures" / "speed_accuracy" / "shear_quick_vs_paper.json",
 }
+CASE = "shear"
 
 QUANTITIES = ("A", "delta", "alpha")
 INSIDE = QUANTITIES  # quantities the quick preset is claimed to reproduce at paper scale
+# measured shortfalls (engine, quantity) whose stored quick run must be OUTSIDE its band (a strict expectation):
+# the LIGGGHTS shear's P(alpha), KS 0.0131 against a band of 0.0113 (1.16x; the seed scatter, two paper seeds)
+SHORTFALLS: set[tuple[str, str]] = {("liggghts", "alpha")}
 
 
 def grid_cdf(values: np.ndarray, q: str):
@@ -61,9 +73,44 @@ def grid_cdf(values: np.ndarray, q: str):
     return lambda x: float(np.interp(x, e, F))
 
 
+def _from_preset_check(fixture: dict) -> dict | None:
+    """A benchmarks/preset_check.py record of the workflow's own shear runs (``<engine>/shear`` of a fixture
+    made with --scatter-seed) in the shape of a speed_accuracy record: its paper run as ``reference``, its
+    quick run as ``quick``, plus its provenance, analysis conventions and second paper-scale seed."""
+    name = next((n for n in fixture["cases"] if n.split("/", 1)[1] == CASE), None)
+    if name is None:
+        return None
+    case = fixture["cases"][name]
+    return {
+        "format": "preset_check",
+        "case": name,
+        **provenance(fixture, name),
+        "analysis": case["analysis"],
+        "reference": case["paper"],
+        "quick": {"status": "ok", **case["quick"]},
+        "scatter": case["scatter"],
+    }
+
+
 def stored(engine: str) -> dict:
-    """The engine's stored record (reference + quick run), or the intended skip when not stored yet."""
-    return stored_case(FIXTURES[engine], engine, "shear", lambda d: d)
+    """The engine's stored record (reference + quick run; a failure when it is missing): LAMMPS's
+    from benchmarks/speed_accuracy.py (its own runs), LIGGGHTS's from benchmarks/preset_check.py (the
+    workflow's paper and quick runs, :func:`_from_preset_check`)."""
+    if engine == "lammps":
+        return stored_case(FIXTURES[engine], engine, CASE, lambda d: d)
+    return stored_case(FIXTURES[engine], engine, CASE, _from_preset_check)
+
+
+def check_band(fix: dict, engine: str) -> None:
+    """Per quantity: a recorded seed scatter, band = max(floor, seed scatter), and KS(quick, reference) <= band
+    for the quantities claimed (outside for a listed shortfall)."""
+    for q in QUANTITIES:
+        d = fix["quick"]["quantities"][q]
+        assert d["seed_scatter"] is not None and d["seed_scatter"] > 0, d
+        assert 0 < d["floor"] < 0.5
+        assert d["band"] == pytest.approx(max(d["floor"], d["seed_scatter"]))
+        if q in INSIDE:
+            assert (d["ks_to_reference"] <= d["band"]) != ((engine, q) in SHORTFALLS), (engine, q, d)
 
 
 def check_record(fix: dict) -> None:
@@ -83,13 +130,37 @@ def check_record(fix: dict) -> None:
             vals = [qs[k] for k in sorted(qs, key=float)]
             assert np.all(np.diff(vals) >= 0), (part, q, vals)
             assert 0 < fix[part]["quantities"][q]["q95_boot_ks"] < 0.5
+    check_band(fix, "lammps")
+
+
+def check_preset_record(fix: dict, engine: str) -> None:
+    """A preset_check record (:func:`_from_preset_check`) is complete and its quick run inside the band: it
+    names its command (with a second paper seed) and workflow target; the reference is the paper preset's run
+    (N >= 5000, dt = 0.01 t_c) and the second seed differs from it in the seed alone; both runs have 5 monotone
+    quantiles, finite q95 and n > 100 per quantity; floor = sqrt(q95_quick^2 + q95_paper^2); inside flags agree
+    with the numbers; band as :func:`check_band`; and the quick run costs less than 1/1.5 of the paper run."""
+    cmd = fix["command"]
+    assert "preset_check.py" in cmd and "--fixture" in cmd and "--scatter-seed" in cmd, cmd
+    assert engine in cmd.split("--engines ", 1)[1].split()[0].split(","), cmd
+    assert f"results/analysis/{engine}/{CASE}/seed{fix['scatter']['seed']}/summary.json" in fix["workflow_target"]
+    paper, other = deck_vars(fix["reference"], engine), fix["scatter"][f"{engine}_deck_vars"]
+    assert float(paper["n_particles"]) >= 5000 and np.isclose(float(paper["dt_frac"]), 0.01), paper
+    assert {k: v for k, v in paper.items() if k != "seed"} == {k: v for k, v in other.items() if k != "seed"}
+    assert paper["seed"] != other["seed"]
+    assert fix["quick"]["cpu_s"] * 1.5 < fix["reference"]["cpu_s"]
+    for part in ("reference", "quick"):
+        for q in QUANTITIES:
+            d = fix[part]["quantities"][q]
+            vals = [d["quantiles"][k] for k in sorted(d["quantiles"], key=float)]
+            assert len(vals) == 5 and np.all(np.diff(vals) >= 0), (part, q, vals)
+            assert 0 < d["q95_boot_ks"] < 0.5 and d["n"] > 100, (part, q, d)
     for q in QUANTITIES:
         d = fix["quick"]["quantities"][q]
-        assert d["seed_scatter"] is not None and d["seed_scatter"] > 0, d
-        assert 0 < d["floor"] < 0.5
-        assert d["band"] == pytest.approx(max(d["floor"], d["seed_scatter"]))
-        if q in INSIDE:
-            assert d["ks_to_reference"] <= d["band"], (q, d)
+        floor = np.hypot(d["q95_boot_ks"], fix["reference"]["quantities"][q]["q95_boot_ks"])
+        assert np.isclose(d["floor"], floor, rtol=1e-9)
+        assert d["inside"] == (d["ks_to_reference"] <= d["floor"])
+        assert d["inside_band"] == (d["ks_to_reference"] <= d["band"])
+    check_band(fix, engine)
 
 
 @pytest.mark.parametrize("engine", ENGINES)
@@ -98,7 +169,10 @@ def test_config_quick_preset_is_the_validated_one(engine):
     equals the settings of the stored quick run, and that run is a complete record inside the band
     (check_record); otherwise regenerate the fixture (its 'workflow_target') after changing the preset."""
     fix = stored(engine)
-    check_record(fix)
+    if fix.get("format") == "preset_check":
+        check_preset_record(fix, engine)
+    else:
+        check_record(fix)
     quick = resolved_preset("quick")
     v = deck_vars(fix["quick"], engine)
     got = {
@@ -133,10 +207,12 @@ def test_config_quick_preset_is_the_validated_one(engine):
 @pytest.mark.parametrize("engine", [pytest.param(e, marks=marks(e)) for e in ENGINES])
 def test_fresh_quick_run_reproduces_reference_cdfs(engine, tmp_path):
     """Reason: the validated quick setting run now (shear, one rank) has ECDFs at the reference's stored
-    quantiles within the stored band (|F_quick(x_p) - p| <= band, a KS-type bound at 5 points), and at the
-    stored quick run's quantiles within the two-sample floor sqrt(2) q95."""
+    quantiles within the stored band (|F_quick(x_p) - p| <= band, a KS-type bound at 5 points; not for a listed
+    shortfall, outside by its record), and at the stored quick run's quantiles within the two-sample floor
+    sqrt(2) q95."""
     fix = stored(engine)
-    an = run_and_analyse("shear", deck_vars(fix["quick"], engine), tmp_path, engine)
+    # analysed with the record's conventions (a preset_check record's 'analysis'; none: postproc's defaults)
+    an = run_and_analyse("shear", deck_vars(fix["quick"], engine), tmp_path, engine, fix.get("analysis"))
     import pandas as pd
 
     P = pd.read_parquet(an / "particles.parquet", columns=["A", "rattler"])
@@ -156,7 +232,7 @@ def test_fresh_quick_run_reproduces_reference_cdfs(engine, tmp_path):
         for p, xp in fix["reference"]["quantities"][q]["quantiles"].items():
             F = F_at(xp)
             report.append((q, float(p), xp, F))
-            if q in INSIDE:  # the accuracy claim: the reference's CDF within the band
+            if q in INSIDE and (engine, q) not in SHORTFALLS:  # the accuracy claim: the reference's CDF in the band
                 assert abs(F - float(p)) <= band, (q, p, xp, F, band)
         # reproducibility of the preset itself: the fresh run at the stored quick quantiles
         for p, xq in fix["quick"]["quantities"][q]["quantiles"].items():
