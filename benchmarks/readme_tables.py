@@ -7,8 +7,9 @@
 A generated block sits between ``<!-- generated:NAME -->`` and ``<!-- /generated:NAME -->``; the
 text between the markers is replaced by the table NAME made from:
 
-* ``fidelity``: ``benchmarks/results/fidelity_quick/statements.csv`` and ``run.json`` (a copy of
-  ``results/quick/fidelity/`` from ``snakemake --cores 2 fidelity --config preset=quick``);
+* ``fidelity``: ``benchmarks/results/fidelity_paper/statements.csv`` and ``run.json`` (a copy of
+  ``results/fidelity/`` from ``make reproduce``, the paper preset), and the verdicts that
+  ``benchmarks/results/fidelity_quick/`` (``snakemake --cores 2 fidelity --config preset=quick``) gives otherwise;
 * ``quick_cost``: the cost of every run of that study (``run.json``);
 * ``main_convention``: ``benchmarks/results/quick_vs_paper_main.json`` and ``quick_levers_main.json``
   (``benchmarks/preset_check.py --fixture`` on the workflow's quick and paper runs): every case of both engines
@@ -42,7 +43,8 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parent.parent
 README = ROOT / "README.md"
 DOCS = (README, ROOT / "inputs" / "README.md")  # the files with generated blocks
-FIDELITY = ROOT / "benchmarks" / "results" / "fidelity_quick"
+FIDELITY = ROOT / "benchmarks" / "results" / "fidelity_quick"  # the quick study: its runs' costs, the fill lever
+FIDELITY_PAPER = ROOT / "benchmarks" / "results" / "fidelity_paper"  # the paper preset's verdicts
 FIXTURES = ROOT / "tests" / "fixtures" / "speed_accuracy"
 _BLOCK = re.compile(r"(<!-- generated:(\w+) -->\n)(.*?)(<!-- /generated:\2 -->)", re.DOTALL)
 
@@ -58,12 +60,14 @@ def _cell(v) -> str:
 
 
 def fidelity_table() -> str:
-    st = pd.read_csv(FIDELITY / "statements.csv")
-    record = json.loads((FIDELITY / "run.json").read_text())
+    """The paper preset's verdicts (``fidelity_paper``), then the statements whose verdict the quick preset's
+    copy (``fidelity_quick``) gives otherwise."""
+    st = pd.read_csv(FIDELITY_PAPER / "statements.csv")
+    record = json.loads((FIDELITY_PAPER / "run.json").read_text())
     lines = [
         f"Preset `{record['preset']}`, main convention `{record['main_convention']}`; "
         f"{record['generated_utc'][:10]}, {record['machine']['cpus']} cores ({record['machine']['cpu_model']}). "
-        "Criteria: `benchmarks/results/fidelity_quick/statements.csv`.",
+        f"Criteria: `{FIDELITY_PAPER.relative_to(ROOT)}/statements.csv`.",
         "",
         "| statement | main convention | verdict | reproduced under |",
         "|---|---|---|---|",
@@ -75,6 +79,17 @@ def fidelity_table() -> str:
         if _cell(r.get("under_brief")):
             under += f" ({_cell(r.get('under_brief'))})"
         lines.append(f"| `{r['key']}` | {_cell(r.get('default_brief'))} | {r['verdict']} | {under} |")
+    quick = pd.read_csv(FIDELITY / "statements.csv").set_index("key")["verdict"]
+    differ = [
+        f"`{r['key']}` ({quick[r['key']]})"
+        for _, r in st.iterrows()
+        if quick.get(r["key"], r["verdict"]) != r["verdict"]
+    ]
+    lines += [
+        "",
+        f"The quick preset (`{FIDELITY.relative_to(ROOT)}/`) gives the same verdicts"
+        + (f" except {', '.join(differ)}." if differ else "."),
+    ]
     return "\n".join(lines) + "\n"
 
 
