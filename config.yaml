@@ -136,11 +136,11 @@ presets:
                steps_transient: 120000, steps_sample: 200000, dump_every: 10000}
       shaken: {n_particles: 5000, wall_length: 90.0, opening: 30.0, amplitude: 8.0,
                steps_transient: 120000, steps_sample: 200000, dump_every: 10000}
-      # shear: checked against the PAPER-SCALE run (N 5000, dt 0.01 t_c, strain 0.266 + 0.266, 2321 CPU s):
-      # the paper's N and rate at dt 0.02 t_c, strain 0.266 + 0.1, 20 snapshots, 818 CPU s (2.8x cheaper);
-      # KS 0.014 / 0.012 / 0.012 in P(A) / P(delta) / P(alpha) against floors 0.036 / 0.019 / 0.027 (inside).
-      # N 1000 with the same strains (143 CPU s) was 1.8x outside in P(delta) (0.052 against 0.029), N 2000
-      # (329 CPU s) outside in all three (README "Speed against accuracy"; tests/test_quick_preset.py)
+      # shear: the paper's N and rate at dt 0.02 t_c, strain 0.266 + 0.1 (the transient ended by the steady-state
+      # test), 20 snapshots; checked against the PAPER-SCALE runs of both engines, band = max(floor, seed scatter)
+      # (tests/test_quick_preset.py; numbers in README "Speed against accuracy", made from the fixtures).
+      # N 1000 and N 2000 with the same strains were outside (README "Speed against accuracy").
+      # Under the main convention LAMMPS's P(alpha) is outside at dt 0.02 t_c in every case (README, same section)
       shear:  {n_particles: 5000, steps_compress: 25000, steps_relax: 5000,
                steps_transient: 1014120, steps_sample: 375600, dump_every: 18780}
     cases:
