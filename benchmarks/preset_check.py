@@ -323,8 +323,10 @@ def _fixture(a, argv: list[str], pairs, stats: list[dict]) -> dict:
                 **sc,
                 f"{engine}_deck_vars": _deck_vars(a.paper, engine, case, sc["seed"]),
             }
+        # a lever's case is keyed by its label too, so that two levers of one case stay side by side in a merge
+        key = f"{engine}/{case}" + (f", {a.label}" if a.label else "")
         label = {"label": f"{engine} {case}, {a.label}"} if a.label else {}
-        cases[f"{engine}/{case}"] = {**label, "analysis": st["analysis"], **entry}
+        cases[key] = {**label, "analysis": st["analysis"], **entry}
     return {
         "command": _command(argv),
         "generated_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
@@ -391,8 +393,8 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--label",
         default=None,
-        help="with --fixture: what the quick runs change, stored per case as '<engine> <case>, LABEL' "
-        "(e.g. a lever's setting)",
+        help="with --fixture: what the quick runs change (e.g. a lever's setting), stored per case as "
+        "'<engine> <case>, LABEL' under the key '<engine>/<case>, LABEL'",
     )
     ap.add_argument("--n-boot", type=int, default=200)
     ap.add_argument(

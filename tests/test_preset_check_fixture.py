@@ -232,3 +232,25 @@ def test_scatter_seed_equal_to_the_paper_seed_is_refused(monkeypatch):
     with pytest.raises(SystemExit) as exc:
         preset_check.main(["--seed", "1", "--scatter-seed", "1"])
     assert exc.value.code == 2
+
+
+def test_two_levers_of_one_case_stay_side_by_side(tmp_path, monkeypatch):
+    """Reason: a lever's record is keyed by its --label, so a second lever of the same case joins the file
+    instead of replacing the first (the case key alone would merge them into one)."""
+    runs = {("paper", 1): _one_bin_run(0.0), ("quick", 1): _one_bin_run(0.25)}
+    monkeypatch.setattr(
+        preset_check, "_samples", lambda d, e, c, s: (runs[("paper" if d.name == "paper" else "quick", s)], _summary())
+    )
+    monkeypatch.setattr(preset_check, "_cpu_seconds", lambda d, e, c, s: 900.0 if d.name == "paper" else 300.0)
+    monkeypatch.setattr(preset_check, "_deck_vars", lambda d, e, c, s: {"where": d.name})
+    monkeypatch.setattr(preset_check, "plot", lambda df, path: None)
+    fixture = tmp_path / "levers.json"
+    for lever, label in (("lever_a", "dt 0.01"), ("lever_b", "transient 2e5")):
+        argv = ["--engines", "lammps", "--cases", "shaken", "--label", label, "--n-boot", "20"]
+        argv += ["--paper", str(tmp_path / "paper"), "--quick", str(tmp_path / lever)]
+        argv += ["--out", str(tmp_path / lever), "--fixture", str(fixture)]
+        assert preset_check.main(argv) == 0
+    cases = json.loads(fixture.read_text())["cases"]
+    assert list(cases) == ["lammps/shaken, dt 0.01", "lammps/shaken, transient 2e5"]
+    assert cases["lammps/shaken, transient 2e5"]["label"] == "lammps shaken, transient 2e5"
+    assert cases["lammps/shaken, transient 2e5"]["quick"]["lammps_deck_vars"] == {"where": "lever_b"}
