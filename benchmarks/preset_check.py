@@ -112,21 +112,6 @@ def same_analysis(summary_paper: dict, summary_quick: dict, what: str) -> dict:
     return a
 
 
-def compare(
-    paper: Path,
-    quick: Path,
-    engine: str,
-    case: str,
-    seed: int = 1,
-    n_boot: int = 200,
-    paper_seed: int | None = None,
-    scatter_seed: int | None = None,
-) -> dict:
-    """One CSV row: KS, floor, inside, medians, counts and costs of the quick run against the paper run (and,
-    with ``scatter_seed``, the seed scatter and band)."""
-    return _compare(paper, quick, engine, case, seed, n_boot, paper_seed, scatter_seed)[0]
-
-
 def _deck_vars(preset_dir: Path, engine: str, case: str, seed: int) -> dict:
     f = preset_dir / "sim" / engine / case / f"seed{seed}" / "meta.json"
     if not f.exists():
