@@ -26,7 +26,7 @@ text between the markers is replaced by the table NAME made from:
 * ``steady``: ``benchmarks/results/steady_onsets.json`` (``benchmarks/steady_onsets.py``): when each run
   became level by the decks' steady-state test (in inputs/README.md).
 
-The generated blocks live in README.md and inputs/README.md (:data:`DOCS`).
+The generated blocks live in README.md, benchmarks/README.md and inputs/README.md (:data:`DOCS`).
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ import pandas as pd
 
 ROOT = Path(__file__).resolve().parent.parent
 README = ROOT / "README.md"
-DOCS = (README, ROOT / "inputs" / "README.md")  # the files with generated blocks
+DOCS = (README, ROOT / "benchmarks" / "README.md", ROOT / "inputs" / "README.md")  # the files with generated blocks
 FIDELITY = ROOT / "benchmarks" / "results" / "fidelity_quick"  # the quick study: its runs' costs, the fill lever
 FIDELITY_PAPER = ROOT / "benchmarks" / "results" / "fidelity_paper"  # the paper preset's verdicts
 FIXTURES = ROOT / "tests" / "fixtures" / "speed_accuracy"
